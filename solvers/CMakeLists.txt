@@ -1,0 +1,1 @@
+# Solver layers (ode, problem, eks, ipopt) are added here as they are built.

@@ -1,0 +1,24 @@
+# One library per layer; arrows point down (see ../shared/DESIGN.md).
+
+add_library(rhomp_common INTERFACE)
+target_include_directories(rhomp_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rhomp_common INTERFACE Eigen3::Eigen)
+
+add_library(rhomp_robot
+  robot/urdf_reader.cpp
+  robot/robot_model.cpp
+  robot/mesh_loader.cpp
+  robot/collision_model.cpp
+  robot/joint_limit_cost.cpp)
+target_link_libraries(rhomp_robot
+  PUBLIC rhomp_common Eigen3::Eigen
+  PRIVATE rhomp_simbody fcl urdfdom::urdfdom_model console_bridge::console_bridge tinyxml2::tinyxml2 assimp::assimp)
+rhomp_set_warnings(rhomp_robot)
+
+add_library(rhomp_scenario scenario/scene_file.cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_robot PRIVATE yaml-cpp)
+rhomp_set_warnings(rhomp_scenario)
+
+add_executable(rhomp app/main.cpp app/robot_commands.cpp)
+target_link_libraries(rhomp PRIVATE rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
+rhomp_set_warnings(rhomp)

@@ -1,0 +1,44 @@
+/// @file
+/// The `rhomp` command: parses the command line and reports errors as one line on stderr.
+
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "app/commands.hpp"
+#include "common/input_error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rhomp: receding-horizon optimized movement primitives"};
+  app.require_subcommand(1);
+
+  rhomp::app::InspectOptions inspect;
+  CLI::App* inspect_command = app.add_subcommand("inspect", "Degrees of freedom, joints, links, masses and collision pairs of a URDF");
+  inspect_command->add_option("urdf", inspect.urdf, "URDF file")->required();
+  inspect_command->add_option("--scene", inspect.scene, "Scene file whose objects add robot-environment pairs");
+  inspect_command->add_flag("--json", inspect.json, "Print JSON instead of a table");
+
+  rhomp::app::FkOptions fk;
+  CLI::App* fk_command = app.add_subcommand("fk", "World pose and 6D Jacobian of a link (base at the origin)");
+  fk_command->add_option("urdf", fk.urdf, "URDF file")->required();
+  fk_command->add_option("--q", fk.q, "Joint values v1,v2,... in the order `inspect` lists the movable joints")->required();
+  fk_command->add_option("--link", fk.link, "Link name")->required();
+  fk_command->add_option("--point", fk.point, "Point x,y,z in the link frame (default: its origin)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  }
+  try {
+    if (*inspect_command) return rhomp::app::runInspect(inspect);
+    if (*fk_command) return rhomp::app::runFk(fk);
+  } catch (const rhomp::InputError& error) {
+    std::cerr << "rhomp: error: " << error.what() << "\n";
+    return 2;
+  } catch (const std::exception& error) {
+    std::cerr << "rhomp: internal error: " << error.what() << "\n";
+    return 3;
+  }
+  return 1;
+}

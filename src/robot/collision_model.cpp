@@ -1,0 +1,275 @@
+#include "robot/collision_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/distance.h>
+
+#include "common/input_error.hpp"
+#include "robot/mesh_loader.hpp"
+
+namespace rhomp::robot {
+
+struct CollisionModel::Geometry {
+  std::vector<std::shared_ptr<fcl::CollisionGeometryd>> per_shape;
+  fcl::DistanceRequestd request{/*enable_nearest_points=*/true, /*enable_signed_distance=*/true};
+};
+
+namespace {
+
+/// FCL geometry and the bounding sphere (centre in the shape frame, radius) of a shape.
+std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Eigen::Vector3d& center, double& radius) {
+  center.setZero();
+  switch (shape.kind) {
+    case Shape::Kind::Sphere:
+      radius = shape.radius;
+      return std::make_shared<fcl::Sphered>(shape.radius);
+    case Shape::Kind::Box:
+      radius = 0.5 * shape.box_size.norm();
+      return std::make_shared<fcl::Boxd>(shape.box_size);
+    case Shape::Kind::Cylinder:
+      radius = std::hypot(shape.radius, 0.5 * shape.length);
+      return std::make_shared<fcl::Cylinderd>(shape.radius, shape.length);
+    case Shape::Kind::Capsule:
+      radius = shape.radius + 0.5 * shape.length;
+      return std::make_shared<fcl::Capsuled>(shape.radius, shape.length);
+    case Shape::Kind::Mesh: {
+      const TriangleMesh mesh = loadTriangleMesh(shape.mesh_file, shape.mesh_scale);
+      Eigen::Vector3d lower = mesh.vertices.front(), upper = mesh.vertices.front();
+      for (const Eigen::Vector3d& v : mesh.vertices) {
+        lower = lower.cwiseMin(v);
+        upper = upper.cwiseMax(v);
+      }
+      center = 0.5 * (lower + upper);
+      radius = 0.0;
+      for (const Eigen::Vector3d& v : mesh.vertices) radius = std::max(radius, (v - center).norm());
+      std::vector<fcl::Triangle> triangles;
+      triangles.reserve(mesh.triangles.size());
+      for (const Eigen::Vector3i& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
+      auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+      model->beginModel();
+      model->addSubModel(mesh.vertices, triangles);
+      model->endModel();
+      model->computeLocalAABB();
+      return model;
+    }
+  }
+  throw std::logic_error("unknown shape kind");
+}
+
+}  // namespace
+
+CollisionModel::CollisionModel(CollisionModel&&) noexcept = default;
+CollisionModel::~CollisionModel() = default;
+
+CollisionModel::CollisionModel(const RobotModel& robot, std::vector<EnvironmentObject> environment,
+                               const CollisionPairOptions& options)
+    : robot_(&robot), environment_(std::move(environment)), geometry_(std::make_unique<Geometry>()) {
+  const RobotDescription& description = robot.description();
+  auto addShape = [this](CollisionShape shape, const std::string& owner) {
+    try {
+      geometry_->per_shape.push_back(makeGeometry(shape.shape, shape.bound_center, shape.bound_radius));
+    } catch (const InputError& error) {
+      throw InputError(std::string(error.what()) + " (collision shape of '" + owner + "')");
+    }
+    shapes_.push_back(std::move(shape));
+  };
+  for (std::size_t l = 0; l < description.links.size(); ++l) {
+    const LinkDescription& link = description.links[l];
+    for (std::size_t c = 0; c < link.collisions.size(); ++c) {
+      CollisionShape shape;
+      shape.name = link.collisions.size() == 1 ? link.name : link.name + "#" + std::to_string(c);
+      shape.link = static_cast<int>(l);
+      shape.shape = link.collisions[c].shape;
+      shape.origin = link.collisions[c].origin;
+      addShape(std::move(shape), link.name);
+    }
+  }
+  std::set<std::string> names;
+  for (std::size_t o = 0; o < environment_.size(); ++o) {
+    const EnvironmentObject& object = environment_[o];
+    if (!names.insert(object.name).second) throw InputError("environment object '" + object.name + "' is defined twice");
+    if (description.findLink(object.name) >= 0)
+      throw InputError("environment object '" + object.name + "' has the name of a robot link");
+    CollisionShape shape;
+    shape.name = object.name;
+    shape.object = static_cast<int>(o);
+    shape.shape = object.shape;
+    addShape(std::move(shape), object.name);
+  }
+  buildPairs(options);
+}
+
+void CollisionModel::buildPairs(const CollisionPairOptions& options) {
+  const RobotModel& robot = *robot_;
+  const RobotDescription& description = robot.description();
+  auto nameOf = [&](const CollisionShape& shape) -> const std::string& {
+    return shape.link >= 0 ? description.links[shape.link].name : environment_[shape.object].name;
+  };
+  for (const auto& [first, second] : options.excluded) {
+    for (const std::string* name : {&first, &second})
+      if (description.findLink(*name) < 0 &&
+          std::none_of(environment_.begin(), environment_.end(), [&](const auto& o) { return o.name == *name; }))
+        throw InputError("excluded collision pair names '" + *name + "', which is neither a link nor an object");
+  }
+  auto excludedByName = [&](const CollisionShape& a, const CollisionShape& b) {
+    return std::any_of(options.excluded.begin(), options.excluded.end(), [&](const auto& pair) {
+      return (pair.first == nameOf(a) && pair.second == nameOf(b)) || (pair.first == nameOf(b) && pair.second == nameOf(a));
+    });
+  };
+  // Rigid groups joined by one movable joint are adjacent.
+  std::set<std::pair<int, int>> adjacent;
+  for (const JointDescription& joint : description.joints) {
+    if (joint.type == JointType::Fixed) continue;
+    const int g1 = robot.rigidGroup(joint.parent_link), g2 = robot.rigidGroup(joint.child_link);
+    adjacent.insert({std::min(g1, g2), std::max(g1, g2)});
+  }
+
+  const int num_shapes = static_cast<int>(shapes_.size());
+  for (int i = 0; i < num_shapes; ++i) {
+    if (shapes_[i].link < 0) continue;
+    for (int j = i + 1; j < num_shapes; ++j) {
+      if (shapes_[j].link < 0) continue;
+      const int gi = robot.rigidGroup(shapes_[i].link), gj = robot.rigidGroup(shapes_[j].link);
+      if (gi == gj) continue;
+      if (options.exclude_adjacent && adjacent.count({std::min(gi, gj), std::max(gi, gj)})) continue;
+      if (excludedByName(shapes_[i], shapes_[j])) continue;
+      pairs_.push_back({i, j});
+    }
+  }
+  if (options.exclude_touching_at_home && !pairs_.empty()) {
+    KinematicsData kinematics = robot.createData();
+    const Eigen::VectorXd home = options.home.size() > 0 ? options.home : robot.homeConfiguration();
+    if (home.size() != robot.dof() || !home.allFinite())
+      throw InputError("collision pair options: the home configuration needs " + std::to_string(robot.dof()) +
+                       " finite values, got " + std::to_string(home.size()));
+    robot.calcKinematics(kinematics, home);
+    CollisionData data = createData();
+    calcDistances(kinematics, data, options.touching_distance);
+    std::vector<CollisionPair> kept;
+    for (std::size_t p = 0; p < pairs_.size(); ++p)
+      if (!(data.pair[p].exact && data.pair[p].distance <= options.touching_distance)) kept.push_back(pairs_[p]);
+    pairs_ = std::move(kept);
+  }
+  num_self_pairs_ = static_cast<int>(pairs_.size());
+  if (options.include_environment) {
+    for (int i = 0; i < num_shapes; ++i) {
+      if (shapes_[i].link < 0) continue;
+      for (int j = 0; j < num_shapes; ++j)
+        if (shapes_[j].object >= 0 && !excludedByName(shapes_[i], shapes_[j])) pairs_.push_back({i, j});
+    }
+  }
+}
+
+std::string CollisionModel::pairName(int pair) const {
+  return shapes_[pairs_[pair].a].name + "/" + shapes_[pairs_[pair].b].name;
+}
+
+int CollisionModel::objectIndex(const std::string& name) const {
+  for (std::size_t o = 0; o < environment_.size(); ++o)
+    if (environment_[o].name == name) return static_cast<int>(o);
+  throw InputError("unknown environment object '" + name + "'");
+}
+
+CollisionData CollisionModel::createData() const {
+  CollisionData data;
+  for (const EnvironmentObject& object : environment_) data.object_pose.push_back(object.pose);
+  data.shape_pose.assign(shapes_.size(), Eigen::Isometry3d::Identity());
+  data.pair.assign(pairs_.size(), PairDistance{});
+  return data;
+}
+
+void CollisionModel::calcShapePoses(const KinematicsData& kinematics, CollisionData& data) const {
+  for (std::size_t s = 0; s < shapes_.size(); ++s) {
+    const CollisionShape& shape = shapes_[s];
+    const Eigen::Isometry3d& frame = shape.link >= 0 ? kinematics.link_pose[shape.link] : data.object_pose[shape.object];
+    data.shape_pose[s] = frame * shape.origin;
+  }
+}
+
+void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
+  const CollisionPair& pair = pairs_[p];
+  PairDistance& out = data.pair[p];
+  fcl::DistanceResultd result;
+  fcl::distance(geometry_->per_shape[pair.a].get(), data.shape_pose[pair.a], geometry_->per_shape[pair.b].get(),
+                data.shape_pose[pair.b], geometry_->request, result);
+  out.distance = result.min_distance;
+  out.point_a = result.nearest_points[0];
+  out.point_b = result.nearest_points[1];
+  out.exact = true;
+  const Eigen::Vector3d difference = out.point_a - out.point_b;
+  const double length = difference.norm();
+  if (length > 1e-9) {
+    out.normal = (out.distance < 0.0 ? -1.0 : 1.0) / length * difference;
+  } else {  // touching: the nearest points coincide, take the direction between the bounding centres
+    const Eigen::Vector3d centers = data.shape_pose[pair.a] * shapes_[pair.a].bound_center -
+                                    data.shape_pose[pair.b] * shapes_[pair.b].bound_center;
+    out.normal = centers.norm() > 1e-12 ? Eigen::Vector3d(centers.normalized()) : Eigen::Vector3d::UnitZ();
+  }
+}
+
+void CollisionModel::calcDistances(const KinematicsData& kinematics, CollisionData& data, double cutoff) const {
+  calcShapePoses(kinematics, data);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const CollisionShape& a = shapes_[pairs_[p].a];
+    const CollisionShape& b = shapes_[pairs_[p].b];
+    const Eigen::Vector3d center_a = data.shape_pose[pairs_[p].a] * a.bound_center;
+    const Eigen::Vector3d center_b = data.shape_pose[pairs_[p].b] * b.bound_center;
+    const double lower_bound = (center_a - center_b).norm() - a.bound_radius - b.bound_radius;
+    if (lower_bound > cutoff) {
+      PairDistance& out = data.pair[p];
+      out.distance = lower_bound;
+      out.exact = false;
+      continue;
+    }
+    calcPairDistance(static_cast<int>(p), data);
+  }
+}
+
+double CollisionModel::pairCost(double d, const CollisionCostParams& c) {
+  if (d > c.margin) return 0.0;
+  if (d > 0.0) return c.weight * c.slope / (c.margin * c.margin) * (d - c.margin) * (d - c.margin);
+  return c.weight * (c.slope - 2.0 * c.slope * d / c.margin);
+}
+
+double CollisionModel::pairCostDerivative(double d, const CollisionCostParams& c) {
+  if (d > c.margin) return 0.0;
+  if (d > 0.0) return 2.0 * c.weight * c.slope / (c.margin * c.margin) * (d - c.margin);
+  return -2.0 * c.weight * c.slope / c.margin;
+}
+
+double CollisionModel::calcCost(const KinematicsData& kinematics, CollisionData& data,
+                                const CollisionCostParams& params) const {
+  calcDistances(kinematics, data, params.margin);
+  double cost = 0.0;
+  for (const PairDistance& pair : data.pair)
+    if (pair.exact) cost += pairCost(pair.distance, params);
+  return cost;
+}
+
+double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data,
+                                           const CollisionCostParams& params,
+                                           Eigen::Ref<Eigen::VectorXd> gradient) const {
+  calcDistances(kinematics, data, params.margin);
+  gradient.setZero();
+  double cost = 0.0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const PairDistance& pair = data.pair[p];
+    if (!pair.exact || pair.distance > params.margin) continue;
+    cost += pairCost(pair.distance, params);
+    const double slope = pairCostDerivative(pair.distance, params);
+    const CollisionShape& a = shapes_[pairs_[p].a];
+    const CollisionShape& b = shapes_[pairs_[p].b];
+    robot_->addProjectedPointJacobian(kinematics, a.link, pair.point_a, pair.normal, slope, gradient);
+    if (b.link >= 0) robot_->addProjectedPointJacobian(kinematics, b.link, pair.point_b, pair.normal, -slope, gradient);
+  }
+  return cost;
+}
+
+}  // namespace rhomp::robot

@@ -1,0 +1,138 @@
+#pragma once
+/// @file
+/// Collision model on FCL: the robot's collision shapes (from the URDF), the environment objects
+/// (from a scene), the list of pairs to check, signed distances with nearest points, and the
+/// collision cost of the paper's reference [19] with its analytic gradient.
+///
+/// Cost per pair, with distance d, margin d_l (the notes' d_limit), slope s and weight w:
+///   c(d) = 0                              for d > d_l
+///        = w s / d_l^2 (d - d_l)^2        for 0 < d <= d_l
+///        = w (s - 2 s d / d_l)            for d <= 0   (linear into penetration, C1 at 0)
+/// Gradient: dc/dq = c'(d) n^T (J_a(p_a) - J_b(p_b)), n the unit normal from body b to body a at
+/// the nearest points p_a, p_b, J the point Jacobians.
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "robot/robot_model.hpp"
+#include "robot/shape.hpp"
+
+namespace rhomp::robot {
+
+/// An object of the scene (table, cup, obstacle, a tracked hand), placed in the world.
+struct EnvironmentObject {
+  std::string name;
+  Shape shape;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
+
+/// Which pairs the model checks.
+struct CollisionPairOptions {
+  /// Never checked: shapes on one link, or on links joined by fixed joints (their distance is constant).
+  /// Optionally excluded: links joined by one movable joint.
+  bool exclude_adjacent = true;
+  /// Self pairs closer than `touching_distance` at the home configuration are excluded.
+  bool exclude_touching_at_home = true;
+  double touching_distance = 1e-3;
+  /// Home configuration for that test; empty means RobotModel::homeConfiguration().
+  Eigen::VectorXd home;
+  /// Robot-environment pairs (every robot shape against every object).
+  bool include_environment = true;
+  /// Further pairs to leave out, by link or object names.
+  std::vector<std::pair<std::string, std::string>> excluded;
+};
+
+struct CollisionCostParams {
+  double margin = 0.05;  ///< d_l [m]: pairs farther apart cost nothing
+  double slope = 1.0;    ///< s
+  double weight = 1.0;   ///< w
+};
+
+/// One collision shape, attached to a robot link (link >= 0) or to an environment object.
+struct CollisionShape {
+  std::string name;
+  int link = -1;
+  int object = -1;
+  Shape shape;
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< link or object frame -> shape frame
+  Eigen::Vector3d bound_center = Eigen::Vector3d::Zero();    ///< bounding sphere, in the shape frame
+  double bound_radius = 0.0;
+};
+
+/// A pair of shape indices; `a` is always a robot shape, `b` a robot shape or an object's.
+struct CollisionPair {
+  int a = -1;
+  int b = -1;
+};
+
+struct PairDistance {
+  double distance = 0.0;                              ///< signed: negative in penetration
+  Eigen::Vector3d point_a = Eigen::Vector3d::Zero();  ///< nearest points, world frame
+  Eigen::Vector3d point_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, from b to a: the direction that increases d
+  bool exact = false;  ///< false: only a lower bound from bounding spheres (pair beyond the cutoff)
+};
+
+/// Workspace of a CollisionModel. Object poses are inputs the caller may change between steps.
+struct CollisionData {
+  std::vector<Eigen::Isometry3d> object_pose;  ///< per environment object
+  std::vector<Eigen::Isometry3d> shape_pose;   ///< per shape, world frame
+  std::vector<PairDistance> pair;              ///< per pair
+};
+
+class CollisionModel {
+ public:
+  /// Keeps a reference to `robot`, which must outlive this model. Throws InputError for a
+  /// collision mesh that cannot be read and for excluded pairs that name unknown links or objects.
+  CollisionModel(const RobotModel& robot, std::vector<EnvironmentObject> environment = {},
+                 const CollisionPairOptions& options = {});
+  CollisionModel(CollisionModel&&) noexcept;
+  ~CollisionModel();
+
+  const RobotModel& robot() const { return *robot_; }
+  const std::vector<CollisionShape>& shapes() const { return shapes_; }
+  const std::vector<CollisionPair>& pairs() const { return pairs_; }
+  const std::vector<EnvironmentObject>& environment() const { return environment_; }
+  int numSelfPairs() const { return num_self_pairs_; }
+  /// "link_a/link_b" or "link/object", for tables and messages.
+  std::string pairName(int pair) const;
+  /// Index of an environment object; throws InputError if unknown.
+  int objectIndex(const std::string& name) const;
+
+  CollisionData createData() const;
+
+  /// World poses of all shapes from the kinematics and the object poses in `data`.
+  void calcShapePoses(const KinematicsData& kinematics, CollisionData& data) const;
+  /// Signed distance and nearest points of every pair whose bounding spheres are closer than
+  /// `cutoff`; the others get exact = false and the bounding-sphere lower bound. Calls calcShapePoses.
+  void calcDistances(const KinematicsData& kinematics, CollisionData& data,
+                     double cutoff = std::numeric_limits<double>::infinity()) const;
+  /// Sum of the pair costs (header comment). Calls calcDistances with cutoff = margin, which is
+  /// exact for the cost: pairs beyond the margin cost nothing.
+  double calcCost(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params) const;
+  /// The same and its gradient with respect to q (`gradient` is overwritten, size dof).
+  double calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
+                             Eigen::Ref<Eigen::VectorXd> gradient) const;
+
+  static double pairCost(double distance, const CollisionCostParams& params);
+  static double pairCostDerivative(double distance, const CollisionCostParams& params);
+
+ private:
+  void buildPairs(const CollisionPairOptions& options);
+  void calcPairDistance(int pair, CollisionData& data) const;
+
+  const RobotModel* robot_;
+  std::vector<EnvironmentObject> environment_;
+  std::vector<CollisionShape> shapes_;
+  std::vector<CollisionPair> pairs_;
+  int num_self_pairs_ = 0;
+  struct Geometry;  ///< FCL geometries, kept out of this header
+  std::unique_ptr<Geometry> geometry_;
+};
+
+}  // namespace rhomp::robot

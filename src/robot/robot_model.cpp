@@ -1,0 +1,292 @@
+#include <cassert>
+#include <cmath>
+#include <numeric>
+
+#include "common/input_error.hpp"
+#include "robot/simbody_access.hpp"
+
+namespace rhomp::robot {
+
+namespace {
+
+SimTK::Transform toSimbody(const Eigen::Isometry3d& pose) {
+  SimTK::Mat33 rotation;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rotation(i, j) = pose.linear()(i, j);
+  const Eigen::Vector3d& p = pose.translation();
+  return SimTK::Transform(SimTK::Rotation(rotation), SimTK::Vec3(p.x(), p.y(), p.z()));
+}
+
+SimTK::UnitVec3 toSimbodyAxis(const Eigen::Vector3d& axis) { return SimTK::UnitVec3(axis.x(), axis.y(), axis.z()); }
+
+/// Simbody mass properties about the body origin. Returns false (and a valid stand-in) when the
+/// URDF inertia is not physically valid.
+bool massProperties(const LinkDescription& link, SimTK::MassProperties& result) {
+  constexpr double kNegligibleMass = 1e-6;  // links without <inertial>
+  if (!link.has_inertial || link.mass <= 0.0) {
+    result = SimTK::MassProperties(kNegligibleMass, SimTK::Vec3(0), SimTK::Inertia(0.4 * kNegligibleMass * 1e-4));
+    return true;
+  }
+  const Eigen::Matrix3d& I = link.inertia;
+  const SimTK::SymMat33 inertia_com(I(0, 0), I(1, 0), I(1, 1), I(2, 0), I(2, 1), I(2, 2));
+  const SimTK::Vec3 com(link.com.x(), link.com.y(), link.com.z());
+  bool valid = SimTK::Inertia::isValidInertiaMatrix(inertia_com);
+  SimTK::Inertia about_com = valid ? SimTK::Inertia(inertia_com) : SimTK::Inertia(I.trace() / 3.0 + 1e-12);
+  result = SimTK::MassProperties(link.mass, com, about_com.shiftFromMassCenter(-com, link.mass));
+  return valid;
+}
+
+}  // namespace
+
+KinematicsData::KinematicsData() = default;
+KinematicsData::KinematicsData(KinematicsData&&) noexcept = default;
+KinematicsData& KinematicsData::operator=(KinematicsData&&) noexcept = default;
+KinematicsData::~KinematicsData() = default;
+
+RobotModel::RobotModel(RobotModel&&) noexcept = default;
+RobotModel& RobotModel::operator=(RobotModel&&) noexcept = default;
+RobotModel::~RobotModel() = default;
+
+RobotModel RobotModel::fromUrdfFile(const std::string& path, const Eigen::Isometry3d& base_pose,
+                                    const UrdfReadOptions& options) {
+  return RobotModel(readUrdfFile(path, options), base_pose);
+}
+
+RobotModel::RobotModel(RobotDescription description, const Eigen::Isometry3d& base_pose)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.description = std::move(description);
+  m.base_pose = base_pose;
+  const RobotDescription& d = m.description;
+  if (d.links.empty()) throw InputError(d.source + ": the robot has no links");
+  if (!base_pose.matrix().allFinite()) throw InputError(d.source + ": the base pose is not finite");
+
+  // Movable joints and their independent coordinates.
+  std::vector<int> movable_of_joint(d.joints.size(), -1);
+  for (std::size_t j = 0; j < d.joints.size(); ++j) {
+    const JointDescription& joint = d.joints[j];
+    if (joint.type == JointType::Fixed) continue;
+    movable_of_joint[j] = static_cast<int>(m.movable.size());
+    Impl::Movable entry;
+    entry.joint = static_cast<int>(j);
+    entry.child_link = joint.child_link;
+    entry.prismatic = joint.type == JointType::Prismatic;
+    entry.axis_in_child = joint.axis;
+    if (!joint.mimic) {
+      entry.owner = static_cast<int>(m.independent.size());
+      m.independent.push_back(movable_of_joint[j]);
+      m.joint_names.push_back(joint.name);
+    }
+    m.movable.push_back(entry);
+  }
+  // Mimic joints: follow the chain of masters (checked acyclic by the reader).
+  for (Impl::Movable& entry : m.movable) {
+    const JointDescription* joint = &d.joints[entry.joint];
+    double multiplier = 1.0, offset = 0.0;
+    while (joint->mimic) {
+      offset += multiplier * joint->mimic->offset;
+      multiplier *= joint->mimic->multiplier;
+      joint = &d.joints[d.findJoint(joint->mimic->joint)];
+    }
+    entry.owner = m.movable[movable_of_joint[d.findJoint(joint->name)]].owner;
+    entry.multiplier = multiplier;
+    entry.offset = offset;
+  }
+
+  const int n = static_cast<int>(m.independent.size());
+  m.lower.resize(n);
+  m.upper.resize(n);
+  m.velocity.resize(n);
+  m.effort.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const JointDescription& joint = d.joints[m.movable[m.independent[i]].joint];
+    m.lower[i] = joint.lower;
+    m.upper[i] = joint.upper;
+    m.velocity[i] = joint.velocity;
+    m.effort[i] = joint.effort;
+  }
+
+  // Simbody: root welded to Ground at the base pose, one mobilized body per link.
+  // A Pin turns about z and a Slider moves along x of its mobilizer frames, so the inboard frame
+  // F = origin * R_axis and the outboard frame M = R_axis map that direction onto the URDF axis.
+  m.link_body.resize(d.links.size());
+  m.supporting.resize(d.links.size());
+  m.rigid_group.resize(d.links.size());
+  for (std::size_t l = 0; l < d.links.size(); ++l) {
+    const LinkDescription& link = d.links[l];
+    SimTK::MassProperties mass_properties;
+    if (!massProperties(link, mass_properties))
+      m.description.warnings.push_back(d.source + ": link '" + link.name +
+                                       "': inertia is not physically valid; Simbody uses a sphere of equal trace");
+    const SimTK::Body::Rigid body(mass_properties);
+    if (link.has_inertial) m.total_mass += link.mass;
+    if (link.parent_joint < 0) {
+      if (l != 0) throw InputError(d.source + ": link '" + link.name + "' has no parent joint but is not the root");
+      m.link_body[l] = SimTK::MobilizedBody::Weld(m.matter.Ground(), toSimbody(base_pose), body, SimTK::Transform())
+                           .getMobilizedBodyIndex();
+      m.rigid_group[l] = static_cast<int>(l);
+      continue;
+    }
+    const JointDescription& joint = d.joints[link.parent_joint];
+    SimTK::MobilizedBody& parent = m.matter.updMobilizedBody(m.link_body[joint.parent_link]);
+    const SimTK::Transform X_P_joint = toSimbody(joint.origin);
+    m.supporting[l] = m.supporting[joint.parent_link];
+    m.rigid_group[l] = static_cast<int>(l);
+    switch (joint.type) {
+      case JointType::Fixed:
+        m.link_body[l] = SimTK::MobilizedBody::Weld(parent, X_P_joint, body, SimTK::Transform()).getMobilizedBodyIndex();
+        m.rigid_group[l] = m.rigid_group[joint.parent_link];
+        break;
+      case JointType::Revolute:
+      case JointType::Continuous: {
+        const SimTK::Transform X_axis(SimTK::Rotation(toSimbodyAxis(joint.axis), SimTK::ZAxis));
+        m.link_body[l] = SimTK::MobilizedBody::Pin(parent, X_P_joint * X_axis, body, X_axis).getMobilizedBodyIndex();
+        break;
+      }
+      case JointType::Prismatic: {
+        const SimTK::Transform X_axis(SimTK::Rotation(toSimbodyAxis(joint.axis), SimTK::XAxis));
+        m.link_body[l] = SimTK::MobilizedBody::Slider(parent, X_P_joint * X_axis, body, X_axis).getMobilizedBodyIndex();
+        break;
+      }
+    }
+    if (joint.type != JointType::Fixed) m.supporting[l].push_back(movable_of_joint[link.parent_joint]);
+  }
+  SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
+
+  m.system.realizeTopology();
+  m.default_state = m.system.getDefaultState();
+  m.system.realizeModel(m.default_state);
+  for (Impl::Movable& entry : m.movable)
+    entry.q_index = m.matter.getMobilizedBody(m.link_body[entry.child_link]).getFirstQIndex(m.default_state);
+  for (const Impl::Movable& entry : m.movable)
+    m.default_state.updQ()[entry.q_index] = entry.offset;
+}
+
+const RobotDescription& RobotModel::description() const { return impl_->description; }
+const Eigen::Isometry3d& RobotModel::basePose() const { return impl_->base_pose; }
+int RobotModel::dof() const { return static_cast<int>(impl_->independent.size()); }
+int RobotModel::numLinks() const { return static_cast<int>(impl_->description.links.size()); }
+const std::vector<std::string>& RobotModel::jointNames() const { return impl_->joint_names; }
+int RobotModel::jointDescriptionIndex(int q_index) const { return impl_->movable[impl_->independent[q_index]].joint; }
+const Eigen::VectorXd& RobotModel::lowerLimits() const { return impl_->lower; }
+const Eigen::VectorXd& RobotModel::upperLimits() const { return impl_->upper; }
+const Eigen::VectorXd& RobotModel::velocityLimits() const { return impl_->velocity; }
+const Eigen::VectorXd& RobotModel::effortLimits() const { return impl_->effort; }
+int RobotModel::rigidGroup(int link) const { return impl_->rigid_group[link]; }
+const std::vector<int>& RobotModel::supportingJoints(int link) const { return impl_->supporting[link]; }
+double RobotModel::totalMass() const { return impl_->total_mass; }
+
+Eigen::VectorXd RobotModel::homeConfiguration() const {
+  return Eigen::VectorXd::Zero(dof()).cwiseMax(impl_->lower).cwiseMin(impl_->upper);
+}
+
+int RobotModel::linkIndex(const std::string& name) const {
+  const int index = impl_->description.findLink(name);
+  if (index >= 0) return index;
+  std::string known;
+  for (const LinkDescription& link : impl_->description.links) {
+    if (known.size() > 300) { known += ", ..."; break; }
+    known += (known.empty() ? "" : ", ") + link.name;
+  }
+  throw InputError(impl_->description.source + ": unknown link '" + name + "' (links: " + known + ")");
+}
+
+int RobotModel::jointIndex(const std::string& name) const {
+  for (int i = 0; i < dof(); ++i)
+    if (impl_->joint_names[i] == name) return i;
+  const int joint = impl_->description.findJoint(name);
+  if (joint >= 0)
+    throw InputError(impl_->description.source + ": joint '" + name + "' is " +
+                     (impl_->description.joints[joint].mimic ? "a mimic joint" : "fixed") + ", not an independent joint");
+  throw InputError(impl_->description.source + ": unknown joint '" + name + "'");
+}
+
+KinematicsData RobotModel::createData() const {
+  KinematicsData data;
+  data.q = homeConfiguration();
+  data.link_pose.assign(impl_->description.links.size(), Eigen::Isometry3d::Identity());
+  data.joint_axis_world.assign(impl_->movable.size(), Eigen::Vector3d::UnitZ());
+  data.joint_origin_world.assign(impl_->movable.size(), Eigen::Vector3d::Zero());
+  data.simbody = std::make_unique<KinematicsData::SimbodyState>();
+  data.simbody->state = impl_->default_state;
+  calcKinematics(data, data.q);
+  return data;
+}
+
+void RobotModel::calcKinematics(KinematicsData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  const Impl& m = *impl_;
+  assert(q.size() == dof() && q.allFinite());
+  data.q = q;
+  SimTK::State& state = data.simbody->state;
+  SimTK::Vector& state_q = state.updQ();
+  for (const Impl::Movable& entry : m.movable) state_q[entry.q_index] = entry.multiplier * q[entry.owner] + entry.offset;
+  m.system.realize(state, SimTK::Stage::Position);
+
+  for (std::size_t l = 0; l < m.link_body.size(); ++l) {
+    const SimTK::Transform& X_GB = m.matter.getMobilizedBody(m.link_body[l]).getBodyTransform(state);
+    Eigen::Isometry3d& pose = data.link_pose[l];
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) pose.matrix()(i, j) = X_GB.R().asMat33()(i, j);
+      pose.matrix()(i, 3) = X_GB.p()[i];
+    }
+  }
+  for (std::size_t k = 0; k < m.movable.size(); ++k) {
+    const Eigen::Isometry3d& child = data.link_pose[m.movable[k].child_link];
+    data.joint_axis_world[k].noalias() = child.linear() * m.movable[k].axis_in_child;
+    data.joint_origin_world[k] = child.translation();
+  }
+}
+
+void RobotModel::calcFrameJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                                   Eigen::Ref<Jacobian6> jacobian) const {
+  assert(jacobian.cols() == dof());
+  jacobian.setZero();
+  for (const int k : impl_->supporting[link]) {
+    const Impl::Movable& entry = impl_->movable[k];
+    const Eigen::Vector3d& axis = data.joint_axis_world[k];
+    if (entry.prismatic) {
+      jacobian.col(entry.owner).head<3>() += entry.multiplier * axis;
+    } else {  // revolute: v = a x (p - o), omega = a
+      jacobian.col(entry.owner).head<3>() += entry.multiplier * axis.cross(point_world - data.joint_origin_world[k]);
+      jacobian.col(entry.owner).tail<3>() += entry.multiplier * axis;
+    }
+  }
+}
+
+void RobotModel::calcPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                                   Eigen::Ref<Eigen::Matrix3Xd> jacobian) const {
+  assert(jacobian.cols() == dof());
+  jacobian.setZero();
+  for (const int k : impl_->supporting[link]) {
+    const Impl::Movable& entry = impl_->movable[k];
+    const Eigen::Vector3d& axis = data.joint_axis_world[k];
+    if (entry.prismatic)
+      jacobian.col(entry.owner) += entry.multiplier * axis;
+    else
+      jacobian.col(entry.owner) += entry.multiplier * axis.cross(point_world - data.joint_origin_world[k]);
+  }
+}
+
+void RobotModel::addProjectedPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                                           const Eigen::Vector3d& direction, double scale,
+                                           Eigen::Ref<Eigen::VectorXd> row) const {
+  for (const int k : impl_->supporting[link]) {
+    const Impl::Movable& entry = impl_->movable[k];
+    const Eigen::Vector3d& axis = data.joint_axis_world[k];
+    // v . (a x r) = a . (r x v)
+    const double projected = entry.prismatic ? direction.dot(axis)
+                                             : axis.dot((point_world - data.joint_origin_world[k]).cross(direction));
+    row[entry.owner] += scale * entry.multiplier * projected;
+  }
+}
+
+Eigen::Vector3d RobotModel::calcCenterOfMass(const KinematicsData& data) const {
+  const RobotDescription& d = impl_->description;
+  if (impl_->total_mass <= 0.0) return data.link_pose[0].translation();
+  Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+  for (std::size_t l = 0; l < d.links.size(); ++l)
+    if (d.links[l].has_inertial) weighted += d.links[l].mass * (data.link_pose[l] * d.links[l].com);
+  return weighted / impl_->total_mass;
+}
+
+}  // namespace rhomp::robot

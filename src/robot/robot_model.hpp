@@ -1,0 +1,114 @@
+#pragma once
+/// @file
+/// RobotModel: a fixed-base kinematic tree built from a RobotDescription into a Simbody system,
+/// with forward kinematics, 6D Jacobians and the centre of mass. Model/data split as in
+/// Pinocchio: the model is immutable after construction, KinematicsData is its workspace, sized
+/// once by createData(); calcKinematics() and the Jacobian calls do not allocate.
+///
+/// The joint vector q holds the movable joints (revolute, continuous, prismatic) in the order of
+/// RobotDescription::joints, except mimic joints, which follow their master
+/// (q_mimic = multiplier * q_master + offset) and are folded into the master's Jacobian column.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "robot/robot_description.hpp"
+
+namespace rhomp::robot {
+
+class RobotModel;
+
+/// Workspace of one RobotModel: link poses and joint axes in the world frame after calcKinematics.
+struct KinematicsData {
+  KinematicsData();
+  KinematicsData(KinematicsData&&) noexcept;
+  KinematicsData& operator=(KinematicsData&&) noexcept;
+  ~KinematicsData();
+
+  Eigen::VectorXd q;                                   ///< last configuration given to calcKinematics
+  std::vector<Eigen::Isometry3d> link_pose;            ///< world <- link frame, per link
+  std::vector<Eigen::Vector3d> joint_axis_world;       ///< per movable joint (mimic ones included)
+  std::vector<Eigen::Vector3d> joint_origin_world;
+
+  struct SimbodyState;                                 ///< the Simbody State, kept out of this header
+  std::unique_ptr<SimbodyState> simbody;
+};
+
+/// 6 x n Jacobian: rows 0-2 linear velocity of a point, rows 3-5 angular velocity, world frame.
+using Jacobian6 = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+
+class RobotModel {
+ public:
+  /// Builds the Simbody system. The root link is welded to the world at `base_pose`.
+  /// Links without <inertial> keep mass 0 in every figure rhomp reports (link mass, total mass,
+  /// centre of mass); inside Simbody they get a negligible mass (1e-6 kg) so dynamics stays defined.
+  explicit RobotModel(RobotDescription description, const Eigen::Isometry3d& base_pose = Eigen::Isometry3d::Identity());
+  static RobotModel fromUrdfFile(const std::string& path, const Eigen::Isometry3d& base_pose = Eigen::Isometry3d::Identity(),
+                                 const UrdfReadOptions& options = {});
+
+  RobotModel(RobotModel&&) noexcept;
+  RobotModel& operator=(RobotModel&&) noexcept;
+  ~RobotModel();
+
+  const RobotDescription& description() const;
+  const Eigen::Isometry3d& basePose() const;
+
+  /// Number of independent joint coordinates (size of q).
+  int dof() const;
+  int numLinks() const;
+  /// Names, limits and description index of the independent joints, in q order.
+  const std::vector<std::string>& jointNames() const;
+  int jointDescriptionIndex(int q_index) const;
+  const Eigen::VectorXd& lowerLimits() const;     ///< -inf for continuous joints
+  const Eigen::VectorXd& upperLimits() const;     ///< +inf for continuous joints
+  const Eigen::VectorXd& velocityLimits() const;  ///< 0 where the URDF gives none
+  const Eigen::VectorXd& effortLimits() const;
+  /// q = 0 clipped to the limits: the pose the collision pair filter calls "home".
+  Eigen::VectorXd homeConfiguration() const;
+
+  /// Index of a link; throws InputError naming the link and the robot if it does not exist.
+  int linkIndex(const std::string& name) const;
+  /// Index of an independent joint in q; throws InputError if it does not exist or is not independent.
+  int jointIndex(const std::string& name) const;
+  /// Links that are rigidly attached to each other (fixed joints) share a group id.
+  int rigidGroup(int link) const;
+  /// Movable joints between link and the root, as indices into the joint arrays of KinematicsData.
+  const std::vector<int>& supportingJoints(int link) const;
+  double totalMass() const;
+
+  KinematicsData createData() const;
+
+  /// Sets q and realizes the Simbody state to Position; fills link poses and joint axes.
+  /// q must have dof() finite entries (checked in debug builds).
+  void calcKinematics(KinematicsData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const;
+
+  // The following read data filled by calcKinematics.
+  const Eigen::Isometry3d& linkPose(const KinematicsData& data, int link) const { return data.link_pose[link]; }
+  Eigen::Vector3d pointPosition(const KinematicsData& data, int link, const Eigen::Vector3d& point_in_link) const {
+    return data.link_pose[link] * point_in_link;
+  }
+  /// Jacobian of a point fixed to `link`, given by its world position: J = d(p, omega)/dq.
+  void calcFrameJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                         Eigen::Ref<Jacobian6> jacobian) const;
+  /// Linear part only (3 x n).
+  void calcPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                         Eigen::Ref<Eigen::Matrix3Xd> jacobian) const;
+  /// Adds scale * v^T J_p to `row` (1 x n) without forming J_p: the projection the collision
+  /// gradient needs (v a world direction, p a world point on `link`).
+  void addProjectedPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                                 const Eigen::Vector3d& direction, double scale, Eigen::Ref<Eigen::VectorXd> row) const;
+  /// Centre of mass of the links with inertial data; the root origin if the robot has no mass.
+  Eigen::Vector3d calcCenterOfMass(const KinematicsData& data) const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rhomp::robot
