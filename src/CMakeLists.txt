@@ -3,6 +3,8 @@
 add_library(rhomp_common INTERFACE)
 target_include_directories(rhomp_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rhomp_common INTERFACE Eigen3::Eigen)
+# Lets tests forbid Eigen heap allocation in per-step code (Eigen::internal::set_is_malloc_allowed).
+target_compile_definitions(rhomp_common INTERFACE EIGEN_RUNTIME_NO_MALLOC)
 
 add_library(rhomp_robot
   robot/urdf_reader.cpp

@@ -11,6 +11,7 @@ struct InspectOptions {
   std::string urdf;
   std::string scene;  ///< optional: adds robot-environment pairs
   bool json = false;
+  bool pairs = false;  ///< list every pair with its distance at the home configuration
 };
 
 struct FkOptions {

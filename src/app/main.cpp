@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   inspect_command->add_option("urdf", inspect.urdf, "URDF file")->required();
   inspect_command->add_option("--scene", inspect.scene, "Scene file whose objects add robot-environment pairs");
   inspect_command->add_flag("--json", inspect.json, "Print JSON instead of a table");
+  inspect_command->add_flag("--pairs", inspect.pairs, "List the collision pairs with their distance at the home pose");
 
   rhomp::app::FkOptions fk;
   CLI::App* fk_command = app.add_subcommand("fk", "World pose and 6D Jacobian of a link (base at the origin)");

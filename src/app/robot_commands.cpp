@@ -18,7 +18,7 @@ namespace rhomp::app {
 
 namespace {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 
 void printWarnings(const robot::RobotDescription& description) {
   for (const std::string& warning : description.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
@@ -116,6 +116,15 @@ int runInspect(const InspectOptions& options) {
               << description.links[l].mass << std::setw(12) << shapes_per_link[l] << "\n";
   std::cout << "\ncollision pairs " << collision.pairs().size() << " (self " << collision.numSelfPairs()
             << ", environment " << collision.pairs().size() - collision.numSelfPairs() << ")\n";
+  if (options.pairs) {
+    robot::KinematicsData kinematics = robot.createData();
+    robot::CollisionData distances = collision.createData();
+    collision.calcDistances(kinematics, distances);
+    std::cout << "\n" << std::left << std::setw(44) << "pair" << std::right << std::setw(16) << "distance at home" << "\n";
+    for (std::size_t p = 0; p < collision.pairs().size(); ++p)
+      std::cout << std::left << std::setw(44) << collision.pairName(static_cast<int>(p)) << std::right << std::setw(16)
+                << distances.pair[p].distance << "\n";
+  }
   return 0;
 }
 

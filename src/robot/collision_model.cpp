@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include <fcl/geometry/bvh/BVH_model.h>
@@ -9,6 +10,8 @@
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/detail/primitive_shape_algorithm/capsule_capsule.h>
 #include <fcl/narrowphase/distance.h>
 
 #include "common/input_error.hpp"
@@ -16,9 +19,18 @@
 
 namespace rhomp::robot {
 
+/// FCL side of the model. Pairs of spheres and capsules (a sphere is a capsule of length 0) use
+/// FCL's analytic capsule-capsule distance, which is exact and signed. Other pairs use GJK for
+/// the distance and, when they penetrate, FCL's contact query (MPR) for the depth: FCL 0.7's
+/// signed-distance EPA can fail an internal assertion on penetrating boxes and cylinders.
 struct CollisionModel::Geometry {
   std::vector<std::shared_ptr<fcl::CollisionGeometryd>> per_shape;
-  fcl::DistanceRequestd request{/*enable_nearest_points=*/true, /*enable_signed_distance=*/true};
+  std::vector<std::optional<fcl::Capsuled>> as_capsule;  ///< spheres and capsules only
+  /// GJK converged to 1e-12 m: at 1e-9 the distance noise still shows in finite differences of
+  /// the gradient (checked in test_collision_model).
+  fcl::DistanceRequestd distance_request{/*enable_nearest_points=*/true, /*enable_signed_distance=*/false,
+                                         /*rel_err=*/0.0, /*abs_err=*/0.0, /*distance_tolerance=*/1e-12};
+  fcl::CollisionRequestd contact_request{/*num_max_contacts=*/1, /*enable_contact=*/true};
 };
 
 namespace {
@@ -75,6 +87,11 @@ CollisionModel::CollisionModel(const RobotModel& robot, std::vector<EnvironmentO
   auto addShape = [this](CollisionShape shape, const std::string& owner) {
     try {
       geometry_->per_shape.push_back(makeGeometry(shape.shape, shape.bound_center, shape.bound_radius));
+      const Shape& s = shape.shape;
+      geometry_->as_capsule.push_back(
+          s.kind == Shape::Kind::Sphere    ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, 0.0))
+          : s.kind == Shape::Kind::Capsule ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, s.length))
+                                           : std::nullopt);
     } catch (const InputError& error) {
       throw InputError(std::string(error.what()) + " (collision shape of '" + owner + "')");
     }
@@ -195,21 +212,41 @@ void CollisionModel::calcShapePoses(const KinematicsData& kinematics, CollisionD
 
 void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
   const CollisionPair& pair = pairs_[p];
+  const Eigen::Isometry3d& pose_a = data.shape_pose[pair.a];
+  const Eigen::Isometry3d& pose_b = data.shape_pose[pair.b];
+  const Geometry& g = *geometry_;
   PairDistance& out = data.pair[p];
-  fcl::DistanceResultd result;
-  fcl::distance(geometry_->per_shape[pair.a].get(), data.shape_pose[pair.a], geometry_->per_shape[pair.b].get(),
-                data.shape_pose[pair.b], geometry_->request, result);
-  out.distance = result.min_distance;
-  out.point_a = result.nearest_points[0];
-  out.point_b = result.nearest_points[1];
   out.exact = true;
+  if (g.as_capsule[pair.a] && g.as_capsule[pair.b]) {
+    fcl::detail::capsuleCapsuleDistance(*g.as_capsule[pair.a], pose_a, *g.as_capsule[pair.b], pose_b, &out.distance,
+                                        &out.point_a, &out.point_b);
+  } else {
+    fcl::DistanceResultd result;
+    fcl::distance(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.distance_request, result);
+    out.distance = result.min_distance;
+    out.point_a = result.nearest_points[0];
+    out.point_b = result.nearest_points[1];
+    if (out.distance <= 0.0) {  // penetration: depth and normal from the contact query
+      fcl::CollisionResultd contacts;
+      fcl::collide(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.contact_request, contacts);
+      if (contacts.numContacts() > 0) {
+        const fcl::Contactd& contact = contacts.getContact(0);
+        const Eigen::Vector3d normal_ab = -contact.normal;  // FCL: from a to b
+        out.distance = -contact.penetration_depth;
+        out.point_a = contact.pos - 0.5 * contact.penetration_depth * normal_ab;
+        out.point_b = contact.pos + 0.5 * contact.penetration_depth * normal_ab;
+        out.normal = normal_ab;
+        return;
+      }
+      out.distance = 0.0;  // touching
+    }
+  }
   const Eigen::Vector3d difference = out.point_a - out.point_b;
   const double length = difference.norm();
   if (length > 1e-9) {
     out.normal = (out.distance < 0.0 ? -1.0 : 1.0) / length * difference;
   } else {  // touching: the nearest points coincide, take the direction between the bounding centres
-    const Eigen::Vector3d centers = data.shape_pose[pair.a] * shapes_[pair.a].bound_center -
-                                    data.shape_pose[pair.b] * shapes_[pair.b].bound_center;
+    const Eigen::Vector3d centers = pose_a * shapes_[pair.a].bound_center - pose_b * shapes_[pair.b].bound_center;
     out.normal = centers.norm() > 1e-12 ? Eigen::Vector3d(centers.normalized()) : Eigen::Vector3d::UnitZ();
   }
 }

@@ -15,9 +15,11 @@ namespace {
 
 struct Reader {
   std::string file;
+  YAML::Mark enclosing;  ///< where the current object starts, for keys that are missing
 
   [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
-    const int line = node.Mark().line >= 0 ? node.Mark().line + 1 : 0;
+    const YAML::Mark mark = node.IsDefined() ? node.Mark() : enclosing;
+    const int line = mark.line >= 0 ? mark.line + 1 : 0;
     throw InputError(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + key + ": " + problem);
   }
 
@@ -37,7 +39,7 @@ struct Reader {
   }
 
   Eigen::Vector3d vector3(const YAML::Node& node, const std::string& key, bool positive) const {
-    if (!node.IsSequence() || node.size() != 3) fail(node, key, "expected a list of 3 numbers, got " + text(node));
+    if (!node.IsDefined() || !node.IsSequence() || node.size() != 3) fail(node, key, "expected a list of 3 numbers, got " + text(node));
     Eigen::Vector3d v;
     for (int i = 0; i < 3; ++i) v[i] = number(node[i], key + "[" + std::to_string(i) + "]", positive);
     return v;
@@ -45,7 +47,7 @@ struct Reader {
 
   robot::Shape shape(const YAML::Node& object, const std::string& key) const {
     const YAML::Node type = object["shape"];
-    const std::string name = type.IsScalar() ? type.as<std::string>() : "";
+    const std::string name = type.IsDefined() && type.IsScalar() ? type.as<std::string>() : "";
     if (name == "sphere") return robot::Shape::sphere(number(object["radius"], key + ".radius", true));
     if (name == "box") return robot::Shape::box(vector3(object["size"], key + ".size", true));
     if (name == "cylinder" || name == "capsule") {
@@ -57,9 +59,9 @@ struct Reader {
       robot::Shape mesh;
       mesh.kind = robot::Shape::Kind::Mesh;
       const YAML::Node file_node = object["file"];
-      if (!file_node.IsScalar()) fail(object, key + ".file", "a mesh object needs a file, got " + text(file_node));
+      if (!file_node.IsDefined() || !file_node.IsScalar()) fail(object, key + ".file", "a mesh object needs a file, got " + text(file_node));
       mesh.mesh_file = (std::filesystem::path(file).parent_path() / file_node.as<std::string>()).string();
-      if (object["scale"]) mesh.mesh_scale = vector3(object["scale"], key + ".scale", true);
+      if (object["scale"].IsDefined()) mesh.mesh_scale = vector3(object["scale"], key + ".scale", true);
       return mesh;
     }
     fail(type.IsDefined() ? type : object, key + ".shape",
@@ -79,24 +81,26 @@ std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path) {
   } catch (const YAML::Exception& error) {
     throw InputError(path + ":" + std::to_string(error.mark.line + 1) + ": malformed YAML: " + error.msg);
   }
+  if (!root.IsMap()) reader.fail(root, "(top level)", "expected a map with the key 'objects'");
   const YAML::Node objects = root["objects"];
-  if (!objects.IsSequence()) reader.fail(root, "objects", "expected a list of objects, got " + Reader::text(objects));
+  if (!objects.IsDefined() || !objects.IsSequence()) reader.fail(root, "objects", "expected a list of objects, got " + Reader::text(objects));
   std::vector<robot::EnvironmentObject> result;
   std::set<std::string> names;
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const YAML::Node object = objects[i];
     const std::string key = "objects[" + std::to_string(i) + "]";
     if (!object.IsMap()) reader.fail(object, key, "expected a map, got " + Reader::text(object));
+    reader.enclosing = object.Mark();
     robot::EnvironmentObject entry;
     const YAML::Node name = object["name"];
-    if (!name.IsScalar() || name.as<std::string>().empty())
+    if (!name.IsDefined() || !name.IsScalar() || name.as<std::string>().empty())
       reader.fail(object, key + ".name", "expected a name, got " + Reader::text(name));
     entry.name = name.as<std::string>();
     if (!names.insert(entry.name).second) reader.fail(name, key + ".name", "'" + entry.name + "' is defined twice");
     entry.shape = reader.shape(object, key);
     const Eigen::Vector3d position = reader.vector3(object["position"], key + ".position", false);
     const Eigen::Vector3d rpy =
-        object["rpy"] ? reader.vector3(object["rpy"], key + ".rpy", false) : Eigen::Vector3d::Zero();
+        object["rpy"].IsDefined() ? reader.vector3(object["rpy"], key + ".rpy", false) : Eigen::Vector3d::Zero();
     entry.pose = poseFromXyzRpy(position, rpy);
     result.push_back(std::move(entry));
   }

@@ -56,7 +56,7 @@ def joint(name, parent, child, xyz, axis, lower, upper, velocity, effort):
     joints.append((name, "revolute", parent, child, xyz, axis, lower, upper, velocity, effort))
 
 # Lower body stand-in (fixed base): a pedestal 0.78 m high.
-link("base_link", 25.0, {"type": "box", "size": (0.30, 0.36, 0.78)}, (0, 0, 0.39))
+link("base_link", 25.0, {"type": "box", "size": (0.26, 0.26, 0.78)}, (0, 0, 0.39))
 # Torso: yaw at the waist, then pitch; chest box 0.20 x 0.30 x 0.30.
 link("waist_link", 3.0, {"type": "cylinder", "radius": 0.11, "length": 0.08}, (0, 0, 0.04))
 joint("torso_yaw", "base_link", "waist_link", (0, 0, 0.78), (0, 0, 1), -1.0, 1.0, 1.0, 80.0)

@@ -6,11 +6,11 @@
     <inertial>
       <origin xyz="0 0 0.39" rpy="0 0 0"/>
       <mass value="25"/>
-      <inertia ixx="1.5375" ixy="0" ixz="0" iyy="1.455" iyz="0" izz="0.4575"/>
+      <inertia ixx="1.40833" ixy="0" ixz="0" iyy="1.40833" iyz="0" izz="0.281667"/>
     </inertial>
     <collision>
       <origin xyz="0 0 0.39" rpy="0 0 0"/>
-      <geometry><box size="0.3 0.36 0.78"/></geometry>
+      <geometry><box size="0.26 0.26 0.78"/></geometry>
     </collision>
   </link>
   <link name="waist_link">

@@ -1,0 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# rhomp_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest binary, its cases registered with ctest.
+function(rhomp_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  rhomp_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+rhomp_add_test(test_urdf_reader SOURCES robot/test_urdf_reader.cpp LIBS rhomp_robot)
+rhomp_add_test(test_robot_model SOURCES robot/test_robot_model.cpp LIBS rhomp_robot rhomp_simbody)
+rhomp_add_test(test_collision_model SOURCES robot/test_collision_model.cpp LIBS rhomp_scenario rhomp_robot)
+rhomp_add_test(test_joint_limit_cost SOURCES robot/test_joint_limit_cost.cpp LIBS rhomp_robot)
+rhomp_add_test(test_no_allocation SOURCES robot/test_no_allocation.cpp LIBS rhomp_scenario rhomp_robot)
+rhomp_add_test(test_scene_file SOURCES scenario/test_scene_file.cpp LIBS rhomp_scenario)
+rhomp_add_test(test_cli SOURCES app/test_cli.cpp LIBS rhomp_common)
+target_compile_definitions(test_cli PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
+add_dependencies(test_cli rhomp)

@@ -1,0 +1,109 @@
+/// The `rhomp` command as a user runs it: outputs, exit codes, one-line errors, never a crash.
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+namespace {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+
+CommandResult runRhomp(const std::string& arguments) {
+  const rhomp::test::TempFile err_file("stderr.txt", "");
+  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " 2>" + err_file.path();
+  CommandResult run;
+  FILE* pipe = popen(command.c_str(), "r");
+  std::array<char, 4096> buffer{};
+  for (std::size_t n; (n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) run.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  std::ifstream stream(err_file.path());
+  run.err.assign(std::istreambuf_iterator<char>(stream), {});
+  return run;
+}
+
+std::string zeros(int n) {
+  std::string q;
+  for (int i = 0; i < n; ++i) q += (i ? ",0" : "0");
+  return q;
+}
+
+void expectOneLineError(const CommandResult& run, const std::string& expected) {
+  EXPECT_EQ(run.exit_code, 2) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  EXPECT_NE(run.err.find(expected), std::string::npos) << run.err;
+}
+
+}  // namespace
+
+TEST(Cli, InspectJsonHasTheDocumentedKeys) {
+  const CommandResult run = runRhomp("inspect " + rhomp::test::humanoidUrdf() + " --json --scene " + rhomp::test::candyScene());
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  EXPECT_EQ(json["dof"], 22);
+  ASSERT_EQ(json["joints"].size(), 22u);
+  for (const char* key : {"name", "type", "lower", "upper", "velocity", "effort"}) EXPECT_TRUE(json["joints"][0].contains(key)) << key;
+  for (const char* key : {"name", "mass", "collision_shapes"}) EXPECT_TRUE(json["links"][0].contains(key)) << key;
+  EXPECT_EQ(json["joints"][0]["name"], "torso_yaw");
+  EXPECT_NEAR(json["total_mass"].get<double>(), 50.2, 1e-9);
+  EXPECT_GT(json["collision_pairs"].get<int>(), json["self_collision_pairs"].get<int>());
+}
+
+TEST(Cli, FkMatchesTheModel) {
+  const CommandResult run = runRhomp("fk " + rhomp::test::humanoidUrdf() + " --q " + zeros(22) + " --link r_hand_link --point 0,0,-0.1");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  // Arm hanging down: shoulder at (0, -0.22, 1.12), 0.30 + 0.27 to the wrist, 0.1 below it.
+  EXPECT_NEAR(json["position"][0].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(json["position"][1].get<double>(), -0.22, 1e-12);
+  EXPECT_NEAR(json["position"][2].get<double>(), 1.12 - 0.30 - 0.27 - 0.1, 1e-12);
+  EXPECT_NEAR(json["quaternion"][0].get<double>(), 1.0, 1e-12);
+  ASSERT_EQ(json["jacobian_linear"].size(), 3u);
+  EXPECT_EQ(json["jacobian_linear"][0].size(), 22u);
+  EXPECT_EQ(json["jacobian_angular"][2].size(), 22u);
+  // torso_yaw turns the hand about the world z axis through the origin: v = z x p = (0.22, 0, 0)
+  EXPECT_NEAR(json["jacobian_linear"][0][0].get<double>(), 0.22, 1e-12);
+  EXPECT_NEAR(json["jacobian_angular"][2][0].get<double>(), 1.0, 1e-12);
+}
+
+TEST(Cli, BadInputGivesOneLineAndExitCode2) {
+  const std::string humanoid = rhomp::test::humanoidUrdf();
+  expectOneLineError(runRhomp("inspect /nonexistent.urdf"), "/nonexistent.urdf: URDF file not found");
+  expectOneLineError(runRhomp("fk " + humanoid + " --q 1,2,3 --link r_hand_link"), "--q: expected 22 values");
+  expectOneLineError(runRhomp("fk " + humanoid + " --q " + zeros(21) + ",nan --link r_hand_link"), "'nan' is not a finite number");
+  expectOneLineError(runRhomp("fk " + humanoid + " --q " + zeros(22) + " --link claw"), "unknown link 'claw'");
+  expectOneLineError(runRhomp("fk " + humanoid + " --q " + zeros(22) + " --link r_hand_link --point 1,2"), "--point: expected x,y,z");
+  expectOneLineError(runRhomp("inspect " + humanoid + " --scene /nonexistent.yaml"), "scene file not found");
+  const rhomp::test::TempFile malformed("bad.urdf", "<robot name='x'><link name='a'></robot>");
+  expectOneLineError(runRhomp("inspect " + malformed.path()), "malformed XML");
+  const rhomp::test::TempFile floating(
+      "floating.urdf",
+      "<robot name='x'><link name='a'/><link name='b'/><joint name='free' type='floating'><parent link='a'/>"
+      "<child link='b'/></joint></robot>");
+  expectOneLineError(runRhomp("inspect " + floating.path()), "joint 'free': type 'floating' is not supported");
+}
+
+TEST(Cli, MissingMeshesWarnOnceAndCarryOn) {
+  const rhomp::test::TempFile urdf(
+      "meshes.urdf",
+      "<robot name='m'><link name='a'><visual><geometry><mesh filename='package://absent/a.dae'/></geometry></visual>"
+      "<collision><geometry><mesh filename='package://absent/a.stl'/></geometry></collision></link><link name='b'>"
+      "<visual><geometry><mesh filename='package://absent/b.dae'/></geometry></visual></link><joint name='j' "
+      "type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/><limit lower='-1' upper='1' effort='1' "
+      "velocity='1'/></joint></robot>");
+  const CommandResult run = runRhomp("fk " + urdf.path() + " --q 0.5 --link b");
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  EXPECT_NE(run.err.find("rhomp: warning: "), std::string::npos) << run.err;
+}

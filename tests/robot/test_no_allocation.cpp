@@ -1,0 +1,128 @@
+/// The per-step update (kinematics, task-frame Jacobians, collision cost and gradient, joint-limit
+/// cost and gradient) must not allocate. Eigen's malloc guard covers all of it; counting every
+/// operator new in the process also covers std containers, Simbody and FCL. One exception is
+/// FCL's own: its GJK path (pairs with a box, cylinder or mesh) creates two small libccd objects
+/// per call (GJKInitializer::createGJKObject), so the operator-new count is asserted zero for
+/// sphere/capsule pairs, which rhomp computes with FCL's analytic capsule distance.
+
+#include <atomic>
+#include <iostream>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "common/pose.hpp"
+#include "robot/collision_model.hpp"
+#include "robot/joint_limit_cost.hpp"
+#include "scenario/scene_file.hpp"
+#include "test_support.hpp"
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+#ifndef EIGEN_RUNTIME_NO_MALLOC
+#error "rhomp builds with EIGEN_RUNTIME_NO_MALLOC so that this test can guard Eigen allocations"
+#endif
+
+namespace {
+
+using namespace rhomp::robot;
+
+/// Runs `step` over the configurations twice (the first pass warms up lazily sized caches) and
+/// returns the operator-new count of the second pass, during which Eigen allocation aborts.
+template <typename Step>
+long allocationsIn(const std::vector<Eigen::VectorXd>& configurations, Step step) {
+  for (int pass = 0; pass < 2; ++pass) {
+    allocations = 0;
+    counting = pass == 1;
+    Eigen::internal::set_is_malloc_allowed(pass == 0);
+    for (const Eigen::VectorXd& q : configurations) step(q);
+    Eigen::internal::set_is_malloc_allowed(true);
+    counting = false;
+  }
+  return allocations.load();
+}
+
+std::vector<Eigen::VectorXd> randomConfigurations(const RobotModel& robot, int count) {
+  std::mt19937 rng(9);
+  std::vector<Eigen::VectorXd> result;
+  for (int i = 0; i < count; ++i) result.push_back(rhomp::test::randomConfiguration(robot, rng, 0.1));
+  return result;
+}
+
+}  // namespace
+
+TEST(NoAllocation, KinematicsJacobiansAndJointLimits) {
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const JointLimitCost joint_limits(robot);
+  KinematicsData kinematics = robot.createData();
+  const int frames[3] = {robot.linkIndex("l_hand_link"), robot.linkIndex("r_hand_link"), robot.linkIndex("head_link")};
+  Jacobian6 jacobian(6, robot.dof());
+  Eigen::VectorXd limit_gradient(robot.dof());
+  double total = 0.0;
+  const long count = allocationsIn(randomConfigurations(robot, 20), [&](const Eigen::VectorXd& q) {
+    robot.calcKinematics(kinematics, q);
+    for (const int frame : frames) {
+      robot.calcFrameJacobian(kinematics, frame, robot.linkPose(kinematics, frame).translation(), jacobian);
+      total += jacobian.squaredNorm();
+    }
+    total += joint_limits.calcWithGradient(q, limit_gradient) + robot.calcCenterOfMass(kinematics).norm();
+  });
+  EXPECT_EQ(count, 0) << "operator new calls";
+  EXPECT_TRUE(std::isfinite(total));
+}
+
+TEST(NoAllocation, CollisionCostOfTheCandySceneThroughEigen) {
+  // Every pair type of the humanoid and the candy scene; Eigen's guard aborts on an Eigen
+  // allocation. The operator-new count is FCL's GJK objects (see the file comment), printed.
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel collision(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  const CollisionCostParams params{0.08, 1.0, 1.0};
+  KinematicsData kinematics = robot.createData();
+  CollisionData distances = collision.createData();
+  Eigen::VectorXd gradient(robot.dof());
+  int active = 0;
+  const auto configurations = randomConfigurations(robot, 20);
+  const long count = allocationsIn(configurations, [&](const Eigen::VectorXd& q) {
+    robot.calcKinematics(kinematics, q);
+    active += collision.calcCostAndGradient(kinematics, distances, params, gradient) > 0.0;
+  });
+  EXPECT_GT(active, 0) << "no configuration exercised the collision gradient";
+  std::cout << "operator new calls inside FCL's GJK over " << configurations.size() << " steps: " << count << "\n";
+}
+
+TEST(NoAllocation, CollisionCostOfSpheresAndCapsules) {
+  // The humanoid's arms, fingers, head and shoulders against a capsule bar and a sphere.
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  CollisionPairOptions options;
+  for (const char* box_or_cylinder : {"base_link", "waist_link", "torso_link", "l_hand_link", "r_hand_link"})
+    for (const LinkDescription& link : robot.description().links) options.excluded.emplace_back(box_or_cylinder, link.name);
+  for (const char* box_or_cylinder : {"base_link", "waist_link", "torso_link", "l_hand_link", "r_hand_link"})
+    for (const char* object : {"bar", "ball"}) options.excluded.emplace_back(box_or_cylinder, object);
+  std::vector<EnvironmentObject> environment = {
+      {"bar", Shape::capsule(0.03, 0.6), rhomp::poseFromXyzRpy(Eigen::Vector3d(0.3, 0, 0.8), Eigen::Vector3d(M_PI / 2, 0, 0))},
+      {"ball", Shape::sphere(0.1), rhomp::poseFromXyzRpy(Eigen::Vector3d(0.3, -0.3, 0.9), Eigen::Vector3d::Zero())}};
+  const CollisionModel collision(robot, environment, options);
+  const CollisionCostParams params{0.3, 1.0, 1.0};
+  KinematicsData kinematics = robot.createData();
+  CollisionData distances = collision.createData();
+  Eigen::VectorXd gradient(robot.dof());
+  int active = 0;
+  const long count = allocationsIn(randomConfigurations(robot, 20), [&](const Eigen::VectorXd& q) {
+    robot.calcKinematics(kinematics, q);
+    active += collision.calcCostAndGradient(kinematics, distances, params, gradient) > 0.0;
+  });
+  EXPECT_GT(active, 0);
+  EXPECT_EQ(count, 0) << "operator new calls";
+}

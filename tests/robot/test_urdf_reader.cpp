@@ -1,0 +1,172 @@
+#include <gtest/gtest.h>
+
+#include "common/input_error.hpp"
+#include "robot/robot_description.hpp"
+#include "test_support.hpp"
+
+using rhomp::InputError;
+using namespace rhomp::robot;
+
+namespace {
+
+std::string linkXml(const std::string& name, const std::string& body = "") {
+  return "<link name=\"" + name + "\">" + body + "</link>";
+}
+std::string jointXml(const std::string& name, const std::string& type, const std::string& parent, const std::string& child,
+                  const std::string& extra = "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>") {
+  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" + child +
+         "\"/>" + extra + "</joint>";
+}
+std::string robotXml(const std::string& body) { return "<robot name=\"test\">" + body + "</robot>"; }
+
+/// The message of the InputError that reading `xml` throws ("" if it does not throw).
+std::string readError(const std::string& xml) {
+  try {
+    readUrdfString(xml, "test.urdf");
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(UrdfReader, ReadsTheHumanoid) {
+  const RobotDescription d = readUrdfFile(rhomp::test::humanoidUrdf());
+  EXPECT_EQ(d.name, "rhomp_humanoid");
+  EXPECT_EQ(d.links.front().name, "base_link");
+  int movable = 0;
+  for (const JointDescription& j : d.joints) movable += j.type != JointType::Fixed;
+  EXPECT_GE(movable, 21);
+  EXPECT_TRUE(d.warnings.empty());
+  const LinkDescription& upper_arm = d.links[d.findLink("l_upper_arm_link")];
+  ASSERT_EQ(upper_arm.collisions.size(), 1u);
+  EXPECT_EQ(upper_arm.collisions[0].shape.kind, Shape::Kind::Capsule);
+  EXPECT_DOUBLE_EQ(upper_arm.collisions[0].shape.radius, 0.045);
+  EXPECT_DOUBLE_EQ(upper_arm.collisions[0].shape.length, 0.22);
+}
+
+TEST(UrdfReader, MissingFileNamesThePath) {
+  try {
+    readUrdfFile("/nonexistent/robot.urdf");
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("/nonexistent/robot.urdf: URDF file not found"), std::string::npos);
+  }
+}
+
+TEST(UrdfReader, MalformedXmlGivesTheLine) {
+  const std::string message = readError("<robot name=\"x\">\n<link name=\"a\">\n</robot>");
+  EXPECT_NE(message.find("test.urdf:"), std::string::npos) << message;
+  EXPECT_NE(message.find("malformed XML"), std::string::npos) << message;
+}
+
+TEST(UrdfReader, RejectsNonRobotRoot) {
+  EXPECT_NE(readError("<sdf/>").find("root element must be <robot>"), std::string::npos);
+}
+
+TEST(UrdfReader, UrdfdomRejectionBecomesOneMessage) {
+  const std::string message = readError(robotXml(linkXml("a") + jointXml("j", "revolute", "a", "missing_link")));
+  EXPECT_NE(message.find("invalid URDF"), std::string::npos) << message;
+}
+
+TEST(UrdfReader, RejectsFloatingAndPlanarJointsByName) {
+  EXPECT_NE(readError(robotXml(linkXml("a") + linkXml("b") + jointXml("free_base", "floating", "a", "b", ""))).find("'free_base'"),
+            std::string::npos);
+  const std::string planar = readError(robotXml(linkXml("a") + linkXml("b") + jointXml("glide", "planar", "a", "b", "<axis xyz=\"0 0 1\"/>")));
+  EXPECT_NE(planar.find("joint 'glide': type 'planar' is not supported"), std::string::npos) << planar;
+}
+
+TEST(UrdfReader, RejectsBadMimics) {
+  const std::string unknown = readError(robotXml(linkXml("a") + linkXml("b") +
+                                               jointXml("j", "revolute", "a", "b",
+                                                     "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" "
+                                                     "velocity=\"1\"/><mimic joint=\"ghost\"/>")));
+  EXPECT_NE(unknown.find("joint 'j': <mimic> refers to unknown joint 'ghost'"), std::string::npos) << unknown;
+  const std::string mimic_a = "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/><mimic joint=\"jb\"/>";
+  const std::string mimic_b = "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/><mimic joint=\"ja\"/>";
+  const std::string cycle = readError(robotXml(linkXml("a") + linkXml("b") + linkXml("c") + jointXml("ja", "revolute", "a", "b", mimic_a) +
+                                            jointXml("jb", "revolute", "b", "c", mimic_b)));
+  EXPECT_NE(cycle.find("cycle"), std::string::npos) << cycle;
+}
+
+TEST(UrdfReader, RejectsZeroAxisAndInvertedLimits) {
+  EXPECT_NE(readError(robotXml(linkXml("a") + linkXml("b") +
+                            jointXml("j", "revolute", "a", "b",
+                                  "<axis xyz=\"0 0 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>")))
+                .find("joint 'j': <axis> must be a non-zero vector"),
+            std::string::npos);
+  EXPECT_NE(readError(robotXml(linkXml("a") + linkXml("b") +
+                            jointXml("j", "revolute", "a", "b",
+                                  "<axis xyz=\"0 0 1\"/><limit lower=\"1\" upper=\"-1\" effort=\"1\" velocity=\"1\"/>")))
+                .find("joint 'j': lower limit"),
+            std::string::npos);
+}
+
+TEST(UrdfReader, CapsuleExtensionAndItsErrors) {
+  const RobotDescription d = readUrdfString(
+      robotXml(linkXml("a", "<collision><geometry><capsule radius=\"0.1\" length=\"0.3\"/></geometry></collision>"
+                      "<collision><geometry><sphere radius=\"0.2\"/></geometry></collision>")),
+      "test.urdf");
+  ASSERT_EQ(d.links[0].collisions.size(), 2u);
+  EXPECT_EQ(d.links[0].collisions[0].shape.kind, Shape::Kind::Capsule);
+  EXPECT_EQ(d.links[0].collisions[1].shape.kind, Shape::Kind::Sphere);
+  const std::string bad =
+      readError(robotXml(linkXml("a", "<collision><geometry><capsule radius=\"-1\" length=\"0.3\"/></geometry></collision>")));
+  EXPECT_NE(bad.find("link 'a'"), std::string::npos) << bad;
+  EXPECT_NE(bad.find("'radius' must be a positive number, got '-1'"), std::string::npos) << bad;
+}
+
+TEST(UrdfReader, UnresolvedMeshesWarnOnceAndLeaveCollisionMeshesOut) {
+  const std::string mesh = "<geometry><mesh filename=\"package://nowhere/meshes/part.stl\"/></geometry>";
+  const RobotDescription d = readUrdfString(
+      robotXml(linkXml("a", "<visual>" + mesh + "</visual><collision>" + mesh + "</collision>") +
+            linkXml("b", "<visual>" + mesh + "</visual><collision><geometry><box size=\"1 1 1\"/></geometry></collision>") +
+            jointXml("j", "fixed", "a", "b", "")),
+      "test.urdf");
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_NE(d.warnings[0].find("3 mesh file(s) not found"), std::string::npos) << d.warnings[0];
+  EXPECT_NE(d.warnings[0].find("package://nowhere/meshes/part.stl"), std::string::npos);
+  EXPECT_TRUE(d.links[0].collisions.empty());
+  EXPECT_EQ(d.links[1].collisions.size(), 1u);
+}
+
+TEST(UrdfReader, ResolvesPackagePathsFromTheUrdfLocation) {
+  // <tmp>/my_robot/urdf/r.urdf refers to package://my_robot/meshes/m.stl
+  const rhomp::test::TempFile urdf("r.urdf", "");
+  const std::filesystem::path package = std::filesystem::path(urdf.dir()) / "my_robot";
+  std::filesystem::create_directories(package / "urdf");
+  std::filesystem::create_directories(package / "meshes");
+  std::ofstream(package / "meshes" / "m.stl") << "solid m\nendsolid m\n";
+  const std::string xml =
+      robotXml(linkXml("a", "<collision><geometry><mesh filename=\"package://my_robot/meshes/m.stl\"/></geometry></collision>"));
+  std::ofstream((package / "urdf" / "r.urdf").string()) << xml;
+  const RobotDescription d = readUrdfFile((package / "urdf" / "r.urdf").string());
+  ASSERT_EQ(d.links[0].collisions.size(), 1u);
+  EXPECT_EQ(d.links[0].collisions[0].shape.kind, Shape::Kind::Mesh);
+  EXPECT_EQ(d.links[0].collisions[0].shape.mesh_file, (package / "meshes" / "m.stl").string());
+  EXPECT_TRUE(d.warnings.empty());
+}
+
+TEST(UrdfReader, LinksWithoutInertialHaveZeroMass) {
+  const RobotDescription d = readUrdfString(robotXml(linkXml("a")), "test.urdf");
+  EXPECT_FALSE(d.links[0].has_inertial);
+  EXPECT_EQ(d.links[0].mass, 0.0);
+}
+
+TEST(UrdfReader, JointsFollowDocumentOrderDepthFirst) {
+  // urdfdom keeps children in name order; rhomp keeps the document's order.
+  const RobotDescription d = readUrdfString(
+      robotXml(linkXml("root") + linkXml("z_child") + linkXml("a_child") + linkXml("z_grandchild") +
+            jointXml("z_joint", "revolute", "root", "z_child") + jointXml("a_joint", "revolute", "root", "a_child") +
+            jointXml("z_grand_joint", "continuous", "z_child", "z_grandchild", "<axis xyz=\"1 0 0\"/>")),
+      "test.urdf");
+  ASSERT_EQ(d.joints.size(), 3u);
+  EXPECT_EQ(d.joints[0].name, "z_joint");
+  EXPECT_EQ(d.joints[1].name, "z_grand_joint");
+  EXPECT_EQ(d.joints[2].name, "a_joint");
+  EXPECT_TRUE(std::isinf(d.joints[1].lower) && d.joints[1].lower < 0);
+  EXPECT_TRUE(std::isinf(d.joints[1].upper) && d.joints[1].upper > 0);
+  for (std::size_t l = 1; l < d.links.size(); ++l)
+    EXPECT_LT(d.joints[d.links[l].parent_joint].parent_link, static_cast<int>(l)) << "parent before child";
+}

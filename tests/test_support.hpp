@@ -1,0 +1,53 @@
+#pragma once
+/// @file
+/// Helpers shared by the tests: paths, random configurations, finite differences, temp files.
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "robot/robot_model.hpp"
+
+namespace rhomp::test {
+
+inline std::string sourcePath(const std::string& relative) { return std::string(RHOMP_SOURCE_DIR) + "/" + relative; }
+inline std::string humanoidUrdf() { return sourcePath("models/robots/humanoid/humanoid.urdf"); }
+inline std::string candyScene() { return sourcePath("models/scenes/candy_table.yaml"); }
+
+/// Uniform in the joint limits shrunk by `inset` of each range (continuous joints: [-pi, pi]).
+inline Eigen::VectorXd randomConfiguration(const robot::RobotModel& robot, std::mt19937& rng, double inset = 0.02) {
+  Eigen::VectorXd q(robot.dof());
+  for (int i = 0; i < robot.dof(); ++i) {
+    double lo = robot.lowerLimits()[i], hi = robot.upperLimits()[i];
+    if (!std::isfinite(lo) || !std::isfinite(hi)) lo = -M_PI, hi = M_PI;
+    const double margin = inset * (hi - lo);
+    q[i] = std::uniform_real_distribution<double>(lo + margin, hi - margin)(rng);
+  }
+  return q;
+}
+
+/// Central finite-difference step of about eps^(1/3) (Crocoddyl's choice for first derivatives).
+constexpr double kFiniteDifferenceStep = 1e-5;
+
+/// A file in a fresh temporary folder, removed with the object.
+class TempFile {
+ public:
+  TempFile(const std::string& name, const std::string& content) {
+    dir_ = std::filesystem::temp_directory_path() / ("rhomp_test_" + std::to_string(std::random_device{}()));
+    std::filesystem::create_directories(dir_);
+    path_ = dir_ / name;
+    std::ofstream(path_) << content;
+  }
+  ~TempFile() { std::filesystem::remove_all(dir_); }
+  std::string path() const { return path_.string(); }
+  std::string dir() const { return dir_.string(); }
+
+ private:
+  std::filesystem::path dir_, path_;
+};
+
+}  // namespace rhomp::test
