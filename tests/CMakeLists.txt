@@ -21,3 +21,4 @@ rhomp_add_test(test_scene_file SOURCES scenario/test_scene_file.cpp LIBS rhomp_s
 rhomp_add_test(test_cli SOURCES app/test_cli.cpp LIBS rhomp_common)
 target_compile_definitions(test_cli PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_cli rhomp)
+rhomp_add_test(test_third_party_urdfs SOURCES robot/test_third_party_urdfs.cpp LIBS rhomp_robot)

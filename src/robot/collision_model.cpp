@@ -35,21 +35,25 @@ struct CollisionModel::Geometry {
 
 namespace {
 
-/// FCL geometry and the bounding sphere (centre in the shape frame, radius) of a shape.
-std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Eigen::Vector3d& center, double& radius) {
-  center.setZero();
+/// FCL geometry and the bounding volumes of a shape (see CollisionShape).
+std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, CollisionShape& bounds) {
+  bounds.bound_center.setZero();
   switch (shape.kind) {
     case Shape::Kind::Sphere:
-      radius = shape.radius;
+      bounds.bound_half_extents.setConstant(shape.radius);
+      bounds.bound_radius = shape.radius;
       return std::make_shared<fcl::Sphered>(shape.radius);
     case Shape::Kind::Box:
-      radius = 0.5 * shape.box_size.norm();
+      bounds.bound_half_extents = 0.5 * shape.box_size;
+      bounds.bound_radius = bounds.bound_half_extents.norm();
       return std::make_shared<fcl::Boxd>(shape.box_size);
     case Shape::Kind::Cylinder:
-      radius = std::hypot(shape.radius, 0.5 * shape.length);
+      bounds.bound_half_extents = Eigen::Vector3d(shape.radius, shape.radius, 0.5 * shape.length);
+      bounds.bound_radius = std::hypot(shape.radius, 0.5 * shape.length);
       return std::make_shared<fcl::Cylinderd>(shape.radius, shape.length);
     case Shape::Kind::Capsule:
-      radius = shape.radius + 0.5 * shape.length;
+      bounds.bound_half_extents = Eigen::Vector3d(shape.radius, shape.radius, shape.radius + 0.5 * shape.length);
+      bounds.bound_radius = shape.radius + 0.5 * shape.length;
       return std::make_shared<fcl::Capsuled>(shape.radius, shape.length);
     case Shape::Kind::Mesh: {
       const TriangleMesh mesh = loadTriangleMesh(shape.mesh_file, shape.mesh_scale);
@@ -58,9 +62,11 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Eigen:
         lower = lower.cwiseMin(v);
         upper = upper.cwiseMax(v);
       }
-      center = 0.5 * (lower + upper);
-      radius = 0.0;
-      for (const Eigen::Vector3d& v : mesh.vertices) radius = std::max(radius, (v - center).norm());
+      bounds.bound_center = 0.5 * (lower + upper);
+      bounds.bound_half_extents = 0.5 * (upper - lower);
+      bounds.bound_radius = 0.0;
+      for (const Eigen::Vector3d& v : mesh.vertices)
+        bounds.bound_radius = std::max(bounds.bound_radius, (v - bounds.bound_center).norm());
       std::vector<fcl::Triangle> triangles;
       triangles.reserve(mesh.triangles.size());
       for (const Eigen::Vector3i& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
@@ -75,6 +81,12 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Eigen:
   throw std::logic_error("unknown shape kind");
 }
 
+/// Distance from a world point to a shape's bounding box.
+double distanceToBoundingBox(const Eigen::Vector3d& point, const Eigen::Isometry3d& shape_pose, const CollisionShape& shape) {
+  const Eigen::Vector3d local = shape_pose.linear().transpose() * (point - shape_pose.translation()) - shape.bound_center;
+  return (local - local.cwiseMax(-shape.bound_half_extents).cwiseMin(shape.bound_half_extents)).norm();
+}
+
 }  // namespace
 
 CollisionModel::CollisionModel(CollisionModel&&) noexcept = default;
@@ -86,7 +98,7 @@ CollisionModel::CollisionModel(const RobotModel& robot, std::vector<EnvironmentO
   const RobotDescription& description = robot.description();
   auto addShape = [this](CollisionShape shape, const std::string& owner) {
     try {
-      geometry_->per_shape.push_back(makeGeometry(shape.shape, shape.bound_center, shape.bound_radius));
+      geometry_->per_shape.push_back(makeGeometry(shape.shape, shape));
       const Shape& s = shape.shape;
       geometry_->as_capsule.push_back(
           s.kind == Shape::Kind::Sphere    ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, 0.0))
@@ -254,15 +266,16 @@ void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
 void CollisionModel::calcDistances(const KinematicsData& kinematics, CollisionData& data, double cutoff) const {
   calcShapePoses(kinematics, data);
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const CollisionShape& a = shapes_[pairs_[p].a];
-    const CollisionShape& b = shapes_[pairs_[p].b];
-    const Eigen::Vector3d center_a = data.shape_pose[pairs_[p].a] * a.bound_center;
-    const Eigen::Vector3d center_b = data.shape_pose[pairs_[p].b] * b.bound_center;
-    const double lower_bound = (center_a - center_b).norm() - a.bound_radius - b.bound_radius;
+    const int ia = pairs_[p].a, ib = pairs_[p].b;
+    const CollisionShape& a = shapes_[ia];
+    const CollisionShape& b = shapes_[ib];
+    const Eigen::Vector3d center_a = data.shape_pose[ia] * a.bound_center;
+    const Eigen::Vector3d center_b = data.shape_pose[ib] * b.bound_center;
+    const double lower_bound = std::max(distanceToBoundingBox(center_a, data.shape_pose[ib], b) - a.bound_radius,
+                                        distanceToBoundingBox(center_b, data.shape_pose[ia], a) - b.bound_radius);
     if (lower_bound > cutoff) {
-      PairDistance& out = data.pair[p];
-      out.distance = lower_bound;
-      out.exact = false;
+      data.pair[p].distance = lower_bound;
+      data.pair[p].exact = false;
       continue;
     }
     calcPairDistance(static_cast<int>(p), data);

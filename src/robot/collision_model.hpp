@@ -60,8 +60,11 @@ struct CollisionShape {
   int object = -1;
   Shape shape;
   Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< link or object frame -> shape frame
-  Eigen::Vector3d bound_center = Eigen::Vector3d::Zero();    ///< bounding sphere, in the shape frame
+  /// Bounding volumes in the shape frame, both centred at bound_center: a sphere and a box
+  /// (half extents). They give the cheap lower bound that skips pairs beyond the cutoff.
+  Eigen::Vector3d bound_center = Eigen::Vector3d::Zero();
   double bound_radius = 0.0;
+  Eigen::Vector3d bound_half_extents = Eigen::Vector3d::Zero();
 };
 
 /// A pair of shape indices; `a` is always a robot shape, `b` a robot shape or an object's.
@@ -75,7 +78,7 @@ struct PairDistance {
   Eigen::Vector3d point_a = Eigen::Vector3d::Zero();  ///< nearest points, world frame
   Eigen::Vector3d point_b = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, from b to a: the direction that increases d
-  bool exact = false;  ///< false: only a lower bound from bounding spheres (pair beyond the cutoff)
+  bool exact = false;  ///< false: only a lower bound from bounding volumes (pair beyond the cutoff)
 };
 
 /// Workspace of a CollisionModel. Object poses are inputs the caller may change between steps.
@@ -108,8 +111,9 @@ class CollisionModel {
 
   /// World poses of all shapes from the kinematics and the object poses in `data`.
   void calcShapePoses(const KinematicsData& kinematics, CollisionData& data) const;
-  /// Signed distance and nearest points of every pair whose bounding spheres are closer than
-  /// `cutoff`; the others get exact = false and the bounding-sphere lower bound. Calls calcShapePoses.
+  /// Signed distance and nearest points of every pair whose bounding volumes are closer than
+  /// `cutoff`; the others get exact = false and a lower bound (the larger of the distances from
+  /// each bounding sphere to the other shape's bounding box). Calls calcShapePoses.
   void calcDistances(const KinematicsData& kinematics, CollisionData& data,
                      double cutoff = std::numeric_limits<double>::infinity()) const;
   /// Sum of the pair costs (header comment). Calls calcDistances with cutoff = margin, which is

@@ -38,11 +38,6 @@ bool massProperties(const LinkDescription& link, SimTK::MassProperties& result) 
 
 }  // namespace
 
-KinematicsData::KinematicsData() = default;
-KinematicsData::KinematicsData(KinematicsData&&) noexcept = default;
-KinematicsData& KinematicsData::operator=(KinematicsData&&) noexcept = default;
-KinematicsData::~KinematicsData() = default;
-
 RobotModel::RobotModel(RobotModel&&) noexcept = default;
 RobotModel& RobotModel::operator=(RobotModel&&) noexcept = default;
 RobotModel::~RobotModel() = default;
@@ -110,6 +105,7 @@ RobotModel::RobotModel(RobotDescription description, const Eigen::Isometry3d& ba
   // A Pin turns about z and a Slider moves along x of its mobilizer frames, so the inboard frame
   // F = origin * R_axis and the outboard frame M = R_axis map that direction onto the URDF axis.
   m.link_body.resize(d.links.size());
+  m.tree.resize(d.links.size());
   m.supporting.resize(d.links.size());
   m.rigid_group.resize(d.links.size());
   for (std::size_t l = 0; l < d.links.size(); ++l) {
@@ -128,6 +124,9 @@ RobotModel::RobotModel(RobotDescription description, const Eigen::Isometry3d& ba
       continue;
     }
     const JointDescription& joint = d.joints[link.parent_joint];
+    m.tree[l].parent = joint.parent_link;
+    m.tree[l].origin = joint.origin;
+    m.tree[l].movable = movable_of_joint[link.parent_joint];
     SimTK::MobilizedBody& parent = m.matter.updMobilizedBody(m.link_body[joint.parent_link]);
     const SimTK::Transform X_P_joint = toSimbody(joint.origin);
     m.supporting[l] = m.supporting[joint.parent_link];
@@ -203,13 +202,10 @@ int RobotModel::jointIndex(const std::string& name) const {
 
 KinematicsData RobotModel::createData() const {
   KinematicsData data;
-  data.q = homeConfiguration();
   data.link_pose.assign(impl_->description.links.size(), Eigen::Isometry3d::Identity());
   data.joint_axis_world.assign(impl_->movable.size(), Eigen::Vector3d::UnitZ());
   data.joint_origin_world.assign(impl_->movable.size(), Eigen::Vector3d::Zero());
-  data.simbody = std::make_unique<KinematicsData::SimbodyState>();
-  data.simbody->state = impl_->default_state;
-  calcKinematics(data, data.q);
+  calcKinematics(data, homeConfiguration());
   return data;
 }
 
@@ -217,24 +213,31 @@ void RobotModel::calcKinematics(KinematicsData& data, const Eigen::Ref<const Eig
   const Impl& m = *impl_;
   assert(q.size() == dof() && q.allFinite());
   data.q = q;
-  SimTK::State& state = data.simbody->state;
-  SimTK::Vector& state_q = state.updQ();
-  for (const Impl::Movable& entry : m.movable) state_q[entry.q_index] = entry.multiplier * q[entry.owner] + entry.offset;
-  m.system.realize(state, SimTK::Stage::Position);
-
-  for (std::size_t l = 0; l < m.link_body.size(); ++l) {
-    const SimTK::Transform& X_GB = m.matter.getMobilizedBody(m.link_body[l]).getBodyTransform(state);
+  data.link_pose[0] = m.base_pose;
+  for (std::size_t l = 1; l < m.tree.size(); ++l) {
+    const Impl::TreeLink& link = m.tree[l];
     Eigen::Isometry3d& pose = data.link_pose[l];
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) pose.matrix()(i, j) = X_GB.R().asMat33()(i, j);
-      pose.matrix()(i, 3) = X_GB.p()[i];
+    pose = data.link_pose[link.parent] * link.origin;
+    if (link.movable < 0) continue;
+    const Impl::Movable& joint = m.movable[link.movable];
+    const double value = joint.multiplier * q[joint.owner] + joint.offset;
+    if (joint.prismatic) {
+      pose.translation().noalias() += value * (pose.linear() * joint.axis_in_child);
+    } else {
+      pose.linear() = pose.linear() * Eigen::AngleAxisd(value, joint.axis_in_child).toRotationMatrix();
     }
+    data.joint_axis_world[link.movable].noalias() = pose.linear() * joint.axis_in_child;
+    data.joint_origin_world[link.movable] = pose.translation();
   }
-  for (std::size_t k = 0; k < m.movable.size(); ++k) {
-    const Eigen::Isometry3d& child = data.link_pose[m.movable[k].child_link];
-    data.joint_axis_world[k].noalias() = child.linear() * m.movable[k].axis_in_child;
-    data.joint_origin_world[k] = child.translation();
-  }
+}
+
+SimTK::State simbodyStateAt(const RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  const RobotModel::Impl& m = robot.impl();
+  SimTK::State state = m.default_state;
+  for (const RobotModel::Impl::Movable& entry : m.movable)
+    state.updQ()[entry.q_index] = entry.multiplier * q[entry.owner] + entry.offset;
+  m.system.realize(state, SimTK::Stage::Position);
+  return state;
 }
 
 void RobotModel::calcFrameJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,

@@ -5,6 +5,12 @@
 /// Pinocchio: the model is immutable after construction, KinematicsData is its workspace, sized
 /// once by createData(); calcKinematics() and the Jacobian calls do not allocate.
 ///
+/// The Simbody system (simbody_access.hpp) is the physical model: masses, inertias, gravity, for
+/// the dynamics plant. Per-step kinematics runs rhomp's own recursion over the same tree
+/// (T_child = T_parent * origin * motion(q), about 1 us for the humanoid against about 11 us for
+/// Simbody's realize(Position), which Debian builds with its debug checks on); the tests hold
+/// both to the same poses and Jacobians to 1e-12.
+///
 /// The joint vector q holds the movable joints (revolute, continuous, prismatic) in the order of
 /// RobotDescription::joints, except mimic joints, which follow their master
 /// (q_mimic = multiplier * q_master + offset) and are folded into the master's Jacobian column.
@@ -24,18 +30,10 @@ class RobotModel;
 
 /// Workspace of one RobotModel: link poses and joint axes in the world frame after calcKinematics.
 struct KinematicsData {
-  KinematicsData();
-  KinematicsData(KinematicsData&&) noexcept;
-  KinematicsData& operator=(KinematicsData&&) noexcept;
-  ~KinematicsData();
-
   Eigen::VectorXd q;                                   ///< last configuration given to calcKinematics
   std::vector<Eigen::Isometry3d> link_pose;            ///< world <- link frame, per link
   std::vector<Eigen::Vector3d> joint_axis_world;       ///< per movable joint (mimic ones included)
   std::vector<Eigen::Vector3d> joint_origin_world;
-
-  struct SimbodyState;                                 ///< the Simbody State, kept out of this header
-  std::unique_ptr<SimbodyState> simbody;
 };
 
 /// 6 x n Jacobian: rows 0-2 linear velocity of a point, rows 3-5 angular velocity, world frame.
@@ -82,7 +80,7 @@ class RobotModel {
 
   KinematicsData createData() const;
 
-  /// Sets q and realizes the Simbody state to Position; fills link poses and joint axes.
+  /// Sets q; fills link poses and joint axes.
   /// q must have dof() finite entries (checked in debug builds).
   void calcKinematics(KinematicsData& data, const Eigen::Ref<const Eigen::VectorXd>& q) const;
 

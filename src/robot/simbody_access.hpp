@@ -12,10 +12,6 @@
 
 namespace rhomp::robot {
 
-struct KinematicsData::SimbodyState {
-  SimTK::State state;
-};
-
 struct RobotModel::Impl {
   RobotDescription description;
   Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();
@@ -38,6 +34,14 @@ struct RobotModel::Impl {
   };
   std::vector<Movable> movable;
 
+  /// The tree for rhomp's own kinematics, per link (parent before child).
+  struct TreeLink {
+    int parent = -1;                    ///< -1 for the root
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< parent frame -> joint frame
+    int movable = -1;                   ///< index into `movable`, -1 for fixed joints and the root
+  };
+  std::vector<TreeLink> tree;
+
   std::vector<int> independent;     ///< q index -> movable index
   std::vector<std::string> joint_names;
   Eigen::VectorXd lower, upper, velocity, effort;
@@ -46,5 +50,9 @@ struct RobotModel::Impl {
   double total_mass = 0.0;
   SimTK::State default_state;
 };
+
+/// A Simbody state of the robot's system at configuration q (mimic joints set from their
+/// masters), realized to Position.
+SimTK::State simbodyStateAt(const RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q);
 
 }  // namespace rhomp::robot

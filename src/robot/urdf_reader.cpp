@@ -170,7 +170,9 @@ std::string resolveMeshPath(const std::string& uri, const fs::path& base_directo
       if (root.filename() == package)
         if (auto found = existing(root / inside); !found.empty()) return found;
     }
-    for (fs::path ancestor = fs::absolute(base_directory); !ancestor.empty(); ancestor = ancestor.parent_path()) {
+    std::error_code ec;
+    for (fs::path ancestor = fs::absolute(base_directory.empty() ? fs::path(".") : base_directory, ec); !ancestor.empty();
+         ancestor = ancestor.parent_path()) {
       if (ancestor.filename() == package)
         if (auto found = existing(ancestor / inside); !found.empty()) return found;
       if (ancestor == ancestor.parent_path()) break;
@@ -417,7 +419,8 @@ RobotDescription readUrdfFile(const std::string& path, const UrdfReadOptions& op
   if (!stream) throw InputError(path + ": cannot open URDF file");
   std::ostringstream content;
   content << stream.rdbuf();
-  return readUrdfString(content.str(), path, fs::path(path).parent_path().string(), options);
+  const fs::path directory = fs::path(path).parent_path();
+  return readUrdfString(content.str(), path, directory.empty() ? "." : directory.string(), options);
 }
 
 }  // namespace rhomp::robot

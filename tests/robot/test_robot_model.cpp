@@ -150,25 +150,37 @@ TEST(RobotModel, HumanoidJacobiansMatchFiniteDifferences) {
   }
 }
 
-TEST(RobotModel, FrameJacobianMatchesSimbody) {
-  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
-  const RobotModel::Impl& impl = robot.impl();
-  std::mt19937 rng(11);
-  KinematicsData data = robot.createData();
-  Jacobian6 ours(6, robot.dof());
-  SimTK::Matrix simbody;
-  for (int trial = 0; trial < 3; ++trial) {
-    robot.calcKinematics(data, rhomp::test::randomConfiguration(robot, rng));
-    for (int link = 0; link < robot.numLinks(); ++link) {
-      const Eigen::Vector3d station(0.03, 0.01, -0.05);
-      robot.calcFrameJacobian(data, link, robot.pointPosition(data, link, station), ours);
-      impl.matter.calcFrameJacobian(data.simbody->state, impl.link_body[link], SimTK::Vec3(0.03, 0.01, -0.05), simbody);
-      ASSERT_EQ(simbody.ncol(), robot.dof());  // Pins and Sliders: u order = q order here
-      for (int c = 0; c < robot.dof(); ++c)
+TEST(RobotModel, KinematicsMatchSimbody) {
+  // rhomp's recursion against the Simbody system built from the same description: every link pose
+  // and every frame Jacobian, for the humanoid and for a tree with a mimic joint.
+  for (const RobotModel& robot : {RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf()),
+                                  RobotModel(readUrdfString(kMimicUrdf, "mimic.urdf"))}) {
+    const RobotModel::Impl& impl = robot.impl();
+    std::mt19937 rng(11);
+    KinematicsData data = robot.createData();
+    Jacobian6 ours(6, robot.dof());
+    SimTK::Matrix simbody;
+    for (int trial = 0; trial < 3; ++trial) {
+      const Eigen::VectorXd q = rhomp::test::randomConfiguration(robot, rng);
+      robot.calcKinematics(data, q);
+      const SimTK::State state = simbodyStateAt(robot, q);
+      for (int link = 0; link < robot.numLinks(); ++link) {
+        const SimTK::Transform& X_GB = impl.matter.getMobilizedBody(impl.link_body[link]).getBodyTransform(state);
         for (int r = 0; r < 3; ++r) {
-          EXPECT_NEAR(ours(r, c), simbody(3 + r, c), 1e-12);  // Simbody: rows 0-2 angular, 3-5 linear
-          EXPECT_NEAR(ours(3 + r, c), simbody(r, c), 1e-12);
+          EXPECT_NEAR(robot.linkPose(data, link).translation()[r], X_GB.p()[r], 1e-12);
+          for (int c = 0; c < 3; ++c) EXPECT_NEAR(robot.linkPose(data, link).linear()(r, c), X_GB.R().asMat33()(r, c), 1e-12);
         }
+        if (robot.description().name == "mimic") continue;  // Simbody's columns are per mobility
+        const Eigen::Vector3d station(0.03, 0.01, -0.05);
+        robot.calcFrameJacobian(data, link, robot.pointPosition(data, link, station), ours);
+        impl.matter.calcFrameJacobian(state, impl.link_body[link], SimTK::Vec3(0.03, 0.01, -0.05), simbody);
+        ASSERT_EQ(simbody.ncol(), robot.dof());  // Pins and Sliders: u order = q order here
+        for (int c = 0; c < robot.dof(); ++c)
+          for (int r = 0; r < 3; ++r) {
+            EXPECT_NEAR(ours(r, c), simbody(3 + r, c), 1e-12);  // Simbody: rows 0-2 angular, 3-5 linear
+            EXPECT_NEAR(ours(3 + r, c), simbody(r, c), 1e-12);
+          }
+      }
     }
   }
 }

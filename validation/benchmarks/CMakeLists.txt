@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+
+add_executable(bench_robot robot_benchmarks.cpp)
+target_link_libraries(bench_robot PRIVATE rhomp_scenario rhomp_robot benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(bench_robot PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rhomp_set_warnings(bench_robot)
