@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs the Debian packages rhomp needs that are not installed yet (apt-get; sudo when not root).
+set -euo pipefail
+
+packages=(
+  cmake g++ make pkg-config ccache
+  libeigen3-dev libsimbody-dev libsundials-dev coinor-libipopt-dev liburdfdom-dev libfcl-dev
+  libtinyxml2-dev libassimp-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "rhomp: all ${#packages[@]} Debian packages are installed"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+echo "rhomp: installing ${missing[*]}"
+$sudo apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
