@@ -9,13 +9,16 @@ target_compile_definitions(rhomp_common INTERFACE EIGEN_RUNTIME_NO_MALLOC)
 add_library(rhomp_robot
   robot/urdf_reader.cpp
   robot/robot_model.cpp
+  robot/simbody_system.cpp
   robot/mesh_loader.cpp
   robot/collision_model.cpp
   robot/joint_limit_cost.cpp)
 target_link_libraries(rhomp_robot
   PUBLIC rhomp_common Eigen3::Eigen
-  PRIVATE rhomp_simbody fcl urdfdom::urdfdom_model console_bridge::console_bridge tinyxml2::tinyxml2 assimp::assimp)
+  PRIVATE SimTKsimbody SimTKmath SimTKcommon fcl urdfdom::urdfdom_model console_bridge::console_bridge tinyxml2::tinyxml2 assimp::assimp)
 rhomp_set_warnings(rhomp_robot)
+# The one file that includes Simbody headers is compiled as Debian compiled Simbody (no NDEBUG).
+set_source_files_properties(robot/simbody_system.cpp PROPERTIES COMPILE_OPTIONS -UNDEBUG)
 
 add_library(rhomp_scenario scenario/scene_file.cpp)
 target_link_libraries(rhomp_scenario PUBLIC rhomp_robot PRIVATE yaml-cpp)

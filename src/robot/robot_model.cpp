@@ -1,42 +1,11 @@
 #include <cassert>
 #include <cmath>
-#include <numeric>
 
 #include "common/input_error.hpp"
-#include "robot/simbody_access.hpp"
+#include "robot/robot_model_impl.hpp"
 
 namespace rhomp::robot {
 
-namespace {
-
-SimTK::Transform toSimbody(const Eigen::Isometry3d& pose) {
-  SimTK::Mat33 rotation;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) rotation(i, j) = pose.linear()(i, j);
-  const Eigen::Vector3d& p = pose.translation();
-  return SimTK::Transform(SimTK::Rotation(rotation), SimTK::Vec3(p.x(), p.y(), p.z()));
-}
-
-SimTK::UnitVec3 toSimbodyAxis(const Eigen::Vector3d& axis) { return SimTK::UnitVec3(axis.x(), axis.y(), axis.z()); }
-
-/// Simbody mass properties about the body origin. Returns false (and a valid stand-in) when the
-/// URDF inertia is not physically valid.
-bool massProperties(const LinkDescription& link, SimTK::MassProperties& result) {
-  constexpr double kNegligibleMass = 1e-6;  // links without <inertial>
-  if (!link.has_inertial || link.mass <= 0.0) {
-    result = SimTK::MassProperties(kNegligibleMass, SimTK::Vec3(0), SimTK::Inertia(0.4 * kNegligibleMass * 1e-4));
-    return true;
-  }
-  const Eigen::Matrix3d& I = link.inertia;
-  const SimTK::SymMat33 inertia_com(I(0, 0), I(1, 0), I(1, 1), I(2, 0), I(2, 1), I(2, 2));
-  const SimTK::Vec3 com(link.com.x(), link.com.y(), link.com.z());
-  bool valid = SimTK::Inertia::isValidInertiaMatrix(inertia_com);
-  SimTK::Inertia about_com = valid ? SimTK::Inertia(inertia_com) : SimTK::Inertia(I.trace() / 3.0 + 1e-12);
-  result = SimTK::MassProperties(link.mass, com, about_com.shiftFromMassCenter(-com, link.mass));
-  return valid;
-}
-
-}  // namespace
 
 RobotModel::RobotModel(RobotModel&&) noexcept = default;
 RobotModel& RobotModel::operator=(RobotModel&&) noexcept = default;
@@ -101,64 +70,26 @@ RobotModel::RobotModel(RobotDescription description, const Eigen::Isometry3d& ba
     m.effort[i] = joint.effort;
   }
 
-  // Simbody: root welded to Ground at the base pose, one mobilized body per link.
-  // A Pin turns about z and a Slider moves along x of its mobilizer frames, so the inboard frame
-  // F = origin * R_axis and the outboard frame M = R_axis map that direction onto the URDF axis.
-  m.link_body.resize(d.links.size());
   m.tree.resize(d.links.size());
   m.supporting.resize(d.links.size());
   m.rigid_group.resize(d.links.size());
   for (std::size_t l = 0; l < d.links.size(); ++l) {
     const LinkDescription& link = d.links[l];
-    SimTK::MassProperties mass_properties;
-    if (!massProperties(link, mass_properties))
-      m.description.warnings.push_back(d.source + ": link '" + link.name +
-                                       "': inertia is not physically valid; Simbody uses a sphere of equal trace");
-    const SimTK::Body::Rigid body(mass_properties);
     if (link.has_inertial) m.total_mass += link.mass;
+    m.rigid_group[l] = static_cast<int>(l);
     if (link.parent_joint < 0) {
       if (l != 0) throw InputError(d.source + ": link '" + link.name + "' has no parent joint but is not the root");
-      m.link_body[l] = SimTK::MobilizedBody::Weld(m.matter.Ground(), toSimbody(base_pose), body, SimTK::Transform())
-                           .getMobilizedBodyIndex();
-      m.rigid_group[l] = static_cast<int>(l);
       continue;
     }
     const JointDescription& joint = d.joints[link.parent_joint];
-    m.tree[l].parent = joint.parent_link;
-    m.tree[l].origin = joint.origin;
-    m.tree[l].movable = movable_of_joint[link.parent_joint];
-    SimTK::MobilizedBody& parent = m.matter.updMobilizedBody(m.link_body[joint.parent_link]);
-    const SimTK::Transform X_P_joint = toSimbody(joint.origin);
+    m.tree[l] = {joint.parent_link, joint.origin, movable_of_joint[link.parent_joint]};
     m.supporting[l] = m.supporting[joint.parent_link];
-    m.rigid_group[l] = static_cast<int>(l);
-    switch (joint.type) {
-      case JointType::Fixed:
-        m.link_body[l] = SimTK::MobilizedBody::Weld(parent, X_P_joint, body, SimTK::Transform()).getMobilizedBodyIndex();
-        m.rigid_group[l] = m.rigid_group[joint.parent_link];
-        break;
-      case JointType::Revolute:
-      case JointType::Continuous: {
-        const SimTK::Transform X_axis(SimTK::Rotation(toSimbodyAxis(joint.axis), SimTK::ZAxis));
-        m.link_body[l] = SimTK::MobilizedBody::Pin(parent, X_P_joint * X_axis, body, X_axis).getMobilizedBodyIndex();
-        break;
-      }
-      case JointType::Prismatic: {
-        const SimTK::Transform X_axis(SimTK::Rotation(toSimbodyAxis(joint.axis), SimTK::XAxis));
-        m.link_body[l] = SimTK::MobilizedBody::Slider(parent, X_P_joint * X_axis, body, X_axis).getMobilizedBodyIndex();
-        break;
-      }
-    }
-    if (joint.type != JointType::Fixed) m.supporting[l].push_back(movable_of_joint[link.parent_joint]);
+    if (joint.type == JointType::Fixed)
+      m.rigid_group[l] = m.rigid_group[joint.parent_link];
+    else
+      m.supporting[l].push_back(movable_of_joint[link.parent_joint]);
   }
-  SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
-
-  m.system.realizeTopology();
-  m.default_state = m.system.getDefaultState();
-  m.system.realizeModel(m.default_state);
-  for (Impl::Movable& entry : m.movable)
-    entry.q_index = m.matter.getMobilizedBody(m.link_body[entry.child_link]).getFirstQIndex(m.default_state);
-  for (const Impl::Movable& entry : m.movable)
-    m.default_state.updQ()[entry.q_index] = entry.offset;
+  m.simbody = buildSimbodySystem(m);
 }
 
 const RobotDescription& RobotModel::description() const { return impl_->description; }
@@ -229,15 +160,6 @@ void RobotModel::calcKinematics(KinematicsData& data, const Eigen::Ref<const Eig
     data.joint_axis_world[link.movable].noalias() = pose.linear() * joint.axis_in_child;
     data.joint_origin_world[link.movable] = pose.translation();
   }
-}
-
-SimTK::State simbodyStateAt(const RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q) {
-  const RobotModel::Impl& m = robot.impl();
-  SimTK::State state = m.default_state;
-  for (const RobotModel::Impl::Movable& entry : m.movable)
-    state.updQ()[entry.q_index] = entry.multiplier * q[entry.owner] + entry.offset;
-  m.system.realize(state, SimTK::Stage::Position);
-  return state;
 }
 
 void RobotModel::calcFrameJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,

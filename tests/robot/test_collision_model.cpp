@@ -268,3 +268,17 @@ TEST(CollisionModel, CollisionMeshLoadsAsBvh) {
     EXPECT_NE(std::string(error.what()).find(broken.path()), std::string::npos) << error.what();
   }
 }
+
+TEST(CollisionModel, CalcOverwritesNanFilledData) {
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (auto& pose : data.shape_pose) pose.matrix().setConstant(nan);
+  for (auto& pair : data.pair) pair.distance = nan, pair.point_a.setConstant(nan), pair.normal.setConstant(nan);
+  Eigen::VectorXd gradient = Eigen::VectorXd::Constant(robot.dof(), nan);
+  EXPECT_TRUE(std::isfinite(model.calcCostAndGradient(kinematics, data, CollisionCostParams{}, gradient)));
+  EXPECT_TRUE(gradient.allFinite());
+  for (const PairDistance& pair : data.pair) EXPECT_TRUE(std::isfinite(pair.distance));
+}

@@ -155,7 +155,7 @@ TEST(RobotModel, KinematicsMatchSimbody) {
   // and every frame Jacobian, for the humanoid and for a tree with a mimic joint.
   for (const RobotModel& robot : {RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf()),
                                   RobotModel(readUrdfString(kMimicUrdf, "mimic.urdf"))}) {
-    const RobotModel::Impl& impl = robot.impl();
+    const SimbodySystem& impl = simbodySystem(robot);
     std::mt19937 rng(11);
     KinematicsData data = robot.createData();
     Jacobian6 ours(6, robot.dof());
@@ -183,6 +183,32 @@ TEST(RobotModel, KinematicsMatchSimbody) {
       }
     }
   }
+}
+
+TEST(RobotModel, SimbodySystemCarriesTheMasses) {
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const SimbodySystem& simbody = simbodySystem(robot);
+  const SimTK::State state = simbodyStateAt(robot, robot.homeConfiguration());
+  EXPECT_NEAR(simbody.matter.calcSystemMass(state), robot.totalMass(), 1e-9);
+  KinematicsData data = robot.createData();
+  const SimTK::Vec3 com = simbody.matter.calcSystemMassCenterLocationInGround(state);
+  const Eigen::Vector3d ours = robot.calcCenterOfMass(data);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(ours[i], com[i], 1e-12);
+}
+
+TEST(RobotModel, CalcOverwritesNanFilledData) {
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  KinematicsData data = robot.createData();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (auto& pose : data.link_pose) pose.matrix().setConstant(nan);
+  for (auto& axis : data.joint_axis_world) axis.setConstant(nan);
+  for (auto& origin : data.joint_origin_world) origin.setConstant(nan);
+  robot.calcKinematics(data, robot.homeConfiguration());
+  for (const auto& pose : data.link_pose) EXPECT_TRUE(pose.matrix().allFinite());
+  Jacobian6 jacobian = Jacobian6::Constant(6, robot.dof(), nan);
+  robot.calcFrameJacobian(data, robot.linkIndex("r_hand_link"), Eigen::Vector3d::Zero(), jacobian);
+  EXPECT_TRUE(jacobian.allFinite());
+  EXPECT_TRUE(robot.calcCenterOfMass(data).allFinite());
 }
 
 TEST(RobotModel, MimicJointsFollowTheirMaster) {

@@ -16,6 +16,7 @@ struct Case {
   const char* file;
   int dof;
   const char* end_link;
+  friend void PrintTo(const Case& c, std::ostream* out) { *out << c.file; }
 };
 
 class ThirdPartyUrdf : public ::testing::TestWithParam<Case> {};
