@@ -1,1 +1,2 @@
-# Solver layers (ode, problem, eks, ipopt) are added here as they are built.
+# Solver layers: ode (integrators) now; problem, eks and ipopt follow.
+add_subdirectory(ode)

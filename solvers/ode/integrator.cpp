@@ -1,0 +1,47 @@
+#include "ode/integrator.hpp"
+
+#include "ode/cvode_integrator.hpp"
+#include "ode/explicit_integrators.hpp"
+
+namespace rhomp::ode {
+
+OdeSystem::~OdeSystem() = default;
+
+void OdeSystem::calcJacobian(double, const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::MatrixXd>) {
+  throw std::logic_error("OdeSystem::calcJacobian called on a system that provides no Jacobian");
+}
+
+Integrator::~Integrator() = default;
+
+const char* toString(Method method) {
+  switch (method) {
+    case Method::CvodeBdf: return "cvode_bdf";
+    case Method::CvodeAdams: return "cvode_adams";
+    case Method::ExplicitEuler: return "euler";
+    case Method::Rk4: return "rk4";
+  }
+  return "?";
+}
+
+Method parseMethod(const std::string& name) {
+  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::ExplicitEuler, Method::Rk4})
+    if (name == toString(method)) return method;
+  throw std::invalid_argument("unknown integrator '" + name + "' (cvode_bdf, cvode_adams, euler or rk4)");
+}
+
+std::unique_ptr<Integrator> makeIntegrator(const IntegratorSettings& settings, int dimension) {
+  if (dimension <= 0) throw std::invalid_argument("integrator: dimension must be positive");
+  if (!(settings.relative_tolerance > 0.0) || !(settings.absolute_tolerance > 0.0))
+    throw std::invalid_argument("integrator: tolerances must be positive");
+  if (!(settings.fixed_step >= 0.0)) throw std::invalid_argument("integrator: the fixed step must be non-negative");
+  if (settings.max_steps <= 0) throw std::invalid_argument("integrator: max_steps must be positive");
+  switch (settings.method) {
+    case Method::CvodeBdf:
+    case Method::CvodeAdams: return std::make_unique<CvodeIntegrator>(settings, dimension);
+    case Method::ExplicitEuler:
+    case Method::Rk4: return std::make_unique<FixedStepIntegrator>(settings, dimension);
+  }
+  throw std::invalid_argument("integrator: unknown method");
+}
+
+}  // namespace rhomp::ode

@@ -1,0 +1,164 @@
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "ode/integrator.hpp"
+
+using namespace rhomp::ode;
+
+namespace {
+
+/// y' = A y with A = [[-1, 2], [-2, -1]] (decaying rotation) plus a stiff third component
+/// y3' = -k (y3 - cos t): exact solution known; Jacobian analytic when `with_jacobian`.
+class LinearSystem : public OdeSystem {
+ public:
+  explicit LinearSystem(double stiffness, bool with_jacobian) : k_(stiffness), with_jacobian_(with_jacobian) {}
+  int dimension() const override { return 3; }
+  void calcRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) override {
+    ydot[0] = -y[0] + 2 * y[1];
+    ydot[1] = -2 * y[0] - y[1];
+    ydot[2] = -k_ * (y[2] - std::cos(t));
+  }
+  bool providesJacobian() const override { return with_jacobian_; }
+  void calcJacobian(double, const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::MatrixXd> J) override {
+    J.setZero();
+    J(0, 0) = -1, J(0, 1) = 2, J(1, 0) = -2, J(1, 1) = -1, J(2, 2) = -k_;
+  }
+  /// Exact solution from y(0) = (1, 0, 0).
+  Eigen::Vector3d exact(double t) const {
+    const double e = std::exp(-t);
+    // y3 = (k^2 cos t + k sin t)/(k^2 + 1) - k^2/(k^2 + 1) e^{-k t}
+    const double k2 = k_ * k_;
+    const double y3 = (k2 * std::cos(t) + k_ * std::sin(t)) / (k2 + 1) - k2 / (k2 + 1) * std::exp(-k_ * t);
+    return {e * std::cos(2 * t), -e * std::sin(2 * t), y3};
+  }
+
+ private:
+  double k_;
+  bool with_jacobian_;
+};
+
+double integrate(Integrator& integrator, OdeSystem& system, double dt, double t_end, Eigen::VectorXd& y, AdvanceStats* total = nullptr) {
+  y = Eigen::Vector3d(1, 0, 0);
+  double t = 0.0;
+  while (t < t_end - 1e-12) {
+    const AdvanceStats stats = integrator.advance(system, t, dt, y);
+    if (total) {
+      total->steps += stats.steps;
+      total->rhs_evaluations += stats.rhs_evaluations;
+      total->jacobian_evaluations += stats.jacobian_evaluations;
+    }
+    t += dt;
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST(Integrators, AllMethodsMatchTheExactSolution) {
+  LinearSystem system(5.0, true);
+  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::ExplicitEuler, Method::Rk4}) {
+    IntegratorSettings settings;
+    settings.method = method;
+    settings.relative_tolerance = 1e-9;
+    settings.absolute_tolerance = 1e-11;
+    settings.fixed_step = method == Method::ExplicitEuler ? 1e-5 : 1e-3;
+    auto integrator = makeIntegrator(settings, 3);
+    Eigen::VectorXd y;
+    AdvanceStats total;
+    const double t = integrate(*integrator, system, 0.025, 2.0, y, &total);
+    const double tolerance = method == Method::ExplicitEuler ? 1e-4 : 1e-7;
+    EXPECT_LT((y - system.exact(t)).norm(), tolerance) << toString(method);
+    EXPECT_GT(total.steps, 0);
+    EXPECT_GE(total.rhs_evaluations, total.steps);
+    if (method == Method::CvodeBdf) {
+      EXPECT_GT(total.jacobian_evaluations, 0);
+    } else {
+      EXPECT_EQ(total.jacobian_evaluations, 0);
+    }
+  }
+}
+
+TEST(Integrators, FixedStepErrorOrders) {
+  // Halving the step divides Euler's error by about 2 and RK4's by about 16.
+  LinearSystem system(5.0, false);
+  for (const auto& [method, ratio] : {std::pair{Method::ExplicitEuler, 2.0}, std::pair{Method::Rk4, 16.0}}) {
+    double previous = 0.0;
+    for (const double step : {0.01, 0.005, 0.0025}) {
+      IntegratorSettings settings;
+      settings.method = method;
+      settings.fixed_step = step;
+      auto integrator = makeIntegrator(settings, 3);
+      Eigen::VectorXd y;
+      const double t = integrate(*integrator, system, 0.05, 1.0, y);
+      const double error = (y - system.exact(t)).norm();
+      if (previous > 0.0) {
+        EXPECT_NEAR(previous / error, ratio, 0.15 * ratio) << toString(method) << " step " << step;
+      }
+      previous = error;
+    }
+  }
+}
+
+TEST(Integrators, BdfUsesTheAnalyticJacobianAndHandlesStiffness) {
+  // k = 1e5: explicit methods at the control step diverge, BDF does not.
+  LinearSystem stiff(1e5, true);
+  IntegratorSettings bdf;
+  auto implicit = makeIntegrator(bdf, 3);
+  Eigen::VectorXd y;
+  AdvanceStats total;
+  const double t = integrate(*implicit, stiff, 0.025, 1.0, y, &total);
+  EXPECT_LT((y - stiff.exact(t)).norm(), 1e-4);
+  EXPECT_GT(total.jacobian_evaluations, 0);
+
+  IntegratorSettings euler;
+  euler.method = Method::ExplicitEuler;
+  auto explicit_euler = makeIntegrator(euler, 3);
+  try {
+    integrate(*explicit_euler, stiff, 0.025, 5.0, y);  // |1 - k dt| = 2499 per step: overflow
+    FAIL() << "explicit Euler at 25 ms should diverge for k = 1e5";
+  } catch (const IntegrationError& error) {
+    EXPECT_NE(std::string(error.what()).find("non-finite"), std::string::npos) << error.what();
+  }
+}
+
+TEST(Integrators, CvodeFailuresNameTheFlag) {
+  LinearSystem system(5.0, false);
+  IntegratorSettings settings;
+  settings.max_steps = 2;
+  settings.relative_tolerance = 1e-12;
+  settings.absolute_tolerance = 1e-14;
+  auto integrator = makeIntegrator(settings, 3);
+  Eigen::VectorXd y = Eigen::Vector3d(1, 0, 0);
+  try {
+    integrator->advance(system, 0.0, 10.0, y);
+    FAIL() << "no error";
+  } catch (const IntegrationError& error) {
+    EXPECT_NE(std::string(error.what()).find("CV_TOO_MUCH_WORK"), std::string::npos) << error.what();
+  }
+}
+
+TEST(Integrators, ExceptionsInTheRightHandSidePropagate) {
+  struct Throwing : OdeSystem {
+    int dimension() const override { return 1; }
+    void calcRhs(double, const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::VectorXd>) override {
+      throw std::runtime_error("sensor gone");
+    }
+  } system;
+  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::Rk4}) {
+    IntegratorSettings settings;
+    settings.method = method;
+    auto integrator = makeIntegrator(settings, 1);
+    Eigen::VectorXd y = Eigen::VectorXd::Zero(1);
+    EXPECT_THROW(integrator->advance(system, 0.0, 0.1, y), std::runtime_error) << toString(method);
+  }
+}
+
+TEST(Integrators, SettingsAreChecked) {
+  EXPECT_THROW(makeIntegrator({}, 0), std::invalid_argument);
+  IntegratorSettings bad;
+  bad.relative_tolerance = -1;
+  EXPECT_THROW(makeIntegrator(bad, 2), std::invalid_argument);
+  EXPECT_EQ(parseMethod("rk4"), Method::Rk4);
+  EXPECT_THROW(parseMethod("leapfrog"), std::invalid_argument);
+}
