@@ -20,6 +20,10 @@ rhomp_set_warnings(rhomp_robot)
 # The one file that includes Simbody headers is compiled as Debian compiled Simbody (no NDEBUG).
 set_source_files_properties(robot/simbody_system.cpp PROPERTIES COMPILE_OPTIONS -UNDEBUG)
 
+add_library(rhomp_risk risk/hand_tracker.cpp risk/risk.cpp)
+target_link_libraries(rhomp_risk PUBLIC rhomp_common)
+rhomp_set_warnings(rhomp_risk)
+
 add_library(rhomp_scenario scenario/scene_file.cpp)
 target_link_libraries(rhomp_scenario PUBLIC rhomp_robot PRIVATE yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
