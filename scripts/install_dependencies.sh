@@ -6,7 +6,7 @@ packages=(
   cmake g++ make pkg-config ccache
   libeigen3-dev libsimbody-dev libsundials-dev coinor-libipopt-dev liburdfdom-dev libfcl-dev
   libtinyxml2-dev libassimp-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libbenchmark-dev
 )
 
 missing=()
@@ -19,7 +19,14 @@ if [ ${#missing[@]} -eq 0 ]; then
 fi
 
 sudo=""
-if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+if [ "$(id -u)" -ne 0 ]; then
+  if ! command -v sudo >/dev/null 2>&1; then
+    echo "rhomp: these Debian packages are missing: ${missing[*]}" >&2
+    echo "rhomp: run this script as root, or install sudo, to install them" >&2
+    exit 1
+  fi
+  sudo="sudo"
+fi
 echo "rhomp: installing ${missing[*]}"
 $sudo apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"

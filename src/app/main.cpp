@@ -28,8 +28,13 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& help) {
+    return app.exit(help);
+  } catch (const CLI::CallForAllHelp& help) {
+    return app.exit(help);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error);
+    std::cerr << "rhomp: error: " << error.what() << " (see rhomp --help)\n";
+    return 2;
   }
   try {
     if (*inspect_command) return rhomp::app::runInspect(inspect);

@@ -94,7 +94,7 @@ int runInspect(const InspectOptions& options) {
     out["collision_pairs"] = collision.pairs().size();
     out["self_collision_pairs"] = collision.numSelfPairs();
     out["environment_collision_pairs"] = collision.pairs().size() - collision.numSelfPairs();
-    std::cout << out.dump(2) << "\n";
+    std::cout << out.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
     return 0;
   }
 
@@ -156,7 +156,7 @@ int runFk(const FkOptions& options) {
   out["quaternion"] = {rotation.w(), rotation.x(), rotation.y(), rotation.z()};
   out["jacobian_linear"] = rows(jacobian.topRows<3>());
   out["jacobian_angular"] = rows(jacobian.bottomRows<3>());
-  std::cout << out.dump(2) << "\n";
+  std::cout << out.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
   return 0;
 }
 

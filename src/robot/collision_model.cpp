@@ -250,7 +250,9 @@ void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
         out.normal = normal_ab;
         return;
       }
-      out.distance = 0.0;  // touching
+      // Touching, or GJK and MPR disagree at the boundary: distance 0 between the shapes' centres.
+      out.distance = 0.0;
+      out.point_a = out.point_b = 0.5 * (pose_a * shapes_[pair.a].bound_center + pose_b * shapes_[pair.b].bound_center);
     }
   }
   const Eigen::Vector3d difference = out.point_a - out.point_b;
@@ -280,6 +282,13 @@ void CollisionModel::calcDistances(const KinematicsData& kinematics, CollisionDa
     }
     calcPairDistance(static_cast<int>(p), data);
   }
+}
+
+void CollisionCostParams::validate() const {
+  if (!(std::isfinite(margin) && margin > 0.0) || !(std::isfinite(slope) && slope >= 0.0) ||
+      !(std::isfinite(weight) && weight >= 0.0))
+    throw InputError("collision cost: margin must be positive, slope and weight non-negative (got margin " +
+                     std::to_string(margin) + ", slope " + std::to_string(slope) + ", weight " + std::to_string(weight) + ")");
 }
 
 double CollisionModel::pairCost(double d, const CollisionCostParams& c) {

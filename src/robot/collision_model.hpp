@@ -9,7 +9,10 @@
 ///        = w s / d_l^2 (d - d_l)^2        for 0 < d <= d_l
 ///        = w (s - 2 s d / d_l)            for d <= 0   (linear into penetration, C1 at 0)
 /// Gradient: dc/dq = c'(d) n^T (J_a(p_a) - J_b(p_b)), n the unit normal from body b to body a at
-/// the nearest points p_a, p_b, J the point Jacobians.
+/// the nearest points p_a, p_b, J the point Jacobians. Exact (to GJK's 1e-12 m) for separated
+/// pairs and for penetrating sphere/capsule pairs; for other penetrating pairs the points come
+/// from FCL's contact position (MPR), so the rotational part of the gradient is approximate
+/// (seen: within about 10 % for a capsule in a tilted box); its direction still pushes them apart.
 
 #include <memory>
 #include <string>
@@ -51,6 +54,8 @@ struct CollisionCostParams {
   double margin = 0.05;  ///< d_l [m]: pairs farther apart cost nothing
   double slope = 1.0;    ///< s
   double weight = 1.0;   ///< w
+  /// Throws InputError unless margin > 0 and slope, weight >= 0 (all finite).
+  void validate() const;
 };
 
 /// One collision shape, attached to a robot link (link >= 0) or to an environment object.

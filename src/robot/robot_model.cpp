@@ -103,7 +103,6 @@ const Eigen::VectorXd& RobotModel::upperLimits() const { return impl_->upper; }
 const Eigen::VectorXd& RobotModel::velocityLimits() const { return impl_->velocity; }
 const Eigen::VectorXd& RobotModel::effortLimits() const { return impl_->effort; }
 int RobotModel::rigidGroup(int link) const { return impl_->rigid_group[link]; }
-const std::vector<int>& RobotModel::supportingJoints(int link) const { return impl_->supporting[link]; }
 double RobotModel::totalMass() const { return impl_->total_mass; }
 
 Eigen::VectorXd RobotModel::homeConfiguration() const {

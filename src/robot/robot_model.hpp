@@ -74,8 +74,6 @@ class RobotModel {
   int jointIndex(const std::string& name) const;
   /// Links that are rigidly attached to each other (fixed joints) share a group id.
   int rigidGroup(int link) const;
-  /// Movable joints between link and the root, as indices into the joint arrays of KinematicsData.
-  const std::vector<int>& supportingJoints(int link) const;
   double totalMass() const;
 
   KinematicsData createData() const;

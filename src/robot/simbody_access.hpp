@@ -14,7 +14,8 @@
 namespace rhomp::robot {
 
 /// The root link is welded to Ground at the base pose; one mobilized body per link: Pin for
-/// revolute and continuous joints, Slider for prismatic ones, Weld for fixed ones. Links without
+/// revolute and continuous joints, Slider for prismatic ones, Weld for fixed ones; a mimic joint's
+/// coordinate is coupled to its master by a Constraint::CoordinateCoupler. Links without
 /// <inertial> get 1e-6 kg; physically invalid inertias a sphere of equal trace.
 struct SimbodySystem {
   SimTK::MultibodySystem system;

@@ -1,6 +1,9 @@
 /// @file
 /// The Simbody multibody system of a RobotModel. Compiled without NDEBUG (rhomp_simbody).
 
+#include <algorithm>
+#include <cmath>
+
 #include "common/input_error.hpp"
 #include "robot/robot_model_impl.hpp"
 #include "robot/simbody_access.hpp"
@@ -31,7 +34,8 @@ bool massProperties(const LinkDescription& link, SimTK::MassProperties& result) 
   const SimTK::SymMat33 inertia_com(I(0, 0), I(1, 0), I(1, 1), I(2, 0), I(2, 1), I(2, 2));
   const SimTK::Vec3 com(link.com.x(), link.com.y(), link.com.z());
   const bool valid = SimTK::Inertia::isValidInertiaMatrix(inertia_com);
-  const SimTK::Inertia about_com = valid ? SimTK::Inertia(inertia_com) : SimTK::Inertia(I.trace() / 3.0 + 1e-12);
+  const double stand_in = std::max(std::abs(I.trace()) / 3.0, 1e-9);
+  const SimTK::Inertia about_com = valid ? SimTK::Inertia(inertia_com) : SimTK::Inertia(stand_in);
   result = SimTK::MassProperties(link.mass, com, about_com.shiftFromMassCenter(-com, link.mass));
   return valid;
 }
@@ -40,7 +44,25 @@ bool massProperties(const LinkDescription& link, SimTK::MassProperties& result) 
 
 void SimbodySystemDeleter::operator()(SimbodySystem* system) const { delete system; }
 
+namespace {
+std::unique_ptr<SimbodySystem, SimbodySystemDeleter> buildSimbodySystemOrThrow(RobotModel::Impl& m);
+}  // namespace
+
 std::unique_ptr<SimbodySystem, SimbodySystemDeleter> buildSimbodySystem(RobotModel::Impl& m) {
+  try {
+    return buildSimbodySystemOrThrow(m);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& error) {  // Simbody's messages span several lines: keep the first
+    std::string message = error.what();
+    message = message.substr(0, message.find('\n'));
+    throw InputError(m.description.source + ": Simbody rejected the robot: " + message);
+  }
+}
+
+namespace {
+
+std::unique_ptr<SimbodySystem, SimbodySystemDeleter> buildSimbodySystemOrThrow(RobotModel::Impl& m) {
   std::unique_ptr<SimbodySystem, SimbodySystemDeleter> result(new SimbodySystem);
   SimbodySystem& s = *result;
   const RobotDescription& d = m.description;
@@ -80,6 +102,19 @@ std::unique_ptr<SimbodySystem, SimbodySystemDeleter> buildSimbodySystem(RobotMod
     }
   }
   SimTK::Force::Gravity(s.forces, s.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
+  // Mimic joints: q_mimic - multiplier q_master - offset = 0 (a holonomic coordinate coupler).
+  for (const RobotModel::Impl::Movable& entry : m.movable) {
+    const RobotModel::Impl::Movable& master = m.movable[m.independent[entry.owner]];
+    if (&master == &entry) continue;
+    SimTK::Vector coefficients(3);
+    coefficients[0] = 1.0;
+    coefficients[1] = -entry.multiplier;
+    coefficients[2] = -entry.offset;
+    SimTK::Constraint::CoordinateCoupler(
+        s.matter, new SimTK::Function::Linear(coefficients),
+        std::vector<SimTK::MobilizedBodyIndex>{s.link_body[entry.child_link], s.link_body[master.child_link]},
+        std::vector<SimTK::MobilizerQIndex>{SimTK::MobilizerQIndex(0), SimTK::MobilizerQIndex(0)});
+  }
 
   s.system.realizeTopology();
   s.default_state = s.system.getDefaultState();
@@ -90,6 +125,8 @@ std::unique_ptr<SimbodySystem, SimbodySystemDeleter> buildSimbodySystem(RobotMod
   }
   return result;
 }
+
+}  // namespace
 
 const SimbodySystem& simbodySystem(const RobotModel& robot) { return *robot.impl().simbody; }
 

@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include <console_bridge/console.h>
@@ -121,8 +122,8 @@ PrePass prePass(const std::string& xml, const std::string& source) {
     for (auto* collision = link->FirstChildElement("collision"); collision;
          collision = collision->NextSiblingElement("collision"), ++collision_index) {
       auto* geometry = collision->FirstChildElement("geometry");
-      auto* capsule = geometry ? geometry->FirstChildElement("capsule") : nullptr;
-      if (!capsule) continue;
+      auto* capsule = geometry ? geometry->FirstChildElement() : nullptr;
+      if (!capsule || std::string(capsule->Name()) != "capsule") continue;
       const std::string where = source + ":" + std::to_string(capsule->GetLineNum()) + ": link '" + link_name + "'";
       const double radius = parsePositiveAttribute(capsule, "radius", where);
       const double length = parsePositiveAttribute(capsule, "length", where);
@@ -196,7 +197,7 @@ class DescriptionBuilder {
   RobotDescription build() {
     const urdf::LinkConstSharedPtr root = model_.getRoot();
     if (!root) throw InputError(description_.source + ": the URDF has no root link");
-    addLink(*root, -1);
+    addTree(*root);
     resolveMimics();
     reportMissingMeshes();
     return std::move(description_);
@@ -207,21 +208,42 @@ class DescriptionBuilder {
     return description_.source + ": " + kind + " '" + name + "'";
   }
 
-  void addLink(const urdf::Link& link, int parent_joint) {
-    const int link_index = static_cast<int>(description_.links.size());
-    description_.links.push_back(makeLink(link, parent_joint));
+  /// Depth first from the root, children in document order; joint i is the parent joint of the
+  /// link it reaches. Iterative, so that long chains cannot overflow the stack; a link reached
+  /// twice (a kinematic loop or a second parent) is an error.
+  void addTree(const urdf::Link& root) {
+    struct Pending {
+      const urdf::Link* link;
+      const urdf::Joint* joint;  ///< nullptr for the root
+      int parent_link;
+    };
+    std::vector<Pending> stack{{&root, nullptr, -1}};
+    std::set<std::string> visited;
+    while (!stack.empty()) {
+      const Pending item = stack.back();
+      stack.pop_back();
+      if (!visited.insert(item.link->name).second)
+        throw InputError(where("link", item.link->name) + ": reached a second time through joint '" +
+                         (item.joint ? item.joint->name : std::string("?")) + "' (a kinematic loop or a second parent)");
+      const int link_index = static_cast<int>(description_.links.size());
+      int parent_joint = -1;
+      if (item.joint) {
+        parent_joint = static_cast<int>(description_.joints.size());
+        description_.joints.push_back(makeJoint(*item.joint, item.parent_link));
+        description_.joints.back().child_link = link_index;
+      }
+      description_.links.push_back(makeLink(*item.link, parent_joint));
 
-    std::vector<urdf::JointSharedPtr> children = link.child_joints;
-    std::stable_sort(children.begin(), children.end(), [this](const auto& a, const auto& b) {
-      return documentIndex(a->name) < documentIndex(b->name);
-    });
-    for (const urdf::JointSharedPtr& joint : children) {
-      const urdf::LinkSharedPtr child = model_.links_.at(joint->child_link_name);
-      const int joint_index = static_cast<int>(description_.joints.size());
-      description_.joints.push_back(makeJoint(*joint, link_index));
-      const int child_index = static_cast<int>(description_.links.size());
-      description_.joints[joint_index].child_link = child_index;
-      addLink(*child, joint_index);
+      std::vector<urdf::JointSharedPtr> children = item.link->child_joints;
+      std::stable_sort(children.begin(), children.end(), [this](const auto& a, const auto& b) {
+        return documentIndex(a->name) > documentIndex(b->name);  // reversed: the stack pops the first
+      });
+      for (const urdf::JointSharedPtr& joint : children) {
+        const auto child = model_.links_.find(joint->child_link_name);
+        if (child == model_.links_.end())
+          throw InputError(where("joint", joint->name) + ": child link '" + joint->child_link_name + "' does not exist");
+        stack.push_back({child->second.get(), joint.get(), link_index});
+      }
     }
   }
 
@@ -235,6 +257,8 @@ class DescriptionBuilder {
     result.name = joint.name;
     result.parent_link = parent_link;
     result.origin = toIsometry(joint.parent_to_joint_origin_transform);
+    if (!result.origin.matrix().allFinite() || !(result.origin.translation().cwiseAbs().maxCoeff() < 1e6))
+      throw InputError(where("joint", joint.name) + ": <origin> must be finite and within 1e6 m");
     switch (joint.type) {
       case urdf::Joint::REVOLUTE: result.type = JointType::Revolute; break;
       case urdf::Joint::CONTINUOUS: result.type = JointType::Continuous; break;
@@ -251,10 +275,10 @@ class DescriptionBuilder {
     if (result.type == JointType::Fixed) return result;
 
     result.axis = Eigen::Vector3d(joint.axis.x, joint.axis.y, joint.axis.z);
-    const double axis_norm = result.axis.norm();
-    if (!std::isfinite(axis_norm) || axis_norm < 1e-12)
-      throw InputError(where("joint", joint.name) + ": <axis> must be a non-zero vector");
-    result.axis /= axis_norm;
+    const double largest = result.axis.cwiseAbs().maxCoeff();  // scale first: no overflow in the norm
+    if (!result.axis.allFinite() || !(largest > 0.0))
+      throw InputError(where("joint", joint.name) + ": <axis> must be a finite, non-zero vector");
+    result.axis = (result.axis / largest).normalized();
 
     if (result.type == JointType::Continuous) {
       result.lower = -std::numeric_limits<double>::infinity();
@@ -287,8 +311,11 @@ class DescriptionBuilder {
       Eigen::Matrix3d inertia;
       inertia << inertial.ixx, inertial.ixy, inertial.ixz, inertial.ixy, inertial.iyy, inertial.iyz, inertial.ixz,
           inertial.iyz, inertial.izz;
-      if (!std::isfinite(inertial.mass) || inertial.mass < 0.0 || !inertia.allFinite())
-        throw InputError(where("link", link.name) + ": <inertial> mass must be finite and non-negative, inertia finite");
+      const Eigen::Vector3d com(inertial.origin.position.x, inertial.origin.position.y, inertial.origin.position.z);
+      if (!std::isfinite(inertial.mass) || inertial.mass < 0.0 || inertial.mass > 1e9 || !inertia.allFinite() ||
+          !(inertia.cwiseAbs().maxCoeff() < 1e12) || !(com.cwiseAbs().maxCoeff() < 1e6))
+        throw InputError(where("link", link.name) +
+                         ": <inertial> needs a mass in [0, 1e9] kg, finite inertia below 1e12 kg m^2 and an origin within 1e6 m");
       result.has_inertial = true;
       result.mass = inertial.mass;
       result.com = frame.translation();
@@ -337,6 +364,9 @@ class DescriptionBuilder {
         shape.kind = Shape::Kind::Mesh;
         shape.mesh_file = resolveMeshPath(mesh.filename, base_directory_, options_.package_paths);
         shape.mesh_scale = Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z);
+        if (!shape.mesh_scale.allFinite() || !(shape.mesh_scale.array() > 0.0).all())
+          throw InputError(where("link", link_name) + ": mesh scale must be positive, got " + std::to_string(mesh.scale.x) +
+                           " " + std::to_string(mesh.scale.y) + " " + std::to_string(mesh.scale.z));
         if (shape.mesh_file.empty()) {
           noteMissingMesh(mesh.filename, /*collision=*/true);
           return false;
@@ -404,7 +434,7 @@ RobotDescription readUrdfString(const std::string& xml, const std::string& sourc
   PrePass pre_pass = prePass(xml, source_name);
   std::vector<std::string> errors;
   const urdf::ModelInterfaceSharedPtr model = parseWithUrdfdom(pre_pass.xml_for_urdfdom, errors);
-  if (!model) {
+  if (!model || !errors.empty()) {  // urdfdom also drops bad elements with only a message
     std::string reason = errors.empty() ? std::string("urdfdom rejected it") : errors.front();
     for (std::size_t i = 1; i < errors.size() && i < 3; ++i) reason += "; " + errors[i];
     throw InputError(source_name + ": invalid URDF: " + reason);

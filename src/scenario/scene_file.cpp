@@ -78,10 +78,15 @@ std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path + ": cannot read the scene file");
   } catch (const YAML::Exception& error) {
     throw InputError(path + ":" + std::to_string(error.mark.line + 1) + ": malformed YAML: " + error.msg);
   }
   if (!root.IsMap()) reader.fail(root, "(top level)", "expected a map with the key 'objects'");
+  for (const auto& entry : root)
+    if (entry.first.as<std::string>() != "objects")
+      reader.fail(entry.first, entry.first.as<std::string>(), "unknown key (a scene file has only 'objects')");
   const YAML::Node objects = root["objects"];
   if (!objects.IsDefined() || !objects.IsSequence()) reader.fail(root, "objects", "expected a list of objects, got " + Reader::text(objects));
   std::vector<robot::EnvironmentObject> result;
@@ -91,6 +96,12 @@ std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path) {
     const std::string key = "objects[" + std::to_string(i) + "]";
     if (!object.IsMap()) reader.fail(object, key, "expected a map, got " + Reader::text(object));
     reader.enclosing = object.Mark();
+    for (const auto& entry : object) {
+      static const std::set<std::string> known = {"name", "shape", "size", "radius", "length", "file", "scale", "position", "rpy"};
+      const std::string key_name = entry.first.as<std::string>();
+      if (!known.count(key_name))
+        reader.fail(entry.first, key + "." + key_name, "unknown key (expected name, shape, size, radius, length, file, scale, position, rpy)");
+    }
     robot::EnvironmentObject entry;
     const YAML::Node name = object["name"];
     if (!name.IsDefined() || !name.IsScalar() || name.as<std::string>().empty())

@@ -5,7 +5,7 @@
 ///   objects:
 ///     - name: table
 ///       shape: box            # sphere | box | cylinder | capsule | mesh
-///       size: [0.8, 1.4, 0.04]  # box: edge lengths; sphere/cylinder/capsule: radius (+ length)
+///       size: [0.8, 1.4, 0.04]  # box: edge lengths; sphere: radius; cylinder, capsule: radius and length
 ///       position: [0.75, 0.0, 0.73]
 ///       rpy: [0, 0, 0]        # optional, URDF convention
 ///

@@ -85,6 +85,8 @@ TEST(Cli, BadInputGivesOneLineAndExitCode2) {
   expectOneLineError(runRhomp("fk " + humanoid + " --q " + zeros(22) + " --link claw"), "unknown link 'claw'");
   expectOneLineError(runRhomp("fk " + humanoid + " --q " + zeros(22) + " --link r_hand_link --point 1,2"), "--point: expected x,y,z");
   expectOneLineError(runRhomp("inspect " + humanoid + " --scene /nonexistent.yaml"), "scene file not found");
+  expectOneLineError(runRhomp("fk " + humanoid + " --link r_hand_link"), "--q is required");
+  expectOneLineError(runRhomp("teleport"), "rhomp: error:");
   const rhomp::test::TempFile malformed("bad.urdf", "<robot name='x'><link name='a'></robot>");
   expectOneLineError(runRhomp("inspect " + malformed.path()), "malformed XML");
   const rhomp::test::TempFile floating(

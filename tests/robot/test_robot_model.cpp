@@ -57,7 +57,7 @@ void expectJacobianMatchesFiniteDifferences(const RobotModel& robot, const Eigen
   robot.calcFrameJacobian(data, link, robot.pointPosition(data, link, point_in_link), jacobian);
   Eigen::Matrix3Xd point_jacobian(3, robot.dof());
   robot.calcPointJacobian(data, link, robot.pointPosition(data, link, point_in_link), point_jacobian);
-  EXPECT_TRUE(point_jacobian.isApprox(jacobian.topRows<3>(), 1e-14) || point_jacobian.isZero());
+  EXPECT_LT((point_jacobian - jacobian.topRows<3>()).norm(), 1e-14);
 
   const double h = kFiniteDifferenceStep;
   for (int i = 0; i < robot.dof(); ++i) {
@@ -213,6 +213,11 @@ TEST(RobotModel, CalcOverwritesNanFilledData) {
 
 TEST(RobotModel, MimicJointsFollowTheirMaster) {
   const RobotModel robot(readUrdfString(kMimicUrdf, "mimic.urdf"));
+  // In Simbody the coupling is a constraint, satisfied by the states rhomp makes.
+  const SimbodySystem& simbody = simbodySystem(robot);
+  EXPECT_EQ(simbody.matter.getNumConstraints(), 1);
+  const SimTK::State state = simbodyStateAt(robot, Eigen::Vector2d(0.3, 0.4));
+  EXPECT_LT(state.getQErr().normInf(), 1e-12);
   ASSERT_EQ(robot.dof(), 2);
   EXPECT_EQ(robot.jointNames(), (std::vector<std::string>{"spin", "finger"}));
   KinematicsData data = robot.createData();
@@ -240,6 +245,13 @@ TEST(RobotModel, UnknownNamesAreInputErrors) {
 TEST(RobotModel, HomeConfigurationIsZeroClippedToLimits) {
   const RobotModel robot = chainModel();
   EXPECT_TRUE(robot.homeConfiguration().isApprox(Eigen::Vector3d(0, 0, 0)));
+  const RobotModel offset_limits(readUrdfString(
+      "<robot name=\"o\"><link name=\"a\"/><link name=\"b\"/><link name=\"c\"/><joint name=\"up\" type=\"revolute\">"
+      "<parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/><limit lower=\"0.5\" upper=\"1\" effort=\"1\" velocity=\"1\"/>"
+      "</joint><joint name=\"down\" type=\"prismatic\"><parent link=\"b\"/><child link=\"c\"/><axis xyz=\"1 0 0\"/>"
+      "<limit lower=\"-2\" upper=\"-1\" effort=\"1\" velocity=\"1\"/></joint></robot>",
+      "o.urdf"));
+  EXPECT_TRUE(offset_limits.homeConfiguration().isApprox(Eigen::Vector2d(0.5, -1.0)));
   EXPECT_DOUBLE_EQ(robot.lowerLimits()[2], 0.0);
   EXPECT_DOUBLE_EQ(robot.effortLimits()[2], 50.0);
 }

@@ -26,13 +26,17 @@ std::vector<Eigen::Isometry3d> referencePoses(const RobotModel& robot, const Eig
   const RobotDescription& d = robot.description();
   std::vector<double> joint_value(d.joints.size(), 0.0);
   for (int i = 0; i < robot.dof(); ++i) joint_value[robot.jointDescriptionIndex(i)] = q[i];
-  for (std::size_t j = 0; j < d.joints.size(); ++j)  // masters come from q; resolve mimics (chains)
-    for (const JointDescription* joint = &d.joints[j]; joint->mimic;) {
-      const int master = d.findJoint(joint->mimic->joint);
-      if (d.joints[master].mimic) { joint = &d.joints[master]; continue; }
-      joint_value[j] = joint->mimic->multiplier * joint_value[master] + joint->mimic->offset;
-      break;
+  for (std::size_t j = 0; j < d.joints.size(); ++j) {  // mimic chains: compose down to an independent joint
+    double multiplier = 1.0, offset = 0.0;
+    const JointDescription* joint = &d.joints[j];
+    if (!joint->mimic) continue;
+    while (joint->mimic) {
+      offset += multiplier * joint->mimic->offset;
+      multiplier *= joint->mimic->multiplier;
+      joint = &d.joints[d.findJoint(joint->mimic->joint)];
     }
+    joint_value[j] = multiplier * joint_value[d.findJoint(joint->name)] + offset;
+  }
   std::vector<Eigen::Isometry3d> pose(d.links.size(), robot.basePose());
   for (std::size_t l = 1; l < d.links.size(); ++l) {
     const JointDescription& joint = d.joints[d.links[l].parent_joint];

@@ -94,7 +94,7 @@ TEST(UrdfReader, RejectsZeroAxisAndInvertedLimits) {
   EXPECT_NE(readError(robotXml(linkXml("a") + linkXml("b") +
                             jointXml("j", "revolute", "a", "b",
                                   "<axis xyz=\"0 0 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>")))
-                .find("joint 'j': <axis> must be a non-zero vector"),
+                .find("joint 'j': <axis> must be a finite, non-zero vector"),
             std::string::npos);
   EXPECT_NE(readError(robotXml(linkXml("a") + linkXml("b") +
                             jointXml("j", "revolute", "a", "b",
@@ -169,4 +169,53 @@ TEST(UrdfReader, JointsFollowDocumentOrderDepthFirst) {
   EXPECT_TRUE(std::isinf(d.joints[1].upper) && d.joints[1].upper > 0);
   for (std::size_t l = 1; l < d.links.size(); ++l)
     EXPECT_LT(d.joints[d.links[l].parent_joint].parent_link, static_cast<int>(l)) << "parent before child";
+}
+
+TEST(UrdfReader, RejectsLoopsAndSecondParentsNamingTheJoint) {
+  const std::string loop = readError(robotXml(linkXml("r") + linkXml("b") + linkXml("c") + jointXml("rb", "revolute", "r", "b") +
+                                              jointXml("bc", "revolute", "b", "c") + jointXml("cb", "revolute", "c", "b")));
+  EXPECT_NE(loop.find("kinematic loop or a second parent"), std::string::npos) << loop;
+  const std::string two_parents = readError(robotXml(linkXml("r") + linkXml("a") + linkXml("b") + jointXml("ra", "revolute", "r", "a") +
+                                                     jointXml("rb", "revolute", "r", "b") + jointXml("ab", "revolute", "a", "b")));
+  EXPECT_NE(two_parents.find("link 'b': reached a second time"), std::string::npos) << two_parents;
+}
+
+TEST(UrdfReader, LongChainsDoNotOverflowTheStack) {
+  std::string body = linkXml("l0");
+  for (int i = 1; i <= 20000; ++i) {
+    body += linkXml("l" + std::to_string(i));
+    body += jointXml("j" + std::to_string(i), "fixed", "l" + std::to_string(i - 1), "l" + std::to_string(i), "");
+  }
+  EXPECT_EQ(readUrdfString(robotXml(body), "chain.urdf").links.size(), 20001u);
+}
+
+TEST(UrdfReader, ElementsUrdfdomDropsAreErrors) {
+  // urdfdom keeps the link but loses a <collision> without <geometry> (and the ones after it).
+  const std::string message = readError(robotXml(
+      linkXml("a", "<collision></collision><collision><geometry><box size=\"1 1 1\"/></geometry></collision>")));
+  EXPECT_NE(message.find("invalid URDF"), std::string::npos) << message;
+}
+
+TEST(UrdfReader, RejectsMimicOfAFixedJointAndAbsurdNumbers) {
+  const std::string mimic = readError(robotXml(
+      linkXml("a") + linkXml("b") + linkXml("c") + jointXml("weld", "fixed", "a", "b", "") +
+      jointXml("m", "revolute", "b", "c",
+               "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/><mimic joint=\"weld\"/>")));
+  EXPECT_NE(mimic.find("<mimic> refers to fixed joint 'weld'"), std::string::npos) << mimic;
+  EXPECT_NE(readError(robotXml(linkXml("a", "<inertial><mass value=\"1e300\"/><inertia ixx=\"1\" iyy=\"1\" izz=\"1\" ixy=\"0\" "
+                                            "ixz=\"0\" iyz=\"0\"/></inertial>")))
+                .find("link 'a': <inertial> needs"),
+            std::string::npos);
+  EXPECT_NE(readError(robotXml(linkXml("a") + linkXml("b") +
+                               jointXml("j", "revolute", "a", "b",
+                                        "<origin xyz=\"1e300 0 0\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" "
+                                        "effort=\"1\" velocity=\"1\"/>")))
+                .find("joint 'j': <origin> must be finite"),
+            std::string::npos);
+  // A huge but finite axis is scaled, not rejected.
+  const RobotDescription d = readUrdfString(
+      robotXml(linkXml("a") + linkXml("b") +
+               jointXml("j", "revolute", "a", "b", "<axis xyz=\"1e200 1e200 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>")),
+      "test.urdf");
+  EXPECT_TRUE(d.joints[0].axis.isApprox(Eigen::Vector3d(1, 1, 0).normalized()));
 }

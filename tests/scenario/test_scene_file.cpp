@@ -52,7 +52,8 @@ TEST(SceneFile, ErrorsNameFileKeyAndValue) {
     EXPECT_NE(message.find(expected), std::string::npos) << "expected '" << expected << "' in: " << message;
   };
   expectError("objects: [\n", "malformed YAML");
-  expectError("things: []\n", "objects: expected a list of objects");
+  expectError("things: []\n", "things: unknown key");
+  expectError("objects: 3\n", "objects: expected a list of objects");
   expectError("- 1\n- 2\n", "(top level): expected a map");
   expectError("", "(top level): expected a map");
   expectError("objects:\n  - {name: t, shape: box, size: [1, 2], position: [0, 0, 0]}\n",
@@ -67,4 +68,7 @@ TEST(SceneFile, ErrorsNameFileKeyAndValue) {
               "  - {name: t, shape: sphere, radius: 1, position: [0, 0, 0]}\n",
               "objects[1].name: 't' is defined twice");
   expectError("objects:\n  - {name: t, shape: sphere, radius: 1}\n", "objects[0].position: expected a list of 3 numbers");
+  expectError("objects:\n  - {name: t, shape: sphere, radius: 1, position: [0, 0, 0], rotation: [0, 0, 1]}\n",
+              "objects[0].rotation: unknown key");
+  expectError("objects: []\nobstacles: []\n", "obstacles: unknown key");
 }
