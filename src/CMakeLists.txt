@@ -24,8 +24,20 @@ add_library(rhomp_risk risk/hand_tracker.cpp risk/risk.cpp)
 target_link_libraries(rhomp_risk PUBLIC rhomp_common)
 rhomp_set_warnings(rhomp_risk)
 
-add_library(rhomp_scenario scenario/scene_file.cpp)
-target_link_libraries(rhomp_scenario PUBLIC rhomp_robot PRIVATE yaml-cpp)
+add_library(rhomp_motion motion/task_map.cpp motion/world_state.cpp motion/hierarchy.cpp)
+target_link_libraries(rhomp_motion PUBLIC rhomp_robot rhomp_ode)
+rhomp_set_warnings(rhomp_motion)
+
+add_library(rhomp_control control/rmrc.cpp)
+target_link_libraries(rhomp_control PUBLIC rhomp_motion rhomp_robot)
+rhomp_set_warnings(rhomp_control)
+
+add_library(rhomp_predict predict/kinematic_simulator.cpp)
+target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
+rhomp_set_warnings(rhomp_predict)
+
+add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_robot yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
 add_executable(rhomp app/main.cpp app/robot_commands.cpp)

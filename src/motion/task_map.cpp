@@ -40,40 +40,40 @@ Eigen::Matrix3d inverseLeftJacobian(const Eigen::Vector3d& phi) {
 PositionTaskMap::PositionTaskMap(int link, const Eigen::Vector3d& point_in_link, FrameRef reference, const Eigen::Vector3d& goal)
     : link_(link), point_(point_in_link), reference_(reference), goal_(goal) {}
 
-void PositionTaskMap::calc(const TaskContext& c, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+void PositionTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+                           Eigen::Ref<Eigen::MatrixXd> jacobian) const {
   const Eigen::Isometry3d reference = c.framePose(reference_);
   const Eigen::Vector3d p = c.robot.pointPosition(c.kinematics, link_, point_);
   offset = reference.linear().transpose() * (p - reference.translation()) - goal_;
-  Eigen::Matrix3Xd point_jacobian(3, c.robot.dof());  // TODO-free: sized per call; see MotionData for reuse
-  c.robot.calcPointJacobian(c.kinematics, link_, p, point_jacobian);
+  c.robot.calcPointJacobian(c.kinematics, link_, p, scratch.point);
   if (reference_.kind == FrameRef::Kind::Link) {  // J = R_r^T (J_p - J of p fixed to r)
-    Eigen::Matrix3Xd reference_jacobian(3, c.robot.dof());
-    c.robot.calcPointJacobian(c.kinematics, reference_.index, p, reference_jacobian);
-    point_jacobian -= reference_jacobian;
+    c.robot.calcPointJacobian(c.kinematics, reference_.index, p, scratch.reference_point);
+    scratch.point -= scratch.reference_point;
   }
-  jacobian.noalias() = reference.linear().transpose() * point_jacobian;
+  jacobian.noalias() = reference.linear().transpose() * scratch.point;
 }
 
 OrientationTaskMap::OrientationTaskMap(int link, FrameRef reference, const Eigen::Matrix3d& goal)
     : link_(link), reference_(reference), goal_(goal) {}
 
-void OrientationTaskMap::calc(const TaskContext& c, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+void OrientationTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+                           Eigen::Ref<Eigen::MatrixXd> jacobian) const {
   const Eigen::Matrix3d W = c.framePose(reference_).linear() * goal_;
   const Eigen::Vector3d phi = rotationLog(W.transpose() * c.robot.linkPose(c.kinematics, link_).linear());
   offset = phi;
-  robot::Jacobian6 J(6, c.robot.dof());
-  c.robot.calcFrameJacobian(c.kinematics, link_, c.robot.linkPose(c.kinematics, link_).translation(), J);
-  Eigen::MatrixXd angular = J.bottomRows<3>();
+  const Eigen::Vector3d origin = c.robot.linkPose(c.kinematics, link_).translation();
+  c.robot.calcFrameJacobian(c.kinematics, link_, origin, scratch.frame);
   if (reference_.kind == FrameRef::Kind::Link) {
-    c.robot.calcFrameJacobian(c.kinematics, reference_.index, c.robot.linkPose(c.kinematics, link_).translation(), J);
-    angular -= J.bottomRows<3>();
+    c.robot.calcFrameJacobian(c.kinematics, reference_.index, origin, scratch.reference_frame);
+    scratch.frame -= scratch.reference_frame;
   }
-  jacobian.noalias() = inverseLeftJacobian(phi) * W.transpose() * angular;
+  jacobian.noalias() = (inverseLeftJacobian(phi) * W.transpose()) * scratch.frame.bottomRows<3>();
 }
 
 JointTaskMap::JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal) : joints_(std::move(joints)), goal_(goal) {}
 
-void JointTaskMap::calc(const TaskContext& c, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+void JointTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+                           Eigen::Ref<Eigen::MatrixXd> jacobian) const {
   jacobian.setZero();
   for (std::size_t i = 0; i < joints_.size(); ++i) {
     offset[i] = c.kinematics.q[joints_[i]] - goal_[i];
@@ -84,7 +84,8 @@ void JointTaskMap::calc(const TaskContext& c, Eigen::Ref<Eigen::VectorXd> offset
 GazeTaskMap::GazeTaskMap(int link, const Eigen::Vector3d& axis_in_link, FrameRef target_frame, const Eigen::Vector3d& target)
     : link_(link), axis_(axis_in_link.normalized()), target_frame_(target_frame), target_(target) {}
 
-void GazeTaskMap::calc(const TaskContext& c, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+void GazeTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+                           Eigen::Ref<Eigen::MatrixXd> jacobian) const {
   const Eigen::Isometry3d& pose = c.robot.linkPose(c.kinematics, link_);
   const Eigen::Vector3d a = pose.linear() * axis_;
   const Eigen::Vector3d to_target = c.framePose(target_frame_) * target_ - pose.translation();
@@ -92,10 +93,9 @@ void GazeTaskMap::calc(const TaskContext& c, Eigen::Ref<Eigen::VectorXd> offset,
   const Eigen::Vector3d d = to_target / distance;
   offset = a - d;
   // da/dq = -[a]x J_w; dd/dq = -(I - d d^T) / |t - p| J_p
-  robot::Jacobian6 J(6, c.robot.dof());
-  c.robot.calcFrameJacobian(c.kinematics, link_, pose.translation(), J);
-  jacobian.noalias() = -skew(a) * J.bottomRows<3>();
-  jacobian.noalias() += (Eigen::Matrix3d::Identity() - d * d.transpose()) / distance * J.topRows<3>();
+  c.robot.calcFrameJacobian(c.kinematics, link_, pose.translation(), scratch.frame);
+  jacobian.noalias() = -skew(a) * scratch.frame.bottomRows<3>();
+  jacobian.noalias() += ((Eigen::Matrix3d::Identity() - d * d.transpose()) / distance) * scratch.frame.topRows<3>();
 }
 
 }  // namespace rhomp::motion

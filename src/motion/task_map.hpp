@@ -27,6 +27,13 @@ struct FrameRef {
   int index = -1;  ///< link or object index
 };
 
+/// Work matrices of the task maps, sized once for the robot's dof.
+struct TaskScratch {
+  explicit TaskScratch(int dof) : frame(6, dof), reference_frame(6, dof), point(3, dof), reference_point(3, dof) {}
+  robot::Jacobian6 frame, reference_frame;
+  Eigen::Matrix3Xd point, reference_point;
+};
+
 /// What task maps read: the kinematics and the world poses of the environment objects.
 struct TaskContext {
   const robot::RobotModel& robot;
@@ -41,14 +48,16 @@ class TaskMap {
   virtual ~TaskMap() = default;
   virtual int dimension() const = 0;
   /// Offset from the goal and its Jacobian (dimension x dof); `jacobian` is overwritten.
-  virtual void calc(const TaskContext& context, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
+  virtual void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+                    Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
 };
 
 class PositionTaskMap final : public TaskMap {
  public:
   PositionTaskMap(int link, const Eigen::Vector3d& point_in_link, FrameRef reference, const Eigen::Vector3d& goal);
   int dimension() const override { return 3; }
-  void calc(const TaskContext& context, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+            Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
 
  private:
   int link_;
@@ -61,7 +70,8 @@ class OrientationTaskMap final : public TaskMap {
  public:
   OrientationTaskMap(int link, FrameRef reference, const Eigen::Matrix3d& goal);
   int dimension() const override { return 3; }
-  void calc(const TaskContext& context, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+            Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
 
  private:
   int link_;
@@ -73,7 +83,8 @@ class JointTaskMap final : public TaskMap {
  public:
   JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal);
   int dimension() const override { return static_cast<int>(joints_.size()); }
-  void calc(const TaskContext& context, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+            Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
 
  private:
   std::vector<int> joints_;
@@ -85,7 +96,8 @@ class GazeTaskMap final : public TaskMap {
   /// The axis `axis_in_link` through the link origin should point at `target` (a point in `target_frame`).
   GazeTaskMap(int link, const Eigen::Vector3d& axis_in_link, FrameRef target_frame, const Eigen::Vector3d& target);
   int dimension() const override { return 3; }
-  void calc(const TaskContext& context, Eigen::Ref<Eigen::VectorXd> offset, Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
+            Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
 
  private:
   int link_;

@@ -21,4 +21,5 @@ namespace rhomp::scenario {
 /// Throws InputError naming the file, the key path (e.g. objects[2].size) and the value.
 std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path);
 
+
 }  // namespace rhomp::scenario

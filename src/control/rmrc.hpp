@@ -1,0 +1,65 @@
+#pragma once
+/// @file
+/// Resolved motion rate control, eq. 2-3:
+///   dq = J# de - alpha (I - J# J) dH/dq^T,   J# = (J^T W J + diag(lambda))^-1 J^T W
+/// with the task rows of all MPs stacked (W = their activations). Since I - J# J =
+/// (J^T W J + diag(lambda))^-1 diag(lambda), one Cholesky solve gives both terms:
+///   dq = (J^T W J + diag(lambda))^-1 (J^T W de - alpha diag(lambda) dH/dq^T).
+/// H is the joint-limit cost plus the collision cost. The step is then scaled uniformly so that
+/// no joint exceeds its velocity limit, and q is kept inside its position limits.
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "motion/hierarchy.hpp"
+#include "robot/collision_model.hpp"
+#include "robot/joint_limit_cost.hpp"
+
+namespace rhomp::control {
+
+struct RmrcParams {
+  double lambda = 1e-3;          ///< regularization
+  double alpha = 0.05;           ///< null-space gradient weight
+  double collision_weight = 1.0;
+  double joint_limit_weight = 1.0;
+  /// Throws InputError unless lambda > 0 and the weights are non-negative.
+  void validate() const;
+};
+
+struct RmrcData {
+  explicit RmrcData(int dof)
+      : normal_matrix(dof, dof), rhs(dof), step(dof), cost_gradient(dof), limit_gradient(dof), solver(dof) {}
+  Eigen::MatrixXd normal_matrix;
+  Eigen::VectorXd rhs, step, cost_gradient, limit_gradient;
+  Eigen::LLT<Eigen::MatrixXd> solver;
+  double collision_cost = 0.0, joint_limit_cost = 0.0;
+  double velocity_scale = 1.0;  ///< < 1 when a velocity limit was hit
+};
+
+/// Computes the RMRC step of one control period dt: data.step, from the MPs' rows
+/// (J_i, de_i = y_i - e_i, W = a_i) and the gradient of H at the current kinematics.
+class Rmrc {
+ public:
+  Rmrc(const robot::RobotModel& robot, const robot::CollisionModel& collision, const RmrcParams& params,
+       const robot::CollisionCostParams& collision_params, const robot::JointLimitCostParams& limit_params);
+
+  RmrcData createData() const { return RmrcData(robot_.dof()); }
+  /// `motion_state` is the ODE state (for the MPs' commanded offsets y_i).
+  void calcStep(const motion::MotionModel& motion, const motion::MotionData& signals,
+                const Eigen::Ref<const Eigen::VectorXd>& motion_state, const robot::KinematicsData& kinematics,
+                robot::CollisionData& collision_data, double dt, RmrcData& data) const;
+  /// q + step, clipped into the joint limits.
+  void applyStep(const Eigen::Ref<const Eigen::VectorXd>& q, const RmrcData& data, Eigen::Ref<Eigen::VectorXd> next) const;
+
+  const RmrcParams& params() const { return params_; }
+  const robot::CollisionCostParams& collisionParams() const { return collision_params_; }
+
+ private:
+  const robot::RobotModel& robot_;
+  const robot::CollisionModel& collision_;
+  RmrcParams params_;
+  robot::CollisionCostParams collision_params_;
+  robot::JointLimitCost joint_limits_;
+};
+
+}  // namespace rhomp::control

@@ -1,0 +1,104 @@
+#include "predict/kinematic_simulator.hpp"
+
+#include "common/input_error.hpp"
+
+namespace rhomp::predict {
+
+KinematicSimulator::KinematicSimulator(const robot::RobotModel& robot, const robot::CollisionModel& collision,
+                                       const motion::MotionModel& motion, const control::Rmrc& rmrc,
+                                       const ode::IntegratorSettings& integrator, std::vector<Graspable> graspables, double dt)
+    : robot_(robot), collision_(collision), motion_(motion), rmrc_(rmrc), integrator_settings_(integrator),
+      graspables_(std::move(graspables)), dt_(dt) {
+  if (!(dt > 0.0)) throw InputError("simulator: dt must be positive, got " + std::to_string(dt));
+}
+
+SimulatorWorkspace KinematicSimulator::createWorkspace() const {
+  return SimulatorWorkspace{robot_.createData(),
+                            collision_.createData(),
+                            motion_.createData(),
+                            rmrc_.createData(),
+                            ode::makeIntegrator(integrator_settings_, motion_.stateDimension()),
+                            Eigen::VectorXd::Zero(robot_.dof()),
+                            {}};
+}
+
+SimulationState KinematicSimulator::initialState(const Eigen::VectorXd& q, SimulatorWorkspace& ws) const {
+  SimulationState state;
+  state.q = q;
+  for (const robot::EnvironmentObject& object : collision_.environment()) state.world.object_pose.push_back(object.pose);
+  state.world.grasped.assign(state.world.object_pose.size(), false);
+  state.grasp_offset.assign(state.world.object_pose.size(), Eigen::Isometry3d::Identity());
+  robot_.calcKinematics(ws.kinematics, q);
+  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose};
+  state.motion = motion_.initialState(context, state.world, ws.motion);
+  return state;
+}
+
+void KinematicSimulator::evaluate(const SimulationState& state, double risk, SimulatorWorkspace& ws) const {
+  robot_.calcKinematics(ws.kinematics, state.q);
+  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose};
+  motion_.calcSignals(context, state.world, state.motion, risk, ws.motion);
+  motion_.calcActivations(state.motion, ws.motion);
+}
+
+void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
+  robot_.calcKinematics(ws.kinematics, state.q);
+  for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) ws.collision.object_pose[o] = state.world.object_pose[o];
+  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose};
+  motion_.calcSignals(context, state.world, state.motion, risk, ws.motion);
+  motion::HierarchyDynamics dynamics(motion_, ws.motion);
+  ws.last_advance = ws.integrator->advance(dynamics, state.t, dt_, state.motion);
+  motion_.calcActivations(state.motion, ws.motion);
+  rmrc_.calcStep(motion_, ws.motion, state.motion, ws.kinematics, ws.collision, dt_, ws.rmrc);
+  rmrc_.applyStep(state.q, ws.rmrc, ws.next_q);
+  state.q = ws.next_q;
+  state.t += dt_;
+  robot_.calcKinematics(ws.kinematics, state.q);
+  updateGrasps(state, ws.kinematics);
+}
+
+void KinematicSimulator::updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics) const {
+  for (const Graspable& g : graspables_) {
+    const Eigen::Isometry3d& hand = kinematics.link_pose[g.hand_link];
+    Eigen::Isometry3d& object = state.world.object_pose[g.object];
+    double largest = -1e300, mean = 0.0;
+    for (const int j : g.grasp_joints) {
+      largest = std::max(largest, state.q[j]);
+      mean += state.q[j] / static_cast<double>(g.grasp_joints.size());
+    }
+    if (state.world.grasped[g.object]) {
+      if (mean > g.open_above) {
+        state.world.grasped[g.object] = false;  // released: stays where it is
+      } else {
+        object = hand * state.grasp_offset[g.object];
+      }
+    } else if (largest < g.closed_below && (hand * g.grasp_point - object * g.object_point).norm() < g.attach_distance) {
+      state.world.grasped[g.object] = true;
+      state.grasp_offset[g.object] = hand.inverse() * object;
+    }
+  }
+}
+
+Prediction KinematicSimulator::predict(const SimulationState& start, int steps, double risk, SimulatorWorkspace& ws) const {
+  Prediction prediction;
+  prediction.q.resize(robot_.dof(), steps);
+  prediction.activation.resize(static_cast<Eigen::Index>(motion_.mps().size()), steps);
+  prediction.object_position.assign(start.world.object_pose.size(), Eigen::Matrix3Xd(3, steps));
+  for (std::size_t i = 0; i < motion_.mps().size(); ++i)
+    prediction.offset.emplace_back(motion_.mpDimension(static_cast<int>(i)), steps);
+  SimulationState state = start;
+  for (int t = 0; t < steps; ++t) {
+    step(state, risk, ws);
+    prediction.q.col(t) = state.q;
+    for (std::size_t i = 0; i < motion_.mps().size(); ++i) {
+      prediction.activation(static_cast<Eigen::Index>(i), t) = ws.motion.mp_activation[i];
+      prediction.offset[i].col(t) = ws.motion.offset[i];
+    }
+    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
+      prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
+  }
+  prediction.final_state = std::move(state);
+  return prediction;
+}
+
+}  // namespace rhomp::predict

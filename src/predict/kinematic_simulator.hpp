@@ -1,0 +1,102 @@
+#pragma once
+/// @file
+/// The kinematic simulation of the MP layer (paper sec. II-C): one control step advances the
+/// CTRNN and attractor ODE with the situation assessment held, maps the MPs' commands to joint
+/// motion with RMRC, and moves grasped objects with the hand. The same step serves the reactive
+/// run and the kinematic prediction of T steps (Q, A, task and object trajectories).
+///
+/// Grasp heuristic (as in the paper): an object is grasped when the hand's grasp point is within
+/// `attach_distance` of the object and all grasp joints are below `closed_below`; it then keeps
+/// its pose in the hand frame, and stays where it is when the grasp joints open above `open_above`.
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "control/rmrc.hpp"
+#include "motion/hierarchy.hpp"
+#include "ode/integrator.hpp"
+#include "robot/collision_model.hpp"
+
+namespace rhomp::predict {
+
+struct Graspable {
+  int object = -1;
+  int hand_link = -1;
+  Eigen::Vector3d grasp_point = Eigen::Vector3d::Zero();  ///< in the hand frame
+  Eigen::Vector3d object_point = Eigen::Vector3d::Zero(); ///< in the object frame: where the grasp point should be
+  std::vector<int> grasp_joints;                          ///< q indices
+  double closed_below = 0.6;                              ///< [rad] all grasp joints below: closed
+  double open_above = 0.8;                                ///< [rad] mean above: open (release)
+  double attach_distance = 0.03;                          ///< [m]
+};
+
+struct SimulationState {
+  double t = 0.0;
+  Eigen::VectorXd q;
+  Eigen::VectorXd motion;                        ///< ODE state of the MotionModel
+  motion::WorldState world;
+  std::vector<Eigen::Isometry3d> grasp_offset;   ///< per object: its pose in the hand frame while grasped
+};
+
+/// Work memory of one simulator user (a run, a prediction thread).
+struct SimulatorWorkspace {
+  robot::KinematicsData kinematics;
+  robot::CollisionData collision;
+  motion::MotionData motion;
+  control::RmrcData rmrc;
+  std::unique_ptr<ode::Integrator> integrator;
+  Eigen::VectorXd next_q;
+  ode::AdvanceStats last_advance;
+};
+
+/// Recorded by predict(): column t of each matrix is the state after step t + 1.
+struct Prediction {
+  Eigen::MatrixXd q;                 ///< dof x T
+  Eigen::MatrixXd activation;        ///< MPs x T
+  std::vector<Eigen::Matrix3Xd> object_position;  ///< per object: 3 x T
+  std::vector<Eigen::MatrixXd> offset;            ///< per MP: task offset e_i, dim x T
+  SimulationState final_state;
+};
+
+class KinematicSimulator {
+ public:
+  /// Keeps references to the models (they must outlive it).
+  KinematicSimulator(const robot::RobotModel& robot, const robot::CollisionModel& collision, const motion::MotionModel& motion,
+                     const control::Rmrc& rmrc, const ode::IntegratorSettings& integrator, std::vector<Graspable> graspables,
+                     double dt);
+
+  SimulatorWorkspace createWorkspace() const;
+  /// The start of a run: q, neurons at rest, MPs following the robot, objects where the
+  /// collision model's environment puts them, nothing grasped.
+  SimulationState initialState(const Eigen::VectorXd& q, SimulatorWorkspace& workspace) const;
+  /// One control step with the risk rho held.
+  void step(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
+  /// T steps from a copy of `start` (the caller's state is not touched), the risk held.
+  Prediction predict(const SimulationState& start, int steps, double risk, SimulatorWorkspace& workspace) const;
+
+  double dt() const { return dt_; }
+  const std::vector<Graspable>& graspables() const { return graspables_; }
+  const robot::RobotModel& robot() const { return robot_; }
+  const robot::CollisionModel& collision() const { return collision_; }
+  const motion::MotionModel& motion() const { return motion_; }
+  const control::Rmrc& rmrc() const { return rmrc_; }
+
+  /// Evaluates signals (g, p, r, offsets) and activations at `state` into the workspace, without
+  /// stepping: for recording.
+  void evaluate(const SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
+
+ private:
+  void updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics) const;
+
+  const robot::RobotModel& robot_;
+  const robot::CollisionModel& collision_;
+  const motion::MotionModel& motion_;
+  const control::Rmrc& rmrc_;
+  ode::IntegratorSettings integrator_settings_;
+  std::vector<Graspable> graspables_;
+  double dt_;
+};
+
+}  // namespace rhomp::predict

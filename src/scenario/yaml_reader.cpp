@@ -1,0 +1,121 @@
+#include "scenario/yaml_reader.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "common/input_error.hpp"
+
+namespace rhomp::scenario {
+
+YamlReader::YamlReader(const std::string& path) : file_(path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": file not found");
+  try {
+    root_ = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path + ": cannot read the file");
+  } catch (const YAML::Exception& error) {
+    throw InputError(path + ":" + std::to_string(error.mark.line + 1) + ": malformed YAML: " + error.msg);
+  }
+  enclosing_ = root_.Mark();
+}
+
+void YamlReader::fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
+  const YAML::Mark mark = node.IsDefined() ? node.Mark() : enclosing_;
+  const int line = mark.line >= 0 ? mark.line + 1 : 0;
+  throw InputError(file_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + key + ": " + problem);
+}
+
+std::string YamlReader::text(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "(missing)";
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return std::string("'") + out.c_str() + "'";
+}
+
+void YamlReader::expectMap(const YAML::Node& node, const std::string& key, const std::set<std::string>& allowed) const {
+  if (!node.IsDefined() || !node.IsMap()) fail(node, key, "expected a map, got " + text(node));
+  for (const auto& entry : node) {
+    const std::string name = entry.first.as<std::string>();
+    if (!allowed.count(name)) {
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      fail(entry.first, key.empty() ? name : key + "." + name, "unknown key (expected one of: " + list + ")");
+    }
+  }
+}
+
+double YamlReader::number(const YAML::Node& node, const std::string& key) const {
+  double value = 0.0;
+  if (!node.IsDefined() || !node.IsScalar() || !YAML::convert<double>::decode(node, value) || !std::isfinite(value))
+    fail(node, key, "expected a finite number, got " + text(node));
+  return value;
+}
+
+double YamlReader::positive(const YAML::Node& node, const std::string& key) const {
+  const double value = number(node, key);
+  if (!(value > 0.0)) fail(node, key, "expected a positive number, got " + text(node));
+  return value;
+}
+
+double YamlReader::nonNegative(const YAML::Node& node, const std::string& key) const {
+  const double value = number(node, key);
+  if (value < 0.0) fail(node, key, "expected a non-negative number, got " + text(node));
+  return value;
+}
+
+int YamlReader::integer(const YAML::Node& node, const std::string& key) const {
+  int value = 0;
+  if (!node.IsDefined() || !node.IsScalar() || !YAML::convert<int>::decode(node, value))
+    fail(node, key, "expected an integer, got " + text(node));
+  return value;
+}
+
+bool YamlReader::boolean(const YAML::Node& node, const std::string& key) const {
+  bool value = false;
+  if (!node.IsDefined() || !node.IsScalar() || !YAML::convert<bool>::decode(node, value))
+    fail(node, key, "expected true or false, got " + text(node));
+  return value;
+}
+
+std::string YamlReader::string(const YAML::Node& node, const std::string& key) const {
+  if (!node.IsDefined() || !node.IsScalar() || node.Scalar().empty()) fail(node, key, "expected a name, got " + text(node));
+  return node.Scalar();
+}
+
+Eigen::Vector3d YamlReader::vector3(const YAML::Node& node, const std::string& key, bool positive_entries) const {
+  if (!node.IsDefined() || !node.IsSequence() || node.size() != 3) fail(node, key, "expected a list of 3 numbers, got " + text(node));
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i) {
+    const std::string item = key + "[" + std::to_string(i) + "]";
+    v[i] = positive_entries ? positive(node[i], item) : number(node[i], item);
+  }
+  return v;
+}
+
+Eigen::VectorXd YamlReader::vector(const YAML::Node& node, const std::string& key) const {
+  if (!node.IsDefined() || !node.IsSequence() || node.size() == 0) fail(node, key, "expected a list of numbers, got " + text(node));
+  Eigen::VectorXd v(node.size());
+  for (std::size_t i = 0; i < node.size(); ++i) v[i] = number(node[i], key + "[" + std::to_string(i) + "]");
+  return v;
+}
+
+std::vector<std::string> YamlReader::strings(const YAML::Node& node, const std::string& key) const {
+  if (!node.IsDefined() || !node.IsSequence() || node.size() == 0) fail(node, key, "expected a list of names, got " + text(node));
+  std::vector<std::string> result;
+  for (std::size_t i = 0; i < node.size(); ++i) result.push_back(string(node[i], key + "[" + std::to_string(i) + "]"));
+  return result;
+}
+
+YAML::Node YamlReader::sequence(const YAML::Node& node, const std::string& key, bool optional) const {
+  if (optional && (!node.IsDefined() || node.IsNull())) return YAML::Node(YAML::NodeType::Sequence);
+  if (!node.IsDefined() || !node.IsSequence()) fail(node, key, "expected a list, got " + text(node));
+  return node;
+}
+
+std::string YamlReader::relativePath(const std::string& path) const {
+  const std::filesystem::path p(path);
+  return p.is_absolute() ? path : (std::filesystem::path(file_).parent_path() / p).lexically_normal().string();
+}
+
+}  // namespace rhomp::scenario
