@@ -36,10 +36,14 @@ add_library(rhomp_predict predict/kinematic_simulator.cpp)
 target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
 rhomp_set_warnings(rhomp_predict)
 
-add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp)
-target_link_libraries(rhomp_scenario PUBLIC rhomp_robot yaml-cpp)
+add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
-add_executable(rhomp app/main.cpp app/robot_commands.cpp)
-target_link_libraries(rhomp PRIVATE rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_library(rhomp_run run/reactive_run.cpp)
+target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE nlohmann_json::nlohmann_json)
+rhomp_set_warnings(rhomp_run)
+
+add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp)
+target_link_libraries(rhomp PRIVATE rhomp_run rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)

@@ -21,7 +21,14 @@ struct FkOptions {
   std::string point;  ///< optional "x,y,z" in the link frame
 };
 
+struct RunOptions {
+  std::string scenario;
+  std::string mode = "reactive";
+  std::string out;  ///< default results/<scenario name>
+};
+
 int runInspect(const InspectOptions& options);
+int runScenario(const RunOptions& options);
 int runFk(const FkOptions& options);
 
 }  // namespace rhomp::app

@@ -7,6 +7,7 @@
 
 #include "app/commands.hpp"
 #include "common/input_error.hpp"
+#include "ode/integrator.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"rhomp: receding-horizon optimized movement primitives"};
@@ -26,6 +27,12 @@ int main(int argc, char** argv) {
   fk_command->add_option("--link", fk.link, "Link name")->required();
   fk_command->add_option("--point", fk.point, "Point x,y,z in the link frame (default: its origin)");
 
+  rhomp::app::RunOptions run;
+  CLI::App* run_command = app.add_subcommand("run", "Run a scenario closed loop and write run.csv and summary.json");
+  run_command->add_option("scenario", run.scenario, "Scenario file (YAML)")->required();
+  run_command->add_option("--mode", run.mode, "reactive: the MP layer alone")->capture_default_str();
+  run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -39,9 +46,13 @@ int main(int argc, char** argv) {
   try {
     if (*inspect_command) return rhomp::app::runInspect(inspect);
     if (*fk_command) return rhomp::app::runFk(fk);
+    if (*run_command) return rhomp::app::runScenario(run);
   } catch (const rhomp::InputError& error) {
     std::cerr << "rhomp: error: " << error.what() << "\n";
     return 2;
+  } catch (const rhomp::ode::IntegrationError& error) {
+    std::cerr << "rhomp: integration failed: " << error.what() << "\n";
+    return 4;
   } catch (const std::exception& error) {
     std::cerr << "rhomp: internal error: " << error.what() << "\n";
     return 3;

@@ -147,7 +147,12 @@ void CollisionModel::buildPairs(const CollisionPairOptions& options) {
           std::none_of(environment_.begin(), environment_.end(), [&](const auto& o) { return o.name == *name; }))
         throw InputError("excluded collision pair names '" + *name + "', which is neither a link nor an object");
   }
+  for (const std::string& name : options.objects_without_pairs)
+    if (std::none_of(environment_.begin(), environment_.end(), [&](const auto& o) { return o.name == name; }))
+      throw InputError("collision pairs: object '" + name + "' (listed without pairs) does not exist");
   auto excludedByName = [&](const CollisionShape& a, const CollisionShape& b) {
+    if (b.object >= 0 && std::count(options.objects_without_pairs.begin(), options.objects_without_pairs.end(), nameOf(b)))
+      return true;
     return std::any_of(options.excluded.begin(), options.excluded.end(), [&](const auto& pair) {
       return (pair.first == nameOf(a) && pair.second == nameOf(b)) || (pair.first == nameOf(b) && pair.second == nameOf(a));
     });

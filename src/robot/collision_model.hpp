@@ -48,6 +48,8 @@ struct CollisionPairOptions {
   bool include_environment = true;
   /// Further pairs to leave out, by link or object names.
   std::vector<std::pair<std::string, std::string>> excluded;
+  /// Objects that are in the world (their poses are tracked) but in no pair, e.g. a human hand.
+  std::vector<std::string> objects_without_pairs;
 };
 
 struct CollisionCostParams {

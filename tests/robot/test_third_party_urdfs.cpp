@@ -1,4 +1,4 @@
-/// Robot descriptions nobody here wrote (tests/data/third_party): they load, their kinematics
+/// Robot descriptions nobody here wrote (models/robots/third_party): they load, their kinematics
 /// agree with a reference built from the URDF joint origins alone, and their Jacobians with
 /// finite differences.
 
@@ -54,7 +54,7 @@ std::vector<Eigen::Isometry3d> referencePoses(const RobotModel& robot, const Eig
 
 TEST_P(ThirdPartyUrdf, LoadsAndMatchesReferenceKinematics) {
   const Case& c = GetParam();
-  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::sourcePath(std::string("tests/data/third_party/") + c.file));
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::sourcePath(std::string("models/robots/third_party/") + c.file));
   EXPECT_EQ(robot.dof(), c.dof);
   EXPECT_FALSE(robot.description().warnings.empty()) << "its package:// meshes should be reported missing";
   EXPECT_NO_THROW(CollisionModel(robot, {}));

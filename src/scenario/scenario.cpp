@@ -1,0 +1,570 @@
+#include "scenario/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "common/input_error.hpp"
+#include "common/pose.hpp"
+#include "scenario/scene_file.hpp"
+#include "scenario/yaml_reader.hpp"
+
+namespace rhomp::scenario {
+
+Eigen::Vector3d HandDisturbance::positionAt(double t) const {
+  if (times.empty()) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (t <= times.front()) return positions.front();
+  if (t >= times.back()) return positions.back();
+  const std::size_t i = static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin());
+  const double s = (t - times[i - 1]) / (times[i] - times[i - 1]);
+  return (1.0 - s) * positions[i - 1] + s * positions[i];
+}
+
+bool HandDisturbance::inDropout(double t) const {
+  return std::any_of(dropouts.begin(), dropouts.end(), [t](const auto& d) { return t >= d.first && t < d.second; });
+}
+
+namespace {
+
+using motion::ConditionClause;
+using motion::FrameRef;
+using motion::NodeRef;
+
+class Builder {
+ public:
+  Builder(YamlReader& reader, Scenario& scenario) : r_(reader), s_(scenario) {}
+
+  void build() {
+    const YAML::Node& root = r_.root();
+    r_.expectMap(root, "", {"name", "robot", "scene", "objects", "human_hand", "collision", "graspables",
+                            "target", "parameters", "mps", "skills", "root", "reactions"});
+    s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
+    readRobot(root["robot"]);
+    readObjects(root);
+    readParameters(root["parameters"]);
+    readCollision(root["collision"], root["graspables"]);
+    readMotion(root);
+    readTargetAndReactions(root);
+    s_.rmrc = std::make_unique<control::Rmrc>(*s_.robot, *s_.collision, rmrc_, collision_cost_, joint_limits_);
+    s_.simulator = std::make_unique<predict::KinematicSimulator>(*s_.robot, *s_.collision, *s_.motion, *s_.rmrc,
+                                                                 s_.integrator, graspables_, s_.dt);
+  }
+
+ private:
+  // ---- robot ----------------------------------------------------------------------------------
+  void readRobot(const YAML::Node& node) {
+    r_.expectMap(node, "robot", {"urdf", "base", "initial"});
+    r_.setEnclosing(node);
+    const std::string urdf = r_.relativePath(r_.string(node["urdf"], "robot.urdf"));
+    Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+    if (r_.has(node, "base")) base = pose(node["base"], "robot.base");
+    s_.robot = std::make_unique<robot::RobotModel>(robot::readUrdfFile(urdf), base);
+    s_.initial_q = s_.robot->homeConfiguration();
+    if (r_.has(node, "initial")) {
+      r_.expectMap(node["initial"], "robot.initial", jointNames());
+      for (const auto& entry : node["initial"]) {
+        const std::string joint = entry.first.Scalar();
+        const int i = s_.robot->jointIndex(joint);
+        const double value = r_.number(entry.second, "robot.initial." + joint);
+        if (value < s_.robot->lowerLimits()[i] || value > s_.robot->upperLimits()[i])
+          r_.fail(entry.second, "robot.initial." + joint, "outside the joint limits");
+        s_.initial_q[i] = value;
+      }
+    }
+  }
+
+  std::set<std::string> jointNames() const {
+    return std::set<std::string>(s_.robot->jointNames().begin(), s_.robot->jointNames().end());
+  }
+
+  Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key) {
+    r_.expectMap(node, key, {"position", "rpy"});
+    r_.setEnclosing(node);
+    return poseFromXyzRpy(r_.vector3(node["position"], key + ".position"),
+                          r_.has(node, "rpy") ? r_.vector3(node["rpy"], key + ".rpy") : Eigen::Vector3d::Zero());
+  }
+
+  // ---- objects and the human hand ------------------------------------------------------------
+  void readObjects(const YAML::Node& root) {
+    if (r_.has(root, "scene")) objects_ = readSceneFile(r_.relativePath(r_.string(root["scene"], "scene")));
+    const YAML::Node inline_objects = r_.sequence(root["objects"], "objects", true);
+    for (std::size_t i = 0; i < inline_objects.size(); ++i) {
+      const std::string key = "objects[" + std::to_string(i) + "]";
+      const YAML::Node object = inline_objects[i];
+      r_.expectMap(object, key, {"name", "shape", "size", "radius", "length", "file", "scale", "position", "rpy"});
+      r_.setEnclosing(object);
+      robot::EnvironmentObject entry{r_.string(object["name"], key + ".name"), readShape(r_, object, key), {}};
+      entry.pose = poseFromXyzRpy(r_.vector3(object["position"], key + ".position"),
+                                  r_.has(object, "rpy") ? r_.vector3(object["rpy"], key + ".rpy") : Eigen::Vector3d::Zero());
+      objects_.push_back(std::move(entry));
+    }
+    if (r_.has(root, "human_hand")) readHand(root["human_hand"]);
+    for (std::size_t o = 0; o < objects_.size(); ++o)
+      for (std::size_t p = o + 1; p < objects_.size(); ++p)
+        if (objects_[o].name == objects_[p].name)
+          throw InputError(r_.file() + ": object '" + objects_[o].name + "' is defined twice (scene and scenario)");
+  }
+
+  void readHand(const YAML::Node& node) {
+    const std::string key = "human_hand";
+    r_.expectMap(node, key, {"name", "radius", "waypoints", "csv", "noise", "dropouts", "seed"});
+    r_.setEnclosing(node);
+    HandDisturbance& hand = s_.hand;
+    hand.present = true;
+    const std::string name = r_.has(node, "name") ? r_.string(node["name"], key + ".name") : std::string("human_hand");
+    if (r_.has(node, "radius")) hand.radius = r_.positive(node["radius"], key + ".radius");
+    if (r_.has(node, "noise")) hand.noise = r_.nonNegative(node["noise"], key + ".noise");
+    if (r_.has(node, "seed")) hand.seed = static_cast<unsigned>(r_.integer(node["seed"], key + ".seed"));
+    if (r_.has(node, "waypoints") == r_.has(node, "csv"))
+      r_.fail(node, key, "give either waypoints or csv (a file of t,x,y,z rows)");
+    if (r_.has(node, "waypoints")) {
+      const YAML::Node waypoints = r_.sequence(node["waypoints"], key + ".waypoints");
+      for (std::size_t i = 0; i < waypoints.size(); ++i) {
+        const std::string item = key + ".waypoints[" + std::to_string(i) + "]";
+        r_.expectMap(waypoints[i], item, {"t", "position"});
+        r_.setEnclosing(waypoints[i]);
+        hand.times.push_back(r_.nonNegative(waypoints[i]["t"], item + ".t"));
+        hand.positions.push_back(r_.vector3(waypoints[i]["position"], item + ".position"));
+        if (i > 0 && !(hand.times[i] > hand.times[i - 1])) r_.fail(waypoints[i]["t"], item + ".t", "times must increase");
+      }
+    } else {
+      readHandCsv(r_.relativePath(r_.string(node["csv"], key + ".csv")));
+    }
+    if (hand.times.empty()) r_.fail(node, key, "the hand needs at least one waypoint or sample");
+    const YAML::Node dropouts = r_.sequence(node["dropouts"], key + ".dropouts", true);
+    for (std::size_t i = 0; i < dropouts.size(); ++i) {
+      const std::string item = key + ".dropouts[" + std::to_string(i) + "]";
+      if (!dropouts[i].IsSequence() || dropouts[i].size() != 2) r_.fail(dropouts[i], item, "expected [start, end] in seconds");
+      const double a = r_.nonNegative(dropouts[i][0], item + "[0]"), b = r_.nonNegative(dropouts[i][1], item + "[1]");
+      if (!(b > a)) r_.fail(dropouts[i], item, "the end must come after the start");
+      hand.dropouts.emplace_back(a, b);
+    }
+    s_.hand_object = static_cast<int>(objects_.size());
+    Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+    start.translation() = hand.positions.front().allFinite() ? hand.positions.front() : Eigen::Vector3d(10, 0, 0);
+    objects_.push_back({name, robot::Shape::sphere(hand.radius), start});
+  }
+
+  void readHandCsv(const std::string& path) {
+    std::ifstream stream(path);
+    if (!stream) throw InputError(path + ": cannot read the human-hand CSV (referenced by " + r_.file() + ")");
+    std::string line;
+    int number = 0;
+    while (std::getline(stream, line)) {
+      ++number;
+      if (line.empty() || line[0] == '#' || std::isalpha(static_cast<unsigned char>(line[0]))) continue;  // header
+      std::stringstream fields(line);
+      std::vector<double> values;
+      for (std::string field; std::getline(fields, field, ',');) {
+        try {
+          values.push_back(field.empty() || field == "nan" || field == "NaN" ? std::numeric_limits<double>::quiet_NaN()
+                                                                              : std::stod(field));
+        } catch (const std::exception&) {
+          throw InputError(path + ":" + std::to_string(number) + ": '" + field + "' is not a number");
+        }
+      }
+      if (values.size() != 4 || !std::isfinite(values[0]))
+        throw InputError(path + ":" + std::to_string(number) + ": expected t,x,y,z");
+      if (!s_.hand.times.empty() && !(values[0] > s_.hand.times.back()))
+        throw InputError(path + ":" + std::to_string(number) + ": times must increase");
+      s_.hand.times.push_back(values[0]);
+      s_.hand.positions.emplace_back(values[1], values[2], values[3]);
+    }
+    s_.hand.samples_are_tracked = true;
+  }
+
+  int objectIndex(const std::string& name) const {
+    for (std::size_t o = 0; o < objects_.size(); ++o)
+      if (objects_[o].name == name) return static_cast<int>(o);
+    return -1;
+  }
+
+  // ---- collision, grasping --------------------------------------------------------------------
+  void readCollision(const YAML::Node& node, const YAML::Node& graspables) {
+    robot::CollisionPairOptions options;
+    if (r_.has(r_.root(), "collision")) {
+      r_.expectMap(node, "collision", {"margin", "slope", "weight", "exclude", "touching_distance"});
+      r_.setEnclosing(node);
+      if (r_.has(node, "margin")) collision_cost_.margin = r_.positive(node["margin"], "collision.margin");
+      if (r_.has(node, "slope")) collision_cost_.slope = r_.nonNegative(node["slope"], "collision.slope");
+      if (r_.has(node, "weight")) collision_cost_.weight = r_.nonNegative(node["weight"], "collision.weight");
+      if (r_.has(node, "touching_distance"))
+        options.touching_distance = r_.nonNegative(node["touching_distance"], "collision.touching_distance");
+      const YAML::Node exclude = r_.sequence(node["exclude"], "collision.exclude", true);
+      for (std::size_t i = 0; i < exclude.size(); ++i) {
+        const std::string item = "collision.exclude[" + std::to_string(i) + "]";
+        const std::vector<std::string> names = r_.strings(exclude[i], item);
+        if (names.size() != 2) r_.fail(exclude[i], item, "expected a pair [link or object, link or object]");
+        for (const std::string& name : names)
+          if (s_.robot->description().findLink(name) < 0 && objectIndex(name) < 0)
+            r_.fail(exclude[i], item, "'" + name + "' is neither a link nor an object");
+        options.excluded.emplace_back(names[0], names[1]);
+      }
+    }
+    if (s_.hand_object >= 0) options.objects_without_pairs.push_back(objects_[s_.hand_object].name);
+    readGraspables(graspables, options);
+    options.home = s_.initial_q;
+    s_.collision = std::make_unique<robot::CollisionModel>(*s_.robot, objects_, options);
+  }
+
+  /// Also excludes the pairs between a graspable object and its hand and finger links.
+  void readGraspables(const YAML::Node& node, robot::CollisionPairOptions& options) {
+    const YAML::Node list = r_.sequence(node, "graspables", true);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string key = "graspables[" + std::to_string(i) + "]";
+      const YAML::Node g = list[i];
+      r_.expectMap(g, key, {"object", "hand", "grasp_point", "object_point", "joints", "closed_below", "open_above",
+                            "attach_distance"});
+      r_.setEnclosing(g);
+      predict::Graspable graspable;
+      const std::string object = r_.string(g["object"], key + ".object");
+      graspable.object = objectIndex(object);
+      if (graspable.object < 0) r_.fail(g["object"], key + ".object", "unknown object '" + object + "'");
+      const std::string hand = r_.string(g["hand"], key + ".hand");
+      graspable.hand_link = s_.robot->description().findLink(hand);
+      if (graspable.hand_link < 0) r_.fail(g["hand"], key + ".hand", "unknown link '" + hand + "'");
+      if (r_.has(g, "grasp_point")) graspable.grasp_point = r_.vector3(g["grasp_point"], key + ".grasp_point");
+      if (r_.has(g, "object_point")) graspable.object_point = r_.vector3(g["object_point"], key + ".object_point");
+      const std::vector<std::string> joints = r_.strings(g["joints"], key + ".joints");
+      for (const std::string& joint : joints) {
+        if (!jointNames().count(joint)) r_.fail(g["joints"], key + ".joints", "unknown joint '" + joint + "'");
+        graspable.grasp_joints.push_back(s_.robot->jointIndex(joint));
+        const int child = s_.robot->description().joints[s_.robot->jointDescriptionIndex(graspable.grasp_joints.back())].child_link;
+        options.excluded.emplace_back(s_.robot->description().links[child].name, object);
+      }
+      options.excluded.emplace_back(hand, object);
+      if (r_.has(g, "closed_below")) graspable.closed_below = r_.number(g["closed_below"], key + ".closed_below");
+      if (r_.has(g, "open_above")) graspable.open_above = r_.number(g["open_above"], key + ".open_above");
+      if (r_.has(g, "attach_distance")) graspable.attach_distance = r_.positive(g["attach_distance"], key + ".attach_distance");
+      graspables_.push_back(graspable);
+    }
+  }
+
+  // ---- parameters -----------------------------------------------------------------------------
+  void readParameters(const YAML::Node& node) {
+    if (!r_.has(r_.root(), "parameters")) return;
+    const std::string key = "parameters";
+    r_.expectMap(node, key, {"dt", "duration", "block_steps", "horizon_steps", "integrator", "rmrc", "neuron", "risk",
+                             "tracker", "joint_limits"});
+    r_.setEnclosing(node);
+    if (r_.has(node, "dt")) s_.dt = r_.positive(node["dt"], key + ".dt");
+    if (r_.has(node, "duration")) s_.duration = r_.positive(node["duration"], key + ".duration");
+    if (r_.has(node, "block_steps")) s_.block_steps = r_.integer(node["block_steps"], key + ".block_steps");
+    if (r_.has(node, "horizon_steps")) s_.horizon_steps = r_.integer(node["horizon_steps"], key + ".horizon_steps");
+    if (s_.block_steps <= 0 || s_.horizon_steps < s_.block_steps)
+      r_.fail(node, key, "block_steps must be positive and at most horizon_steps");
+    if (r_.has(node, "integrator")) {
+      const YAML::Node n = node["integrator"];
+      const std::string k = key + ".integrator";
+      r_.expectMap(n, k, {"method", "relative_tolerance", "absolute_tolerance", "step", "max_steps"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "method")) {
+        try {
+          s_.integrator.method = ode::parseMethod(r_.string(n["method"], k + ".method"));
+        } catch (const std::invalid_argument& error) {
+          r_.fail(n["method"], k + ".method", error.what());
+        }
+      }
+      if (r_.has(n, "relative_tolerance")) s_.integrator.relative_tolerance = r_.positive(n["relative_tolerance"], k + ".relative_tolerance");
+      if (r_.has(n, "absolute_tolerance")) s_.integrator.absolute_tolerance = r_.positive(n["absolute_tolerance"], k + ".absolute_tolerance");
+      if (r_.has(n, "step")) s_.integrator.fixed_step = r_.nonNegative(n["step"], k + ".step");
+      if (r_.has(n, "max_steps")) s_.integrator.max_steps = r_.integer(n["max_steps"], k + ".max_steps");
+    }
+    if (r_.has(node, "rmrc")) {
+      const YAML::Node n = node["rmrc"];
+      const std::string k = key + ".rmrc";
+      r_.expectMap(n, k, {"lambda", "alpha", "collision_weight", "joint_limit_weight"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "lambda")) rmrc_.lambda = r_.positive(n["lambda"], k + ".lambda");
+      if (r_.has(n, "alpha")) rmrc_.alpha = r_.nonNegative(n["alpha"], k + ".alpha");
+      if (r_.has(n, "collision_weight")) rmrc_.collision_weight = r_.nonNegative(n["collision_weight"], k + ".collision_weight");
+      if (r_.has(n, "joint_limit_weight")) rmrc_.joint_limit_weight = r_.nonNegative(n["joint_limit_weight"], k + ".joint_limit_weight");
+    }
+    if (r_.has(node, "neuron")) {
+      const YAML::Node n = node["neuron"];
+      const std::string k = key + ".neuron";
+      r_.expectMap(n, k, {"tau", "kappa", "slope", "h", "w0"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "tau")) neuron_.tau = r_.positive(n["tau"], k + ".tau");
+      if (r_.has(n, "kappa")) neuron_.kappa = r_.nonNegative(n["kappa"], k + ".kappa");
+      if (r_.has(n, "slope")) neuron_.slope = r_.positive(n["slope"], k + ".slope");
+      if (r_.has(n, "h")) neuron_.h = r_.number(n["h"], k + ".h");
+      if (r_.has(n, "w0")) neuron_.w0 = r_.number(n["w0"], k + ".w0");
+    }
+    if (r_.has(node, "risk")) {
+      const YAML::Node n = node["risk"];
+      const std::string k = key + ".risk";
+      r_.expectMap(n, k, {"alpha", "beta", "horizon"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "alpha")) s_.risk.alpha = r_.positive(n["alpha"], k + ".alpha");
+      if (r_.has(n, "beta")) s_.risk.beta = r_.positive(n["beta"], k + ".beta");
+      if (r_.has(n, "horizon")) s_.risk_horizon_steps = std::max(1, static_cast<int>(std::lround(r_.positive(n["horizon"], k + ".horizon") / s_.dt)));
+    }
+    if (r_.has(node, "tracker")) {
+      const YAML::Node n = node["tracker"];
+      const std::string k = key + ".tracker";
+      r_.expectMap(n, k, {"acceleration_noise", "measurement_noise", "initial_velocity_std"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "acceleration_noise")) s_.tracker.acceleration_noise = r_.positive(n["acceleration_noise"], k + ".acceleration_noise");
+      if (r_.has(n, "measurement_noise")) s_.tracker.measurement_noise = r_.positive(n["measurement_noise"], k + ".measurement_noise");
+      if (r_.has(n, "initial_velocity_std")) s_.tracker.initial_velocity_std = r_.positive(n["initial_velocity_std"], k + ".initial_velocity_std");
+    }
+    if (r_.has(node, "joint_limits")) {
+      const YAML::Node n = node["joint_limits"];
+      const std::string k = key + ".joint_limits";
+      r_.expectMap(n, k, {"shape", "margin_fraction", "weight"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "shape")) {
+        const std::string shape = r_.string(n["shape"], k + ".shape");
+        if (shape != "border" && shape != "centered") r_.fail(n["shape"], k + ".shape", "expected border or centered");
+        joint_limits_.shape = shape == "border" ? robot::JointLimitCostParams::Shape::Border : robot::JointLimitCostParams::Shape::Centered;
+      }
+      if (r_.has(n, "margin_fraction")) joint_limits_.margin_fraction = r_.positive(n["margin_fraction"], k + ".margin_fraction");
+      if (r_.has(n, "weight")) joint_limits_.weight = r_.nonNegative(n["weight"], k + ".weight");
+    }
+  }
+
+  // ---- MPs and skills -------------------------------------------------------------------------
+  FrameRef frame(const YAML::Node& node, const std::string& key) {
+    const std::string name = r_.string(node, key);
+    if (name == "world") return {FrameRef::Kind::World, -1};
+    if (const int o = objectIndex(name); o >= 0) return {FrameRef::Kind::Object, o};
+    if (const int l = s_.robot->description().findLink(name); l >= 0) return {FrameRef::Kind::Link, l};
+    r_.fail(node, key, "'" + name + "' is neither world, an object nor a link");
+  }
+
+  int link(const YAML::Node& node, const std::string& key) {
+    const std::string name = r_.string(node, key);
+    const int l = s_.robot->description().findLink(name);
+    if (l < 0) r_.fail(node, key, "unknown link '" + name + "'");
+    return l;
+  }
+
+  std::shared_ptr<const motion::TaskMap> task(const YAML::Node& mp, const std::string& key) {
+    const YAML::Node t = mp["task"];
+    const std::string k = key + ".task";
+    if (!t.IsDefined() || !t.IsMap()) r_.fail(t, k, "expected a map with a type, got " + YamlReader::text(t));
+    r_.setEnclosing(t);
+    const std::string type = r_.string(t["type"], k + ".type");
+    if (type == "position") {
+      r_.expectMap(t, k, {"type", "link", "point", "reference"});
+      return std::make_shared<motion::PositionTaskMap>(
+          link(t["link"], k + ".link"), r_.has(t, "point") ? r_.vector3(t["point"], k + ".point") : Eigen::Vector3d::Zero(),
+          r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{}, r_.vector3(mp["goal"], key + ".goal"));
+    }
+    if (type == "orientation") {
+      r_.expectMap(t, k, {"type", "link", "reference"});
+      return std::make_shared<motion::OrientationTaskMap>(
+          link(t["link"], k + ".link"), r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{},
+          poseFromXyzRpy(Eigen::Vector3d::Zero(), r_.vector3(mp["goal"], key + ".goal")).linear());
+    }
+    if (type == "joints") {
+      r_.expectMap(t, k, {"type", "joints"});
+      std::vector<int> joints;
+      for (const std::string& joint : r_.strings(t["joints"], k + ".joints")) {
+        if (!jointNames().count(joint)) r_.fail(t["joints"], k + ".joints", "unknown joint '" + joint + "'");
+        joints.push_back(s_.robot->jointIndex(joint));
+      }
+      const Eigen::VectorXd goal = r_.vector(mp["goal"], key + ".goal");
+      if (goal.size() != static_cast<Eigen::Index>(joints.size()))
+        r_.fail(mp["goal"], key + ".goal", "expected " + std::to_string(joints.size()) + " values, one per joint");
+      return std::make_shared<motion::JointTaskMap>(std::move(joints), goal);
+    }
+    if (type == "gaze") {
+      r_.expectMap(t, k, {"type", "link", "axis", "target"});
+      const Eigen::Vector3d axis = r_.has(t, "axis") ? r_.vector3(t["axis"], k + ".axis") : Eigen::Vector3d::UnitX();
+      if (axis.norm() < 1e-9) r_.fail(t["axis"], k + ".axis", "must be non-zero");
+      return std::make_shared<motion::GazeTaskMap>(link(t["link"], k + ".link"), axis, frame(t["target"], k + ".target"),
+                                                   r_.has(mp, "goal") ? r_.vector3(mp["goal"], key + ".goal") : Eigen::Vector3d::Zero());
+    }
+    r_.fail(t["type"], k + ".type", "expected position, orientation, joints or gaze, got " + YamlReader::text(t["type"]));
+  }
+
+  std::vector<ConditionClause> conditions(const YAML::Node& node, const std::string& key) {
+    std::vector<ConditionClause> clauses;
+    const YAML::Node list = r_.sequence(node, key, true);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string item = key + "[" + std::to_string(i) + "]";
+      const YAML::Node c = list[i];
+      r_.expectMap(c, item, {"object", "grasped", "inside", "outside", "softness"});
+      r_.setEnclosing(c);
+      const std::string object = r_.string(c["object"], item + ".object");
+      ConditionClause clause;
+      clause.object = objectIndex(object);
+      if (clause.object < 0) r_.fail(c["object"], item + ".object", "unknown object '" + object + "'");
+      if (r_.has(c, "softness")) clause.softness = r_.positive(c["softness"], item + ".softness");
+      const int given = r_.has(c, "grasped") + r_.has(c, "inside") + r_.has(c, "outside");
+      if (given != 1) r_.fail(c, item, "give exactly one of grasped, inside, outside");
+      if (r_.has(c, "grasped")) {
+        clause.kind = r_.boolean(c["grasped"], item + ".grasped") ? ConditionClause::Kind::Grasped : ConditionClause::Kind::NotGrasped;
+      } else {
+        const bool inside = r_.has(c, "inside");
+        const YAML::Node box = c[inside ? "inside" : "outside"];
+        const std::string k = item + (inside ? ".inside" : ".outside");
+        r_.expectMap(box, k, {"min", "max"});
+        r_.setEnclosing(box);
+        clause.kind = inside ? ConditionClause::Kind::Inside : ConditionClause::Kind::Outside;
+        clause.min = r_.vector3(box["min"], k + ".min");
+        clause.max = r_.vector3(box["max"], k + ".max");
+        if (!(clause.max.array() > clause.min.array()).all()) r_.fail(box, k, "max must exceed min on every axis");
+      }
+      clauses.push_back(clause);
+    }
+    return clauses;
+  }
+
+  void readMotion(const YAML::Node& root) {
+    const YAML::Node mps = r_.sequence(root["mps"], "mps");
+    const YAML::Node skills = r_.sequence(root["skills"], "skills");
+    if (skills.size() == 0) r_.fail(skills, "skills", "a scenario needs at least one skill");
+    std::map<std::string, NodeRef> nodes;
+    std::vector<motion::MovementPrimitive> mp_list;
+    for (std::size_t i = 0; i < mps.size(); ++i) {
+      const std::string key = "mps[" + std::to_string(i) + "]";
+      const YAML::Node mp = mps[i];
+      r_.expectMap(mp, key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
+      r_.setEnclosing(mp);
+      motion::MovementPrimitive primitive;
+      primitive.name = r_.string(mp["name"], key + ".name");
+      if (!nodes.emplace(primitive.name, NodeRef{NodeRef::Kind::Mp, static_cast<int>(i)}).second)
+        r_.fail(mp["name"], key + ".name", "'" + primitive.name + "' is defined twice");
+      primitive.task = task(mp, key);
+      r_.setEnclosing(mp);
+      if (r_.has(mp, "gain")) primitive.gain = r_.positive(mp["gain"], key + ".gain");
+      if (r_.has(mp, "tracking_gain")) primitive.tracking_gain = r_.positive(mp["tracking_gain"], key + ".tracking_gain");
+      if (r_.has(mp, "distance_scale")) primitive.distance_scale = r_.positive(mp["distance_scale"], key + ".distance_scale");
+      primitive.responsibility = conditions(mp["responsibility"], key + ".responsibility");
+      mp_list.push_back(std::move(primitive));
+    }
+    std::vector<motion::Skill> skill_list;
+    for (std::size_t i = 0; i < skills.size(); ++i) {
+      const std::string key = "skills[" + std::to_string(i) + "]";
+      r_.expectMap(skills[i], key, {"name", "goal", "responsibility", "children"});
+      r_.setEnclosing(skills[i]);
+      motion::Skill skill;
+      skill.name = r_.string(skills[i]["name"], key + ".name");
+      if (!nodes.emplace(skill.name, NodeRef{NodeRef::Kind::Skill, static_cast<int>(i)}).second)
+        r_.fail(skills[i]["name"], key + ".name", "'" + skill.name + "' is defined twice");
+      skill_list.push_back(std::move(skill));
+    }
+    auto node = [&](const YAML::Node& n, const std::string& key) {
+      const std::string name = r_.string(n, key);
+      const auto it = nodes.find(name);
+      if (it == nodes.end()) r_.fail(n, key, "unknown MP or skill '" + name + "'");
+      return it->second;
+    };
+    std::vector<motion::Neuron> neurons;
+    for (std::size_t i = 0; i < skills.size(); ++i) {
+      const std::string key = "skills[" + std::to_string(i) + "]";
+      const YAML::Node skill = skills[i];
+      skill_list[i].responsibility = conditions(skill["responsibility"], key + ".responsibility");
+      const YAML::Node children = r_.sequence(skill["children"], key + ".children");
+      std::map<std::string, int> neuron_of_child;
+      const int first = static_cast<int>(neurons.size());
+      for (std::size_t c = 0; c < children.size(); ++c) {
+        const std::string item = key + ".children[" + std::to_string(c) + "]";
+        r_.expectMap(children[c], item, {"node", "excitation", "inhibition", "goal_distance", "responsibility",
+                                         "prediction_error", "risk"});
+        r_.setEnclosing(children[c]);
+        motion::Neuron neuron;
+        neuron.parent = static_cast<int>(i);
+        neuron.child = node(children[c]["node"], item + ".node");
+        if (!neuron_of_child.emplace(children[c]["node"].Scalar(), static_cast<int>(neurons.size())).second)
+          r_.fail(children[c]["node"], item + ".node", "a skill drives each node once");
+        const YAML::Node& n = children[c];
+        if (r_.has(n, "excitation")) neuron.excitation = r_.number(n["excitation"], item + ".excitation");
+        if (r_.has(n, "responsibility")) neuron.responsibility = r_.number(n["responsibility"], item + ".responsibility");
+        if (r_.has(n, "prediction_error")) neuron.prediction_error = r_.number(n["prediction_error"], item + ".prediction_error");
+        if (r_.has(n, "risk")) neuron.risk = r_.number(n["risk"], item + ".risk");
+        if (r_.has(n, "goal_distance")) {
+          r_.expectMap(n["goal_distance"], item + ".goal_distance", allNodeNames(nodes));
+          for (const auto& entry : n["goal_distance"])
+            neuron.goal_distance.emplace_back(nodes.at(entry.first.Scalar()),
+                                              r_.number(entry.second, item + ".goal_distance." + entry.first.Scalar()));
+        }
+        neurons.push_back(std::move(neuron));
+      }
+      // Inhibition names siblings: resolved once all children of the skill are known.
+      for (std::size_t c = 0; c < children.size(); ++c) {
+        const YAML::Node& n = children[c];
+        if (!r_.has(n, "inhibition")) continue;
+        const std::string item = key + ".children[" + std::to_string(c) + "].inhibition";
+        std::set<std::string> siblings;
+        for (const auto& [name, index] : neuron_of_child) siblings.insert(name);
+        r_.expectMap(n["inhibition"], item, siblings);
+        for (const auto& entry : n["inhibition"])
+          neurons[first + c].inhibition.emplace_back(neuron_of_child.at(entry.first.Scalar()),
+                                                     r_.number(entry.second, item + "." + entry.first.Scalar()));
+      }
+      if (r_.has(skill, "goal")) {
+        const std::string goal = r_.string(skill["goal"], key + ".goal");
+        if (!neuron_of_child.count(goal)) r_.fail(skill["goal"], key + ".goal", "'" + goal + "' is not a child of this skill");
+        skill_list[i].goal_neuron = neuron_of_child.at(goal);
+      }
+    }
+    int root_skill = 0;
+    if (r_.has(root, "root")) {
+      const NodeRef ref = node(root["root"], "root");
+      if (ref.kind != NodeRef::Kind::Skill) r_.fail(root["root"], "root", "the root must be a skill");
+      root_skill = ref.index;
+    }
+    try {
+      s_.motion = std::make_unique<motion::MotionModel>(std::move(mp_list), std::move(skill_list), std::move(neurons), root_skill,
+                                                        neuron_, s_.robot->dof());
+    } catch (const InputError& error) {
+      throw InputError(r_.file() + ": " + error.what());
+    }
+  }
+
+  static std::set<std::string> allNodeNames(const std::map<std::string, NodeRef>& nodes) {
+    std::set<std::string> names;
+    for (const auto& [name, ref] : nodes) names.insert(name);
+    return names;
+  }
+
+  void readTargetAndReactions(const YAML::Node& root) {
+    if (r_.has(root, "target")) {
+      const YAML::Node t = root["target"];
+      r_.expectMap(t, "target", {"object", "position"});
+      r_.setEnclosing(t);
+      PlaceTarget target;
+      const std::string object = r_.string(t["object"], "target.object");
+      target.object = objectIndex(object);
+      if (target.object < 0) r_.fail(t["object"], "target.object", "unknown object '" + object + "'");
+      target.position = r_.vector3(t["position"], "target.position");
+      s_.target = target;
+    }
+    if (r_.has(root, "reactions")) {
+      for (const std::string& name : r_.strings(root["reactions"], "reactions")) {
+        const int skill = s_.motion->findSkill(name);
+        if (skill < 0) r_.fail(root["reactions"], "reactions", "unknown skill '" + name + "'");
+        s_.reaction_skills.push_back(skill);
+      }
+    }
+  }
+
+  YamlReader& r_;
+  Scenario& s_;
+  std::vector<robot::EnvironmentObject> objects_;
+  std::vector<predict::Graspable> graspables_;
+  robot::CollisionCostParams collision_cost_;
+  robot::JointLimitCostParams joint_limits_;
+  control::RmrcParams rmrc_;
+  motion::NeuronParams neuron_;
+};
+
+}  // namespace
+
+Scenario loadScenario(const std::string& path) {
+  YamlReader reader(path);
+  Scenario scenario;
+  scenario.file = path;
+  Builder(reader, scenario).build();
+  return scenario;
+}
+
+}  // namespace rhomp::scenario

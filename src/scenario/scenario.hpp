@@ -1,0 +1,74 @@
+#pragma once
+/// @file
+/// Scenario files (YAML): a robot, a scene, MPs and skills, a human-hand disturbance and the
+/// parameters of a run. `loadScenario` builds every model and checks every value; each error
+/// names the file, the line, the key path and the value. Nothing here is tied to the humanoid:
+/// frames, joints and objects are named in the file. The format is documented in
+/// models/scenarios/README.md.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "control/rmrc.hpp"
+#include "motion/hierarchy.hpp"
+#include "ode/integrator.hpp"
+#include "predict/kinematic_simulator.hpp"
+#include "risk/hand_tracker.hpp"
+#include "risk/risk.hpp"
+#include "robot/collision_model.hpp"
+
+namespace rhomp::scenario {
+
+/// The human hand that disturbs the robot: its true path and what the tracker reports of it.
+struct HandDisturbance {
+  bool present = false;
+  double radius = 0.05;
+  std::vector<double> times;                 ///< ascending [s]
+  std::vector<Eigen::Vector3d> positions;    ///< true positions (waypoints) or tracked samples (CSV)
+  bool samples_are_tracked = false;          ///< CSV: the samples are the tracker's (NaN rows are dropouts)
+  double noise = 0.0;                        ///< [m] tracking noise added to the true path
+  std::vector<std::pair<double, double>> dropouts;  ///< intervals [s] without samples
+  unsigned seed = 1;
+
+  /// The true position at t (linear between waypoints, held outside them).
+  Eigen::Vector3d positionAt(double t) const;
+  bool inDropout(double t) const;
+};
+
+struct PlaceTarget {
+  int object = -1;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+};
+
+struct Scenario {
+  std::string name;
+  std::string file;
+  std::unique_ptr<robot::RobotModel> robot;
+  std::unique_ptr<robot::CollisionModel> collision;
+  std::unique_ptr<motion::MotionModel> motion;
+  std::unique_ptr<control::Rmrc> rmrc;
+  std::unique_ptr<predict::KinematicSimulator> simulator;
+  Eigen::VectorXd initial_q;
+  double dt = 0.025;
+  double duration = 10.0;
+  int block_steps = 40;    ///< T_s
+  int horizon_steps = 80;  ///< T_h
+  ode::IntegratorSettings integrator;
+  risk::RiskParams risk;
+  risk::HandTrackerParams tracker;
+  int risk_horizon_steps = 20;  ///< T_rho
+  HandDisturbance hand;
+  int hand_object = -1;         ///< environment object that shows the hand, -1 without one
+  std::optional<PlaceTarget> target;
+  std::vector<int> reaction_skills;
+};
+
+/// Throws InputError naming the file, key path and value for anything wrong.
+Scenario loadScenario(const std::string& path);
+
+}  // namespace rhomp::scenario
