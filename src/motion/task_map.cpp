@@ -23,6 +23,15 @@ Eigen::Isometry3d TaskContext::framePose(const FrameRef& frame) const {
   return Eigen::Isometry3d::Identity();
 }
 
+int TaskContext::movingLink(const FrameRef& frame) const {
+  switch (frame.kind) {
+    case FrameRef::Kind::World: return -1;
+    case FrameRef::Kind::Link: return frame.index;
+    case FrameRef::Kind::Object: return carried_by.empty() ? -1 : carried_by[frame.index];
+  }
+  return -1;
+}
+
 Eigen::Vector3d rotationLog(const Eigen::Matrix3d& rotation) {
   const Eigen::AngleAxisd angle_axis(rotation);
   return angle_axis.angle() * angle_axis.axis();
@@ -46,8 +55,8 @@ void PositionTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Re
   const Eigen::Vector3d p = c.robot.pointPosition(c.kinematics, link_, point_);
   offset = reference.linear().transpose() * (p - reference.translation()) - goal_;
   c.robot.calcPointJacobian(c.kinematics, link_, p, scratch.point);
-  if (reference_.kind == FrameRef::Kind::Link) {  // J = R_r^T (J_p - J of p fixed to r)
-    c.robot.calcPointJacobian(c.kinematics, reference_.index, p, scratch.reference_point);
+  if (const int moving = c.movingLink(reference_); moving >= 0) {  // J = R_r^T (J_p - J of p fixed to r)
+    c.robot.calcPointJacobian(c.kinematics, moving, p, scratch.reference_point);
     scratch.point -= scratch.reference_point;
   }
   jacobian.noalias() = reference.linear().transpose() * scratch.point;
@@ -63,8 +72,8 @@ void OrientationTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen:
   offset = phi;
   const Eigen::Vector3d origin = c.robot.linkPose(c.kinematics, link_).translation();
   c.robot.calcFrameJacobian(c.kinematics, link_, origin, scratch.frame);
-  if (reference_.kind == FrameRef::Kind::Link) {
-    c.robot.calcFrameJacobian(c.kinematics, reference_.index, origin, scratch.reference_frame);
+  if (const int moving = c.movingLink(reference_); moving >= 0) {
+    c.robot.calcFrameJacobian(c.kinematics, moving, origin, scratch.reference_frame);
     scratch.frame -= scratch.reference_frame;
   }
   jacobian.noalias() = (inverseLeftJacobian(phi) * W.transpose()) * scratch.frame.bottomRows<3>();
@@ -88,14 +97,20 @@ void GazeTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Ei
                            Eigen::Ref<Eigen::MatrixXd> jacobian) const {
   const Eigen::Isometry3d& pose = c.robot.linkPose(c.kinematics, link_);
   const Eigen::Vector3d a = pose.linear() * axis_;
-  const Eigen::Vector3d to_target = c.framePose(target_frame_) * target_ - pose.translation();
+  const Eigen::Vector3d target = c.framePose(target_frame_) * target_;
+  const Eigen::Vector3d to_target = target - pose.translation();
   const double distance = std::max(to_target.norm(), 1e-6);
   const Eigen::Vector3d d = to_target / distance;
   offset = a - d;
-  // da/dq = -[a]x J_w; dd/dq = -(I - d d^T) / |t - p| J_p
+  // da/dq = -[a]x J_w; dd/dq = (I - d d^T) / |t - p| (J_t - J_p), J_t for a target carried by a link
   c.robot.calcFrameJacobian(c.kinematics, link_, pose.translation(), scratch.frame);
   jacobian.noalias() = -skew(a) * scratch.frame.bottomRows<3>();
-  jacobian.noalias() += ((Eigen::Matrix3d::Identity() - d * d.transpose()) / distance) * scratch.frame.topRows<3>();
+  scratch.point = -scratch.frame.topRows<3>();
+  if (const int moving = c.movingLink(target_frame_); moving >= 0) {
+    c.robot.calcPointJacobian(c.kinematics, moving, target, scratch.reference_point);
+    scratch.point += scratch.reference_point;
+  }
+  jacobian.noalias() -= ((Eigen::Matrix3d::Identity() - d * d.transpose()) / distance) * scratch.point;
 }
 
 }  // namespace rhomp::motion

@@ -8,6 +8,8 @@
 ///  - orientation: e = log(W^T R_link), W = R_ref G             (rotation vector in the goal frame)
 ///  - joints:      e = q_S - goal                               (a selection of joints, e.g. the grasp)
 ///  - gaze:        e = a - d, a the link's gaze axis, d the unit vector from the link to the target
+/// Reference frames and targets may be links, objects or the world; an object carried by a link
+/// (a grasped cup) moves with that link's Jacobian.
 
 #include <memory>
 #include <string>
@@ -34,13 +36,17 @@ struct TaskScratch {
   Eigen::Matrix3Xd point, reference_point;
 };
 
-/// What task maps read: the kinematics and the world poses of the environment objects.
+/// What task maps read: the kinematics and the environment objects: their world poses, and the
+/// link that carries each (-1: none), since a carried object moves with q.
 struct TaskContext {
   const robot::RobotModel& robot;
   const robot::KinematicsData& kinematics;
   const std::vector<Eigen::Isometry3d>& object_pose;
+  const std::vector<int>& carried_by;
 
   Eigen::Isometry3d framePose(const FrameRef& frame) const;
+  /// The link a frame moves with: the link itself, the link carrying the object, or -1.
+  int movingLink(const FrameRef& frame) const;
 };
 
 class TaskMap {

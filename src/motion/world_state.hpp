@@ -13,6 +13,7 @@ namespace rhomp::motion {
 struct WorldState {
   std::vector<Eigen::Isometry3d> object_pose;  ///< per environment object (CollisionModel order)
   std::vector<bool> grasped;                   ///< per object
+  std::vector<int> carried_by;                 ///< per object: the link that holds it, -1 if none
 };
 
 /// One clause of a responsibility: the product of all clauses is r.

@@ -27,16 +27,17 @@ SimulationState KinematicSimulator::initialState(const Eigen::VectorXd& q, Simul
   state.q = q;
   for (const robot::EnvironmentObject& object : collision_.environment()) state.world.object_pose.push_back(object.pose);
   state.world.grasped.assign(state.world.object_pose.size(), false);
+  state.world.carried_by.assign(state.world.object_pose.size(), -1);
   state.grasp_offset.assign(state.world.object_pose.size(), Eigen::Isometry3d::Identity());
   robot_.calcKinematics(ws.kinematics, q);
-  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose};
+  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose, state.world.carried_by};
   state.motion = motion_.initialState(context, state.world, ws.motion);
   return state;
 }
 
 void KinematicSimulator::evaluate(const SimulationState& state, double risk, SimulatorWorkspace& ws) const {
   robot_.calcKinematics(ws.kinematics, state.q);
-  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose};
+  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose, state.world.carried_by};
   motion_.calcSignals(context, state.world, state.motion, risk, ws.motion);
   motion_.calcActivations(state.motion, ws.motion);
 }
@@ -44,7 +45,7 @@ void KinematicSimulator::evaluate(const SimulationState& state, double risk, Sim
 void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
   robot_.calcKinematics(ws.kinematics, state.q);
   for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) ws.collision.object_pose[o] = state.world.object_pose[o];
-  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose};
+  const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose, state.world.carried_by};
   motion_.calcSignals(context, state.world, state.motion, risk, ws.motion);
   motion::HierarchyDynamics dynamics(motion_, ws.motion);
   ws.last_advance = ws.integrator->advance(dynamics, state.t, dt_, state.motion);
@@ -69,11 +70,13 @@ void KinematicSimulator::updateGrasps(SimulationState& state, const robot::Kinem
     if (state.world.grasped[g.object]) {
       if (mean > g.open_above) {
         state.world.grasped[g.object] = false;  // released: stays where it is
+        state.world.carried_by[g.object] = -1;
       } else {
         object = hand * state.grasp_offset[g.object];
       }
     } else if (largest < g.closed_below && (hand * g.grasp_point - object * g.object_point).norm() < g.attach_distance) {
       state.world.grasped[g.object] = true;
+      state.world.carried_by[g.object] = g.hand_link;
       state.grasp_offset[g.object] = hand.inverse() * object;
     }
   }

@@ -66,7 +66,7 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
                                                             : motion.skills()[neuron.child.index].name);
   csv << ",risk,active_reaction";
   for (const auto& object : collision.environment()) csv << "," << object.name << "_x," << object.name << "_y," << object.name << "_z";
-  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance\n";
+  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair\n";
   csv << std::setprecision(6);
 
   RunSummary summary;
@@ -77,6 +77,7 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
   std::vector<double> step_times;
   const int steps = static_cast<int>(std::lround(sc.duration / sc.dt));
   bool risky = false;
+  double last_risky = -1.0;
   for (int k = 0; k < steps; ++k) {
     const double t = k * sc.dt;
     // The human hand: truth for the world, a noisy (or missing) sample for the tracker.
@@ -114,7 +115,9 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) distances.object_pose[o] = state.world.object_pose[o];
     collision.calcDistances(workspace.kinematics, distances, 0.2);
     double min_distance = std::numeric_limits<double>::infinity();
-    for (const robot::PairDistance& pair : distances.pair) min_distance = std::min(min_distance, pair.distance);
+    int closest_pair = -1;
+    for (std::size_t p = 0; p < distances.pair.size(); ++p)
+      if (distances.pair[p].distance < min_distance) min_distance = distances.pair[p].distance, closest_pair = static_cast<int>(p);
     summary.min_distance_m = std::min(summary.min_distance_m, min_distance);
     summary.penetration_steps += min_distance < 0.0;
     summary.min_joint_limit_margin_rad = std::min(summary.min_joint_limit_margin_rad, jointLimitMargin(robot, state.q));
@@ -127,8 +130,12 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     for (const int skill : sc.reaction_skills)
       if (workspace.motion.skill_activation[skill] > strongest)
         strongest = workspace.motion.skill_activation[skill], active = motion.skills()[skill].name;
+    // A disturbance starts when the risk exceeds 0.5 and ends when it has stayed below 0.25 for
+    // 0.5 s (tracking noise makes the predicted risk flicker).
     if (rho > 0.5 && !risky) summary.reactions.push_back({"none", state.t, -1.0});
-    risky = rho > 0.5;
+    if (rho > 0.5) risky = true, last_risky = state.t;
+    if (rho > 0.25) last_risky = state.t;
+    if (risky && state.t - last_risky >= 0.5) risky = false;
     if (!summary.reactions.empty() && summary.reactions.back().t_start < 0 && active != "none") {
       summary.reactions.back().name = active;
       summary.reactions.back().t_start = state.t;
@@ -144,7 +151,8 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     for (const auto& pose : state.world.object_pose)
       csv << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z();
     const Eigen::Vector3d tracked = tracker.initialized() ? tracker.position() : Eigen::Vector3d::Constant(NAN);
-    csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << "\n";
+    csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
+        << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "\n";
   }
   summary.steps = steps;
   summary.duration_s = steps * sc.dt;

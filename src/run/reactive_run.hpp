@@ -15,6 +15,7 @@
 
 namespace rhomp::run {
 
+/// One disturbance: from the risk exceeding 0.5 until it has stayed below 0.25 for 0.5 s.
 struct Reaction {
   std::string name;     ///< the reaction skill that answered, "none" if none did
   double t_risk = 0.0;  ///< first time the risk exceeded 0.5

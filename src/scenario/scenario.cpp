@@ -40,7 +40,7 @@ class Builder {
 
   void build() {
     const YAML::Node& root = r_.root();
-    r_.expectMap(root, "", {"name", "robot", "scene", "objects", "human_hand", "collision", "graspables",
+    r_.expectMap(root, "", {"name", "include", "robot", "scene", "objects", "human_hand", "collision", "graspables",
                             "target", "parameters", "mps", "skills", "root", "reactions"});
     s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
     readRobot(root["robot"]);

@@ -7,7 +7,24 @@
 
 namespace rhomp::scenario {
 
-YamlReader::YamlReader(const std::string& path) : file_(path) {
+namespace {
+
+/// `over` laid over `base`: maps merge key by key, recursively; anything else in `over` wins.
+YAML::Node mergeMaps(const YAML::Node& base, const YAML::Node& over) {
+  if (!base.IsMap() || !over.IsMap()) return over;
+  YAML::Node merged(YAML::NodeType::Map);
+  for (const auto& entry : base) merged[entry.first.Scalar()] = entry.second;
+  for (const auto& entry : over) {
+    const std::string key = entry.first.Scalar();
+    merged[key] = merged[key].IsDefined() ? mergeMaps(merged[key], entry.second) : entry.second;
+  }
+  return merged;
+}
+
+}  // namespace
+
+YamlReader::YamlReader(const std::string& path)
+    : file_(path), directory_(std::filesystem::path(path).parent_path().string()) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": file not found");
   try {
@@ -18,6 +35,15 @@ YamlReader::YamlReader(const std::string& path) : file_(path) {
     throw InputError(path + ":" + std::to_string(error.mark.line + 1) + ": malformed YAML: " + error.msg);
   }
   enclosing_ = root_.Mark();
+  if (root_.IsMap() && root_["include"].IsDefined()) {
+    // The included file's top-level keys, where this file does not set them.
+    const std::string included = relativePath(string(root_["include"], "include"));
+    const YamlReader other(included);
+    if (!other.root_.IsMap()) fail(root_["include"], "include", "'" + included + "' is not a map of keys");
+    root_ = mergeMaps(other.root_, root_);
+    root_.remove("include");
+    file_ = path + " (including " + included + ")";
+  }
 }
 
 void YamlReader::fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
@@ -115,7 +141,7 @@ YAML::Node YamlReader::sequence(const YAML::Node& node, const std::string& key, 
 
 std::string YamlReader::relativePath(const std::string& path) const {
   const std::filesystem::path p(path);
-  return p.is_absolute() ? path : (std::filesystem::path(file_).parent_path() / p).lexically_normal().string();
+  return p.is_absolute() ? path : (std::filesystem::path(directory_) / p).lexically_normal().string();
 }
 
 }  // namespace rhomp::scenario

@@ -17,7 +17,10 @@ namespace rhomp::scenario {
 
 class YamlReader {
  public:
-  /// Loads the file; throws InputError for a missing, unreadable or malformed file.
+  /// Loads the file; throws InputError for a missing, unreadable or malformed file. A top-level
+  /// `include: FILE` lays this file over FILE: maps merge key by key (so `parameters:
+  /// {duration: 30}` changes one parameter), anything else replaces. Paths in both files are
+  /// relative to this file's folder; keep them in one folder.
   explicit YamlReader(const std::string& path);
 
   const YAML::Node& root() const { return root_; }
@@ -50,6 +53,7 @@ class YamlReader {
 
  private:
   std::string file_;
+  std::string directory_;
   YAML::Node root_;
   YAML::Mark enclosing_;
 };
