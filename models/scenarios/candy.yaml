@@ -5,7 +5,10 @@
 #      right hand;
 #   2. while the cup is carried: retract it towards the body;
 #   3. after it is placed in the middle: cover it with the left hand.
-# After each disturbance the task resumes. Behaviour and parameters:
+# After each disturbance the task resumes. Behaviour and parameters: candy-behaviour.yaml.
+name: candy
+include: candy-behaviour.yaml
+parameters:
   duration: 36.0
 # The hand comes from the far side of the table, stops about 25 cm from the cup, waits and leaves.
 # Tracked with 5 mm noise; one 0.3 s dropout of the tracker during the second approach.
