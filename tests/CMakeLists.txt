@@ -25,3 +25,8 @@ rhomp_add_test(test_third_party_urdfs SOURCES robot/test_third_party_urdfs.cpp L
 rhomp_add_test(test_integrators SOURCES solvers/test_integrators.cpp LIBS rhomp_ode)
 rhomp_add_test(test_cvode_with_simbody SOURCES solvers/test_cvode_with_simbody.cpp LIBS rhomp_ode rhomp_simbody)
 rhomp_add_test(test_risk SOURCES risk/test_risk.cpp LIBS rhomp_risk)
+rhomp_add_test(test_task_map SOURCES motion/test_task_map.cpp LIBS rhomp_motion)
+rhomp_add_test(test_hierarchy SOURCES motion/test_hierarchy.cpp LIBS rhomp_scenario)
+rhomp_add_test(test_rmrc SOURCES control/test_rmrc.cpp LIBS rhomp_scenario)
+rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS rhomp_scenario)
+rhomp_add_test(test_reactive_run SOURCES run/test_reactive_run.cpp LIBS rhomp_run)

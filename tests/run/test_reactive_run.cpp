@@ -1,0 +1,80 @@
+/// The candy scenarios and the reaching scenario, run with the MP layer alone.
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "run/reactive_run.hpp"
+#include "test_support.hpp"
+
+using namespace rhomp;
+
+namespace {
+
+run::RunSummary runScenario(const std::string& file, const std::string& out) {
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath(file));
+  return run::runReactive(s, out);
+}
+
+}  // namespace
+
+TEST(ReactiveRun, UndisturbedCandyPlacesTheCupWithoutPenetration) {
+  const test::TempFile dir("keep", "");
+  const run::RunSummary summary = runScenario("models/scenarios/candy-undisturbed.yaml", dir.dir());
+  EXPECT_LT(summary.place_error_m, 0.02);
+  EXPECT_EQ(summary.penetration_steps, 0);
+  EXPECT_GT(summary.min_distance_m, 0.0);
+  EXPECT_GT(summary.grasp_time_s, 0.0);
+  EXPECT_GT(summary.release_time_s, summary.grasp_time_s);
+  EXPECT_TRUE(summary.reactions.empty());
+  // The outputs: a header naming every column and one row per step; the summary.
+  std::ifstream csv(dir.dir() + "/run.csv");
+  std::string header;
+  std::getline(csv, header);
+  for (const char* column : {"t,", "q_r_elbow", "a_r_grasp", "u_main_pick_and_place", "risk", "active_reaction", "cup_x",
+                             "min_distance"})
+    EXPECT_NE(header.find(column), std::string::npos) << column;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, summary.steps);
+  std::ifstream json(dir.dir() + "/summary.json");
+  const std::string text((std::istreambuf_iterator<char>(json)), {});
+  for (const char* key : {"\"scenario\"", "\"mode\"", "\"duration_s\"", "\"steps\"", "\"place_error_m\"", "\"reactions\"",
+                          "\"min_distance_m\"", "\"min_joint_limit_margin_rad\"", "\"penetration_steps\"", "\"step_time_us\"",
+                          "\"median\"", "\"p99\""})
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+}
+
+TEST(ReactiveRun, DisturbedCandyReactsThreeTimesInTheRightPhases) {
+  const test::TempFile dir("keep", "");
+  const run::RunSummary summary = runScenario("models/scenarios/candy.yaml", dir.dir());
+  ASSERT_EQ(summary.reactions.size(), 3u);
+  // 1: before the grasp, the cup on the right: cover it with the right hand.
+  EXPECT_EQ(summary.reactions[0].name, "cover_right");
+  EXPECT_LT(summary.reactions[0].t_start, summary.grasp_time_s);
+  // 2: while carrying it: retract.
+  EXPECT_EQ(summary.reactions[1].name, "retract");
+  EXPECT_GT(summary.reactions[1].t_start, summary.grasp_time_s);
+  EXPECT_LT(summary.reactions[1].t_start, summary.release_time_s);
+  // 3: after placing it in the middle: cover it with the left hand.
+  EXPECT_EQ(summary.reactions[2].name, "cover_left");
+  EXPECT_GT(summary.reactions[2].t_start, summary.release_time_s);
+  for (const run::Reaction& r : summary.reactions) {
+    EXPECT_GE(r.t_start, r.t_risk);
+    EXPECT_LT(r.t_start - r.t_risk, 1.0) << r.name << " should start within a second of the risk";
+  }
+  EXPECT_LT(summary.place_error_m, 0.02);
+  EXPECT_EQ(summary.penetration_steps, 0);
+}
+
+TEST(ReactiveRun, ReachingOnAnotherArmConverges) {
+  const test::TempFile dir("keep", "");
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
+  run::runReactive(s, dir.dir());
+  // The flange ends at target_b.
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  for (int k = 0; k < static_cast<int>(s.duration / s.dt); ++k) s.simulator->step(state, 0.0, ws);
+  const Eigen::Vector3d flange = ws.kinematics.link_pose[s.robot->linkIndex("iiwa_link_ee")].translation();
+  EXPECT_LT((flange - state.world.object_pose[s.collision->objectIndex("target_b")].translation()).norm(), 0.005);
+}

@@ -1,0 +1,79 @@
+/// Malformed scenarios: each error names the file, the key path and the value.
+
+#include <gtest/gtest.h>
+
+#include "common/input_error.hpp"
+#include "scenario/scenario.hpp"
+#include "test_support.hpp"
+
+using rhomp::scenario::loadScenario;
+
+namespace {
+
+/// A small valid scenario for the iiwa; `replace` substitutes one line to break it.
+std::string scenarioText(const std::string& from = "", const std::string& to = "") {
+  std::string text = std::string("robot:\n  urdf: ") + RHOMP_SOURCE_DIR + "/models/robots/third_party/iiwa14_no_collision.urdf\n" +
+                     "objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n"
+                     "parameters:\n  dt: 0.025\n  integrator: {method: rk4}\n"
+                     "mps:\n  - name: reach\n    task: {type: position, link: iiwa_link_ee, reference: target}\n"
+                     "    goal: [0, 0, 0]\n"
+                     "skills:\n  - name: main\n    children:\n      - {node: reach, excitation: 2.5}\n";
+  if (!from.empty()) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+std::string loadError(const std::string& text) {
+  const rhomp::test::TempFile file("scenario.yaml", text);
+  try {
+    loadScenario(file.path());
+  } catch (const rhomp::InputError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+void expectError(const std::string& from, const std::string& to, const std::string& expected) {
+  const std::string message = loadError(scenarioText(from, to));
+  EXPECT_NE(message.find("scenario.yaml:"), std::string::npos) << message;
+  EXPECT_NE(message.find(expected), std::string::npos) << "expected '" << expected << "' in: " << message;
+}
+
+}  // namespace
+
+TEST(ScenarioFile, TheValidOneLoads) { EXPECT_EQ(loadError(scenarioText()), ""); }
+
+TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
+  expectError("dt: 0.025", "dt: -1", "parameters.dt: expected a positive number, got '-1'");
+  expectError("method: rk4", "method: leapfrog", "parameters.integrator.method: unknown integrator 'leapfrog'");
+  expectError("link: iiwa_link_ee", "link: iiwa_claw", "mps[0].task.link: unknown link 'iiwa_claw'");
+  expectError("reference: target", "reference: moon", "mps[0].task.reference: 'moon' is neither world, an object nor a link");
+  expectError("goal: [0, 0, 0]", "goal: [0, 0]", "mps[0].goal: expected a list of 3 numbers, got '[0, 0]'");
+  expectError("type: position", "type: teleport", "mps[0].task.type: expected position, orientation, joints or gaze");
+  expectError("{node: reach, excitation: 2.5}", "{node: rech, excitation: 2.5}", "skills[0].children[0].node: unknown MP or skill 'rech'");
+  expectError("{node: reach, excitation: 2.5}", "{node: reach, excitation: high}", "skills[0].children[0].excitation: expected a finite number, got 'high'");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  speed: 3\n", "parameters.speed: unknown key");
+  expectError("robot:\n", "robots:\n", "robots: unknown key");
+}
+
+TEST(ScenarioFile, MissingFilesAreNamed) {
+  EXPECT_NE(loadError(scenarioText("iiwa14_no_collision.urdf", "nothing.urdf")).find("nothing.urdf: URDF file not found"),
+            std::string::npos);
+  try {
+    loadScenario("/nonexistent/scenario.yaml");
+    FAIL();
+  } catch (const rhomp::InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("/nonexistent/scenario.yaml: file not found"), std::string::npos);
+  }
+}
+
+TEST(ScenarioFile, HandDisturbanceIsChecked) {
+  const std::string base = scenarioText();
+  EXPECT_NE(loadError(base + "human_hand:\n  radius: 0.05\n").find("human_hand: give either waypoints or csv"), std::string::npos);
+  EXPECT_NE(loadError(base + "human_hand:\n  waypoints: [{t: 1, position: [0, 0, 0]}, {t: 0.5, position: [0, 0, 0]}]\n")
+                .find("human_hand.waypoints[1].t: times must increase"),
+            std::string::npos);
+}
