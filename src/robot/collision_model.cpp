@@ -1,6 +1,7 @@
 #include "robot/collision_model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <set>
@@ -79,6 +80,52 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Collis
     }
   }
   throw std::logic_error("unknown shape kind");
+}
+
+/// Closest points between the segment a + t d, t in [0, 1], and the box |x_i| <= h_i (box frame).
+/// The squared distance is convex and piecewise quadratic in t, with breakpoints where a
+/// coordinate crosses a face plane: minimizing each piece exactly gives the global minimum.
+/// Returns the squared distance; `t` and the box point `q` are where it is reached.
+double segmentBoxDistanceSquared(const Eigen::Vector3d& a, const Eigen::Vector3d& d, const Eigen::Vector3d& h, double& t,
+                                 Eigen::Vector3d& q) {
+  std::array<double, 8> breaks{};
+  int count = 0;
+  breaks[count++] = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    if (d[i] == 0.0) continue;
+    for (const double face : {-h[i], h[i]}) {
+      const double tb = (face - a[i]) / d[i];
+      if (tb > 0.0 && tb < 1.0) breaks[count++] = tb;
+    }
+  }
+  breaks[count++] = 1.0;
+  for (int i = 1; i < count; ++i)  // insertion sort of at most 8 values
+    for (int j = i; j > 0 && breaks[j] < breaks[j - 1]; --j) std::swap(breaks[j], breaks[j - 1]);
+  auto squared = [&](double s) {
+    const Eigen::Vector3d p = a + s * d;
+    return (p - p.cwiseMax(-h).cwiseMin(h)).squaredNorm();
+  };
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k + 1 < count; ++k) {
+    const double lo = breaks[k], hi = breaks[k + 1], mid = 0.5 * (lo + hi);
+    // On (lo, hi) every axis stays on one side: f = sum over outside axes of (a_i + s d_i - face_i)^2.
+    double alpha = 0.0, beta = 0.0;
+    const Eigen::Vector3d p = a + mid * d;
+    for (int i = 0; i < 3; ++i) {
+      const double face = p[i] > h[i] ? h[i] : (p[i] < -h[i] ? -h[i] : std::numeric_limits<double>::quiet_NaN());
+      if (std::isnan(face)) continue;
+      alpha += d[i] * d[i];
+      beta += 2.0 * d[i] * (a[i] - face);
+    }
+    const double s = alpha > 0.0 ? std::clamp(-beta / (2.0 * alpha), lo, hi) : lo;
+    for (const double candidate : {s, lo, hi}) {
+      const double value = squared(candidate);
+      if (value < best) best = value, t = candidate;
+    }
+  }
+  const Eigen::Vector3d p = a + t * d;
+  q = p.cwiseMax(-h).cwiseMin(h);
+  return best;
 }
 
 /// Distance from a world point to a shape's bounding box.
@@ -229,43 +276,90 @@ void CollisionModel::calcShapePoses(const KinematicsData& kinematics, CollisionD
 
 void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
   const CollisionPair& pair = pairs_[p];
+  const Geometry& g = *geometry_;
+  PairDistance& out = data.pair[p];
+  out.exact = true;
+  const Shape::Kind kind_a = shapes_[pair.a].shape.kind, kind_b = shapes_[pair.b].shape.kind;
+  if (g.as_capsule[pair.a] && g.as_capsule[pair.b]) {
+    fcl::detail::capsuleCapsuleDistance(*g.as_capsule[pair.a], data.shape_pose[pair.a], *g.as_capsule[pair.b],
+                                        data.shape_pose[pair.b], &out.distance, &out.point_a, &out.point_b);
+    setNormalFromPoints(p, data);
+  } else if ((g.as_capsule[pair.a] && kind_b == Shape::Kind::Box) || (g.as_capsule[pair.b] && kind_a == Shape::Kind::Box)) {
+    if (!calcCapsuleBoxDistance(p, data)) calcGeneralPairDistance(p, data);  // penetration: FCL
+  } else {
+    calcGeneralPairDistance(p, data);
+  }
+}
+
+bool CollisionModel::calcCapsuleBoxDistance(int p, CollisionData& data) const {
+  // Sphere or capsule against a box: the exact segment-box distance, in the box frame.
+  const CollisionPair& pair = pairs_[p];
+  const bool capsule_first = shapes_[pair.b].shape.kind == Shape::Kind::Box;
+  const int capsule = capsule_first ? pair.a : pair.b, box = capsule_first ? pair.b : pair.a;
+  const Eigen::Isometry3d& box_pose = data.shape_pose[box];
+  const Eigen::Isometry3d& capsule_pose = data.shape_pose[capsule];
+  const Shape& c = shapes_[capsule].shape;
+  const double half = c.kind == Shape::Kind::Capsule ? 0.5 * c.length : 0.0;
+  const Eigen::Isometry3d capsule_in_box = box_pose.inverse() * capsule_pose;
+  const Eigen::Vector3d top = capsule_in_box * Eigen::Vector3d(0, 0, half);
+  const Eigen::Vector3d bottom = capsule_in_box * Eigen::Vector3d(0, 0, -half);
+  double t = 0.0;
+  Eigen::Vector3d on_box;
+  const double axis_distance =
+      std::sqrt(segmentBoxDistanceSquared(bottom, top - bottom, 0.5 * shapes_[box].shape.box_size, t, on_box));
+  if (!(axis_distance > c.radius + 1e-9)) return false;
+  const Eigen::Vector3d on_axis = bottom + t * (top - bottom);
+  const Eigen::Vector3d box_to_capsule = (on_axis - on_box) / axis_distance;
+  const Eigen::Vector3d capsule_point = box_pose * (on_axis - c.radius * box_to_capsule);
+  const Eigen::Vector3d box_point = box_pose * on_box;
+  PairDistance& out = data.pair[p];
+  out.distance = axis_distance - c.radius;
+  out.point_a = capsule_first ? capsule_point : box_point;
+  out.point_b = capsule_first ? box_point : capsule_point;
+  out.normal = (capsule_first ? 1.0 : -1.0) * (box_pose.linear() * box_to_capsule);
+  return true;
+}
+
+void CollisionModel::calcGeneralPairDistance(int p, CollisionData& data) const {
+  const CollisionPair& pair = pairs_[p];
   const Eigen::Isometry3d& pose_a = data.shape_pose[pair.a];
   const Eigen::Isometry3d& pose_b = data.shape_pose[pair.b];
   const Geometry& g = *geometry_;
   PairDistance& out = data.pair[p];
-  out.exact = true;
-  if (g.as_capsule[pair.a] && g.as_capsule[pair.b]) {
-    fcl::detail::capsuleCapsuleDistance(*g.as_capsule[pair.a], pose_a, *g.as_capsule[pair.b], pose_b, &out.distance,
-                                        &out.point_a, &out.point_b);
-  } else {
-    fcl::DistanceResultd result;
-    fcl::distance(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.distance_request, result);
-    out.distance = result.min_distance;
-    out.point_a = result.nearest_points[0];
-    out.point_b = result.nearest_points[1];
-    if (out.distance <= 0.0) {  // penetration: depth and normal from the contact query
-      fcl::CollisionResultd contacts;
-      fcl::collide(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.contact_request, contacts);
-      if (contacts.numContacts() > 0) {
-        const fcl::Contactd& contact = contacts.getContact(0);
-        const Eigen::Vector3d normal_ab = -contact.normal;  // FCL: from a to b
-        out.distance = -contact.penetration_depth;
-        out.point_a = contact.pos - 0.5 * contact.penetration_depth * normal_ab;
-        out.point_b = contact.pos + 0.5 * contact.penetration_depth * normal_ab;
-        out.normal = normal_ab;
-        return;
-      }
-      // Touching, or GJK and MPR disagree at the boundary: distance 0 between the shapes' centres.
-      out.distance = 0.0;
-      out.point_a = out.point_b = 0.5 * (pose_a * shapes_[pair.a].bound_center + pose_b * shapes_[pair.b].bound_center);
+  fcl::DistanceResultd result;
+  fcl::distance(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.distance_request, result);
+  out.distance = result.min_distance;
+  out.point_a = result.nearest_points[0];
+  out.point_b = result.nearest_points[1];
+  if (out.distance <= 0.0) {  // penetration: depth and normal from the contact query
+    fcl::CollisionResultd contacts;
+    fcl::collide(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.contact_request, contacts);
+    if (contacts.numContacts() > 0) {
+      const fcl::Contactd& contact = contacts.getContact(0);
+      const Eigen::Vector3d normal_ab = -contact.normal;  // FCL: from a to b
+      out.distance = -contact.penetration_depth;
+      out.point_a = contact.pos - 0.5 * contact.penetration_depth * normal_ab;
+      out.point_b = contact.pos + 0.5 * contact.penetration_depth * normal_ab;
+      out.normal = normal_ab;
+      return;
     }
+    // Touching, or GJK and MPR disagree at the boundary: distance 0 between the shapes' centres.
+    out.distance = 0.0;
+    out.point_a = out.point_b = 0.5 * (pose_a * shapes_[pair.a].bound_center + pose_b * shapes_[pair.b].bound_center);
   }
+  setNormalFromPoints(p, data);
+}
+
+void CollisionModel::setNormalFromPoints(int p, CollisionData& data) const {
+  const CollisionPair& pair = pairs_[p];
+  PairDistance& out = data.pair[p];
   const Eigen::Vector3d difference = out.point_a - out.point_b;
   const double length = difference.norm();
   if (length > 1e-9) {
     out.normal = (out.distance < 0.0 ? -1.0 : 1.0) / length * difference;
   } else {  // touching: the nearest points coincide, take the direction between the bounding centres
-    const Eigen::Vector3d centers = pose_a * shapes_[pair.a].bound_center - pose_b * shapes_[pair.b].bound_center;
+    const Eigen::Vector3d centers = data.shape_pose[pair.a] * shapes_[pair.a].bound_center -
+                                    data.shape_pose[pair.b] * shapes_[pair.b].bound_center;
     out.normal = centers.norm() > 1e-12 ? Eigen::Vector3d(centers.normalized()) : Eigen::Vector3d::UnitZ();
   }
 }

@@ -9,8 +9,10 @@
 ///        = w s / d_l^2 (d - d_l)^2        for 0 < d <= d_l
 ///        = w (s - 2 s d / d_l)            for d <= 0   (linear into penetration, C1 at 0)
 /// Gradient: dc/dq = c'(d) n^T (J_a(p_a) - J_b(p_b)), n the unit normal from body b to body a at
-/// the nearest points p_a, p_b, J the point Jacobians. Exact (to GJK's 1e-12 m) for separated
-/// pairs and for penetrating sphere/capsule pairs; for other penetrating pairs the points come
+/// the nearest points p_a, p_b, J the point Jacobians. Distances: FCL's analytic capsule distance
+/// for sphere/capsule pairs (signed), rhomp's exact segment-box distance for sphere/capsule
+/// against box, FCL's GJK (to 1e-12 m) for the rest. Exact for separated pairs and for
+/// penetrating sphere/capsule pairs; for other penetrating pairs the points come
 /// from FCL's contact position (MPR), so the rotational part of the gradient is approximate
 /// (seen: within about 10 % for a capsule in a tilted box); its direction still pushes them apart.
 
@@ -136,6 +138,11 @@ class CollisionModel {
  private:
   void buildPairs(const CollisionPairOptions& options);
   void calcPairDistance(int pair, CollisionData& data) const;
+  /// Sphere/capsule against box, exact; false when they touch or penetrate.
+  bool calcCapsuleBoxDistance(int pair, CollisionData& data) const;
+  /// FCL: GJK for the distance, the contact query (MPR) in penetration.
+  void calcGeneralPairDistance(int pair, CollisionData& data) const;
+  void setNormalFromPoints(int pair, CollisionData& data) const;
 
   const RobotModel* robot_;
   std::vector<EnvironmentObject> environment_;

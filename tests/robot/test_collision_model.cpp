@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/distance.h>
+
 #include "common/input_error.hpp"
 #include "common/pose.hpp"
 #include "robot/collision_model.hpp"
@@ -281,4 +286,38 @@ TEST(CollisionModel, CalcOverwritesNanFilledData) {
   EXPECT_TRUE(std::isfinite(model.calcCostAndGradient(kinematics, data, CollisionCostParams{}, gradient)));
   EXPECT_TRUE(gradient.allFinite());
   for (const PairDistance& pair : data.pair) EXPECT_TRUE(std::isfinite(pair.distance));
+}
+
+TEST(CollisionModel, CapsuleBoxDistanceMatchesGjk) {
+  // rhomp's exact segment-box distance against FCL's GJK at 1e-12, for capsules and spheres on
+  // both sides of the pair, at random poses around a tilted box.
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d size(0.3, 0.2, 0.1);
+  const Eigen::Isometry3d box_pose = rhomp::poseFromXyzRpy(Eigen::Vector3d(0.1, -0.05, 0.02), Eigen::Vector3d(0.3, -0.2, 0.5));
+  fcl::DistanceRequestd request(true, false, 0.0, 0.0, 1e-12);
+  int compared = 0;
+  for (const std::string& geometry : {std::string("<capsule radius=\"0.03\" length=\"0.25\"/>"), std::string("<sphere radius=\"0.04\"/>")}) {
+    const RobotModel robot = probe(geometry);
+    const CollisionModel model(robot, {{"box", Shape::box(size), box_pose}});
+    KinematicsData kinematics = robot.createData();
+    CollisionData data = model.createData();
+    const auto tool_shape = geometry.find("capsule") != std::string::npos
+                                ? std::shared_ptr<fcl::CollisionGeometryd>(std::make_shared<fcl::Capsuled>(0.03, 0.25))
+                                : std::shared_ptr<fcl::CollisionGeometryd>(std::make_shared<fcl::Sphered>(0.04));
+    const fcl::Boxd box(size);
+    for (int trial = 0; trial < 200; ++trial) {
+      const Eigen::Vector4d q(0.5 * u(rng), 0.5 * u(rng), 0.5 * u(rng), 3.0 * u(rng));
+      robot.calcKinematics(kinematics, q);
+      model.calcDistances(kinematics, data);
+      if (data.pair[0].distance < 1e-3) continue;  // penetration goes through FCL anyway
+      fcl::DistanceResultd result;
+      fcl::distance(tool_shape.get(), data.shape_pose[0], &box, box_pose, request, result);
+      EXPECT_NEAR(data.pair[0].distance, result.min_distance, 1e-8);
+      EXPECT_LT((data.pair[0].point_a - result.nearest_points[0]).norm(), 1e-5);
+      EXPECT_NEAR((data.pair[0].point_a - data.pair[0].point_b).norm(), data.pair[0].distance, 1e-12);
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 200);
 }
