@@ -65,7 +65,8 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
         << (neuron.child.kind == motion::NodeRef::Kind::Mp ? motion.mps()[neuron.child.index].name
                                                             : motion.skills()[neuron.child.index].name);
   csv << ",risk,active_reaction";
-  for (const auto& object : collision.environment()) csv << "," << object.name << "_x," << object.name << "_y," << object.name << "_z";
+  for (const auto& object : collision.environment())
+    for (const char* field : {"_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz"}) csv << "," << object.name << field;
   csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair\n";
   csv << std::setprecision(6);
 
@@ -148,8 +149,11 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     for (const double g : workspace.motion.mp_g) csv << "," << g;
     for (int e = 0; e < motion.numNeurons(); ++e) csv << "," << state.motion[e];
     csv << "," << rho << "," << active;
-    for (const auto& pose : state.world.object_pose)
-      csv << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z();
+    for (const auto& pose : state.world.object_pose) {
+      const Eigen::Quaterniond rotation(pose.linear());
+      csv << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z() << ","
+          << rotation.w() << "," << rotation.x() << "," << rotation.y() << "," << rotation.z();
+    }
     const Eigen::Vector3d tracked = tracker.initialized() ? tracker.position() : Eigen::Vector3d::Constant(NAN);
     csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
         << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "\n";

@@ -32,7 +32,7 @@ TEST(ReactiveRun, UndisturbedCandyPlacesTheCupWithoutPenetration) {
   std::string header;
   std::getline(csv, header);
   for (const char* column : {"t,", "q_r_elbow", "a_r_grasp", "u_main_pick_and_place", "risk", "active_reaction", "cup_x",
-                             "min_distance"})
+                             "cup_qw", "human_hand_x", "hand_tracked_x", "min_distance", "closest_pair"})
     EXPECT_NE(header.find(column), std::string::npos) << column;
   int rows = 0;
   for (std::string line; std::getline(csv, line);) ++rows;
@@ -77,4 +77,29 @@ TEST(ReactiveRun, ReachingOnAnotherArmConverges) {
   for (int k = 0; k < static_cast<int>(s.duration / s.dt); ++k) s.simulator->step(state, 0.0, ws);
   const Eigen::Vector3d flange = ws.kinematics.link_pose[s.robot->linkIndex("iiwa_link_ee")].translation();
   EXPECT_LT((flange - state.world.object_pose[s.collision->objectIndex("target_b")].translation()).norm(), 0.005);
+}
+
+TEST(KinematicPrediction, LeavesTheCallersStateAndCarriesTheObject) {
+  // Predict 3 s from just before the grasp of the undisturbed run: the cup is picked up in the
+  // prediction, moves with the hand, and the caller's state is untouched.
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  for (int k = 0; k < 160; ++k) s.simulator->step(state, 0.0, ws);  // 4 s
+  const predict::SimulationState before = state;
+  const int cup = s.collision->objectIndex("cup");
+  ASSERT_FALSE(state.world.grasped[cup]);
+  const predict::Prediction prediction = s.simulator->predict(state, 120, 0.0, ws);
+  EXPECT_EQ(state.q, before.q);
+  EXPECT_EQ(state.motion, before.motion);
+  EXPECT_EQ(state.t, before.t);
+  EXPECT_FALSE(state.world.grasped[cup]);
+  EXPECT_TRUE(prediction.final_state.world.grasped[cup]);
+  EXPECT_EQ(prediction.q.cols(), 120);
+  EXPECT_EQ(prediction.activation.rows(), static_cast<Eigen::Index>(s.motion->mps().size()));
+  const Eigen::Matrix3Xd& cup_path = prediction.object_position[cup];
+  EXPECT_GT(cup_path.col(119).z() - cup_path.col(0).z(), 0.05) << "the grasped cup should be lifted";
+  // The same steps taken for real give the same trajectory (prediction = simulation).
+  for (int k = 0; k < 120; ++k) s.simulator->step(state, 0.0, ws);
+  EXPECT_LT((state.q - prediction.q.col(119)).norm(), 1e-12);
 }

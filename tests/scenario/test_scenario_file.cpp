@@ -77,3 +77,22 @@ TEST(ScenarioFile, HandDisturbanceIsChecked) {
                 .find("human_hand.waypoints[1].t: times must increase"),
             std::string::npos);
 }
+
+TEST(ScenarioFile, HandFromCsvWithDropouts) {
+  const rhomp::test::TempFile csv("hand.csv", "t,x,y,z\n0,1.0,0,1\n0.5,0.9,0,1\n1.0,nan,nan,nan\n1.5,0.7,0,1\n");
+  const rhomp::test::TempFile file("scenario.yaml", scenarioText() + "human_hand:\n  csv: " + csv.path() + "\n");
+  const rhomp::scenario::Scenario s = loadScenario(file.path());
+  ASSERT_TRUE(s.hand.present);
+  EXPECT_TRUE(s.hand.samples_are_tracked);
+  ASSERT_EQ(s.hand.times.size(), 4u);
+  EXPECT_FALSE(s.hand.positions[2].allFinite());  // a dropout row
+  EXPECT_NEAR(s.hand.positionAt(0.25).x(), 0.95, 1e-12);
+  const rhomp::test::TempFile bad("bad.csv", "0,1,2\n");
+  const rhomp::test::TempFile bad_file("scenario.yaml", scenarioText() + "human_hand:\n  csv: " + bad.path() + "\n");
+  try {
+    loadScenario(bad_file.path());
+    FAIL();
+  } catch (const rhomp::InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("bad.csv:1: expected t,x,y,z"), std::string::npos) << error.what();
+  }
+}
