@@ -66,7 +66,7 @@ joint("torso_pitch", "waist_link", "torso_link", (0, 0, 0.08), (0, 1, 0), -0.2, 
 link("neck_link", 0.3, xyz=(0, 0, 0.03))
 joint("head_pan", "torso_link", "neck_link", (0, 0, 0.30), (0, 0, 1), -1.4, 1.4, 2.0, 10.0)
 link("head_link", 2.5, {"type": "sphere", "radius": 0.09}, (0.0, 0, 0.03))
-joint("head_tilt", "neck_link", "head_link", (0, 0, 0.06), (0, 1, 0), -0.5, 0.8, 2.0, 10.0)
+joint("head_tilt", "neck_link", "head_link", (0, 0, 0.06), (0, 1, 0), -0.5, 1.1, 2.0, 10.0)
 
 def arm(side):
     s = 1.0 if side == "l" else -1.0

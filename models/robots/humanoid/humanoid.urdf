@@ -253,7 +253,7 @@
     <child link="head_link"/>
     <origin xyz="0 0 0.06" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.5" upper="0.8" velocity="2" effort="10"/>
+    <limit lower="-0.5" upper="1.1" velocity="2" effort="10"/>
   </joint>
   <joint name="l_shoulder_pitch" type="revolute">
     <parent link="torso_link"/>
