@@ -16,7 +16,7 @@ rhomp_add_test(test_urdf_reader SOURCES robot/test_urdf_reader.cpp LIBS rhomp_ro
 rhomp_add_test(test_robot_model SOURCES robot/test_robot_model.cpp LIBS rhomp_robot rhomp_simbody)
 rhomp_add_test(test_collision_model SOURCES robot/test_collision_model.cpp LIBS rhomp_scenario rhomp_robot fcl)
 rhomp_add_test(test_joint_limit_cost SOURCES robot/test_joint_limit_cost.cpp LIBS rhomp_robot)
-rhomp_add_test(test_no_allocation SOURCES robot/test_no_allocation.cpp LIBS rhomp_scenario rhomp_robot)
+rhomp_add_test(test_no_allocation SOURCES robot/test_no_allocation.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scene_file SOURCES scenario/test_scene_file.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_cli SOURCES app/test_cli.cpp LIBS rhomp_common)
 target_compile_definitions(test_cli PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")

@@ -31,6 +31,9 @@ collision:
   margin: 0.05       # d_limit of the collision cost [m]
   slope: 1.0
   weight: 1.0
+  # The pedestal and the chest cannot touch within the torso's range (the waist keeps 8 cm
+  # between them); as two boxes they would only cost GJK time (and FCL allocations) every step.
+  exclude: [[base_link, torso_link]]
 
 # The cup is held between the right fingers: grasped when the point between the finger tips is
 # within 3 cm of the cup's upper part and both fingers are closed below 0.6 rad.

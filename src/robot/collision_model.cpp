@@ -327,6 +327,7 @@ void CollisionModel::calcGeneralPairDistance(int p, CollisionData& data) const {
   const Geometry& g = *geometry_;
   PairDistance& out = data.pair[p];
   fcl::DistanceResultd result;
+  ++data.gjk_queries;
   fcl::distance(g.per_shape[pair.a].get(), pose_a, g.per_shape[pair.b].get(), pose_b, g.distance_request, result);
   out.distance = result.min_distance;
   out.point_a = result.nearest_points[0];
@@ -366,6 +367,7 @@ void CollisionModel::setNormalFromPoints(int p, CollisionData& data) const {
 
 void CollisionModel::calcDistances(const KinematicsData& kinematics, CollisionData& data, double cutoff) const {
   calcShapePoses(kinematics, data);
+  data.gjk_queries = 0;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const int ia = pairs_[p].a, ib = pairs_[p].b;
     const CollisionShape& a = shapes_[ia];

@@ -95,6 +95,10 @@ struct CollisionData {
   std::vector<Eigen::Isometry3d> object_pose;  ///< per environment object
   std::vector<Eigen::Isometry3d> shape_pose;   ///< per shape, world frame
   std::vector<PairDistance> pair;              ///< per pair
+  /// Pairs of the last calcDistances that went through FCL's GJK (box or cylinder with anything
+  /// but a sphere/capsule-box pair): each costs a few microseconds and two small heap objects
+  /// inside FCL (GJKInitializer::createGJKObject).
+  int gjk_queries = 0;
 };
 
 class CollisionModel {

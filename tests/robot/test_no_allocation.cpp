@@ -15,6 +15,7 @@
 #include "common/pose.hpp"
 #include "robot/collision_model.hpp"
 #include "robot/joint_limit_cost.hpp"
+#include "scenario/scenario.hpp"
 #include "scenario/scene_file.hpp"
 #include "test_support.hpp"
 
@@ -84,8 +85,8 @@ TEST(NoAllocation, KinematicsJacobiansAndJointLimits) {
 }
 
 TEST(NoAllocation, CollisionCostOfTheCandySceneThroughEigen) {
-  // Every pair type of the humanoid and the candy scene; Eigen's guard aborts on an Eigen
-  // allocation. The operator-new count is FCL's GJK objects (see the file comment), printed.
+  // Every pair type of the humanoid and the candy scene at random configurations: Eigen's guard
+  // aborts on an Eigen allocation. The strict operator-new check is CandyControlStep's.
   const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
   const CollisionModel collision(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
   const CollisionCostParams params{0.08, 1.0, 1.0};
@@ -93,13 +94,18 @@ TEST(NoAllocation, CollisionCostOfTheCandySceneThroughEigen) {
   CollisionData distances = collision.createData();
   Eigen::VectorXd gradient(robot.dof());
   int active = 0;
+  long gjk_queries = 0;
   const auto configurations = randomConfigurations(robot, 20);
   const long count = allocationsIn(configurations, [&](const Eigen::VectorXd& q) {
     robot.calcKinematics(kinematics, q);
     active += collision.calcCostAndGradient(kinematics, distances, params, gradient) > 0.0;
+    if (counting) gjk_queries += distances.gjk_queries;
   });
   EXPECT_GT(active, 0) << "no configuration exercised the collision gradient";
-  std::cout << "operator new calls inside FCL's GJK over " << configurations.size() << " steps: " << count << "\n";
+  EXPECT_GT(gjk_queries, 0);
+  // Random configurations penetrate: FCL's contact query (MPR) allocates too, so only printed.
+  std::cout << "operator new calls inside FCL over " << configurations.size() << " steps: " << count << " ("
+            << gjk_queries << " GJK queries)\n";
 }
 
 TEST(NoAllocation, CollisionCostOfSpheresAndCapsules) {
@@ -125,4 +131,26 @@ TEST(NoAllocation, CollisionCostOfSpheresAndCapsules) {
   });
   EXPECT_GT(active, 0);
   EXPECT_EQ(count, 0) << "operator new calls";
+}
+
+TEST(NoAllocation, CandyControlStep) {
+  // One control step of the MP layer (signals, ODE advance with RK4, RMRC with collision) on the
+  // candy scenario, along the first seconds of the undisturbed run.
+  const rhomp::scenario::Scenario s = rhomp::scenario::loadScenario(rhomp::test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  rhomp::predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  rhomp::predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  for (int k = 0; k < 40; ++k) s.simulator->step(state, 0.0, ws);  // warm up
+  long gjk_queries = 0;
+  allocations = 0;
+  for (int k = 0; k < 200; ++k) {
+    counting = true;
+    Eigen::internal::set_is_malloc_allowed(false);
+    s.simulator->step(state, 0.3, ws);
+    Eigen::internal::set_is_malloc_allowed(true);
+    counting = false;
+    gjk_queries += ws.collision.gjk_queries;
+  }
+  // The only heap objects are FCL's: two per GJK query (box-box pairs here).
+  EXPECT_EQ(allocations.load(), 2 * gjk_queries) << "operator new calls beyond FCL's GJK objects";
+  std::cout << "GJK queries in 200 control steps: " << gjk_queries << "\n";
 }

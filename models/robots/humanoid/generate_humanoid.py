@@ -88,7 +88,9 @@ def arm(side):
     joint(p + "wrist_yaw", p + "forearm_link", p + "wrist_yaw_link", (0, 0, -0.27), (0, 0, 1), -1.8, 1.8, 2.5, 8.0)
     link(p + "wrist_pitch_link", 0.15)
     joint(p + "wrist_pitch", p + "wrist_yaw_link", p + "wrist_pitch_link", (0, 0, 0), (0, 1, 0), -1.2, 1.2, 2.5, 8.0)
-    link(p + "hand_link", 0.4, {"type": "box", "size": (0.03, 0.08, 0.09)}, (0, 0, -0.055))
+    # Palm: a capsule along the hand (6 cm wide and thick, 10 cm long), so that every pair with
+    # the hands has an exact distance (no GJK).
+    link(p + "hand_link", 0.4, {"type": "capsule", "radius": 0.03, "length": 0.04}, (0, 0, -0.055))
     joint(p + "wrist_roll", p + "wrist_pitch_link", p + "hand_link", (0, 0, 0), (1, 0, 0), -0.8, 0.8, 2.5, 8.0)
     # Two opposing fingers hinged at the bottom of the palm; q > 0 opens both (0 = closed).
     link(p + "finger_a_link", 0.05, {"type": "capsule", "radius": 0.012, "length": 0.06}, (0, 0, -0.04))

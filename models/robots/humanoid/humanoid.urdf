@@ -111,11 +111,11 @@
     <inertial>
       <origin xyz="0 0 -0.055" rpy="0 0 0"/>
       <mass value="0.4"/>
-      <inertia ixx="0.000483333" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.000243333"/>
+      <inertia ixx="0.000313667" ixy="0" ixz="0" iyy="0.000313667" iyz="0" izz="0.000162"/>
     </inertial>
     <collision>
       <origin xyz="0 0 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.03 0.08 0.09"/></geometry>
+      <geometry><capsule radius="0.03" length="0.04"/></geometry>
     </collision>
   </link>
   <link name="l_finger_a_link">
@@ -198,11 +198,11 @@
     <inertial>
       <origin xyz="0 0 -0.055" rpy="0 0 0"/>
       <mass value="0.4"/>
-      <inertia ixx="0.000483333" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.000243333"/>
+      <inertia ixx="0.000313667" ixy="0" ixz="0" iyy="0.000313667" iyz="0" izz="0.000162"/>
     </inertial>
     <collision>
       <origin xyz="0 0 -0.055" rpy="0 0 0"/>
-      <geometry><box size="0.03 0.08 0.09"/></geometry>
+      <geometry><capsule radius="0.03" length="0.04"/></geometry>
     </collision>
   </link>
   <link name="r_finger_a_link">
