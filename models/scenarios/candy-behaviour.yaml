@@ -33,7 +33,8 @@ collision:
   weight: 1.0
   # The pedestal and the chest cannot touch within the torso's range (the waist keeps 8 cm
   # between them); as two boxes they would only cost GJK time (and FCL allocations) every step.
-  exclude: [[base_link, torso_link]]
+  # The cup stands on the table (its other pairs, e.g. with the obstacle, count when it is carried).
+  exclude: [[base_link, torso_link], [cup, table]]
 
 # The cup is held between the right fingers: grasped when the point between the finger tips is
 # within 3 cm of the cup's upper part and both fingers are closed below 0.6 rad.

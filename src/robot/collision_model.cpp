@@ -239,6 +239,18 @@ void CollisionModel::buildPairs(const CollisionPairOptions& options) {
     pairs_ = std::move(kept);
   }
   num_self_pairs_ = static_cast<int>(pairs_.size());
+  std::vector<CollisionPair> carriable_pairs;
+  for (const std::string& name : options.carriable_objects) {
+    const auto carried = std::find_if(shapes_.begin(), shapes_.end(), [&](const CollisionShape& c) { return c.object >= 0 && nameOf(c) == name; });
+    if (carried == shapes_.end()) throw InputError("collision pairs: carriable object '" + name + "' does not exist");
+    const int a = static_cast<int>(carried - shapes_.begin());
+    const auto isCarriable = [&](int j) {
+      return std::count(options.carriable_objects.begin(), options.carriable_objects.end(), nameOf(shapes_[j])) > 0;
+    };
+    for (int j = 0; j < num_shapes; ++j)  // two carriable objects are paired once
+      if (j != a && shapes_[j].object >= 0 && !(isCarriable(j) && j < a) && !excludedByName(shapes_[a], shapes_[j]))
+        carriable_pairs.push_back({a, j});
+  }
   if (options.include_environment) {
     for (int i = 0; i < num_shapes; ++i) {
       if (shapes_[i].link < 0) continue;
@@ -246,6 +258,7 @@ void CollisionModel::buildPairs(const CollisionPairOptions& options) {
         if (shapes_[j].object >= 0 && !excludedByName(shapes_[i], shapes_[j])) pairs_.push_back({i, j});
     }
   }
+  pairs_.insert(pairs_.end(), carriable_pairs.begin(), carriable_pairs.end());
 }
 
 std::string CollisionModel::pairName(int pair) const {
@@ -261,6 +274,7 @@ int CollisionModel::objectIndex(const std::string& name) const {
 CollisionData CollisionModel::createData() const {
   CollisionData data;
   for (const EnvironmentObject& object : environment_) data.object_pose.push_back(object.pose);
+  data.object_carrier.assign(environment_.size(), -1);
   data.shape_pose.assign(shapes_.size(), Eigen::Isometry3d::Identity());
   data.pair.assign(pairs_.size(), PairDistance{});
   return data;
@@ -424,10 +438,11 @@ double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, Col
     if (!pair.exact || pair.distance > params.margin) continue;
     cost += pairCost(pair.distance, params);
     const double slope = pairCostDerivative(pair.distance, params);
-    const CollisionShape& a = shapes_[pairs_[p].a];
-    const CollisionShape& b = shapes_[pairs_[p].b];
-    robot_->addProjectedPointJacobian(kinematics, a.link, pair.point_a, pair.normal, slope, gradient);
-    if (b.link >= 0) robot_->addProjectedPointJacobian(kinematics, b.link, pair.point_b, pair.normal, -slope, gradient);
+    // The link that moves each side: its own, or the one carrying the object (-1: static).
+    auto movingLink = [&](const CollisionShape& shape) { return shape.link >= 0 ? shape.link : data.object_carrier[shape.object]; };
+    const int link_a = movingLink(shapes_[pairs_[p].a]), link_b = movingLink(shapes_[pairs_[p].b]);
+    if (link_a >= 0) robot_->addProjectedPointJacobian(kinematics, link_a, pair.point_a, pair.normal, slope, gradient);
+    if (link_b >= 0) robot_->addProjectedPointJacobian(kinematics, link_b, pair.point_b, pair.normal, -slope, gradient);
   }
   return cost;
 }

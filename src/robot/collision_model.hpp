@@ -52,6 +52,9 @@ struct CollisionPairOptions {
   std::vector<std::pair<std::string, std::string>> excluded;
   /// Objects that are in the world (their poses are tracked) but in no pair, e.g. a human hand.
   std::vector<std::string> objects_without_pairs;
+  /// Objects the robot may carry (a grasped cup): also paired with the other objects, and moved
+  /// with the carrying link in the gradient (CollisionData::object_carrier).
+  std::vector<std::string> carriable_objects;
 };
 
 struct CollisionCostParams {
@@ -76,7 +79,8 @@ struct CollisionShape {
   Eigen::Vector3d bound_half_extents = Eigen::Vector3d::Zero();
 };
 
-/// A pair of shape indices; `a` is always a robot shape, `b` a robot shape or an object's.
+/// A pair of shape indices: `a` a robot shape and `b` a robot or object shape, or `a` a carriable
+/// object and `b` another object.
 struct CollisionPair {
   int a = -1;
   int b = -1;
@@ -93,6 +97,7 @@ struct PairDistance {
 /// Workspace of a CollisionModel. Object poses are inputs the caller may change between steps.
 struct CollisionData {
   std::vector<Eigen::Isometry3d> object_pose;  ///< per environment object
+  std::vector<int> object_carrier;             ///< per object: the link carrying it, -1 if none
   std::vector<Eigen::Isometry3d> shape_pose;   ///< per shape, world frame
   std::vector<PairDistance> pair;              ///< per pair
   /// Pairs of the last calcDistances that went through FCL's GJK (box or cylinder with anything

@@ -211,7 +211,8 @@ class Builder {
     s_.collision = std::make_unique<robot::CollisionModel>(*s_.robot, objects_, options);
   }
 
-  /// Also excludes the pairs between a graspable object and its hand and finger links.
+  /// Also excludes the pairs between a graspable object and its hand and finger links, and pairs
+  /// the object with the other objects (it is carriable).
   void readGraspables(const YAML::Node& node, robot::CollisionPairOptions& options) {
     const YAML::Node list = r_.sequence(node, "graspables", true);
     for (std::size_t i = 0; i < list.size(); ++i) {
@@ -237,6 +238,7 @@ class Builder {
         options.excluded.emplace_back(s_.robot->description().links[child].name, object);
       }
       options.excluded.emplace_back(hand, object);
+      options.carriable_objects.push_back(object);
       if (r_.has(g, "closed_below")) graspable.closed_below = r_.number(g["closed_below"], key + ".closed_below");
       if (r_.has(g, "open_above")) graspable.open_above = r_.number(g["open_above"], key + ".open_above");
       if (r_.has(g, "attach_distance")) graspable.attach_distance = r_.positive(g["attach_distance"], key + ".attach_distance");

@@ -321,3 +321,39 @@ TEST(CollisionModel, CapsuleBoxDistanceMatchesGjk) {
   }
   EXPECT_GT(compared, 200);
 }
+
+TEST(CollisionModel, CarriedObjectsMoveWithTheirLink) {
+  // A ball carried 10 cm in front of the probe's tool near a wall: the ball-wall pair exists
+  // (the ball is carriable) and its gradient follows the tool's Jacobian.
+  const RobotModel robot = probe("<sphere radius=\"0.02\"/>");
+  CollisionPairOptions options;
+  options.carriable_objects = {"ball"};
+  options.excluded = {{"tool", "ball"}};
+  const CollisionModel model(robot, {object("ball", Shape::sphere(0.04), Eigen::Vector3d::Zero()),
+                                     object("wall", Shape::box(Eigen::Vector3d(1, 0.05, 1)), Eigen::Vector3d(0, 0.2, 0))},
+                             options);
+  ASSERT_EQ(model.pairName(static_cast<int>(model.pairs().size()) - 1), "ball/wall");
+  const int tool = robot.linkIndex("tool");
+  const Eigen::Isometry3d in_tool = rhomp::poseFromXyzRpy(Eigen::Vector3d(0.0, 0.1, 0.0), Eigen::Vector3d::Zero());
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  data.object_carrier[0] = tool;
+  const CollisionCostParams params{0.1, 1.0, 1.0};
+  auto cost = [&](const Eigen::Vector4d& q, Eigen::VectorXd* gradient) {
+    robot.calcKinematics(kinematics, q);
+    data.object_pose[0] = kinematics.link_pose[tool] * in_tool;
+    Eigen::VectorXd unused(4);
+    return model.calcCostAndGradient(kinematics, data, params, gradient ? *gradient : unused);
+  };
+  const Eigen::Vector4d q(0.08, -0.02, 0.01, 0.4);
+  Eigen::VectorXd gradient(4);
+  ASSERT_GT(cost(q, &gradient), 0.0);
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Vector4d plus = q, minus = q;
+    plus[i] += kFiniteDifferenceStep;
+    minus[i] -= kFiniteDifferenceStep;
+    EXPECT_NEAR(gradient[i], (cost(plus, nullptr) - cost(minus, nullptr)) / (2 * kFiniteDifferenceStep), 1e-6) << i;
+  }
+  EXPECT_GT(std::abs(gradient[1]), 1e-3) << "moving the tool along y moves the ball to the wall";
+  EXPECT_GT(std::abs(gradient[3]), 1e-3) << "rolling the tool swings the ball: the roll column must see it";
+}
