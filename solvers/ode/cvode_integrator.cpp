@@ -22,7 +22,6 @@ struct CvodeIntegrator::Memory {
   SUNMatrix matrix = nullptr;
   SUNLinearSolver linear_solver = nullptr;
   SUNNonlinearSolver nonlinear_solver = nullptr;
-  bool initialized = false;
   bool analytic_jacobian = false;
   OdeSystem* system = nullptr;  ///< the system of the running advance
   std::exception_ptr callback_error;
@@ -112,7 +111,6 @@ CvodeIntegrator::CvodeIntegrator(const IntegratorSettings& settings, int dimensi
     m.nonlinear_solver = required(SUNNonlinSol_FixedPoint(m.y, 0, m.context), "the fixed-point solver");
     check(CVodeSetNonlinearSolver(m.cvode, m.nonlinear_solver), "CVodeSetNonlinearSolver");
   }
-  m.initialized = true;
 }
 
 CvodeIntegrator::~CvodeIntegrator() = default;
@@ -133,13 +131,6 @@ AdvanceStats CvodeIntegrator::advance(OdeSystem& system, double t, double dt, Ei
   }
   check(CVodeSetStopTime(m.cvode, t + dt), "CVodeSetStopTime");
 
-  long steps0 = 0, rhs0 = 0, jac0 = 0, lin_rhs0 = 0;
-  CVodeGetNumSteps(m.cvode, &steps0);
-  CVodeGetNumRhsEvals(m.cvode, &rhs0);
-  if (m.linear_solver) {
-    CVodeGetNumJacEvals(m.cvode, &jac0);
-    CVodeGetNumLinRhsEvals(m.cvode, &lin_rhs0);
-  }
   sunrealtype reached = t;
   const int flag = CVode(m.cvode, t + dt, m.y, &reached, CV_NORMAL);
   if (m.callback_error) std::rethrow_exception(m.callback_error);
@@ -149,18 +140,18 @@ AdvanceStats CvodeIntegrator::advance(OdeSystem& system, double t, double dt, Ei
                            (m.last_message.empty() ? std::string() : " - " + m.last_message));
   y = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(m.y), m.n);
 
+  // CVodeReInit restarts CVODE's counters and the first CVode call after it the linear solver's:
+  // the counters read now are this advance's.
   AdvanceStats stats;
-  long steps = 0, rhs_count = 0, jac = 0, lin_rhs = 0;
-  CVodeGetNumSteps(m.cvode, &steps);
-  CVodeGetNumRhsEvals(m.cvode, &rhs_count);
+  long jacobians = 0, linear_rhs = 0;
+  CVodeGetNumSteps(m.cvode, &stats.steps);
+  CVodeGetNumRhsEvals(m.cvode, &stats.rhs_evaluations);
   if (m.linear_solver) {
-    CVodeGetNumJacEvals(m.cvode, &jac);
-    CVodeGetNumLinRhsEvals(m.cvode, &lin_rhs);
+    CVodeGetNumJacEvals(m.cvode, &jacobians);
+    CVodeGetNumLinRhsEvals(m.cvode, &linear_rhs);
   }
-  // ReInit restarts CVODE's counters; the linear solver's run on until its next setup.
-  stats.steps = steps - (steps >= steps0 ? steps0 : 0);
-  stats.rhs_evaluations = (rhs_count - (rhs_count >= rhs0 ? rhs0 : 0)) + (lin_rhs - (lin_rhs >= lin_rhs0 ? lin_rhs0 : 0));
-  stats.jacobian_evaluations = jac - (jac >= jac0 ? jac0 : 0);
+  stats.rhs_evaluations += linear_rhs;
+  stats.jacobian_evaluations = jacobians;
   return stats;
 }
 

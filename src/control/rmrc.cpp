@@ -30,8 +30,9 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
     const Eigen::MatrixXd& J = signals.jacobian[i];
     const int m = motion.mpDimension(static_cast<int>(i));
     data.normal_matrix.noalias() += a * (J.transpose() * J);
-    data.rhs.noalias() += a * (J.transpose() * (motion_state.segment(motion.mpStateOffset(static_cast<int>(i)), m) -
-                                                 signals.offset[i]));
+    auto de = data.task_error.head(m);
+    de = motion_state.segment(motion.mpStateOffset(static_cast<int>(i)), m) - signals.offset[i];
+    data.rhs.noalias() += a * (J.transpose() * de);
   }
   data.collision_cost = collision_.calcCostAndGradient(kinematics, collision_data, collision_params_, data.cost_gradient);
   data.joint_limit_cost = joint_limits_.calcWithGradient(kinematics.q, data.limit_gradient);

@@ -28,9 +28,10 @@ struct RmrcParams {
 
 struct RmrcData {
   explicit RmrcData(int dof)
-      : normal_matrix(dof, dof), rhs(dof), step(dof), cost_gradient(dof), limit_gradient(dof), solver(dof) {}
+      : normal_matrix(dof, dof), rhs(dof), step(dof), cost_gradient(dof), limit_gradient(dof), task_error(dof), solver(dof) {}
   Eigen::MatrixXd normal_matrix;
   Eigen::VectorXd rhs, step, cost_gradient, limit_gradient;
+  Eigen::VectorXd task_error;  ///< scratch: de_i of one MP (its dimension is at most dof)
   Eigen::LLT<Eigen::MatrixXd> solver;
   double collision_cost = 0.0, joint_limit_cost = 0.0;
   double velocity_scale = 1.0;  ///< < 1 when a velocity limit was hit

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "common/input_error.hpp"
+#include "common/logistic.hpp"
 
 namespace rhomp::motion {
 
@@ -13,10 +14,7 @@ void NeuronParams::validate() const {
                      ", kappa " + std::to_string(kappa) + ", slope " + std::to_string(slope) + ")");
 }
 
-double sigmoid(double u, double slope) {
-  const double x = slope * u;
-  return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x));
-}
+double sigmoid(double u, double slope) { return logistic(slope * u); }
 
 double sigmoidDerivative(double u, double slope) {
   const double f = sigmoid(u, slope);
@@ -96,6 +94,9 @@ MotionData MotionModel::createData() const {
   data.neuron_output.assign(neurons_.size(), 0.0);
   data.mp_activation_gradient = Eigen::MatrixXd::Zero(m, neurons_.size());
   data.skill_activation_gradient = Eigen::MatrixXd::Zero(s, neurons_.size());
+  int largest = 0;
+  for (const MovementPrimitive& mp : mps_) largest = std::max(largest, mp.task->dimension());
+  data.work = Eigen::VectorXd::Zero(largest);
   return data;
 }
 
@@ -209,7 +210,8 @@ void MotionModel::calcJacobian(const Eigen::Ref<const Eigen::VectorXd>& state, M
     const double a = data.mp_activation[i];
     const int m = mp.task->dimension(), o = mp_offset_[i];
     jacobian.block(o, o, m, m).diagonal().setConstant(-(a * mp.gain + (1.0 - a) * mp.tracking_gain));
-    const Eigen::VectorXd d_da = (mp.tracking_gain - mp.gain) * state.segment(o, m) - mp.tracking_gain * data.offset[i];
+    auto d_da = data.work.head(m);  // d(dy/dt)/da
+    d_da.noalias() = (mp.tracking_gain - mp.gain) * state.segment(o, m) - mp.tracking_gain * data.offset[i];
     jacobian.block(o, 0, m, E).noalias() += d_da * data.mp_activation_gradient.row(i);
   }
 }

@@ -87,6 +87,7 @@ struct MotionData {
   double risk = 0.0;
   std::vector<double> mp_activation, skill_activation, neuron_output;  ///< a and f(u)
   Eigen::MatrixXd mp_activation_gradient, skill_activation_gradient;   ///< da/du (nodes x neurons)
+  Eigen::VectorXd work;                                                ///< scratch, the largest MP dimension
   TaskScratch scratch;
 };
 

@@ -1,14 +1,8 @@
 #include "motion/world_state.hpp"
 
-#include <cmath>
+#include "common/logistic.hpp"
 
 namespace rhomp::motion {
-
-namespace {
-
-double logistic(double x) { return x >= 0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x)); }
-
-}  // namespace
 
 double evaluateCondition(const std::vector<ConditionClause>& clauses, const WorldState& world) {
   double r = 1.0;

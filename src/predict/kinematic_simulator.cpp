@@ -71,6 +71,7 @@ void KinematicSimulator::updateGrasps(SimulationState& state, const robot::Kinem
       mean += state.q[j] / static_cast<double>(g.grasp_joints.size());
     }
     if (state.world.grasped[g.object]) {
+      if (state.world.carried_by[g.object] != g.hand_link) continue;  // held by another hand
       if (mean > g.open_above) {
         state.world.grasped[g.object] = false;  // released: stays where it is
         state.world.carried_by[g.object] = -1;
@@ -94,14 +95,14 @@ Prediction KinematicSimulator::predict(const SimulationState& start, int steps, 
     prediction.offset.emplace_back(motion_.mpDimension(static_cast<int>(i)), steps);
   SimulationState state = start;
   for (int t = 0; t < steps; ++t) {
-    step(state, risk, ws);
     prediction.q.col(t) = state.q;
+    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
+      prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
+    step(state, risk, ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
     for (std::size_t i = 0; i < motion_.mps().size(); ++i) {
       prediction.activation(static_cast<Eigen::Index>(i), t) = ws.motion.mp_activation[i];
       prediction.offset[i].col(t) = ws.motion.offset[i];
     }
-    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
-      prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
   }
   prediction.final_state = std::move(state);
   return prediction;

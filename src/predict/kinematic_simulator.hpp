@@ -51,7 +51,9 @@ struct SimulatorWorkspace {
   ode::AdvanceStats last_advance;
 };
 
-/// Recorded by predict(): column t of each matrix is the state after step t + 1.
+/// Recorded by predict(), as in the paper's Q = (q_0, ..., q_{T-1}) and A = (a_0, ..., a_{T-1}):
+/// column t holds q_t and the object positions at step t, the activations a_t and task offsets
+/// e(q_t) that step t used (q_{t+1} = f(q_t, a_t)); final_state is the state after T steps.
 struct Prediction {
   Eigen::MatrixXd q;                 ///< dof x T
   Eigen::MatrixXd activation;        ///< MPs x T

@@ -3,12 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/logistic.hpp"
+
 namespace rhomp::risk {
 
-double riskAtDistance(double distance, const RiskParams& params) {
-  const double x = params.alpha * (params.beta - distance);
-  return x >= 0.0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x));
-}
+double riskAtDistance(double distance, const RiskParams& params) { return logistic(params.alpha * (params.beta - distance)); }
 
 double calcRisk(const std::vector<Eigen::Vector3d>& object_positions, const std::vector<Eigen::Vector3d>& hand_positions,
                 const RiskParams& params) {

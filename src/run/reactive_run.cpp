@@ -75,10 +75,14 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
   summary.mode = "reactive";
   summary.min_distance_m = std::numeric_limits<double>::infinity();
   summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
-  std::vector<double> step_times;
   const int steps = static_cast<int>(std::lround(sc.duration / sc.dt));
   bool risky = false;
   double last_risky = -1.0;
+  // Grasp and release times are those of the target's object (else the first graspable's).
+  const int tracked_object = sc.target ? sc.target->object
+                                       : (simulator.graspables().empty() ? -1 : simulator.graspables().front().object);
+  std::vector<double> step_times;
+  step_times.reserve(static_cast<std::size_t>(std::lround(sc.duration / sc.dt)));
   for (int k = 0; k < steps; ++k) {
     const double t = k * sc.dt;
     // The human hand: truth for the world, a noisy (or missing) sample for the tracker.
@@ -86,7 +90,7 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     if (sc.hand.present) {
       Eigen::Vector3d sample;
       if (sc.hand.samples_are_tracked) {
-        sample = sc.hand.positionAt(t);
+        sample = sc.hand.sampleAt(t);
       } else {
         const Eigen::Vector3d truth = sc.hand.positionAt(t);
         state.world.object_pose[sc.hand_object].translation() = truth;
@@ -122,9 +126,10 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     summary.min_distance_m = std::min(summary.min_distance_m, min_distance);
     summary.penetration_steps += min_distance < 0.0;
     summary.min_joint_limit_margin_rad = std::min(summary.min_joint_limit_margin_rad, jointLimitMargin(robot, state.q));
-    for (const predict::Graspable& g : simulator.graspables()) {
-      if (state.world.grasped[g.object] && summary.grasp_time_s < 0) summary.grasp_time_s = state.t;
-      if (!state.world.grasped[g.object] && summary.grasp_time_s >= 0 && summary.release_time_s < 0) summary.release_time_s = state.t;
+    if (tracked_object >= 0) {
+      if (state.world.grasped[tracked_object] && summary.grasp_time_s < 0) summary.grasp_time_s = state.t;
+      if (!state.world.grasped[tracked_object] && summary.grasp_time_s >= 0 && summary.release_time_s < 0)
+        summary.release_time_s = state.t;
     }
     std::string active = "none";
     double strongest = 0.5;

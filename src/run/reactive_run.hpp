@@ -6,7 +6,8 @@
 ///
 /// In this mode the object's predicted trajectory for the risk is its current position held over
 /// T_rho (the object moves only while grasped, slowly against a reaching hand); the optimized
-/// modes use the predicted trajectory instead.
+/// modes use the predicted trajectory instead. A row of run.csv is the state at its time t, with
+/// the activations, goal distances and risk of the step that ended there.
 
 #include <string>
 #include <vector>
@@ -32,7 +33,7 @@ struct RunSummary {
   double min_joint_limit_margin_rad = 0.0;
   int penetration_steps = 0;
   double step_time_median_us = 0.0, step_time_p99_us = 0.0;
-  double grasp_time_s = -1.0, release_time_s = -1.0;
+  double grasp_time_s = -1.0, release_time_s = -1.0;  ///< of the target's object; -1: never
   long ode_steps = 0, ode_rhs_evaluations = 0, ode_jacobian_evaluations = 0;
 };
 

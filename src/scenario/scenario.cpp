@@ -24,6 +24,12 @@ Eigen::Vector3d HandDisturbance::positionAt(double t) const {
   return (1.0 - s) * positions[i - 1] + s * positions[i];
 }
 
+Eigen::Vector3d HandDisturbance::sampleAt(double t) const {
+  const auto after = std::upper_bound(times.begin(), times.end(), t + 1e-12);
+  if (after == times.begin()) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  return positions[static_cast<std::size_t>(after - times.begin()) - 1];
+}
+
 bool HandDisturbance::inDropout(double t) const {
   return std::any_of(dropouts.begin(), dropouts.end(), [t](const auto& d) { return t >= d.first && t < d.second; });
 }
@@ -77,8 +83,9 @@ class Builder {
     }
   }
 
-  std::set<std::string> jointNames() const {
-    return std::set<std::string>(s_.robot->jointNames().begin(), s_.robot->jointNames().end());
+  const std::set<std::string>& jointNames() {
+    if (joint_names_.empty()) joint_names_.insert(s_.robot->jointNames().begin(), s_.robot->jointNames().end());
+    return joint_names_;
   }
 
   Eigen::Isometry3d pose(const YAML::Node& node, const std::string& key) {
@@ -94,15 +101,14 @@ class Builder {
     const YAML::Node inline_objects = r_.sequence(root["objects"], "objects", true);
     for (std::size_t i = 0; i < inline_objects.size(); ++i) {
       const std::string key = "objects[" + std::to_string(i) + "]";
-      const YAML::Node object = inline_objects[i];
-      r_.expectMap(object, key, {"name", "shape", "size", "radius", "length", "file", "scale", "position", "rpy"});
-      r_.setEnclosing(object);
-      robot::EnvironmentObject entry{r_.string(object["name"], key + ".name"), readShape(r_, object, key), {}};
-      entry.pose = poseFromXyzRpy(r_.vector3(object["position"], key + ".position"),
-                                  r_.has(object, "rpy") ? r_.vector3(object["rpy"], key + ".rpy") : Eigen::Vector3d::Zero());
-      objects_.push_back(std::move(entry));
+      r_.setEnclosing(inline_objects[i]);
+      objects_.push_back(readObject(r_, inline_objects[i], key));
     }
     if (r_.has(root, "human_hand")) readHand(root["human_hand"]);
+    for (const robot::EnvironmentObject& object : objects_)
+      if (object.name == "world" || s_.robot->description().findLink(object.name) >= 0)
+        throw InputError(r_.file() + ": object '" + object.name + "' has the name of " +
+                         (object.name == "world" ? "the world frame" : "a link") + "; frames are looked up by name");
     for (std::size_t o = 0; o < objects_.size(); ++o)
       for (std::size_t p = o + 1; p < objects_.size(); ++p)
         if (objects_[o].name == objects_[p].name)
@@ -241,6 +247,10 @@ class Builder {
       options.carriable_objects.push_back(object);
       if (r_.has(g, "closed_below")) graspable.closed_below = r_.number(g["closed_below"], key + ".closed_below");
       if (r_.has(g, "open_above")) graspable.open_above = r_.number(g["open_above"], key + ".open_above");
+      if (!(graspable.closed_below < graspable.open_above))
+        r_.fail(g, key, "closed_below must be below open_above, or the object is grasped and released every step");
+      for (const predict::Graspable& other : graspables_)
+        if (other.object == graspable.object) r_.fail(g["object"], key + ".object", "'" + object + "' is graspable twice");
       if (r_.has(g, "attach_distance")) graspable.attach_distance = r_.positive(g["attach_distance"], key + ".attach_distance");
       graspables_.push_back(graspable);
     }
@@ -255,6 +265,9 @@ class Builder {
     r_.setEnclosing(node);
     if (r_.has(node, "dt")) s_.dt = r_.positive(node["dt"], key + ".dt");
     if (r_.has(node, "duration")) s_.duration = r_.positive(node["duration"], key + ".duration");
+    constexpr double kMaxSteps = 1e7;
+    if (s_.duration / s_.dt > kMaxSteps)
+      r_.fail(node, key + ".duration", "more than 1e7 control steps of dt (duration / dt = " + std::to_string(s_.duration / s_.dt) + ")");
     if (r_.has(node, "block_steps")) s_.block_steps = r_.integer(node["block_steps"], key + ".block_steps");
     if (r_.has(node, "horizon_steps")) s_.horizon_steps = r_.integer(node["horizon_steps"], key + ".horizon_steps");
     if (s_.block_steps <= 0 || s_.horizon_steps < s_.block_steps)
@@ -274,7 +287,10 @@ class Builder {
       if (r_.has(n, "relative_tolerance")) s_.integrator.relative_tolerance = r_.positive(n["relative_tolerance"], k + ".relative_tolerance");
       if (r_.has(n, "absolute_tolerance")) s_.integrator.absolute_tolerance = r_.positive(n["absolute_tolerance"], k + ".absolute_tolerance");
       if (r_.has(n, "step")) s_.integrator.fixed_step = r_.nonNegative(n["step"], k + ".step");
-      if (r_.has(n, "max_steps")) s_.integrator.max_steps = r_.integer(n["max_steps"], k + ".max_steps");
+      if (r_.has(n, "max_steps")) {
+        s_.integrator.max_steps = r_.integer(n["max_steps"], k + ".max_steps");
+        if (s_.integrator.max_steps <= 0) r_.fail(n["max_steps"], k + ".max_steps", "must be positive");
+      }
     }
     if (r_.has(node, "rmrc")) {
       const YAML::Node n = node["rmrc"];
@@ -304,7 +320,11 @@ class Builder {
       r_.setEnclosing(n);
       if (r_.has(n, "alpha")) s_.risk.alpha = r_.positive(n["alpha"], k + ".alpha");
       if (r_.has(n, "beta")) s_.risk.beta = r_.positive(n["beta"], k + ".beta");
-      if (r_.has(n, "horizon")) s_.risk_horizon_steps = std::max(1, static_cast<int>(std::lround(r_.positive(n["horizon"], k + ".horizon") / s_.dt)));
+      if (r_.has(n, "horizon")) {
+        const double steps = r_.positive(n["horizon"], k + ".horizon") / s_.dt;
+        if (steps > 1e5) r_.fail(n["horizon"], k + ".horizon", "longer than 1e5 control steps");
+        s_.risk_horizon_steps = std::max(1, static_cast<int>(std::lround(steps)));
+      }
     }
     if (r_.has(node, "tracker")) {
       const YAML::Node n = node["tracker"];
@@ -354,9 +374,13 @@ class Builder {
     const std::string type = r_.string(t["type"], k + ".type");
     if (type == "position") {
       r_.expectMap(t, k, {"type", "link", "point", "reference"});
+      const int moved = link(t["link"], k + ".link");
+      const FrameRef reference = r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{};
+      if (reference.kind == FrameRef::Kind::Link && reference.index == moved)
+        r_.fail(t["reference"], k + ".reference", "a link cannot move relative to itself");
       return std::make_shared<motion::PositionTaskMap>(
-          link(t["link"], k + ".link"), r_.has(t, "point") ? r_.vector3(t["point"], k + ".point") : Eigen::Vector3d::Zero(),
-          r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{}, r_.vector3(mp["goal"], key + ".goal"));
+          moved, r_.has(t, "point") ? r_.vector3(t["point"], k + ".point") : Eigen::Vector3d::Zero(), reference,
+          r_.vector3(mp["goal"], key + ".goal"));
     }
     if (type == "orientation") {
       r_.expectMap(t, k, {"type", "link", "reference"});
@@ -465,6 +489,7 @@ class Builder {
       const YAML::Node skill = skills[i];
       skill_list[i].responsibility = conditions(skill["responsibility"], key + ".responsibility");
       const YAML::Node children = r_.sequence(skill["children"], key + ".children");
+      if (children.size() == 0) r_.fail(skill["children"], key + ".children", "a skill drives at least one MP or skill");
       std::map<std::string, int> neuron_of_child;
       const int first = static_cast<int>(neurons.size());
       for (std::size_t c = 0; c < children.size(); ++c) {
@@ -495,8 +520,9 @@ class Builder {
         const YAML::Node& n = children[c];
         if (!r_.has(n, "inhibition")) continue;
         const std::string item = key + ".children[" + std::to_string(c) + "].inhibition";
-        std::set<std::string> siblings;
-        for (const auto& [name, index] : neuron_of_child) siblings.insert(name);
+        std::set<std::string> siblings;  // k != i (eq. 6)
+        for (const auto& [name, index] : neuron_of_child)
+          if (name != n["node"].Scalar()) siblings.insert(name);
         r_.expectMap(n["inhibition"], item, siblings);
         for (const auto& entry : n["inhibition"])
           neurons[first + c].inhibition.emplace_back(neuron_of_child.at(entry.first.Scalar()),
@@ -551,6 +577,7 @@ class Builder {
 
   YamlReader& r_;
   Scenario& s_;
+  std::set<std::string> joint_names_;
   std::vector<robot::EnvironmentObject> objects_;
   std::vector<predict::Graspable> graspables_;
   robot::CollisionCostParams collision_cost_;

@@ -37,6 +37,9 @@ struct HandDisturbance {
 
   /// The true position at t (linear between waypoints, held outside them).
   Eigen::Vector3d positionAt(double t) const;
+  /// The tracked sample in effect at t: the latest row at or before t (NaN for a dropout row or
+  /// before the first row).
+  Eigen::Vector3d sampleAt(double t) const;
   bool inDropout(double t) const;
 };
 

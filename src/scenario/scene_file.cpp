@@ -30,9 +30,20 @@ robot::Shape readShape(const YamlReader& reader, const YAML::Node& object, const
                                                                     YamlReader::text(type));
 }
 
+robot::EnvironmentObject readObject(const YamlReader& reader, const YAML::Node& object, const std::string& key) {
+  reader.expectMap(object, key, {"name", "shape", "size", "radius", "length", "file", "scale", "position", "rpy"});
+  robot::EnvironmentObject entry;
+  entry.name = reader.string(object["name"], key + ".name");
+  entry.shape = readShape(reader, object, key);
+  const Eigen::Vector3d position = reader.vector3(object["position"], key + ".position");
+  const Eigen::Vector3d rpy = reader.has(object, "rpy") ? reader.vector3(object["rpy"], key + ".rpy") : Eigen::Vector3d::Zero();
+  entry.pose = poseFromXyzRpy(position, rpy);
+  return entry;
+}
+
 std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": scene file not found");
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": scene file not found");  // names the kind
   YamlReader reader(path);
   const YAML::Node& root = reader.root();
   if (!root.IsMap()) reader.fail(root, "(top level)", "expected a map with the key 'objects'");
@@ -45,15 +56,9 @@ std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path) {
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const YAML::Node object = objects[i];
     const std::string key = "objects[" + std::to_string(i) + "]";
-    reader.expectMap(object, key, {"name", "shape", "size", "radius", "length", "file", "scale", "position", "rpy"});
     reader.setEnclosing(object);
-    robot::EnvironmentObject entry;
-    entry.name = reader.string(object["name"], key + ".name");
+    robot::EnvironmentObject entry = readObject(reader, object, key);
     if (!names.insert(entry.name).second) reader.fail(object["name"], key + ".name", "'" + entry.name + "' is defined twice");
-    entry.shape = readShape(reader, object, key);
-    const Eigen::Vector3d position = reader.vector3(object["position"], key + ".position");
-    const Eigen::Vector3d rpy = reader.has(object, "rpy") ? reader.vector3(object["rpy"], key + ".rpy") : Eigen::Vector3d::Zero();
-    entry.pose = poseFromXyzRpy(position, rpy);
     result.push_back(std::move(entry));
   }
   return result;

@@ -23,7 +23,7 @@ YAML::Node mergeMaps(const YAML::Node& base, const YAML::Node& over) {
 
 }  // namespace
 
-YamlReader::YamlReader(const std::string& path)
+YamlReader::YamlReader(const std::string& path, int include_depth)
     : file_(path), directory_(std::filesystem::path(path).parent_path().string()) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": file not found");
@@ -38,7 +38,10 @@ YamlReader::YamlReader(const std::string& path)
   if (root_.IsMap() && root_["include"].IsDefined()) {
     // The included file's top-level keys, where this file does not set them.
     const std::string included = relativePath(string(root_["include"], "include"));
-    const YamlReader other(included);
+    constexpr int kMaxIncludeDepth = 8;
+    if (include_depth >= kMaxIncludeDepth)
+      fail(root_["include"], "include", "includes nest deeper than " + std::to_string(kMaxIncludeDepth) + " files (a cycle?)");
+    const YamlReader other(included, include_depth + 1);
     if (!other.root_.IsMap()) fail(root_["include"], "include", "'" + included + "' is not a map of keys");
     root_ = mergeMaps(other.root_, root_);
     root_.remove("include");

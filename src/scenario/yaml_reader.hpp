@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
+#include "robot/collision_model.hpp"
 #include "robot/shape.hpp"
 
 namespace rhomp::scenario {
@@ -21,7 +22,7 @@ class YamlReader {
   /// `include: FILE` lays this file over FILE: maps merge key by key (so `parameters:
   /// {duration: 30}` changes one parameter), anything else replaces. Paths in both files are
   /// relative to this file's folder; keep them in one folder.
-  explicit YamlReader(const std::string& path);
+  explicit YamlReader(const std::string& path) : YamlReader(path, 0) {}
 
   const YAML::Node& root() const { return root_; }
   const std::string& file() const { return file_; }
@@ -52,6 +53,8 @@ class YamlReader {
   std::string relativePath(const std::string& path) const;
 
  private:
+  YamlReader(const std::string& path, int include_depth);
+
   std::string file_;
   std::string directory_;
   YAML::Node root_;
@@ -60,5 +63,7 @@ class YamlReader {
 
 /// The shape keys of an object map (shape, size, radius, length, file, scale); scene_file.cpp.
 robot::Shape readShape(const YamlReader& reader, const YAML::Node& object, const std::string& key);
+/// One object map of a scene (name, shape keys, position, rpy); scene_file.cpp.
+robot::EnvironmentObject readObject(const YamlReader& reader, const YAML::Node& object, const std::string& key);
 
 }  // namespace rhomp::scenario

@@ -1,9 +1,10 @@
 /// The per-step update (kinematics, task-frame Jacobians, collision cost and gradient, joint-limit
-/// cost and gradient) must not allocate. Eigen's malloc guard covers all of it; counting every
-/// operator new in the process also covers std containers, Simbody and FCL. One exception is
-/// FCL's own: its GJK path (pairs with a box, cylinder or mesh) creates two small libccd objects
-/// per call (GJKInitializer::createGJKObject), so the operator-new count is asserted zero for
-/// sphere/capsule pairs, which rhomp computes with FCL's analytic capsule distance.
+/// cost and gradient, and the whole control step of the MP layer) must not allocate. This binary
+/// counts every malloc in the process (it replaces malloc, forwarding to glibc), which covers
+/// Eigen, std containers, Simbody and FCL; Eigen's malloc guard is set too, though it only asserts
+/// in builds without NDEBUG. One exception is FCL's own: its GJK path (box or cylinder pairs that
+/// rhomp does not compute itself) creates two small libccd objects per query
+/// (GJKInitializer::createGJKObject), counted by CollisionData::gjk_queries.
 
 #include <atomic>
 #include <iostream>
@@ -24,24 +25,19 @@ std::atomic<bool> counting{false};
 std::atomic<long> allocations{0};
 }  // namespace
 
-void* operator new(std::size_t size) {
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* malloc(std::size_t size) {
   if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
+  return __libc_malloc(size);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
-#ifndef EIGEN_RUNTIME_NO_MALLOC
-#error "rhomp builds with EIGEN_RUNTIME_NO_MALLOC so that this test can guard Eigen allocations"
-#endif
 
 namespace {
 
 using namespace rhomp::robot;
 
 /// Runs `step` over the configurations twice (the first pass warms up lazily sized caches) and
-/// returns the operator-new count of the second pass, during which Eigen allocation aborts.
+/// returns the malloc count of the second pass.
 template <typename Step>
 long allocationsIn(const std::vector<Eigen::VectorXd>& configurations, Step step) {
   for (int pass = 0; pass < 2; ++pass) {
@@ -80,7 +76,7 @@ TEST(NoAllocation, KinematicsJacobiansAndJointLimits) {
     }
     total += joint_limits.calcWithGradient(q, limit_gradient) + robot.calcCenterOfMass(kinematics).norm();
   });
-  EXPECT_EQ(count, 0) << "operator new calls";
+  EXPECT_EQ(count, 0) << "mallocs";
   EXPECT_TRUE(std::isfinite(total));
 }
 
@@ -104,7 +100,7 @@ TEST(NoAllocation, CollisionCostOfTheCandySceneThroughEigen) {
   EXPECT_GT(active, 0) << "no configuration exercised the collision gradient";
   EXPECT_GT(gjk_queries, 0);
   // Random configurations penetrate: FCL's contact query (MPR) allocates too, so only printed.
-  std::cout << "operator new calls inside FCL over " << configurations.size() << " steps: " << count << " ("
+  std::cout << "mallocs inside FCL over " << configurations.size() << " steps: " << count << " ("
             << gjk_queries << " GJK queries)\n";
 }
 
@@ -130,13 +126,18 @@ TEST(NoAllocation, CollisionCostOfSpheresAndCapsules) {
     active += collision.calcCostAndGradient(kinematics, distances, params, gradient) > 0.0;
   });
   EXPECT_GT(active, 0);
-  EXPECT_EQ(count, 0) << "operator new calls";
+  EXPECT_EQ(count, 0) << "mallocs";
 }
 
-TEST(NoAllocation, CandyControlStep) {
-  // One control step of the MP layer (signals, ODE advance with RK4, RMRC with collision) on the
-  // candy scenario, along the first seconds of the undisturbed run.
-  const rhomp::scenario::Scenario s = rhomp::scenario::loadScenario(rhomp::test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+class CandyControlStep : public ::testing::TestWithParam<rhomp::ode::Method> {};
+
+TEST_P(CandyControlStep, AllocatesNothingButFclGjkObjects) {
+  // One control step of the MP layer (signals, ODE advance, RMRC with collision) on the candy
+  // scenario, along the first seconds of the undisturbed run, with each integrator.
+  rhomp::scenario::Scenario s = rhomp::scenario::loadScenario(rhomp::test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  s.integrator.method = GetParam();
+  s.simulator = std::make_unique<rhomp::predict::KinematicSimulator>(*s.robot, *s.collision, *s.motion, *s.rmrc, s.integrator,
+                                                                     s.simulator->graspables(), s.dt);
   rhomp::predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   rhomp::predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
   for (int k = 0; k < 40; ++k) s.simulator->step(state, 0.0, ws);  // warm up
@@ -151,6 +152,10 @@ TEST(NoAllocation, CandyControlStep) {
     gjk_queries += ws.collision.gjk_queries;
   }
   // The only heap objects are FCL's: two per GJK query (box-box pairs here).
-  EXPECT_EQ(allocations.load(), 2 * gjk_queries) << "operator new calls beyond FCL's GJK objects";
+  EXPECT_EQ(allocations.load(), 2 * gjk_queries) << "mallocs beyond FCL's GJK objects";
   std::cout << "GJK queries in 200 control steps: " << gjk_queries << "\n";
 }
+
+INSTANTIATE_TEST_SUITE_P(Integrators, CandyControlStep,
+                         ::testing::Values(rhomp::ode::Method::Rk4, rhomp::ode::Method::CvodeBdf, rhomp::ode::Method::CvodeAdams),
+                         [](const auto& info) { return std::string(rhomp::ode::toString(info.param)); });

@@ -99,7 +99,13 @@ TEST(KinematicPrediction, LeavesTheCallersStateAndCarriesTheObject) {
   EXPECT_EQ(prediction.activation.rows(), static_cast<Eigen::Index>(s.motion->mps().size()));
   const Eigen::Matrix3Xd& cup_path = prediction.object_position[cup];
   EXPECT_GT(cup_path.col(119).z() - cup_path.col(0).z(), 0.05) << "the grasped cup should be lifted";
+  EXPECT_EQ(prediction.q.col(0), before.q);
+  for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
+    EXPECT_TRUE(state.world.object_pose[o].isApprox(before.world.object_pose[o], 0.0));
+  EXPECT_EQ(state.world.carried_by, before.world.carried_by);
   // The same steps taken for real give the same trajectory (prediction = simulation).
-  for (int k = 0; k < 120; ++k) s.simulator->step(state, 0.0, ws);
+  for (int k = 0; k < 119; ++k) s.simulator->step(state, 0.0, ws);
   EXPECT_LT((state.q - prediction.q.col(119)).norm(), 1e-12);
+  s.simulator->step(state, 0.0, ws);
+  EXPECT_LT((state.q - prediction.final_state.q).norm(), 1e-12);
 }

@@ -26,14 +26,18 @@ std::string scenarioText(const std::string& from = "", const std::string& to = "
   return text;
 }
 
-std::string loadError(const std::string& text) {
-  const rhomp::test::TempFile file("scenario.yaml", text);
+std::string loadErrorOfFile(const std::string& path) {
   try {
-    loadScenario(file.path());
+    loadScenario(path);
   } catch (const rhomp::InputError& error) {
     return error.what();
   }
   return "";
+}
+
+std::string loadError(const std::string& text) {
+  const rhomp::test::TempFile file("scenario.yaml", text);
+  return loadErrorOfFile(file.path());
 }
 
 void expectError(const std::string& from, const std::string& to, const std::string& expected) {
@@ -87,6 +91,9 @@ TEST(ScenarioFile, HandFromCsvWithDropouts) {
   ASSERT_EQ(s.hand.times.size(), 4u);
   EXPECT_FALSE(s.hand.positions[2].allFinite());  // a dropout row
   EXPECT_NEAR(s.hand.positionAt(0.25).x(), 0.95, 1e-12);
+  EXPECT_NEAR(s.hand.sampleAt(0.75).x(), 0.9, 1e-12);       // held: the latest row before 0.75
+  EXPECT_FALSE(s.hand.sampleAt(1.2).allFinite());           // the dropout row is in effect
+  EXPECT_NEAR(s.hand.sampleAt(1.5).x(), 0.7, 1e-12);
   const rhomp::test::TempFile bad("bad.csv", "0,1,2\n");
   const rhomp::test::TempFile bad_file("scenario.yaml", scenarioText() + "human_hand:\n  csv: " + bad.path() + "\n");
   try {
@@ -95,4 +102,11 @@ TEST(ScenarioFile, HandFromCsvWithDropouts) {
   } catch (const rhomp::InputError& error) {
     EXPECT_NE(std::string(error.what()).find("bad.csv:1: expected t,x,y,z"), std::string::npos) << error.what();
   }
+}
+
+TEST(ScenarioFile, IncludeCyclesAreReported) {
+  const rhomp::test::TempFile a("a.yaml", "include: b.yaml\n");
+  std::ofstream(std::filesystem::path(a.dir()) / "b.yaml") << "include: a.yaml\n";
+  const std::string message = loadErrorOfFile(a.path());
+  EXPECT_NE(message.find("includes nest deeper than 8 files"), std::string::npos) << message;
 }

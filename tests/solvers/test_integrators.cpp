@@ -15,12 +15,14 @@ class LinearSystem : public OdeSystem {
   explicit LinearSystem(double stiffness, bool with_jacobian) : k_(stiffness), with_jacobian_(with_jacobian) {}
   int dimension() const override { return 3; }
   void calcRhs(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) override {
+    ++rhs_calls;
     ydot[0] = -y[0] + 2 * y[1];
     ydot[1] = -2 * y[0] - y[1];
     ydot[2] = -k_ * (y[2] - std::cos(t));
   }
   bool providesJacobian() const override { return with_jacobian_; }
   void calcJacobian(double, const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::MatrixXd> J) override {
+    ++jacobian_calls;
     J.setZero();
     J(0, 0) = -1, J(0, 1) = 2, J(1, 0) = -2, J(1, 1) = -1, J(2, 2) = -k_;
   }
@@ -32,6 +34,8 @@ class LinearSystem : public OdeSystem {
     const double y3 = (k2 * std::cos(t) + k_ * std::sin(t)) / (k2 + 1) - k2 / (k2 + 1) * std::exp(-k_ * t);
     return {e * std::cos(2 * t), -e * std::sin(2 * t), y3};
   }
+
+  long rhs_calls = 0, jacobian_calls = 0;
 
  private:
   double k_;
@@ -110,6 +114,17 @@ TEST(Integrators, BdfUsesTheAnalyticJacobianAndHandlesStiffness) {
   const double t = integrate(*implicit, stiff, 0.025, 1.0, y, &total);
   EXPECT_LT((y - stiff.exact(t)).norm(), 1e-4);
   EXPECT_GT(total.jacobian_evaluations, 0);
+  // The statistics count exactly the calls the system saw: the analytic Jacobian was used.
+  EXPECT_EQ(total.jacobian_evaluations, stiff.jacobian_calls);
+  EXPECT_EQ(total.rhs_evaluations, stiff.rhs_calls);
+  // Without an analytic Jacobian CVODE spends right-hand sides on difference quotients, counted too.
+  LinearSystem numeric(1e5, false);
+  AdvanceStats numeric_total;
+  auto difference_quotients = makeIntegrator(bdf, 3);
+  integrate(*difference_quotients, numeric, 0.025, 1.0, y, &numeric_total);
+  EXPECT_EQ(numeric.jacobian_calls, 0);
+  EXPECT_EQ(numeric_total.rhs_evaluations, numeric.rhs_calls);
+  EXPECT_GT(numeric_total.jacobian_evaluations, 0);
 
   IntegratorSettings euler;
   euler.method = Method::ExplicitEuler;
