@@ -41,7 +41,13 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
     constexpr int kMaxIncludeDepth = 8;
     if (include_depth >= kMaxIncludeDepth)
       fail(root_["include"], "include", "includes nest deeper than " + std::to_string(kMaxIncludeDepth) + " files (a cycle?)");
-    const YamlReader other(included, include_depth + 1);
+    const YamlReader other = [&] {
+      try {
+        return YamlReader(included, include_depth + 1);
+      } catch (const InputError& error) {  // say where the include is
+        fail(root_["include"], "include", error.what());
+      }
+    }();
     if (!other.root_.IsMap()) fail(root_["include"], "include", "'" + included + "' is not a map of keys");
     root_ = mergeMaps(other.root_, root_);
     root_.remove("include");

@@ -194,6 +194,17 @@ TEST(Hierarchy, InvalidHierarchiesAreRejected) {
   Neuron bb;
   bb.parent = 1, bb.child = {NodeRef::Kind::Skill, 1};
   EXPECT_THROW(MotionModel({mp()}, skills, {ab, bb}, 0, p, 1), rhomp::InputError);  // b drives itself
+  // a -> b -> c -> b: a cycle below the root.
+  std::vector<Skill> three = {{"a", {}, -1}, {"b", {}, -1}, {"c", {}, -1}};
+  Neuron bc, cb;
+  bc.parent = 1, bc.child = {NodeRef::Kind::Skill, 2};
+  cb.parent = 2, cb.child = {NodeRef::Kind::Skill, 1};
+  try {
+    MotionModel({mp()}, three, {ab, bc, cb}, 0, p, 1);
+    FAIL() << "no error for a cycle";
+  } catch (const rhomp::InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("through a cycle"), std::string::npos) << error.what();
+  }
   Neuron bad;
   bad.parent = 0, bad.child = {NodeRef::Kind::Mp, 5};
   EXPECT_THROW(MotionModel({mp()}, skills, {bad}, 0, p, 1), rhomp::InputError);

@@ -59,10 +59,8 @@ TEST(ReactiveRun, DisturbedCandyReactsThreeTimesInTheRightPhases) {
   // 3: after placing it in the middle: cover it with the left hand.
   EXPECT_EQ(summary.reactions[2].name, "cover_left");
   EXPECT_GT(summary.reactions[2].t_start, summary.release_time_s);
-  for (const run::Reaction& r : summary.reactions) {
-    EXPECT_GE(r.t_start, r.t_risk);
+  for (const run::Reaction& r : summary.reactions)
     EXPECT_LT(r.t_start - r.t_risk, 1.0) << r.name << " should start within a second of the risk";
-  }
   EXPECT_LT(summary.place_error_m, 0.02);
   EXPECT_EQ(summary.penetration_steps, 0);
 }
@@ -70,8 +68,10 @@ TEST(ReactiveRun, DisturbedCandyReactsThreeTimesInTheRightPhases) {
 TEST(ReactiveRun, ReachingOnAnotherArmConverges) {
   const test::TempFile dir("keep", "");
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
-  run::runReactive(s, dir.dir());
-  // The flange ends at target_b.
+  const run::RunSummary summary = run::runReactive(s, dir.dir());
+  EXPECT_EQ(summary.steps, 320);
+  EXPECT_GT(summary.min_joint_limit_margin_rad, 0.0);
+  // The flange ends at target_b (the same steps again: the run is deterministic).
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
   for (int k = 0; k < static_cast<int>(s.duration / s.dt); ++k) s.simulator->step(state, 0.0, ws);

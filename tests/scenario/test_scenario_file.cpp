@@ -1,5 +1,8 @@
 /// Malformed scenarios: each error names the file, the key path and the value.
 
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
@@ -109,4 +112,26 @@ TEST(ScenarioFile, IncludeCyclesAreReported) {
   std::ofstream(std::filesystem::path(a.dir()) / "b.yaml") << "include: a.yaml\n";
   const std::string message = loadErrorOfFile(a.path());
   EXPECT_NE(message.find("includes nest deeper than 8 files"), std::string::npos) << message;
+}
+
+TEST(ScenarioFile, IncludeMergesMapsAndNamesWhereItFailed) {
+  const rhomp::test::TempFile base("base.yaml", scenarioText());
+  std::ofstream(std::filesystem::path(base.dir()) / "over.yaml") << "include: base.yaml\nparameters:\n  duration: 3.5\n";
+  const rhomp::scenario::Scenario s = loadScenario((std::filesystem::path(base.dir()) / "over.yaml").string());
+  EXPECT_DOUBLE_EQ(s.duration, 3.5);
+  EXPECT_EQ(s.integrator.method, rhomp::ode::Method::Rk4);  // kept from the included file's parameters
+  std::ofstream(std::filesystem::path(base.dir()) / "missing.yaml") << "include: nothere.yaml\n";
+  const std::string message = loadErrorOfFile((std::filesystem::path(base.dir()) / "missing.yaml").string());
+  EXPECT_NE(message.find("missing.yaml:1: include:"), std::string::npos) << message;
+  EXPECT_NE(message.find("nothere.yaml: file not found"), std::string::npos) << message;
+}
+
+TEST(ScenarioFile, GraspablesAreChecked) {
+  const std::string graspable =
+      "graspables:\n  - {object: target, hand: iiwa_link_ee, joints: [iiwa_joint_7], closed_below: 0.9, open_above: 0.8}\n";
+  EXPECT_NE(loadError(scenarioText() + graspable).find("closed_below must be below open_above"), std::string::npos);
+  const std::string twice = "graspables:\n  - {object: target, hand: iiwa_link_ee, joints: [iiwa_joint_7]}\n"
+                            "  - {object: target, hand: iiwa_link_7, joints: [iiwa_joint_6]}\n";
+  EXPECT_NE(loadError(scenarioText() + twice).find("graspables[1].object: 'target' is graspable twice"), std::string::npos);
+  EXPECT_NE(loadError(scenarioText("name: target", "name: world")).find("has the name of the world frame"), std::string::npos);
 }
