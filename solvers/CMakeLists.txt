@@ -1,2 +1,12 @@
-# Solver layers: ode (integrators) now; problem, eks and ipopt follow.
+# Solver layers: ode (integrators), problem (the chain structure of horizon problems), eks; ipopt follows.
 add_subdirectory(ode)
+
+# The horizon problem's structure and the EKS that solves it.
+add_library(rhomp_problem problem/chain_problem.cpp)
+target_include_directories(rhomp_problem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rhomp_problem PUBLIC Eigen3::Eigen)
+rhomp_set_warnings(rhomp_problem)
+
+add_library(rhomp_eks eks/extended_kalman_smoother.cpp)
+target_link_libraries(rhomp_eks PUBLIC rhomp_problem)
+rhomp_set_warnings(rhomp_eks)

@@ -30,3 +30,4 @@ rhomp_add_test(test_hierarchy SOURCES motion/test_hierarchy.cpp LIBS rhomp_scena
 rhomp_add_test(test_rmrc SOURCES control/test_rmrc.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_reactive_run SOURCES run/test_reactive_run.cpp LIBS rhomp_run)
+rhomp_add_test(test_eks SOURCES solvers/test_eks.cpp LIBS rhomp_eks)

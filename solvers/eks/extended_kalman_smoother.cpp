@@ -1,0 +1,102 @@
+#include "eks/extended_kalman_smoother.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+namespace rhomp::eks {
+
+Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& problem,
+                                                 const Eigen::Ref<const Eigen::MatrixXd>& states, double damping) {
+  const int T = problem.steps(), n = problem.stateDimension();
+  // Blocks of H: diagonal D_t, upper B_t = H(t, t+1); gradient g_t.
+  std::vector<Eigen::MatrixXd> D(T, Eigen::MatrixXd::Zero(n, n)), B(std::max(T - 1, 0), Eigen::MatrixXd::Zero(n, n));
+  std::vector<Eigen::VectorXd> g(T, Eigen::VectorXd::Zero(n));
+  Eigen::VectorXd next(n);
+  Eigen::MatrixXd A(n, n);
+  for (int t = 0; t < T; ++t) {
+    const int m = problem.residualDimension(t);
+    Eigen::VectorXd r(m);
+    Eigen::MatrixXd J(m, n);
+    problem.calcResidual(t, states.col(t), r, J);
+    D[t].noalias() += J.transpose() * J;
+    g[t].noalias() += J.transpose() * r;
+    D[t].diagonal().array() += damping;
+    if (t + 1 == T) continue;
+    // e = x_{t+1} - f(x_t): de/dx_t = -A, de/dx_{t+1} = I, weighted by L^2.
+    problem.calcTransition(t, states.col(t), next, A);
+    const Eigen::VectorXd w = problem.transitionSqrtPrecision(t).array().square();
+    const Eigen::VectorXd e = states.col(t + 1) - next;
+    D[t].noalias() += A.transpose() * w.asDiagonal() * A;
+    D[t + 1].diagonal() += w;
+    B[t].noalias() = -A.transpose() * w.asDiagonal();
+    g[t].noalias() -= A.transpose() * w.cwiseProduct(e);
+    g[t + 1] += w.cwiseProduct(e);
+  }
+  // Forward pass (block Cholesky): S_t = D_t - B_{t-1}^T S_{t-1}^-1 B_{t-1}; z_t likewise.
+  std::vector<Eigen::LLT<Eigen::MatrixXd>> S(T);
+  std::vector<Eigen::VectorXd> z(T);
+  for (int t = 0; t < T; ++t) {
+    Eigen::MatrixXd St = D[t];
+    Eigen::VectorXd zt = -g[t];
+    if (t > 0) {
+      St.noalias() -= B[t - 1].transpose() * S[t - 1].solve(B[t - 1]);
+      zt.noalias() -= B[t - 1].transpose() * S[t - 1].solve(z[t - 1]);
+    }
+    S[t].compute(St);
+    z[t] = zt;
+  }
+  // Backward pass: delta_t = S_t^-1 (z_t - B_t delta_{t+1}).
+  Eigen::MatrixXd delta(n, T);
+  for (int t = T - 1; t >= 0; --t) {
+    Eigen::VectorXd rhs = z[t];
+    if (t + 1 < T) rhs.noalias() -= B[t] * delta.col(t + 1);
+    delta.col(t) = S[t].solve(rhs);
+  }
+  return delta;
+}
+
+EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial,
+                                        const std::atomic<bool>* interrupt) const {
+  EksResult result;
+  result.states = initial;
+  result.initial_objective = result.objective = problem.calcObjective(initial);
+  result.objective_history.push_back(result.objective);
+  double damping = settings_.initial_damping;
+  for (int sweep = 0; sweep < settings_.max_sweeps; ++sweep) {
+    if (interrupt && interrupt->load()) {
+      result.interrupted = true;
+      break;
+    }
+    const Eigen::MatrixXd delta = calcStep(problem, result.states, damping);
+    ++result.sweeps;
+    const Eigen::MatrixXd candidate = result.states + delta;
+    const double objective = problem.calcObjective(candidate);
+    if (std::isfinite(objective) && objective <= result.objective) {  // accept
+      const double decrease = result.objective - objective;
+      result.states = candidate;
+      result.objective = objective;
+      result.objective_history.push_back(objective);
+      ++result.accepted;
+      damping /= settings_.damping_decrease;
+      if (delta.cwiseAbs().maxCoeff() < settings_.step_tolerance ||
+          decrease <= settings_.relative_decrease_tolerance * std::max(1.0, std::abs(objective))) {
+        result.converged = true;
+        break;
+      }
+    } else {  // reject: the linearization promised too much
+      damping = std::max(damping, 1e-9) * settings_.damping_increase;
+    }
+  }
+  return result;
+}
+
+Eigen::MatrixXd ExtendedKalmanSmoother::shifted(const Eigen::Ref<const Eigen::MatrixXd>& states, int steps) {
+  const int T = static_cast<int>(states.cols());
+  Eigen::MatrixXd result(states.rows(), T);
+  for (int t = 0; t < T; ++t) result.col(t) = states.col(std::min(t + steps, T - 1));
+  return result;
+}
+
+}  // namespace rhomp::eks

@@ -1,0 +1,62 @@
+#pragma once
+/// @file
+/// The iterated extended Kalman smoother of the paper's sec. III-B on a ChainProblem: each sweep
+/// linearizes the residuals and transitions at the current trajectory and solves the Gauss-Newton
+/// step exactly. The normal equations of a chain are block tridiagonal; their block Cholesky
+/// factorization is the forward (filter) pass and the back substitution the backward (RTS) pass,
+/// O(T n^3) (notes/optimization.md). Levenberg-Marquardt damping mu I with accept/reject on the
+/// true objective; stops on a small step, a small relative decrease or the sweep limit; an
+/// interruption flag, checked between sweeps, returns the best trajectory found so far.
+
+#include <atomic>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "problem/chain_problem.hpp"
+
+namespace rhomp::eks {
+
+struct EksSettings {
+  int max_sweeps = 20;
+  double initial_damping = 1e-6;  ///< mu of the first sweep (0: a plain Gauss-Newton sweep)
+  double damping_increase = 10.0; ///< after a rejected sweep (AICO's factor)
+  double damping_decrease = 5.0;  ///< after an accepted one
+  double step_tolerance = 1e-8;   ///< stop when max |delta| falls below it
+  double relative_decrease_tolerance = 1e-10;
+};
+
+struct EksResult {
+  Eigen::MatrixXd states;          ///< n x T, the best trajectory found
+  double initial_objective = 0.0;
+  double objective = 0.0;
+  std::vector<double> objective_history;  ///< J after each accepted sweep, starting with J(initial)
+  int sweeps = 0;                  ///< linearizations solved
+  int accepted = 0;
+  bool converged = false;
+  bool interrupted = false;
+};
+
+class ExtendedKalmanSmoother {
+ public:
+  explicit ExtendedKalmanSmoother(const EksSettings& settings = {}) : settings_(settings) {}
+
+  /// Optimizes from `initial` (n x T, e.g. the prior or the previous solution shifted). If
+  /// `interrupt` becomes true the best trajectory so far is returned at the next sweep boundary.
+  EksResult solve(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial,
+                  const std::atomic<bool>* interrupt = nullptr) const;
+
+  /// The Gauss-Newton step with damping mu at `states`: delta (n x T) solving
+  /// (H + mu I) delta = -g, H and g of the linearized objective. Exposed for tests.
+  static Eigen::MatrixXd calcStep(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& states,
+                                  double damping);
+
+  /// Shifts a solution by `steps` for the next receding-horizon problem: x_t <- x_{t+steps}, the
+  /// last states repeated (warm start).
+  static Eigen::MatrixXd shifted(const Eigen::Ref<const Eigen::MatrixXd>& states, int steps);
+
+ private:
+  EksSettings settings_;
+};
+
+}  // namespace rhomp::eks
