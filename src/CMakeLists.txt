@@ -32,7 +32,7 @@ add_library(rhomp_control control/rmrc.cpp)
 target_link_libraries(rhomp_control PUBLIC rhomp_motion rhomp_robot)
 rhomp_set_warnings(rhomp_control)
 
-add_library(rhomp_predict predict/kinematic_simulator.cpp)
+add_library(rhomp_predict predict/kinematic_simulator.cpp predict/transition.cpp)
 target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
 rhomp_set_warnings(rhomp_predict)
 

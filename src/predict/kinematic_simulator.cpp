@@ -94,11 +94,15 @@ Prediction KinematicSimulator::predict(const SimulationState& start, int steps, 
   for (std::size_t i = 0; i < motion_.mps().size(); ++i)
     prediction.offset.emplace_back(motion_.mpDimension(static_cast<int>(i)), steps);
   SimulationState state = start;
+  prediction.states.reserve(steps);
+  prediction.commands.reserve(steps);
   for (int t = 0; t < steps; ++t) {
+    prediction.states.push_back(state);
     prediction.q.col(t) = state.q;
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
       prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
     step(state, risk, ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
+    prediction.commands.push_back(state.motion);
     for (std::size_t i = 0; i < motion_.mps().size(); ++i) {
       prediction.activation(static_cast<Eigen::Index>(i), t) = ws.motion.mp_activation[i];
       prediction.offset[i].col(t) = ws.motion.offset[i];

@@ -59,6 +59,8 @@ struct Prediction {
   Eigen::MatrixXd activation;        ///< MPs x T
   std::vector<Eigen::Matrix3Xd> object_position;  ///< per object: 3 x T
   std::vector<Eigen::MatrixXd> offset;            ///< per MP: task offset e_i, dim x T
+  std::vector<SimulationState> states;            ///< per t: the state before step t
+  std::vector<Eigen::VectorXd> commands;          ///< per t: the ODE state RMRC used in step t (after its advance)
   SimulationState final_state;
 };
 

@@ -1,0 +1,23 @@
+#include "predict/transition.hpp"
+
+namespace rhomp::predict {
+
+void Transition::calc(const motion::WorldState& world, const Eigen::Ref<const Eigen::VectorXd>& commands,
+                      const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& a,
+                      Eigen::Ref<Eigen::VectorXd> next) {
+  const robot::RobotModel& robot = simulator_.robot();
+  const motion::MotionModel& motion = simulator_.motion();
+  SimulatorWorkspace& ws = workspace_;
+  robot.calcKinematics(ws.kinematics, q);
+  for (std::size_t o = 0; o < world.object_pose.size(); ++o) {
+    ws.collision.object_pose[o] = world.object_pose[o];
+    ws.collision.object_carrier[o] = world.carried_by[o];
+  }
+  const motion::TaskContext context{robot, ws.kinematics, world.object_pose, world.carried_by};
+  motion.calcSignals(context, world, commands, 0.0, ws.motion);
+  for (std::size_t i = 0; i < motion.mps().size(); ++i) ws.motion.mp_activation[i] = std::clamp(a[static_cast<Eigen::Index>(i)], 0.0, 1.0);
+  simulator_.rmrc().calcStep(motion, ws.motion, commands, ws.kinematics, ws.collision, simulator_.dt(), ws.rmrc);
+  simulator_.rmrc().applyStep(q, ws.rmrc, next);
+}
+
+}  // namespace rhomp::predict
