@@ -7,6 +7,10 @@ target_include_directories(rhomp_problem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rhomp_problem PUBLIC Eigen3::Eigen)
 rhomp_set_warnings(rhomp_problem)
 
+# The horizon problem of eq. 11 over the MP layer (uses src/predict, built after solvers/).
+add_library(rhomp_horizon_problem problem/horizon_problem.cpp)
+rhomp_set_warnings(rhomp_horizon_problem)
+
 add_library(rhomp_eks eks/extended_kalman_smoother.cpp)
 target_link_libraries(rhomp_eks PUBLIC rhomp_problem)
 rhomp_set_warnings(rhomp_eks)

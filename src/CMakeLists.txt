@@ -47,3 +47,6 @@ rhomp_set_warnings(rhomp_run)
 add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp)
 target_link_libraries(rhomp PRIVATE rhomp_run rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)
+
+# The horizon problem (solvers/problem) needs the MP layer defined above.
+target_link_libraries(rhomp_horizon_problem PUBLIC rhomp_problem rhomp_predict)

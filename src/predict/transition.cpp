@@ -2,13 +2,22 @@
 
 namespace rhomp::predict {
 
-void Transition::calc(const motion::WorldState& world, const Eigen::Ref<const Eigen::VectorXd>& commands,
+void Transition::placeCarriedObjects(const robot::KinematicsData& kinematics, const SimulationState& held,
+                                     std::vector<Eigen::Isometry3d>& poses) {
+  for (std::size_t o = 0; o < poses.size(); ++o)
+    if (held.world.carried_by[o] >= 0) poses[o] = kinematics.link_pose[held.world.carried_by[o]] * held.grasp_offset[o];
+}
+
+void Transition::calc(const SimulationState& held, const Eigen::Ref<const Eigen::VectorXd>& commands,
                       const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& a,
                       Eigen::Ref<Eigen::VectorXd> next) {
   const robot::RobotModel& robot = simulator_.robot();
   const motion::MotionModel& motion = simulator_.motion();
   SimulatorWorkspace& ws = workspace_;
   robot.calcKinematics(ws.kinematics, q);
+  world_ = held.world;
+  placeCarriedObjects(ws.kinematics, held, world_.object_pose);
+  const motion::WorldState& world = world_;
   for (std::size_t o = 0; o < world.object_pose.size(); ++o) {
     ws.collision.object_pose[o] = world.object_pose[o];
     ws.collision.object_carrier[o] = world.carried_by[o];

@@ -15,14 +15,20 @@ class Transition {
  public:
   explicit Transition(const KinematicSimulator& simulator) : simulator_(simulator), workspace_(simulator.createWorkspace()) {}
 
-  /// f(q, a) with the world of step t and the ODE state RMRC used there (Prediction::states[t].world,
+  /// Carried objects follow the carrying link at q: pose = link pose * the held grasp offset.
+  static void placeCarriedObjects(const robot::KinematicsData& kinematics, const SimulationState& held,
+                                  std::vector<Eigen::Isometry3d>& poses);
+
+  /// f(q, a) with the world of step t and the ODE state RMRC used there (Prediction::states[t],
   /// Prediction::commands[t]); writes `next` (dof). Not thread-safe (one workspace).
-  void calc(const motion::WorldState& world, const Eigen::Ref<const Eigen::VectorXd>& commands,
+  /// Objects carried in `held` move with their link at q.
+  void calc(const SimulationState& held, const Eigen::Ref<const Eigen::VectorXd>& commands,
             const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::VectorXd> next);
 
  private:
   const KinematicSimulator& simulator_;
   SimulatorWorkspace workspace_;
+  motion::WorldState world_;
 };
 
 }  // namespace rhomp::predict

@@ -427,6 +427,32 @@ double CollisionModel::calcCost(const KinematicsData& kinematics, CollisionData&
   return cost;
 }
 
+void CollisionModel::calcResiduals(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
+                                   Eigen::Ref<Eigen::VectorXd> residual, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  calcDistances(kinematics, data, params.margin);
+  residual.setZero();
+  jacobian.setZero();
+  const double root = std::sqrt(2.0 * params.weight * params.slope);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const PairDistance& pair = data.pair[p];
+    if (!pair.exact || pair.distance > params.margin) continue;
+    double slope = 0.0;
+    if (pair.distance > 0.0) {
+      residual[p] = root * (params.margin - pair.distance) / params.margin;
+      slope = -root / params.margin;
+    } else {
+      const double inside = std::sqrt(1.0 - 2.0 * pair.distance / params.margin);
+      residual[p] = root * inside;
+      slope = -root / (params.margin * inside);
+    }
+    auto movingLink = [&](const CollisionShape& shape) { return shape.link >= 0 ? shape.link : data.object_carrier[shape.object]; };
+    const int link_a = movingLink(shapes_[pairs_[p].a]), link_b = movingLink(shapes_[pairs_[p].b]);
+    auto row = jacobian.row(static_cast<Eigen::Index>(p)).transpose();
+    if (link_a >= 0) robot_->addProjectedPointJacobian(kinematics, link_a, pair.point_a, pair.normal, slope, row);
+    if (link_b >= 0) robot_->addProjectedPointJacobian(kinematics, link_b, pair.point_b, pair.normal, -slope, row);
+  }
+}
+
 double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data,
                                            const CollisionCostParams& params,
                                            Eigen::Ref<Eigen::VectorXd> gradient) const {

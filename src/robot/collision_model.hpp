@@ -141,6 +141,12 @@ class CollisionModel {
   double calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
                              Eigen::Ref<Eigen::VectorXd> gradient) const;
 
+  /// The cost as residuals, c = 1/2 sum_p rho_p^2, for least-squares solvers:
+  ///   rho(d) = sqrt(2 w s) (d_l - d) / d_l on (0, d_l], sqrt(2 w s (1 - 2 d / d_l)) for d <= 0, 0 beyond;
+  /// C1 at 0 and d_l. `jacobian` (pairs x dof) rows are rho'(d) n^T (J_a - J_b).
+  void calcResiduals(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
+                     Eigen::Ref<Eigen::VectorXd> residual, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
+
   static double pairCost(double distance, const CollisionCostParams& params);
   static double pairCostDerivative(double distance, const CollisionCostParams& params);
 

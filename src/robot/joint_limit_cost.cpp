@@ -64,4 +64,14 @@ double JointLimitCost::calcWithGradient(const Eigen::Ref<const Eigen::VectorXd>&
   return 0.5 * params_.weight * cost;
 }
 
+void JointLimitCost::calcResiduals(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> residual,
+                                   Eigen::Ref<Eigen::VectorXd> derivative) const {
+  const double root_weight = std::sqrt(params_.weight);
+  double scale = 0.0;
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    residual[i] = root_weight * scaledDeviation(i, q[i], scale);
+    derivative[i] = scale > 0.0 ? root_weight / scale : 0.0;
+  }
+}
+
 }  // namespace rhomp::robot

@@ -28,6 +28,10 @@ class JointLimitCost {
   double calc(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   /// Cost and its gradient (overwritten, size dof).
   double calcWithGradient(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> gradient) const;
+  /// The cost as residuals, c = 1/2 sum r_i^2: r_i = sqrt(w) (q_i - reference) / scale and
+  /// its (diagonal) derivative dr_i/dq_i; both 0 where the cost is flat.
+  void calcResiduals(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> residual,
+                     Eigen::Ref<Eigen::VectorXd> derivative) const;
   const JointLimitCostParams& params() const { return params_; }
 
  private:

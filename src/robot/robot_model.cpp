@@ -193,7 +193,7 @@ void RobotModel::calcPointJacobian(const KinematicsData& data, int link, const E
 
 void RobotModel::addProjectedPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
                                            const Eigen::Vector3d& direction, double scale,
-                                           Eigen::Ref<Eigen::VectorXd> row) const {
+                                           Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> row) const {
   for (const int k : impl_->supporting[link]) {
     const Impl::Movable& entry = impl_->movable[k];
     const Eigen::Vector3d& axis = data.joint_axis_world[k];

@@ -96,7 +96,8 @@ class RobotModel {
   /// Adds scale * v^T J_p to `row` (1 x n) without forming J_p: the projection the collision
   /// gradient needs (v a world direction, p a world point on `link`).
   void addProjectedPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
-                                 const Eigen::Vector3d& direction, double scale, Eigen::Ref<Eigen::VectorXd> row) const;
+                                 const Eigen::Vector3d& direction, double scale,
+                                 Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> row) const;
   /// Centre of mass of the links with inertial data; the root origin if the robot has no mass.
   Eigen::Vector3d calcCenterOfMass(const KinematicsData& data) const;
 

@@ -18,7 +18,7 @@ TEST(Transition, ReproducesThePredictionStepByStep) {
   Eigen::VectorXd next(s.robot->dof());
   double worst = 0.0;
   for (int t = 0; t + 1 < 80; ++t) {
-    f.calc(prior.states[t].world, prior.commands[t], prior.q.col(t), prior.activation.col(t), next);
+    f.calc(prior.states[t], prior.commands[t], prior.q.col(t), prior.activation.col(t), next);
     worst = std::max(worst, (next - prior.q.col(t + 1)).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst, 1e-12);
@@ -35,11 +35,11 @@ TEST(Transition, ActivationsAreClippedAndMatter) {
   Eigen::VectorXd a = prior.activation.col(0), at_one(s.robot->dof()), above(s.robot->dof()), off(s.robot->dof());
   const int pregrasp = s.motion->findMp("r_pregrasp");
   a[pregrasp] = 1.0;
-  f.calc(prior.states[0].world, prior.commands[0], prior.q.col(0), a, at_one);
+  f.calc(prior.states[0], prior.commands[0], prior.q.col(0), a, at_one);
   a[pregrasp] = 1.7;  // clipped to 1
-  f.calc(prior.states[0].world, prior.commands[0], prior.q.col(0), a, above);
+  f.calc(prior.states[0], prior.commands[0], prior.q.col(0), a, above);
   EXPECT_EQ(at_one, above);
   a[pregrasp] = 0.0;
-  f.calc(prior.states[0].world, prior.commands[0], prior.q.col(0), a, off);
+  f.calc(prior.states[0], prior.commands[0], prior.q.col(0), a, off);
   EXPECT_GT((at_one - off).norm(), 1e-6);
 }

@@ -1,0 +1,122 @@
+#include "problem/horizon_problem.hpp"
+
+#include <cmath>
+
+#include "common/input_error.hpp"
+#include "motion/task_map.hpp"
+
+namespace rhomp::problem {
+
+double PrecisionSchedule::at(double start, double end, int t, int steps) {
+  return steps <= 1 ? start : start * std::pow(end / start, static_cast<double>(t) / (steps - 1));
+}
+
+HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, const predict::Prediction& prior,
+                               SimilarityTasks tasks, const PrecisionSchedule& schedule,
+                               const robot::CollisionCostParams& collision, const robot::JointLimitCostParams& joint_limits)
+    : simulator_(simulator), prior_(prior), tasks_(std::move(tasks)), schedule_(schedule), collision_params_(collision),
+      joint_limits_(simulator.robot(), joint_limits), dof_(simulator.robot().dof()),
+      mps_(static_cast<int>(simulator.motion().mps().size())), pairs_(static_cast<int>(simulator.collision().pairs().size())),
+      transition_(simulator), kinematics_(simulator.robot().createData()), collision_data_(simulator.collision().createData()),
+      frame_jacobian_(6, dof_) {
+  if (prior.q.cols() < 2 || prior.states.size() != static_cast<std::size_t>(prior.q.cols()) ||
+      prior.commands.size() != prior.states.size())
+    throw InputError("horizon problem: the prior needs at least 2 steps with their states and commands");
+  collision_params_.validate();
+  residual_dimension_ = 6 * static_cast<int>(tasks_.frames.size()) + static_cast<int>(tasks_.joints.size()) + 2 * dof_ + mps_ + pairs_;
+  limit_residual_.resize(dof_), limit_derivative_.resize(dof_), collision_residual_.resize(pairs_);
+  collision_jacobian_.resize(pairs_, dof_);
+  base_next_.resize(dof_), perturbed_.resize(dof_ + mps_), next_.resize(dof_);
+  for (int t = 0; t < steps(); ++t) {
+    simulator.robot().calcKinematics(kinematics_, prior.q.col(t));
+    prior_frames_.emplace_back();
+    for (const auto& [link, point] : tasks_.frames) {
+      Eigen::Isometry3d pose = kinematics_.link_pose[link];
+      pose.translation() = pose * point;
+      prior_frames_.back().push_back(pose);
+    }
+  }
+}
+
+Eigen::MatrixXd HorizonProblem::priorStates() const {
+  Eigen::MatrixXd states(stateDimension(), steps());
+  states.topRows(dof_) = prior_.q;
+  states.bottomRows(mps_) = prior_.activation;
+  return states;
+}
+
+void HorizonProblem::calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
+                                  Eigen::Ref<Eigen::MatrixXd> J) const {
+  const robot::RobotModel& robot = simulator_.robot();
+  const auto q = x.head(dof_);
+  const auto a = x.tail(mps_);
+  robot.calcKinematics(kinematics_, q);
+  J.setZero();
+  int row = 0;
+  const double task = PrecisionSchedule::at(schedule_.task_start, schedule_.task_end, t, steps());
+  for (std::size_t f = 0; f < tasks_.frames.size(); ++f) {  // similarity: position, then orientation
+    const auto& [link, point] = tasks_.frames[f];
+    const Eigen::Isometry3d& target = prior_frames_[t][f];
+    const Eigen::Vector3d p = robot.pointPosition(kinematics_, link, point);
+    robot.calcFrameJacobian(kinematics_, link, p, frame_jacobian_);
+    r.segment<3>(row) = task * (p - target.translation());
+    J.block(row, 0, 3, dof_) = task * frame_jacobian_.topRows<3>();
+    row += 3;
+    const Eigen::Vector3d phi = motion::rotationLog(target.linear().transpose() * kinematics_.link_pose[link].linear());
+    r.segment<3>(row) = task * phi;
+    J.block(row, 0, 3, dof_) = task * (motion::inverseLeftJacobian(phi) * target.linear().transpose()) * frame_jacobian_.bottomRows<3>();
+    row += 3;
+  }
+  for (const int j : tasks_.joints) {
+    r[row] = task * (q[j] - prior_.q(j, t));
+    J(row++, j) = task;
+  }
+  const double prior = t == 0 ? schedule_.start_clamp : PrecisionSchedule::at(schedule_.prior_start, schedule_.prior_end, t, steps());
+  r.segment(row, dof_) = prior * (q - prior_.q.col(t));
+  J.block(row, 0, dof_, dof_).diagonal().setConstant(prior);
+  row += dof_;
+  r.segment(row, mps_) = prior * (a - prior_.activation.col(t));
+  J.block(row, dof_, mps_, mps_).diagonal().setConstant(prior);
+  row += mps_;
+  joint_limits_.calcResiduals(q, limit_residual_, limit_derivative_);
+  r.segment(row, dof_) = schedule_.joint_limit * limit_residual_;
+  J.block(row, 0, dof_, dof_).diagonal() = schedule_.joint_limit * limit_derivative_;
+  row += dof_;
+  const predict::SimulationState& held = prior_.states[t];
+  for (std::size_t o = 0; o < held.world.object_pose.size(); ++o) {
+    collision_data_.object_pose[o] = held.world.object_pose[o];
+    collision_data_.object_carrier[o] = held.world.carried_by[o];
+  }
+  predict::Transition::placeCarriedObjects(kinematics_, held, collision_data_.object_pose);
+  simulator_.collision().calcResiduals(kinematics_, collision_data_, collision_params_, collision_residual_, collision_jacobian_);
+  r.segment(row, pairs_) = schedule_.collision * collision_residual_;
+  J.block(row, 0, pairs_, dof_) = schedule_.collision * collision_jacobian_;
+}
+
+void HorizonProblem::calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
+                                    Eigen::Ref<Eigen::MatrixXd> J) const {
+  const predict::SimulationState& held = prior_.states[t];
+  const Eigen::VectorXd& commands = prior_.commands[t];
+  transition_.calc(held, commands, x.head(dof_), x.tail(mps_), base_next_);
+  next.head(dof_) = base_next_;
+  next.tail(mps_) = x.tail(mps_);
+  // df/dx by forward differences (the paper's choice); a_{t+1} = a_t is exact.
+  J.setZero();
+  J.bottomRightCorner(mps_, mps_).setIdentity();
+  constexpr double h = 1e-6;
+  for (int i = 0; i < dof_ + mps_; ++i) {
+    perturbed_ = x;
+    perturbed_[i] += h;
+    transition_.calc(held, commands, perturbed_.head(dof_), perturbed_.tail(mps_), next_);
+    J.block(0, i, dof_, 1) = (next_ - base_next_) / h;
+  }
+}
+
+Eigen::VectorXd HorizonProblem::transitionSqrtPrecision(int) const {
+  Eigen::VectorXd precision(dof_ + mps_);
+  precision.head(dof_).setConstant(schedule_.transition_q);
+  precision.tail(mps_).setConstant(schedule_.transition_a);
+  return precision;
+}
+
+}  // namespace rhomp::problem
