@@ -34,7 +34,8 @@ collision:
   # The pedestal and the chest cannot touch within the torso's range (the waist keeps 8 cm
   # between them); as two boxes they would only cost GJK time (and FCL allocations) every step.
   # The cup stands on the table (its other pairs, e.g. with the obstacle, count when it is carried).
-  exclude: [[base_link, torso_link], [cup, table]]
+  # The two fingers of a hand are 6 mm apart when closed, by design: not a collision to avoid.
+  exclude: [[base_link, torso_link], [cup, table], [r_finger_a_link, r_finger_b_link], [l_finger_a_link, l_finger_b_link]]
 
 # The cup is held between the right fingers: grasped when the point between the finger tips is
 # within 3 cm of the cup's upper part and both fingers are closed below 0.6 rad.
