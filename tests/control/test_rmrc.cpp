@@ -1,3 +1,4 @@
+#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 
 #include "control/rmrc.hpp"
@@ -6,24 +7,39 @@
 
 using namespace rhomp;
 
-TEST(Rmrc, ReachingConvergesMonotonically) {
-  // One position task at full activation: the distance to the goal falls at every step.
+namespace {
+
+/// reach-iiwa with one MP made the only active one, its command `command` (the offset it asks for).
+struct SingleTask {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
   const motion::MotionModel& model = *s.motion;
-  const int mp = model.findMp("reach_a");
-  double previous = 1e9;
-  for (int k = 0; k < 160; ++k) {
+  int mp;
+  explicit SingleTask(const char* name) : mp(model.findMp(name)) {}
+
+  /// The RMRC step at the current q with the MP commanding `command`.
+  void calcStep(const Eigen::Vector3d& command) {
     s.simulator->evaluate(state, 0.0, ws);
     for (double& a : ws.motion.mp_activation) a = 0.0;
     ws.motion.mp_activation[mp] = 1.0;
-    state.motion.segment(model.mpStateOffset(mp), 3).setZero();  // command: the goal itself
+    state.motion.segment(model.mpStateOffset(mp), 3) = command;
     s.rmrc->calcStep(model, ws.motion, state.motion, ws.kinematics, ws.collision, s.dt, ws.rmrc);
-    s.rmrc->applyStep(state.q, ws.rmrc, ws.next_q);
-    state.q = ws.next_q;
-    s.simulator->evaluate(state, 0.0, ws);
-    const double distance = ws.motion.offset[mp].norm();
+  }
+};
+
+}  // namespace
+
+TEST(Rmrc, ReachingConvergesMonotonically) {
+  // One position task at full activation: the distance to the goal falls at every step.
+  SingleTask f("reach_a");
+  double previous = 1e9;
+  for (int k = 0; k < 160; ++k) {
+    f.calcStep(Eigen::Vector3d::Zero());  // command: the goal itself
+    f.s.rmrc->applyStep(f.state.q, f.ws.rmrc, f.ws.next_q);
+    f.state.q = f.ws.next_q;
+    f.s.simulator->evaluate(f.state, 0.0, f.ws);
+    const double distance = f.ws.motion.offset[f.mp].norm();
     EXPECT_LT(distance, previous + 1e-12) << "step " << k;
     previous = distance;
   }
@@ -33,34 +49,29 @@ TEST(Rmrc, ReachingConvergesMonotonically) {
 TEST(Rmrc, NullSpaceTermLeavesTheTaskUnchangedToFirstOrder) {
   // With the task rows active, the joint-limit/collision gradient moves the joints, but J dq of
   // that part is of order lambda: it changes the task by a tiny fraction of the joint motion.
-  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
-  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  const motion::MotionModel& model = *s.motion;
-  const int mp = model.findMp("reach_a");
-  state.q[0] = s.robot->upperLimits()[0] - 0.05;  // near a limit: a real joint-limit gradient
-  s.simulator->evaluate(state, 0.0, ws);
-  for (double& a : ws.motion.mp_activation) a = 0.0;
-  ws.motion.mp_activation[mp] = 1.0;
-  state.motion.segment(model.mpStateOffset(mp), 3) = ws.motion.offset[mp];  // no task motion asked
-  s.rmrc->calcStep(model, ws.motion, state.motion, ws.kinematics, ws.collision, s.dt, ws.rmrc);
-  const Eigen::VectorXd step = ws.rmrc.step;
+  SingleTask f("reach_a");
+  f.state.q[0] = f.s.robot->upperLimits()[0] - 0.05;  // near a limit: a real joint-limit gradient
+  f.s.simulator->evaluate(f.state, 0.0, f.ws);
+  f.calcStep(f.ws.motion.offset[f.mp]);  // no task motion asked
+  const Eigen::VectorXd step = f.ws.rmrc.step;
   ASSERT_GT(step.norm(), 1e-4) << "the null-space term should move the joints";
-  EXPECT_LT((ws.motion.jacobian[mp] * step).norm(), 1e-2 * step.norm());
+  EXPECT_LT((f.ws.motion.jacobian[f.mp] * step).norm(), 1e-2 * step.norm());
+  // The one-solve form equals eq. 2-3 written out: J# de - alpha (I - J# J) dH/dq^T.
+  ASSERT_EQ(f.ws.rmrc.velocity_scale, 1.0);
+  const Eigen::MatrixXd& J = f.ws.motion.jacobian[f.mp];
+  const int n = f.s.robot->dof();
+  const double lambda = f.s.rmrc->params().lambda, alpha = f.s.rmrc->params().alpha;
+  const Eigen::MatrixXd pseudo_inverse =
+      (J.transpose() * J + lambda * Eigen::MatrixXd::Identity(n, n)).ldlt().solve(J.transpose());  // W = I here
+  const Eigen::VectorXd de = f.state.motion.segment(f.model.mpStateOffset(f.mp), 3) - f.ws.motion.offset[f.mp];
+  const Eigen::VectorXd eq2 = pseudo_inverse * de - alpha * (Eigen::MatrixXd::Identity(n, n) - pseudo_inverse * J) * f.ws.rmrc.cost_gradient;
+  EXPECT_LT((eq2 - step).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(Rmrc, RespectsVelocityLimits) {
-  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
-  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  const motion::MotionModel& model = *s.motion;
-  const int mp = model.findMp("reach_b");
-  s.simulator->evaluate(state, 0.0, ws);
-  for (double& a : ws.motion.mp_activation) a = 0.0;
-  ws.motion.mp_activation[mp] = 1.0;
-  state.motion.segment(model.mpStateOffset(mp), 3).setZero();  // the whole way in one step
-  s.rmrc->calcStep(model, ws.motion, state.motion, ws.kinematics, ws.collision, s.dt, ws.rmrc);
-  EXPECT_LT(ws.rmrc.velocity_scale, 1.0);
-  for (int j = 0; j < s.robot->dof(); ++j)
-    EXPECT_LE(std::abs(ws.rmrc.step[j]), s.robot->velocityLimits()[j] * s.dt * (1 + 1e-12)) << j;
+  SingleTask f("reach_b");
+  f.calcStep(Eigen::Vector3d::Zero());  // the whole way in one step
+  EXPECT_LT(f.ws.rmrc.velocity_scale, 1.0);
+  for (int j = 0; j < f.s.robot->dof(); ++j)
+    EXPECT_LE(std::abs(f.ws.rmrc.step[j]), f.s.robot->velocityLimits()[j] * f.s.dt * (1 + 1e-12)) << j;
 }
