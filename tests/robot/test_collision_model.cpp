@@ -47,6 +47,22 @@ PairDistance probeDistance(const RobotModel& robot, const EnvironmentObject& obs
   return data.pair[0];
 }
 
+/// Central differences of the collision cost at q (the kinematics are left at the last perturbation).
+Eigen::VectorXd numericCostGradient(const RobotModel& robot, const CollisionModel& model, KinematicsData& kinematics,
+                                    CollisionData& data, const CollisionCostParams& params, const Eigen::VectorXd& q) {
+  Eigen::VectorXd numeric(robot.dof());
+  for (int i = 0; i < robot.dof(); ++i) {
+    Eigen::VectorXd plus = q, minus = q;
+    plus[i] += kFiniteDifferenceStep;
+    minus[i] -= kFiniteDifferenceStep;
+    robot.calcKinematics(kinematics, plus);
+    const double c_plus = model.calcCost(kinematics, data, params);
+    robot.calcKinematics(kinematics, minus);
+    numeric[i] = (c_plus - model.calcCost(kinematics, data, params)) / (2 * kFiniteDifferenceStep);
+  }
+  return numeric;
+}
+
 }  // namespace
 
 TEST(CollisionModel, SphereSphereDistanceIsAnalytic) {
@@ -201,17 +217,9 @@ TEST(CollisionModel, CostGradientMatchesFiniteDifferences) {
     if (cost == 0.0 || near_contact) continue;
     ++checked;
     EXPECT_NEAR(cost, model.calcCost(kinematics, data, params), 1e-14);
-    for (int i = 0; i < robot.dof(); ++i) {
-      Eigen::VectorXd plus = q, minus = q;
-      plus[i] += kFiniteDifferenceStep;
-      minus[i] -= kFiniteDifferenceStep;
-      robot.calcKinematics(kinematics, plus);
-      const double c_plus = model.calcCost(kinematics, data, params);
-      robot.calcKinematics(kinematics, minus);
-      const double c_minus = model.calcCost(kinematics, data, params);
-      const double numeric = (c_plus - c_minus) / (2 * kFiniteDifferenceStep);
-      EXPECT_NEAR(gradient[i], numeric, 1e-4 * (1.0 + std::abs(numeric))) << robot.jointNames()[i] << " trial " << trial;
-    }
+    const Eigen::VectorXd numeric = numericCostGradient(robot, model, kinematics, data, params, q);
+    for (int i = 0; i < robot.dof(); ++i)
+      EXPECT_NEAR(gradient[i], numeric[i], 1e-4 * (1.0 + std::abs(numeric[i]))) << robot.jointNames()[i] << " trial " << trial;
   }
   EXPECT_GE(checked, 8) << "too few configurations with active collision pairs";
 }
@@ -228,16 +236,8 @@ TEST(CollisionModel, PenetrationGradientMatchesFiniteDifferences) {
   robot.calcKinematics(kinematics, q);
   model.calcCostAndGradient(kinematics, data, params, gradient);
   ASSERT_LT(data.pair[0].distance, 0.0);
-  for (int i = 0; i < 4; ++i) {
-    Eigen::Vector4d plus = q, minus = q;
-    plus[i] += kFiniteDifferenceStep;
-    minus[i] -= kFiniteDifferenceStep;
-    robot.calcKinematics(kinematics, plus);
-    const double c_plus = model.calcCost(kinematics, data, params);
-    robot.calcKinematics(kinematics, minus);
-    const double c_minus = model.calcCost(kinematics, data, params);
-    EXPECT_NEAR(gradient[i], (c_plus - c_minus) / (2 * kFiniteDifferenceStep), 1e-6) << i;
-  }
+  const Eigen::VectorXd numeric = numericCostGradient(robot, model, kinematics, data, params, q);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(gradient[i], numeric[i], 1e-6) << i;
 }
 
 TEST(CollisionModel, CollisionMeshLoadsAsBvh) {
