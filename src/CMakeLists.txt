@@ -37,7 +37,7 @@ target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
 rhomp_set_warnings(rhomp_predict)
 
 add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp)
-target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot yaml-cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_eks rhomp_horizon_problem yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
 add_library(rhomp_run run/reactive_run.cpp)

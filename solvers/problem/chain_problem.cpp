@@ -1,6 +1,13 @@
 #include "problem/chain_problem.hpp"
 
+#include <limits>
+
 namespace rhomp::problem {
+
+void ChainProblem::stateBounds(int, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const {
+  lower.setConstant(-std::numeric_limits<double>::infinity());
+  upper.setConstant(std::numeric_limits<double>::infinity());
+}
 
 double ChainProblem::calcObjective(const Eigen::Ref<const Eigen::MatrixXd>& states) const {
   const int n = stateDimension();

@@ -26,6 +26,14 @@ class ChainProblem {
   /// The diagonal of L_t, t < T - 1.
   virtual Eigen::VectorXd transitionSqrtPrecision(int t) const = 0;
 
+  /// The hard-constraint form (the Ipopt reference's second formulation, solvers/ipopt): bounds
+  /// lower <= x_t <= upper and inequalities c_t(x_t) >= 0. Defaults: unbounded, none.
+  virtual void stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const;
+  virtual int constraintDimension(int /*t*/) const { return 0; }
+  /// c_t(x_t) and dc_t/dx_t (constraintDimension(t) x n).
+  virtual void calcConstraints(int /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*x*/, Eigen::Ref<Eigen::VectorXd> /*values*/,
+                               Eigen::Ref<Eigen::MatrixXd> /*jacobian*/) const {}
+
   /// J(x) for the stacked states (n x T).
   double calcObjective(const Eigen::Ref<const Eigen::MatrixXd>& states) const;
 };

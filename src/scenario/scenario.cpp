@@ -47,7 +47,7 @@ class Builder {
   void build() {
     const YAML::Node& root = r_.root();
     r_.expectMap(root, "", {"name", "include", "robot", "scene", "objects", "human_hand", "collision", "graspables",
-                            "target", "parameters", "mps", "skills", "root", "reactions"});
+                            "target", "parameters", "mps", "skills", "root", "reactions", "optimizer"});
     s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
     readRobot(root["robot"]);
     readObjects(root);
@@ -55,6 +55,7 @@ class Builder {
     readCollision(root["collision"], root["graspables"]);
     readMotion(root);
     readTargetAndReactions(root);
+    readOptimizer(root);
     s_.rmrc = std::make_unique<control::Rmrc>(*s_.robot, *s_.collision, rmrc_, collision_cost_, joint_limits_);
     s_.simulator = std::make_unique<predict::KinematicSimulator>(*s_.robot, *s_.collision, *s_.motion, *s_.rmrc,
                                                                  s_.integrator, graspables_, s_.dt);
@@ -347,6 +348,72 @@ class Builder {
       }
       if (r_.has(n, "margin_fraction")) joint_limits_.margin_fraction = r_.positive(n["margin_fraction"], k + ".margin_fraction");
       if (r_.has(n, "weight")) joint_limits_.weight = r_.nonNegative(n["weight"], k + ".weight");
+    }
+  }
+
+  // ---- optimizer ------------------------------------------------------------------------------
+  void readOptimizer(const YAML::Node& root) {
+    OptimizerSettings& o = s_.optimizer;
+    o.joint_limits = joint_limits_;
+    const std::string key = "optimizer";
+    const YAML::Node node = r_.has(root, "optimizer") ? root["optimizer"] : YAML::Node(YAML::NodeType::Map);
+    r_.expectMap(node, key, {"precision", "similarity", "eks"});
+    r_.setEnclosing(node);
+    if (r_.has(node, "precision")) {
+      const YAML::Node n = node["precision"];
+      const std::string k = key + ".precision";
+      r_.expectMap(n, k, {"transition_q", "transition_a", "task_start", "task_end", "prior_start", "prior_end", "start_clamp",
+                          "collision", "joint_limit"});
+      r_.setEnclosing(n);
+      problem::PrecisionSchedule& p = o.precision;
+      const std::pair<const char*, double*> fields[] = {
+          {"transition_q", &p.transition_q}, {"transition_a", &p.transition_a}, {"task_start", &p.task_start},
+          {"task_end", &p.task_end},         {"prior_start", &p.prior_start},   {"prior_end", &p.prior_end},
+          {"start_clamp", &p.start_clamp},   {"collision", &p.collision},       {"joint_limit", &p.joint_limit}};
+      for (const auto& [name, value] : fields)
+        if (r_.has(n, name)) *value = r_.positive(n[name], k + "." + name);
+    }
+    if (r_.has(node, "similarity")) {
+      const YAML::Node n = node["similarity"];
+      const std::string k = key + ".similarity";
+      r_.expectMap(n, k, {"frames", "joints"});
+      r_.setEnclosing(n);
+      const YAML::Node frames = r_.sequence(n["frames"], k + ".frames", true);
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        const std::string fk = k + ".frames[" + std::to_string(i) + "]";
+        r_.expectMap(frames[i], fk, {"link", "point"});
+        const std::string link = r_.string(frames[i]["link"], fk + ".link");
+        const int index = s_.robot->description().findLink(link);
+        if (index < 0) r_.fail(frames[i]["link"], fk + ".link", "unknown link '" + link + "'");
+        const Eigen::Vector3d point = r_.has(frames[i], "point") ? r_.vector3(frames[i]["point"], fk + ".point") : Eigen::Vector3d::Zero();
+        o.similarity.frames.emplace_back(index, point);
+      }
+      if (r_.has(n, "joints"))
+        for (const std::string& joint : r_.strings(n["joints"], k + ".joints")) {
+          if (!jointNames().count(joint)) r_.fail(n["joints"], k + ".joints", "unknown joint '" + joint + "'");
+          o.similarity.joints.push_back(s_.robot->jointIndex(joint));
+        }
+    } else {
+      for (const predict::Graspable& g : graspables_) {
+        o.similarity.frames.emplace_back(g.hand_link, g.grasp_point);
+        for (const int j : g.grasp_joints)
+          if (std::find(o.similarity.joints.begin(), o.similarity.joints.end(), j) == o.similarity.joints.end())
+            o.similarity.joints.push_back(j);
+      }
+    }
+    if (r_.has(node, "eks")) {
+      const YAML::Node n = node["eks"];
+      const std::string k = key + ".eks";
+      r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance"});
+      r_.setEnclosing(n);
+      if (r_.has(n, "max_sweeps")) {
+        o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
+        if (o.eks.max_sweeps <= 0) r_.fail(n["max_sweeps"], k + ".max_sweeps", "must be positive");
+      }
+      if (r_.has(n, "initial_damping")) o.eks.initial_damping = r_.nonNegative(n["initial_damping"], k + ".initial_damping");
+      if (r_.has(n, "step_tolerance")) o.eks.step_tolerance = r_.positive(n["step_tolerance"], k + ".step_tolerance");
+      if (r_.has(n, "relative_decrease_tolerance"))
+        o.eks.relative_decrease_tolerance = r_.positive(n["relative_decrease_tolerance"], k + ".relative_decrease_tolerance");
     }
   }
 

@@ -15,9 +15,11 @@
 #include <Eigen/Core>
 
 #include "control/rmrc.hpp"
+#include "eks/extended_kalman_smoother.hpp"
 #include "motion/hierarchy.hpp"
 #include "ode/integrator.hpp"
 #include "predict/kinematic_simulator.hpp"
+#include "problem/horizon_problem.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
 #include "robot/collision_model.hpp"
@@ -48,6 +50,15 @@ struct PlaceTarget {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
 };
 
+/// The optimizer of the horizon problem (eq. 11, section `optimizer`).
+struct OptimizerSettings {
+  problem::PrecisionSchedule precision;
+  /// Default: the hands of the graspables at their grasp points, and their grasp joints.
+  problem::SimilarityTasks similarity;
+  robot::JointLimitCostParams joint_limits;  ///< the problem's joint-limit cost: parameters.joint_limits
+  eks::EksSettings eks;
+};
+
 struct Scenario {
   std::string name;
   std::string file;
@@ -69,6 +80,7 @@ struct Scenario {
   int hand_object = -1;         ///< environment object that shows the hand, -1 without one
   std::optional<PlaceTarget> target;
   std::vector<int> reaction_skills;
+  OptimizerSettings optimizer;
 };
 
 /// Throws InputError naming the file, key path and value for anything wrong.
