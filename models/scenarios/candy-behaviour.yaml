@@ -24,7 +24,7 @@ robot:
   urdf: ../robots/humanoid/humanoid.urdf
   # Rest pose (r_rest, l_rest): upper arms hanging, forearms raised forward, hands above the
   # table's front edge (grasp points at about (0.41, +-0.22, 0.91)).
-  initial: {r_elbow: -1.8, l_elbow: -1.8, r_finger_a: 0.3, r_finger_b: 0.3, l_finger_a: 0.3, l_finger_b: 0.3}
+  initial: {r_shoulder_roll: -0.3, l_shoulder_roll: 0.3, r_elbow: -1.8, l_elbow: -1.8, r_finger_a: 0.3, r_finger_b: 0.3, l_finger_a: 0.3, l_finger_b: 0.3}
 scene: ../scenes/candy_table.yaml
 
 collision:
@@ -54,7 +54,7 @@ parameters:
   # CVODE BDF with the analytic Jacobian of the CTRNN and attractor ODE.
   integrator: {method: rk4}
   rmrc:
-    lambda: 1.0e-3       # regularization of eq. 3
+    lambda: 2.0e-2       # regularization of eq. 3 (damping near singular arm poses: keeps f smooth for the optimizer)
     alpha: 0.01          # weight of the null-space gradient of joint-limit + collision costs
     collision_weight: 1.0
     joint_limit_weight: 0.2
@@ -141,7 +141,7 @@ mps:
   # --- rest poses of the arms ---
   - name: r_rest
     task: {type: joints, joints: [r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_yaw, r_wrist_pitch, r_wrist_roll]}
-    goal: [0, 0, 0, -1.8, 0, 0, 0]
+    goal: [0, -0.3, 0, -1.8, 0, 0, 0]
     gain: 1.0
     distance_scale: 0.5
     responsibility:     # only once the cup stands at the target
@@ -149,7 +149,7 @@ mps:
       - {object: cup, inside: {min: [0.42, -0.06, 0.70], max: [0.58, 0.06, 0.80]}}
   - name: l_rest
     task: {type: joints, joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_yaw, l_wrist_pitch, l_wrist_roll]}
-    goal: [0, 0, 0, -1.8, 0, 0, 0]
+    goal: [0, 0.3, 0, -1.8, 0, 0, 0]
     gain: 1.0
     distance_scale: 0.5
   # --- head ---

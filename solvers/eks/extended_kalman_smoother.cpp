@@ -8,7 +8,8 @@
 namespace rhomp::eks {
 
 Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& problem,
-                                                 const Eigen::Ref<const Eigen::MatrixXd>& states, double damping) {
+                                                 const Eigen::Ref<const Eigen::MatrixXd>& states, double damping,
+                                                 double* predicted_decrease) {
   const int T = problem.steps(), n = problem.stateDimension();
   // Blocks of H: diagonal D_t, upper B_t = H(t, t+1); gradient g_t.
   std::vector<Eigen::MatrixXd> D(T, Eigen::MatrixXd::Zero(n, n)), B(std::max(T - 1, 0), Eigen::MatrixXd::Zero(n, n));
@@ -22,7 +23,6 @@ Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& pr
     problem.calcResidual(t, states.col(t), r, J);
     D[t].noalias() += J.transpose() * J;
     g[t].noalias() += J.transpose() * r;
-    D[t].diagonal().array() += damping;
     if (t + 1 == T) continue;
     // e = x_{t+1} - f(x_t): de/dx_t = -A, de/dx_{t+1} = I, weighted by L^2.
     problem.calcTransition(t, states.col(t), next, A);
@@ -33,6 +33,12 @@ Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& pr
     B[t].noalias() = -A.transpose() * w.asDiagonal();
     g[t].noalias() -= A.transpose() * w.cwiseProduct(e);
     g[t + 1] += w.cwiseProduct(e);
+  }
+  // Marquardt's damping mu diag(H) (a floor keeps it positive definite where diag(H) vanishes).
+  std::vector<Eigen::VectorXd> scaling(T);
+  for (int t = 0; t < T; ++t) {
+    scaling[t] = D[t].diagonal().cwiseMax(1e-12);
+    D[t].diagonal() += damping * scaling[t];
   }
   // Forward pass (block Cholesky): S_t = D_t - B_{t-1}^T S_{t-1}^-1 B_{t-1}; z_t likewise.
   std::vector<Eigen::LLT<Eigen::MatrixXd>> S(T);
@@ -54,6 +60,12 @@ Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& pr
     if (t + 1 < T) rhs.noalias() -= B[t] * delta.col(t + 1);
     delta.col(t) = S[t].solve(rhs);
   }
+  if (predicted_decrease) {
+    double decrease = 0.0;
+    for (int t = 0; t < T; ++t)
+      decrease += 0.5 * (damping * delta.col(t).dot(scaling[t].cwiseProduct(delta.col(t))) - g[t].dot(delta.col(t)));
+    *predicted_decrease = decrease;
+  }
   return delta;
 }
 
@@ -63,32 +75,42 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
   result.states = initial;
   result.initial_objective = result.objective = problem.calcObjective(initial);
   result.objective_history.push_back(result.objective);
-  double damping = settings_.initial_damping;
+  double damping = settings_.initial_damping, nu = 2.0;
+  Eigen::VectorXd lower(problem.stateDimension()), upper(problem.stateDimension());
   for (int sweep = 0; sweep < settings_.max_sweeps; ++sweep) {
     if (interrupt && interrupt->load()) {
       result.interrupted = true;
       break;
     }
-    const Eigen::MatrixXd delta = calcStep(problem, result.states, damping);
+    double predicted = 0.0;
+    const Eigen::MatrixXd delta = calcStep(problem, result.states, damping, &predicted);
     ++result.sweeps;
-    const Eigen::MatrixXd candidate = result.states + delta;
+    Eigen::MatrixXd candidate = result.states + delta;
+    for (int t = 0; t < problem.steps(); ++t) {  // x_t in the problem's domain (activations in [0, 1])
+      problem.stateDomain(t, lower, upper);
+      candidate.col(t) = candidate.col(t).cwiseMax(lower).cwiseMin(upper);
+    }
     const double objective = problem.calcObjective(candidate);
-    if (std::isfinite(objective) && objective <= result.objective) {  // accept
-      const double decrease = result.objective - objective;
+    const double decrease = result.objective - objective;
+    if (std::isfinite(objective) && decrease >= 0.0) {  // accept
+      const double gain_ratio = predicted > 0.0 ? decrease / predicted : 1.0;
       result.states = candidate;
       result.objective = objective;
       result.objective_history.push_back(objective);
       ++result.accepted;
-      damping /= settings_.damping_decrease;
+      damping *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain_ratio - 1.0, 3));
+      nu = 2.0;
       if (delta.cwiseAbs().maxCoeff() < settings_.step_tolerance ||
           decrease <= settings_.relative_decrease_tolerance * std::max(1.0, std::abs(objective))) {
         result.converged = true;
         break;
       }
     } else {  // reject: the linearization promised too much
-      damping = std::max(damping, 1e-9) * settings_.damping_increase;
+      damping = std::max(damping, 1e-9) * nu;
+      nu *= 2.0;
     }
   }
+  result.final_damping = damping;
   return result;
 }
 

@@ -4,9 +4,13 @@
 /// linearizes the residuals and transitions at the current trajectory and solves the Gauss-Newton
 /// step exactly. The normal equations of a chain are block tridiagonal; their block Cholesky
 /// factorization is the forward (filter) pass and the back substitution the backward (RTS) pass,
-/// O(T n^3) (notes/optimization.md). Levenberg-Marquardt damping mu I with accept/reject on the
-/// true objective; stops on a small step, a small relative decrease or the sweep limit; an
-/// interruption flag, checked between sweeps, returns the best trajectory found so far.
+/// O(T n^3) (notes/optimization.md). Levenberg-Marquardt damping mu diag(H) (Marquardt's scaling:
+/// the precisions of q, a and x_0 differ by orders of magnitude) with accept/reject on the true
+/// objective and Nielsen's update from the gain ratio rho = actual / predicted decrease:
+/// accepted (rho > 0): mu *= max(1/3, 1 - (2 rho - 1)^3); rejected: mu *= nu, nu *= 2.
+/// Each candidate is projected onto the problem's stateDomain (the activations onto [0, 1]).
+/// Stops on a small step, a small relative decrease or the sweep limit; an interruption flag,
+/// checked between sweeps, returns the best trajectory found so far.
 
 #include <atomic>
 #include <vector>
@@ -19,11 +23,9 @@ namespace rhomp::eks {
 
 struct EksSettings {
   int max_sweeps = 20;
-  double initial_damping = 1e-6;  ///< mu of the first sweep (0: a plain Gauss-Newton sweep)
-  double damping_increase = 10.0; ///< after a rejected sweep (AICO's factor)
-  double damping_decrease = 5.0;  ///< after an accepted one
+  double initial_damping = 1e-3;  ///< mu of the first sweep (0: a plain Gauss-Newton sweep)
   double step_tolerance = 1e-8;   ///< stop when max |delta| falls below it
-  double relative_decrease_tolerance = 1e-10;
+  double relative_decrease_tolerance = 1e-10;  ///< stop when an accepted sweep lowers J by less, relative
 };
 
 struct EksResult {
@@ -32,6 +34,7 @@ struct EksResult {
   double objective = 0.0;
   std::vector<double> objective_history;  ///< J after each accepted sweep, starting with J(initial)
   int sweeps = 0;                  ///< linearizations solved
+  double final_damping = 0.0;      ///< mu after the last sweep
   int accepted = 0;
   bool converged = false;
   bool interrupted = false;
@@ -47,9 +50,10 @@ class ExtendedKalmanSmoother {
                   const std::atomic<bool>* interrupt = nullptr) const;
 
   /// The Gauss-Newton step with damping mu at `states`: delta (n x T) solving
-  /// (H + mu I) delta = -g, H and g of the linearized objective. Exposed for tests.
+  /// (H + mu diag(H)) delta = -g, H and g of the linearized objective. `predicted_decrease`
+  /// (optional) receives the decrease of the quadratic model, -g^T delta / 2 + mu delta^T diag(H) delta / 2.
   static Eigen::MatrixXd calcStep(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& states,
-                                  double damping);
+                                  double damping, double* predicted_decrease = nullptr);
 
   /// Shifts a solution by `steps` for the next receding-horizon problem: x_t <- x_{t+steps}, the
   /// last states repeated (warm start).

@@ -23,8 +23,15 @@ class ChainProblem {
   /// f_t(x_t) and df_t/dx_t (n x n), t < T - 1.
   virtual void calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
                               Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
+  /// f_t(x_t) alone (for objective evaluations); the default calls calcTransition.
+  virtual void calcTransitionValue(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next) const;
   /// The diagonal of L_t, t < T - 1.
   virtual Eigen::VectorXd transitionSqrtPrecision(int t) const = 0;
+
+  /// The box outside which the problem is flat in x_t (e.g. activations the transition clips to
+  /// [0, 1]): restricting x_t to it changes no minimum and keeps derivative-based solvers off
+  /// the kinks at its faces (the soft Ipopt formulation's bounds). Default: unbounded.
+  virtual void stateDomain(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const;
 
   /// The hard-constraint form (the Ipopt reference's second formulation, solvers/ipopt): bounds
   /// lower <= x_t <= upper and inequalities c_t(x_t) >= 0. Defaults: unbounded, none.

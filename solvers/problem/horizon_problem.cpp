@@ -13,9 +13,10 @@ double PrecisionSchedule::at(double start, double end, int t, int steps) {
 
 HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, const predict::Prediction& prior,
                                SimilarityTasks tasks, const PrecisionSchedule& schedule,
-                               const robot::CollisionCostParams& collision, const robot::JointLimitCostParams& joint_limits)
+                               const robot::CollisionCostParams& collision, const robot::JointLimitCostParams& joint_limits,
+                               TransitionDerivative derivative)
     : simulator_(simulator), prior_(prior), tasks_(std::move(tasks)), schedule_(schedule), collision_params_(collision),
-      joint_limits_(simulator.robot(), joint_limits), dof_(simulator.robot().dof()),
+      joint_limits_(simulator.robot(), joint_limits), derivative_(derivative), dof_(simulator.robot().dof()),
       mps_(static_cast<int>(simulator.motion().mps().size())), pairs_(static_cast<int>(simulator.collision().pairs().size())),
       transition_(simulator), kinematics_(simulator.robot().createData()), collision_data_(simulator.collision().createData()),
       frame_jacobian_(6, dof_) {
@@ -26,6 +27,7 @@ HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, con
   residual_dimension_ = 6 * static_cast<int>(tasks_.frames.size()) + static_cast<int>(tasks_.joints.size()) + 2 * dof_ + mps_ + pairs_;
   limit_residual_.resize(dof_), limit_derivative_.resize(dof_), collision_residual_.resize(pairs_);
   collision_jacobian_.resize(pairs_, dof_);
+  activation_jacobian_.resize(dof_, mps_);
   base_next_.resize(dof_), perturbed_.resize(dof_ + mps_), next_.resize(dof_);
   for (int t = 0; t < steps(); ++t) {
     simulator.robot().calcKinematics(kinematics_, prior.q.col(t));
@@ -82,15 +84,28 @@ void HorizonProblem::calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>
   r.segment(row, dof_) = schedule_.joint_limit * limit_residual_;
   J.block(row, 0, dof_, dof_).diagonal() = schedule_.joint_limit * limit_derivative_;
   row += dof_;
-  const predict::SimulationState& held = prior_.states[t];
-  for (std::size_t o = 0; o < held.world.object_pose.size(); ++o) {
-    collision_data_.object_pose[o] = held.world.object_pose[o];
-    collision_data_.object_carrier[o] = held.world.carried_by[o];
-  }
-  predict::Transition::placeCarriedObjects(kinematics_, held, collision_data_.object_pose);
+  placeObjects(t);
   simulator_.collision().calcResiduals(kinematics_, collision_data_, collision_params_, collision_residual_, collision_jacobian_);
   r.segment(row, pairs_) = schedule_.collision * collision_residual_;
   J.block(row, 0, pairs_, dof_) = schedule_.collision * collision_jacobian_;
+}
+
+ObjectiveTerms HorizonProblem::calcObjectiveTerms(const Eigen::Ref<const Eigen::MatrixXd>& states) const {
+  ObjectiveTerms terms;
+  const int n = stateDimension(), similarity = 6 * static_cast<int>(tasks_.frames.size()) + static_cast<int>(tasks_.joints.size());
+  Eigen::VectorXd r(residual_dimension_), next(n);
+  Eigen::MatrixXd J(residual_dimension_, n);
+  for (int t = 0; t < steps(); ++t) {
+    calcResidual(t, states.col(t), r, J);  // rows: similarity, prior (q, a), joint limits, collision
+    terms.similarity += 0.5 * r.head(similarity).squaredNorm();
+    terms.prior += 0.5 * r.segment(similarity, n).squaredNorm();
+    terms.joint_limit += 0.5 * r.segment(similarity + n, dof_).squaredNorm();
+    terms.collision += 0.5 * r.tail(pairs_).squaredNorm();
+    if (t + 1 == steps()) break;
+    calcTransitionValue(t, states.col(t), next);
+    terms.transition += 0.5 * transitionSqrtPrecision(t).cwiseProduct(states.col(t + 1) - next).squaredNorm();
+  }
+  return terms;
 }
 
 void HorizonProblem::calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
@@ -100,11 +115,17 @@ void HorizonProblem::calcTransition(int t, const Eigen::Ref<const Eigen::VectorX
   transition_.calc(held, commands, x.head(dof_), x.tail(mps_), base_next_);
   next.head(dof_) = base_next_;
   next.tail(mps_) = x.tail(mps_);
-  // df/dx by forward differences (the paper's choice); a_{t+1} = a_t is exact.
   J.setZero();
-  J.bottomRightCorner(mps_, mps_).setIdentity();
+  J.bottomRightCorner(mps_, mps_).setIdentity();  // a_{t+1} = a_t
+  int differenced = dof_ + mps_;
+  if (derivative_ == TransitionDerivative::SemiAnalytic) {
+    transition_.calcActivationJacobian(x.tail(mps_), activation_jacobian_);
+    J.topRightCorner(dof_, mps_) = activation_jacobian_;
+    differenced = dof_;
+  }
+  // The rest by forward differences (the paper's choice).
   constexpr double h = 1e-6;
-  for (int i = 0; i < dof_ + mps_; ++i) {
+  for (int i = 0; i < differenced; ++i) {
     perturbed_ = x;
     perturbed_[i] += h;
     transition_.calc(held, commands, perturbed_.head(dof_), perturbed_.tail(mps_), next_);
@@ -112,11 +133,62 @@ void HorizonProblem::calcTransition(int t, const Eigen::Ref<const Eigen::VectorX
   }
 }
 
+void HorizonProblem::calcTransitionValue(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next) const {
+  transition_.calc(prior_.states[t], prior_.commands[t], x.head(dof_), x.tail(mps_), base_next_);
+  next.head(dof_) = base_next_;
+  next.tail(mps_) = x.tail(mps_);
+}
+
 Eigen::VectorXd HorizonProblem::transitionSqrtPrecision(int) const {
   Eigen::VectorXd precision(dof_ + mps_);
   precision.head(dof_).setConstant(schedule_.transition_q);
   precision.tail(mps_).setConstant(schedule_.transition_a);
   return precision;
+}
+
+// ---- the hard-constraint form ------------------------------------------------------------------
+
+PrecisionSchedule PrecisionSchedule::withoutCosts() const {
+  PrecisionSchedule schedule = *this;
+  schedule.collision = 0.0;
+  schedule.joint_limit = 0.0;
+  return schedule;
+}
+
+void HorizonProblem::placeObjects(int t) const {
+  const predict::SimulationState& held = prior_.states[t];
+  for (std::size_t o = 0; o < held.world.object_pose.size(); ++o) {
+    collision_data_.object_pose[o] = held.world.object_pose[o];
+    collision_data_.object_carrier[o] = held.world.carried_by[o];
+  }
+  predict::Transition::placeCarriedObjects(kinematics_, held, collision_data_.object_pose);
+}
+
+void HorizonProblem::stateDomain(int, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const {
+  ChainProblem::stateDomain(0, lower, upper);
+  lower.tail(mps_).setZero();
+  upper.tail(mps_).setOnes();
+}
+
+void HorizonProblem::stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const {
+  if (t == 0) {
+    lower.head(dof_) = upper.head(dof_) = prior_.q.col(0);
+    lower.tail(mps_) = upper.tail(mps_) = prior_.activation.col(0);
+    return;
+  }
+  lower.head(dof_) = simulator_.robot().lowerLimits();
+  upper.head(dof_) = simulator_.robot().upperLimits();
+  lower.tail(mps_).setZero();
+  upper.tail(mps_).setOnes();
+}
+
+void HorizonProblem::calcConstraints(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> values,
+                                     Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  if (t == 0) return;
+  simulator_.robot().calcKinematics(kinematics_, x.head(dof_));
+  placeObjects(t);
+  jacobian.rightCols(mps_).setZero();
+  simulator_.collision().calcDistancesAndJacobian(kinematics_, collision_data_, kDistanceCutoff, values, jacobian.leftCols(dof_));
 }
 
 }  // namespace rhomp::problem

@@ -26,7 +26,7 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
   data.rhs.setZero();
   for (std::size_t i = 0; i < motion.mps().size(); ++i) {
     const double a = signals.mp_activation[i];
-    if (a < 1e-6) continue;
+    if (a <= 0.0) continue;
     const Eigen::MatrixXd& J = signals.jacobian[i];
     const int m = motion.mpDimension(static_cast<int>(i));
     data.normal_matrix.noalias() += a * (J.transpose() * J);
@@ -41,18 +41,55 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
   data.normal_matrix.diagonal().array() += params_.lambda;
   data.rhs.noalias() -= (params_.alpha * params_.lambda) * data.cost_gradient;
   data.solver.compute(data.normal_matrix);
-  data.step = data.solver.solve(data.rhs);
+  data.raw_step = data.solver.solve(data.rhs);
 
-  data.velocity_scale = 1.0;
-  const Eigen::VectorXd& limits = robot_.velocityLimits();
-  for (Eigen::Index j = 0; j < data.step.size(); ++j)
-    if (limits[j] > 0.0 && std::abs(data.step[j]) > limits[j] * dt)
-      data.velocity_scale = std::min(data.velocity_scale, limits[j] * dt / std::abs(data.step[j]));
-  data.step *= data.velocity_scale;
+  const Eigen::VectorXd& velocity = robot_.velocityLimits();
+  double sum = 0.0;  // sum_j (dq_j / (v_j dt))^8
+  for (Eigen::Index j = 0; j < data.raw_step.size(); ++j)
+    if (velocity[j] > 0.0) sum += std::pow(data.raw_step[j] / (velocity[j] * dt), 8);
+  data.velocity_scale = std::pow(1.0 + sum, -0.125);
+  const Eigen::VectorXd& lower = robot_.lowerLimits();
+  const Eigen::VectorXd& upper = robot_.upperLimits();
+  for (Eigen::Index j = 0; j < data.raw_step.size(); ++j) {
+    const double scaled = data.velocity_scale * data.raw_step[j];
+    data.room[j] = std::max(scaled >= 0.0 ? upper[j] - kinematics.q[j] : kinematics.q[j] - lower[j], 0.0);
+    data.step[j] = data.room[j] > 0.0 ? data.room[j] * std::tanh(scaled / data.room[j]) : 0.0;
+  }
 }
 
 void Rmrc::applyStep(const Eigen::Ref<const Eigen::VectorXd>& q, const RmrcData& data, Eigen::Ref<Eigen::VectorXd> next) const {
-  next = (q + data.step).cwiseMax(robot_.lowerLimits()).cwiseMin(robot_.upperLimits());
+  next = q + data.step;
+}
+
+void Rmrc::calcActivationJacobian(const motion::MotionModel& motion, const motion::MotionData& signals,
+                                  const Eigen::Ref<const Eigen::VectorXd>& motion_state, double dt, RmrcData& data,
+                                  Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  const Eigen::VectorXd& velocity = robot_.velocityLimits();
+  // d scaled / d raw = s I + raw (ds/draw)^T, ds/draw_j = -s^9 raw_j^7 / (v_j dt)^8.
+  const double s = data.velocity_scale, s9 = std::pow(s, 9);
+  auto scale_gradient = data.task_error;  // scratch of size dof
+  for (Eigen::Index j = 0; j < data.raw_step.size(); ++j)
+    scale_gradient[j] = velocity[j] > 0.0 ? -s9 * std::pow(data.raw_step[j], 7) / std::pow(velocity[j] * dt, 8) : 0.0;
+  for (std::size_t i = 0; i < motion.mps().size(); ++i) {
+    auto column = jacobian.col(static_cast<Eigen::Index>(i));
+    const double a = signals.mp_activation[i];
+    if (a >= 1.0) {
+      column.setZero();
+      continue;
+    }
+    const Eigen::MatrixXd& J = signals.jacobian[i];
+    const int m = motion.mpDimension(static_cast<int>(i));
+    const Eigen::VectorXd residual = motion_state.segment(motion.mpStateOffset(static_cast<int>(i)), m) - signals.offset[i] - J * data.raw_step;
+    column = data.solver.solve(J.transpose() * residual);  // d raw / d a_i
+    column = s * column + data.raw_step * scale_gradient.dot(column);
+    for (Eigen::Index j = 0; j < column.size(); ++j)
+      if (data.room[j] > 0.0) {
+        const double th = std::tanh(s * data.raw_step[j] / data.room[j]);
+        column[j] *= 1.0 - th * th;
+      } else {
+        column[j] = 0.0;
+      }
+  }
 }
 
 }  // namespace rhomp::control

@@ -5,8 +5,12 @@
 /// with the task rows of all MPs stacked (W = their activations). Since I - J# J =
 /// (J^T W J + diag(lambda))^-1 diag(lambda), one Cholesky solve gives both terms:
 ///   dq = (J^T W J + diag(lambda))^-1 (J^T W de - alpha diag(lambda) dH/dq^T).
-/// H is the joint-limit cost plus the collision cost. The step is then scaled uniformly so that
-/// no joint exceeds its velocity limit, and q is kept inside its position limits.
+/// H is the joint-limit cost plus the collision cost. Two smooth limits follow (smooth so that
+/// the transition q_{t+1} = f(q_t, a_t) of the horizon problem is differentiable):
+///  - velocity: the step is scaled uniformly by s = (1 + sum_j (dq_j / (v_j dt))^8)^(-1/8), a
+///    smooth max-norm saturation (s = 1 - O(ratio^8) far below the limits, |s dq_j| < v_j dt);
+///  - position: each joint moves by room_j tanh(dq_j / room_j), room_j the distance to the limit
+///    it moves towards, so q stays inside its limits (and the step is dq_j (1 - O((dq_j/room_j)^2))).
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -28,13 +32,18 @@ struct RmrcParams {
 
 struct RmrcData {
   explicit RmrcData(int dof)
-      : normal_matrix(dof, dof), rhs(dof), step(dof), cost_gradient(dof), limit_gradient(dof), task_error(dof), solver(dof) {}
+      : normal_matrix(dof, dof), rhs(dof), raw_step(dof), step(dof), room(dof), cost_gradient(dof), limit_gradient(dof),
+        task_error(dof), solver(dof) {}
   Eigen::MatrixXd normal_matrix;
-  Eigen::VectorXd rhs, step, cost_gradient, limit_gradient;
+  Eigen::VectorXd rhs;
+  Eigen::VectorXd raw_step;  ///< eq. 2-3 before the limits
+  Eigen::VectorXd step;      ///< after the velocity and position limits: q_{t+1} = q_t + step
+  Eigen::VectorXd room;      ///< per joint: distance to the limit it moves towards
+  Eigen::VectorXd cost_gradient, limit_gradient;
   Eigen::VectorXd task_error;  ///< scratch: de_i of one MP (its dimension is at most dof)
   Eigen::LLT<Eigen::MatrixXd> solver;
   double collision_cost = 0.0, joint_limit_cost = 0.0;
-  double velocity_scale = 1.0;  ///< < 1 when a velocity limit was hit
+  double velocity_scale = 1.0;  ///< s of the velocity limit
 };
 
 /// Computes the RMRC step of one control period dt: data.step, from the MPs' rows
@@ -45,12 +54,18 @@ class Rmrc {
        const robot::CollisionCostParams& collision_params, const robot::JointLimitCostParams& limit_params);
 
   RmrcData createData() const { return RmrcData(robot_.dof()); }
-  /// `motion_state` is the ODE state (for the MPs' commanded offsets y_i).
+  /// `motion_state` is the ODE state (for the MPs' commanded offsets y_i); q is kinematics.q.
   void calcStep(const motion::MotionModel& motion, const motion::MotionData& signals,
                 const Eigen::Ref<const Eigen::VectorXd>& motion_state, const robot::KinematicsData& kinematics,
                 robot::CollisionData& collision_data, double dt, RmrcData& data) const;
-  /// q + step, clipped into the joint limits.
+  /// q + step.
   void applyStep(const Eigen::Ref<const Eigen::VectorXd>& q, const RmrcData& data, Eigen::Ref<Eigen::VectorXd> next) const;
+  /// d step / d a_i (dof x MPs) after calcStep, with the signals' activations a_i: the raw step
+  /// moves by N^-1 J_i^T (de_i - J_i dq) (N the normal matrix), then through both limits. One-sided
+  /// at the clip a_i in [0, 1]: zero for a_i >= 1, the right derivative at 0.
+  void calcActivationJacobian(const motion::MotionModel& motion, const motion::MotionData& signals,
+                              const Eigen::Ref<const Eigen::VectorXd>& motion_state, double dt, RmrcData& data,
+                              Eigen::Ref<Eigen::MatrixXd> jacobian) const;
 
   const RmrcParams& params() const { return params_; }
   const robot::CollisionCostParams& collisionParams() const { return collision_params_; }

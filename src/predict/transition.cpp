@@ -27,6 +27,13 @@ void Transition::calc(const SimulationState& held, const Eigen::Ref<const Eigen:
   for (std::size_t i = 0; i < motion.mps().size(); ++i) ws.motion.mp_activation[i] = std::clamp(a[static_cast<Eigen::Index>(i)], 0.0, 1.0);
   simulator_.rmrc().calcStep(motion, ws.motion, commands, ws.kinematics, ws.collision, simulator_.dt(), ws.rmrc);
   simulator_.rmrc().applyStep(q, ws.rmrc, next);
+  commands_ = commands;
+}
+
+void Transition::calcActivationJacobian(const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::MatrixXd> jacobian) {
+  simulator_.rmrc().calcActivationJacobian(simulator_.motion(), workspace_.motion, commands_, simulator_.dt(), workspace_.rmrc, jacobian);
+  for (Eigen::Index i = 0; i < a.size(); ++i)
+    if (a[i] < 0.0) jacobian.col(i).setZero();
 }
 
 }  // namespace rhomp::predict

@@ -24,11 +24,15 @@ class Transition {
   /// Objects carried in `held` move with their link at q.
   void calc(const SimulationState& held, const Eigen::Ref<const Eigen::VectorXd>& commands,
             const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::VectorXd> next);
+  /// df/da (dof x MPs) at the arguments of the last calc() (control::Rmrc::calcActivationJacobian),
+  /// zero where a_i < 0 or a_i >= 1 (the clip).
+  void calcActivationJacobian(const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::MatrixXd> jacobian);
 
  private:
   const KinematicSimulator& simulator_;
   SimulatorWorkspace workspace_;
   motion::WorldState world_;
+  Eigen::VectorXd commands_;  ///< of the last calc()
 };
 
 }  // namespace rhomp::predict

@@ -445,12 +445,29 @@ void CollisionModel::calcResiduals(const KinematicsData& kinematics, CollisionDa
       residual[p] = root * inside;
       slope = -root / (params.margin * inside);
     }
-    auto movingLink = [&](const CollisionShape& shape) { return shape.link >= 0 ? shape.link : data.object_carrier[shape.object]; };
-    const int link_a = movingLink(shapes_[pairs_[p].a]), link_b = movingLink(shapes_[pairs_[p].b]);
-    auto row = jacobian.row(static_cast<Eigen::Index>(p)).transpose();
-    if (link_a >= 0) robot_->addProjectedPointJacobian(kinematics, link_a, pair.point_a, pair.normal, slope, row);
-    if (link_b >= 0) robot_->addProjectedPointJacobian(kinematics, link_b, pair.point_b, pair.normal, -slope, row);
+    addDistanceGradient(kinematics, data, static_cast<int>(p), slope, jacobian.row(static_cast<Eigen::Index>(p)).transpose());
   }
+}
+
+void CollisionModel::calcDistancesAndJacobian(const KinematicsData& kinematics, CollisionData& data, double cutoff,
+                                              Eigen::Ref<Eigen::VectorXd> distance, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  calcDistances(kinematics, data, cutoff);
+  jacobian.setZero();
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    distance[static_cast<Eigen::Index>(p)] = data.pair[p].distance;
+    if (data.pair[p].exact)
+      addDistanceGradient(kinematics, data, static_cast<int>(p), 1.0, jacobian.row(static_cast<Eigen::Index>(p)).transpose());
+  }
+}
+
+void CollisionModel::addDistanceGradient(const KinematicsData& kinematics, const CollisionData& data, int p, double scale,
+                                         Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> row) const {
+  // The link that moves each side: its own, or the one carrying the object (-1: static).
+  auto movingLink = [&](const CollisionShape& shape) { return shape.link >= 0 ? shape.link : data.object_carrier[shape.object]; };
+  const PairDistance& pair = data.pair[p];
+  const int link_a = movingLink(shapes_[pairs_[p].a]), link_b = movingLink(shapes_[pairs_[p].b]);
+  if (link_a >= 0) robot_->addProjectedPointJacobian(kinematics, link_a, pair.point_a, pair.normal, scale, row);
+  if (link_b >= 0) robot_->addProjectedPointJacobian(kinematics, link_b, pair.point_b, pair.normal, -scale, row);
 }
 
 double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data,
@@ -463,12 +480,7 @@ double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, Col
     const PairDistance& pair = data.pair[p];
     if (!pair.exact || pair.distance > params.margin) continue;
     cost += pairCost(pair.distance, params);
-    const double slope = pairCostDerivative(pair.distance, params);
-    // The link that moves each side: its own, or the one carrying the object (-1: static).
-    auto movingLink = [&](const CollisionShape& shape) { return shape.link >= 0 ? shape.link : data.object_carrier[shape.object]; };
-    const int link_a = movingLink(shapes_[pairs_[p].a]), link_b = movingLink(shapes_[pairs_[p].b]);
-    if (link_a >= 0) robot_->addProjectedPointJacobian(kinematics, link_a, pair.point_a, pair.normal, slope, gradient);
-    if (link_b >= 0) robot_->addProjectedPointJacobian(kinematics, link_b, pair.point_b, pair.normal, -slope, gradient);
+    addDistanceGradient(kinematics, data, static_cast<int>(p), pairCostDerivative(pair.distance, params), gradient);
   }
   return cost;
 }

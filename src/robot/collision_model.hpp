@@ -147,6 +147,12 @@ class CollisionModel {
   void calcResiduals(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
                      Eigen::Ref<Eigen::VectorXd> residual, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
 
+  /// Signed distances d_p of all pairs and their gradients, rows dd_p/dq = n^T (J_a(p_a) - J_b(p_b))
+  /// (pairs x dof): the hard-constraint form d_p >= 0. Pairs beyond `cutoff` get the lower bound
+  /// of calcDistances and a zero row.
+  void calcDistancesAndJacobian(const KinematicsData& kinematics, CollisionData& data, double cutoff,
+                                Eigen::Ref<Eigen::VectorXd> distance, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
+
   static double pairCost(double distance, const CollisionCostParams& params);
   static double pairCostDerivative(double distance, const CollisionCostParams& params);
 
@@ -158,6 +164,9 @@ class CollisionModel {
   /// FCL: GJK for the distance, the contact query (MPR) in penetration.
   void calcGeneralPairDistance(int pair, CollisionData& data) const;
   void setNormalFromPoints(int pair, CollisionData& data) const;
+  /// Adds scale * dd_p/dq to `row` (the distance of pair p from the last calcDistances).
+  void addDistanceGradient(const KinematicsData& kinematics, const CollisionData& data, int pair, double scale,
+                           Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> row) const;
 
   const RobotModel* robot_;
   std::vector<EnvironmentObject> environment_;

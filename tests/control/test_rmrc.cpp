@@ -53,11 +53,11 @@ TEST(Rmrc, NullSpaceTermLeavesTheTaskUnchangedToFirstOrder) {
   f.state.q[0] = f.s.robot->upperLimits()[0] - 0.05;  // near a limit: a real joint-limit gradient
   f.s.simulator->evaluate(f.state, 0.0, f.ws);
   f.calcStep(f.ws.motion.offset[f.mp]);  // no task motion asked
-  const Eigen::VectorXd step = f.ws.rmrc.step;
+  const Eigen::VectorXd step = f.ws.rmrc.raw_step;
   ASSERT_GT(step.norm(), 1e-4) << "the null-space term should move the joints";
   EXPECT_LT((f.ws.motion.jacobian[f.mp] * step).norm(), 1e-2 * step.norm());
   // The one-solve form equals eq. 2-3 written out: J# de - alpha (I - J# J) dH/dq^T.
-  ASSERT_EQ(f.ws.rmrc.velocity_scale, 1.0);
+  EXPECT_LT((f.ws.rmrc.step - step).norm(), 1e-3 * step.norm()) << "far below the limits, they hardly act";
   const Eigen::MatrixXd& J = f.ws.motion.jacobian[f.mp];
   const int n = f.s.robot->dof();
   const double lambda = f.s.rmrc->params().lambda, alpha = f.s.rmrc->params().alpha;
@@ -66,6 +66,26 @@ TEST(Rmrc, NullSpaceTermLeavesTheTaskUnchangedToFirstOrder) {
   const Eigen::VectorXd de = f.state.motion.segment(f.model.mpStateOffset(f.mp), 3) - f.ws.motion.offset[f.mp];
   const Eigen::VectorXd eq2 = pseudo_inverse * de - alpha * (Eigen::MatrixXd::Identity(n, n) - pseudo_inverse * J) * f.ws.rmrc.cost_gradient;
   EXPECT_LT((eq2 - step).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Rmrc, KeepsJointsInsideTheirLimits) {
+  // Every joint 1 mrad below its upper limit, the goal far away: joints pushed beyond the limit
+  // approach it but never pass.
+  SingleTask f("reach_b");
+  const int n = f.s.robot->dof();
+  f.state.q = f.s.robot->upperLimits().array() - 1e-3;
+  int pushed = 0;
+  for (int k = 0; k < 20; ++k) {
+    f.calcStep(Eigen::Vector3d::Zero());
+    for (int j = 0; j < n; ++j) pushed += f.ws.rmrc.raw_step[j] * f.ws.rmrc.velocity_scale > f.ws.rmrc.room[j] ? 1 : 0;
+    f.s.rmrc->applyStep(f.state.q, f.ws.rmrc, f.ws.next_q);
+    for (int j = 0; j < n; ++j) {
+      EXPECT_LE(f.ws.next_q[j], f.s.robot->upperLimits()[j]) << j;
+      EXPECT_GE(f.ws.next_q[j], f.s.robot->lowerLimits()[j]) << j;
+    }
+    f.state.q = f.ws.next_q;
+  }
+  EXPECT_GT(pushed, 0) << "no joint was commanded beyond its limit";
 }
 
 TEST(Rmrc, RespectsVelocityLimits) {

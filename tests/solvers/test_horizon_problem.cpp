@@ -20,18 +20,14 @@ struct Horizon {
   std::unique_ptr<problem::HorizonProblem> problem;
 
   /// The prior from `start_step` steps into the undisturbed run, over `steps`.
-  Horizon(int start_step, int steps) {
+  Horizon(int start_step, int steps,
+          problem::TransitionDerivative derivative = problem::TransitionDerivative::SemiAnalytic) {
     predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
     for (int k = 0; k < start_step; ++k) s.simulator->step(state, 0.0, ws);
     prior = s.simulator->predict(state, steps, 0.0, ws);
-    problem::SimilarityTasks tasks;
-    const robot::RobotModel& robot = *s.robot;
-    tasks.frames = {{robot.linkIndex("r_hand_link"), Eigen::Vector3d(0, 0, -0.15)},
-                    {robot.linkIndex("l_hand_link"), Eigen::Vector3d(0, 0, -0.15)}};
-    for (const char* joint : {"r_finger_a", "r_finger_b", "l_finger_a", "l_finger_b"}) tasks.joints.push_back(robot.jointIndex(joint));
-    problem = std::make_unique<problem::HorizonProblem>(*s.simulator, prior, tasks, problem::PrecisionSchedule{},
-                                                        s.rmrc->collisionParams(), robot::JointLimitCostParams{});
+    problem = std::make_unique<problem::HorizonProblem>(*s.simulator, prior, s.optimizer.similarity, s.optimizer.precision,
+                                                        s.rmrc->collisionParams(), s.optimizer.joint_limits, derivative);
   }
 };
 
@@ -77,6 +73,25 @@ TEST(HorizonProblem, ResidualJacobianMatchesFiniteDifferences) {
   }
 }
 
+TEST(HorizonProblem, SemiAnalyticTransitionJacobianMatchesFiniteDifferences) {
+  // df/da from one back substitution per MP against forward differences of the whole RMRC step,
+  // off the prior (activations strictly inside (0, 1), joints off their limits).
+  Horizon analytic(230, 3), differenced(230, 3, problem::TransitionDerivative::FiniteDifferences);
+  const int n = analytic.problem->stateDimension(), dof = analytic.s.robot->dof();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> activation(0.05, 0.95);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  Eigen::VectorXd x = analytic.problem->priorStates().col(1), next(n);
+  for (int i = 0; i < dof; ++i) x[i] += noise(rng);
+  for (int i = dof; i < n; ++i) x[i] = activation(rng);
+  Eigen::MatrixXd A(n, n), B(n, n);
+  analytic.problem->calcTransition(1, x, next, A);
+  differenced.problem->calcTransition(1, x, next, B);
+  const double scale = B.topRightCorner(dof, n - dof).cwiseAbs().maxCoeff();
+  ASSERT_GT(scale, 1e-4) << "the activations should move the joints";
+  EXPECT_LT((A - B).cwiseAbs().maxCoeff(), 1e-4 * scale);
+}
+
 TEST(HorizonProblem, CollisionResidualsAreTheCost) {
   Horizon h(230, 2);
   const robot::RobotModel& robot = *h.s.robot;
@@ -103,8 +118,7 @@ TEST(HorizonProblem, EksImprovesThePriorAndKeepsTheStart) {
   Horizon h(150, 40);  // a 1 s block around the lift
   const Eigen::MatrixXd initial = h.problem->priorStates();
   eks::EksSettings settings;
-  settings.max_sweeps = 12;
-  settings.initial_damping = 1.0;
+  settings.max_sweeps = 20;
   const auto started = std::chrono::steady_clock::now();
   const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(*h.problem, initial);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -112,6 +126,12 @@ TEST(HorizonProblem, EksImprovesThePriorAndKeepsTheStart) {
             << result.sweeps << " sweeps (" << result.accepted << " accepted), " << seconds << " s\n";
   for (double j : result.objective_history) std::cout << j << " ";
   std::cout << "\n";
+  for (const Eigen::MatrixXd* x : {&initial, &result.states}) {
+    const problem::ObjectiveTerms terms = h.problem->calcObjectiveTerms(*x);
+    std::cout << "transition " << terms.transition << " similarity " << terms.similarity << " prior " << terms.prior
+              << " joint limits " << terms.joint_limit << " collision " << terms.collision << "\n";
+    EXPECT_NEAR(terms.total(), h.problem->calcObjective(*x), 1e-9 * terms.total());
+  }
   EXPECT_LT(result.objective, result.initial_objective);
   const int dof = h.s.robot->dof();
   EXPECT_LT((result.states.col(0).head(dof) - initial.col(0).head(dof)).cwiseAbs().maxCoeff(), 1e-2)
