@@ -33,3 +33,4 @@ rhomp_add_test(test_reactive_run SOURCES run/test_reactive_run.cpp LIBS rhomp_ru
 rhomp_add_test(test_eks SOURCES solvers/test_eks.cpp LIBS rhomp_eks)
 rhomp_add_test(test_transition SOURCES predict/test_transition.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_horizon_problem SOURCES solvers/test_horizon_problem.cpp LIBS rhomp_horizon_problem rhomp_eks rhomp_scenario)
+rhomp_add_test(test_ipopt SOURCES solvers/test_ipopt.cpp LIBS rhomp_ipopt rhomp_eks rhomp_horizon_problem rhomp_scenario)

@@ -1,0 +1,61 @@
+#pragma once
+/// @file
+/// A ChainProblem evaluated at one trajectory x (n x T): residuals r_t, their Jacobians J_t,
+/// transitions f_t with A_t = df_t/dx_t, and the transition errors e_t = x_{t+1} - f_t(x_t) with
+/// weights W_t = diag(L_t)^2. From them, with one evaluation shared:
+///   J(x)  = 1/2 sum_t |r_t|^2 + 1/2 sum_{t<T-1} e_t^T W_t e_t
+///   g_t   = J_t^T r_t - A_t^T W_t e_t + W_{t-1} e_{t-1}                       (dJ/dx_t)
+///   H_tt  = J_t^T J_t + A_t^T W_t A_t + W_{t-1},  H_{t+1,t} = -W_t A_t       (Gauss-Newton)
+/// The Gauss-Newton Hessian is block tridiagonal; it is exact where residuals and transitions
+/// are linear. The hard-constraint form's inequalities c_t(x_t) >= 0 are evaluated separately.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "problem/chain_problem.hpp"
+
+namespace rhomp::ipopt {
+
+class ChainEvaluation {
+ public:
+  /// Allocates all work memory; evaluate() then allocates only what the problem does.
+  explicit ChainEvaluation(const problem::ChainProblem& problem);
+
+  /// Residuals, transitions and their Jacobians at `states` (n x T).
+  void evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states);
+  /// c_t and dc_t/dx_t at `states`, stacked over t (constraintCount() rows).
+  void evaluateConstraints(const Eigen::Ref<const Eigen::MatrixXd>& states);
+
+  double objective() const;
+  /// dJ/dx as n x T (column t = g_t).
+  void gradient(Eigen::Ref<Eigen::MatrixXd> gradient) const;
+  /// H_tt and H_{t+1,t} of the Gauss-Newton Hessian (n x n each).
+  void hessianDiagonalBlock(int t, Eigen::Ref<Eigen::MatrixXd> block) const;
+  void hessianSubdiagonalBlock(int t, Eigen::Ref<Eigen::MatrixXd> block) const;
+
+  int constraintCount() const { return constraint_offset_.back(); }
+  /// First row of c_t in the stacked constraints (t = 0 .. T; the last is the count).
+  int constraintOffset(int t) const { return constraint_offset_[t]; }
+  const Eigen::VectorXd& constraints() const { return constraint_values_; }
+  /// dc_t/dx_t (constraintDimension(t) x n).
+  const Eigen::MatrixXd& constraintJacobian(int t) const { return constraint_jacobian_[t]; }
+
+  /// max over t of the violation of the bounds and the domain (lower <= x_t <= upper) and of
+  /// c_t(x_t) >= 0 (0 when feasible); evaluates the constraints at `states`.
+  double maxViolation(const Eigen::Ref<const Eigen::MatrixXd>& states);
+
+  const problem::ChainProblem& problem() const { return problem_; }
+
+ private:
+  const problem::ChainProblem& problem_;
+  int n_, T_;
+  std::vector<Eigen::VectorXd> residual_, transition_error_, weight_;
+  std::vector<Eigen::MatrixXd> residual_jacobian_, transition_jacobian_;
+  Eigen::VectorXd next_;
+  std::vector<int> constraint_offset_;
+  Eigen::VectorXd constraint_values_, lower_, upper_;
+  std::vector<Eigen::MatrixXd> constraint_jacobian_;
+};
+
+}  // namespace rhomp::ipopt

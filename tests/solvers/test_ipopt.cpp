@@ -1,0 +1,415 @@
+/// The Ipopt reference solver: exact on a linear-quadratic chain, its gradient and Hessian
+/// against finite differences, the hard-constraint form against the dense KKT solution of its
+/// active set, and EKS and Ipopt on a candy horizon problem.
+
+#include <cmath>
+#include <iostream>
+#include <random>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include "common/input_error.hpp"
+#include "eks/extended_kalman_smoother.hpp"
+#include "ipopt/chain_evaluation.hpp"
+#include "ipopt/ipopt_solver.hpp"
+#include "problem/horizon_problem.hpp"
+#include "scenario/scenario.hpp"
+#include "test_support.hpp"
+
+using namespace rhomp;
+
+namespace {
+
+/// r_t = C_t x - d_t, f_t(x) = A_t x + b_t with random data; for the hard form x_t[0] >= floor
+/// (as the constraint c_t = x_t[0] - floor) and x_t[1] <= ceiling (as a bound), t > 0.
+class LinearChain : public problem::ChainProblem {
+ public:
+  LinearChain(int steps, int n, int m, unsigned seed) : T_(steps), n_(n), m_(m) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> N(0.0, 1.0);
+    auto random = [&](int rows, int cols) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(rows, cols, [&] { return N(rng); })); };
+    for (int t = 0; t < T_; ++t) {
+      C.push_back(random(m, n));
+      d.push_back(random(m, 1).col(0));
+      A.push_back(Eigen::MatrixXd::Identity(n, n) + 0.3 * random(n, n));
+      b.push_back(random(n, 1).col(0));
+      L.push_back((random(n, 1).array().abs() + 0.5).matrix().col(0));
+    }
+  }
+  int steps() const override { return T_; }
+  int stateDimension() const override { return n_; }
+  int residualDimension(int) const override { return m_; }
+  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
+                    Eigen::Ref<Eigen::MatrixXd> J) const override {
+    r = C[t] * x - d[t];
+    J = C[t];
+  }
+  void calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
+                      Eigen::Ref<Eigen::MatrixXd> J) const override {
+    next = A[t] * x + b[t];
+    J = A[t];
+  }
+  Eigen::VectorXd transitionSqrtPrecision(int t) const override { return L[t]; }
+  void stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const override {
+    ChainProblem::stateBounds(t, lower, upper);
+    if (t > 0) upper[1] = ceiling;
+  }
+  int constraintDimension(int t) const override { return t > 0 ? 1 : 0; }
+  void calcConstraints(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> values,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian) const override {
+    values[0] = x[0] - floor;
+    jacobian.setZero();
+    jacobian(0, 0) = 1.0;
+  }
+
+  /// The stacked least squares |M x - c|^2 of J (x = the trajectory, column-major).
+  void stacked(Eigen::MatrixXd& M, Eigen::VectorXd& c) const {
+    M = Eigen::MatrixXd::Zero(T_ * m_ + (T_ - 1) * n_, T_ * n_);
+    c = Eigen::VectorXd::Zero(M.rows());
+    int row = 0;
+    for (int t = 0; t < T_; ++t, row += m_) {
+      M.block(row, t * n_, m_, n_) = C[t];
+      c.segment(row, m_) = d[t];
+    }
+    for (int t = 0; t + 1 < T_; ++t, row += n_) {  // L (x_{t+1} - A x_t - b)
+      M.block(row, t * n_, n_, n_) = -(L[t].asDiagonal() * A[t]);
+      M.block(row, (t + 1) * n_, n_, n_) = L[t].asDiagonal();
+      c.segment(row, n_) = L[t].cwiseProduct(b[t]);
+    }
+  }
+  /// The unconstrained minimizer from the dense normal equations.
+  Eigen::MatrixXd denseSolution() const {
+    Eigen::MatrixXd M;
+    Eigen::VectorXd c;
+    stacked(M, c);
+    const Eigen::VectorXd x = (M.transpose() * M).ldlt().solve(M.transpose() * c);
+    return Eigen::Map<const Eigen::MatrixXd>(x.data(), n_, T_);
+  }
+  /// The minimizer with the variables in `fixed` (indices into the stacked x) held at `values`:
+  /// the KKT system [H E^T; E 0] [x; nu] = [M^T c; values]; `multipliers` gets -nu, the
+  /// gradient of J along each fixed variable (>= 0 for an active lower constraint, <= 0 for an
+  /// active upper one at a minimum).
+  Eigen::MatrixXd equalityConstrainedSolution(const std::vector<int>& fixed, const std::vector<double>& values,
+                                              Eigen::VectorXd& multipliers) const {
+    Eigen::MatrixXd M;
+    Eigen::VectorXd c;
+    stacked(M, c);
+    const int N = T_ * n_, k = static_cast<int>(fixed.size());
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(N + k, N + k);
+    Eigen::VectorXd rhs(N + k);
+    K.topLeftCorner(N, N) = M.transpose() * M;
+    rhs.head(N) = M.transpose() * c;
+    for (int i = 0; i < k; ++i) {
+      K(N + i, fixed[i]) = K(fixed[i], N + i) = 1.0;
+      rhs[N + i] = values[i];
+    }
+    const Eigen::VectorXd solution = K.partialPivLu().solve(rhs);
+    multipliers = -solution.tail(k);
+    return Eigen::Map<const Eigen::MatrixXd>(solution.data(), n_, T_);
+  }
+
+  std::vector<Eigen::MatrixXd> C, A;
+  std::vector<Eigen::VectorXd> d, b, L;
+  double floor = 0.0, ceiling = 0.0;
+
+ private:
+  int T_, n_, m_;
+};
+
+/// A pendulum swung up, with a nonlinear transition and a nonlinear residual.
+class Pendulum : public problem::ChainProblem {
+ public:
+  int steps() const override { return 6; }
+  int stateDimension() const override { return 3; }  // angle, velocity, torque
+  int residualDimension(int) const override { return 4; }
+  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
+                    Eigen::Ref<Eigen::MatrixXd> J) const override {
+    const double w = t == steps() - 1 ? 30.0 : 0.1, target = t == 0 ? 0.0 : M_PI;  // from hanging to upright
+    r << w * (x[0] - target), w * x[1], 0.3 * x[2], std::sin(x[0]) * x[1];
+    J.setZero();
+    J(0, 0) = w;
+    J(1, 1) = w;
+    J(2, 2) = 0.3;
+    J(3, 0) = std::cos(x[0]) * x[1];
+    J(3, 1) = std::sin(x[0]);
+  }
+  void calcTransition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
+                      Eigen::Ref<Eigen::MatrixXd> J) const override {
+    const double dt = 0.05;
+    next << x[0] + dt * x[1], x[1] + dt * (-9.81 * std::sin(x[0]) + x[2]), x[2];
+    J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
+  }
+  Eigen::VectorXd transitionSqrtPrecision(int) const override { return Eigen::Vector3d(10.0, 5.0, 1.0); }
+};
+
+Eigen::MatrixXd stackedGradient(ipopt::ChainEvaluation& evaluation, const Eigen::MatrixXd& states) {
+  evaluation.evaluate(states);
+  Eigen::MatrixXd gradient(states.rows(), states.cols());
+  evaluation.gradient(gradient);
+  return gradient;
+}
+
+}  // namespace
+
+TEST(Ipopt, SolvesALinearQuadraticChainToTheNormalEquations) {
+  const LinearChain chain(8, 3, 2, 5);
+  const Eigen::MatrixXd exact = chain.denseSolution();
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Random(3, 8);
+  const ipopt::IpoptResult result = ipopt::IpoptSolver().solve(chain, start);
+  EXPECT_TRUE(result.success) << result.status;
+  EXPECT_EQ(result.status, "solved");
+  EXPECT_LT((result.states - exact).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_NEAR(result.objective, chain.calcObjective(exact), 1e-10 * chain.calcObjective(exact));
+  EXPECT_LE(result.iterations, 3) << "the Gauss-Newton Hessian is exact here";
+  EXPECT_EQ(result.max_constraint_violation, 0.0);
+
+  ipopt::IpoptSettings quasi_newton;
+  quasi_newton.hessian = ipopt::HessianMode::LimitedMemory;
+  const ipopt::IpoptResult lbfgs = ipopt::IpoptSolver(quasi_newton).solve(chain, start);
+  EXPECT_TRUE(lbfgs.success) << lbfgs.status;
+  EXPECT_LT((lbfgs.states - exact).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(Ipopt, GradientMatchesFiniteDifferences) {
+  const Pendulum pendulum;
+  ipopt::ChainEvaluation evaluation(pendulum);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> N(0.0, 1.0);
+  const Eigen::MatrixXd x = Eigen::MatrixXd::NullaryExpr(3, 6, [&] { return N(rng); });
+  const Eigen::MatrixXd gradient = stackedGradient(evaluation, x);
+  EXPECT_DOUBLE_EQ(evaluation.objective(), pendulum.calcObjective(x));
+  const double h = test::kFiniteDifferenceStep;
+  double worst = 0.0;
+  for (int t = 0; t < 6; ++t)
+    for (int i = 0; i < 3; ++i) {
+      Eigen::MatrixXd xp = x, xm = x;
+      xp(i, t) += h;
+      xm(i, t) -= h;
+      const double derivative = (pendulum.calcObjective(xp) - pendulum.calcObjective(xm)) / (2 * h);
+      worst = std::max(worst, std::abs(derivative - gradient(i, t)) / (1.0 + std::abs(derivative)));
+    }
+  EXPECT_LT(worst, 1e-7);
+}
+
+TEST(Ipopt, GaussNewtonHessianIsTheExactHessianOfALinearChain) {
+  // Linear residuals and transitions: J^T J is d(gradient)/dx; the blocks off the tridiagonal are 0.
+  const LinearChain chain(4, 3, 2, 11);
+  ipopt::ChainEvaluation evaluation(chain);
+  const Eigen::MatrixXd x = Eigen::MatrixXd::Random(3, 4);
+  evaluation.evaluate(x);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(12, 12), block(3, 3);
+  for (int t = 0; t < 4; ++t) {
+    evaluation.hessianDiagonalBlock(t, block);
+    H.block(3 * t, 3 * t, 3, 3) = block;
+    if (t == 3) continue;
+    evaluation.hessianSubdiagonalBlock(t, block);
+    H.block(3 * (t + 1), 3 * t, 3, 3) = block;
+    H.block(3 * t, 3 * (t + 1), 3, 3) = block.transpose();
+  }
+  Eigen::MatrixXd fd(12, 12);
+  for (int k = 0; k < 12; ++k) {
+    Eigen::MatrixXd xp = x, xm = x;
+    xp(k % 3, k / 3) += 1e-3;
+    xm(k % 3, k / 3) -= 1e-3;
+    const Eigen::MatrixXd difference = (stackedGradient(evaluation, xp) - stackedGradient(evaluation, xm)) / 2e-3;
+    fd.col(k) = Eigen::Map<const Eigen::VectorXd>(difference.data(), 12);
+  }
+  EXPECT_LT((H - fd).cwiseAbs().maxCoeff(), 1e-8 * (1.0 + H.cwiseAbs().maxCoeff()));
+}
+
+TEST(Ipopt, HardFormulationIsTheKktSolutionOfItsActiveSet) {
+  LinearChain chain(6, 3, 2, 9);
+  const Eigen::MatrixXd free = chain.denseSolution();
+  // Floor and ceiling inside the unconstrained solution's range: some constraints must be active.
+  chain.floor = free.row(0).rightCols(5).mean();
+  chain.ceiling = free.row(1).rightCols(5).mean();
+  ipopt::IpoptSettings settings;
+  settings.formulation = ipopt::Formulation::Hard;
+  const ipopt::IpoptResult result = ipopt::IpoptSolver(settings).solve(chain, Eigen::MatrixXd::Zero(3, 6));
+  ASSERT_TRUE(result.success) << result.status;
+  EXPECT_LT(result.max_constraint_violation, 1e-8);
+  EXPECT_GT(result.objective, chain.calcObjective(free));
+  // Active set of Ipopt's solution, then the dense equality-constrained optimum on it.
+  std::vector<int> fixed;
+  std::vector<double> values, signs;
+  for (int t = 1; t < 6; ++t) {
+    if (result.states(0, t) - chain.floor < 1e-6) fixed.push_back(3 * t), values.push_back(chain.floor), signs.push_back(1.0);
+    if (chain.ceiling - result.states(1, t) < 1e-6) fixed.push_back(3 * t + 1), values.push_back(chain.ceiling), signs.push_back(-1.0);
+  }
+  ASSERT_FALSE(fixed.empty());
+  Eigen::VectorXd multipliers;
+  const Eigen::MatrixXd kkt = chain.equalityConstrainedSolution(fixed, values, multipliers);
+  EXPECT_LT((result.states - kkt).cwiseAbs().maxCoeff(), 1e-6);
+  for (std::size_t i = 0; i < fixed.size(); ++i) EXPECT_GE(signs[i] * multipliers[static_cast<Eigen::Index>(i)], -1e-6) << i;
+  for (int t = 1; t < 6; ++t) {  // and the other constraints hold
+    EXPECT_GE(kkt(0, t), chain.floor - 1e-9);
+    EXPECT_LE(kkt(1, t), chain.ceiling + 1e-9);
+  }
+}
+
+TEST(Ipopt, ReportsFailuresAndBadInput) {
+  const LinearChain chain(4, 3, 2, 1);
+  ipopt::IpoptSettings settings;
+  settings.max_iterations = 0;
+  const ipopt::IpoptResult stopped = ipopt::IpoptSolver(settings).solve(chain, Eigen::MatrixXd::Ones(3, 4));
+  EXPECT_FALSE(stopped.success);
+  EXPECT_EQ(stopped.status, "maximum iterations exceeded");
+  EXPECT_THROW(ipopt::IpoptSolver().solve(chain, Eigen::MatrixXd::Zero(3, 5)), InputError);
+  EXPECT_THROW(ipopt::IpoptSolver().solve(chain, Eigen::MatrixXd::Constant(3, 4, NAN)), InputError);
+  settings.tolerance = 0.0;
+  EXPECT_THROW(ipopt::IpoptSolver{settings}, InputError);
+}
+
+namespace {
+
+/// A horizon of the undisturbed candy run with the scenario's optimizer settings.
+struct CandyHorizon {
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  predict::Prediction prior;
+  std::unique_ptr<problem::HorizonProblem> soft, hard;
+
+  CandyHorizon(int start_step, int steps, const Eigen::Vector3d& obstacle_shift = Eigen::Vector3d::Zero()) {
+    predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+    predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+    for (int k = 0; k < start_step; ++k) s.simulator->step(state, 0.0, ws);
+    state.world.object_pose[s.collision->objectIndex("obstacle")].translation() += obstacle_shift;
+    prior = s.simulator->predict(state, steps, 0.0, ws);
+    const scenario::OptimizerSettings& o = s.optimizer;
+    soft = std::make_unique<problem::HorizonProblem>(*s.simulator, prior, o.similarity, o.precision, s.rmrc->collisionParams(),
+                                                     o.joint_limits);
+    hard = std::make_unique<problem::HorizonProblem>(*s.simulator, prior, o.similarity, o.precision.withoutCosts(),
+                                                     s.rmrc->collisionParams(), o.joint_limits);
+  }
+
+  /// min over t > 0 and pairs of the signed distance along a trajectory.
+  double minDistance(const Eigen::MatrixXd& states) const {
+    double lowest = INFINITY;
+    for (int t = 1; t < hard->steps(); ++t) {
+      Eigen::VectorXd d(hard->constraintDimension(t));
+      Eigen::MatrixXd unused(d.size(), hard->stateDimension());
+      hard->calcConstraints(t, states.col(t), d, unused);
+      lowest = std::min(lowest, d.minCoeff());
+    }
+    return lowest;
+  }
+};
+
+}  // namespace
+
+TEST(IpoptHorizon, HardConstraintHooks) {
+  CandyHorizon h(150, 6);
+  const problem::HorizonProblem& p = *h.hard;
+  const int n = p.stateDimension(), dof = h.s.robot->dof();
+  Eigen::VectorXd lower(n), upper(n);
+  p.stateBounds(0, lower, upper);
+  EXPECT_EQ(lower, upper);
+  EXPECT_EQ(lower, p.priorStates().col(0));
+  p.stateBounds(3, lower, upper);
+  EXPECT_EQ(lower.head(dof), h.s.robot->lowerLimits());
+  EXPECT_EQ(upper.head(dof), h.s.robot->upperLimits());
+  EXPECT_EQ(lower.tail(n - dof), Eigen::VectorXd::Zero(n - dof));
+  EXPECT_EQ(upper.tail(n - dof), Eigen::VectorXd::Ones(n - dof));
+  EXPECT_EQ(p.constraintDimension(0), 0);
+  ASSERT_EQ(p.constraintDimension(3), static_cast<int>(h.s.collision->pairs().size()));
+
+  // The distance Jacobian against central differences, for the pairs within the cutoff.
+  const int m = p.constraintDimension(3);
+  Eigen::VectorXd x = p.priorStates().col(3), d(m), dp(m), dm(m);
+  Eigen::MatrixXd J(m, n), unused(m, n);
+  p.calcConstraints(3, x, d, J);
+  EXPECT_EQ(J.rightCols(n - dof), Eigen::MatrixXd::Zero(m, n - dof));
+  int checked = 0;
+  double worst = 0.0;
+  for (int i = 0; i < dof; ++i) {
+    Eigen::VectorXd xp = x, xm = x;
+    xp[i] += test::kFiniteDifferenceStep;
+    xm[i] -= test::kFiniteDifferenceStep;
+    p.calcConstraints(3, xp, dp, unused);
+    p.calcConstraints(3, xm, dm, unused);
+    for (int k = 0; k < m; ++k) {
+      if (d[k] > 0.8 * problem::HorizonProblem::kDistanceCutoff) continue;  // lower bounds only beyond the cutoff
+      worst = std::max(worst, std::abs((dp[k] - dm[k]) / (2 * test::kFiniteDifferenceStep) - J(k, i)));
+      checked += i == 0;
+    }
+  }
+  EXPECT_GT(checked, 3);
+  EXPECT_LT(worst, 1e-5);
+  // The hard form has no collision or joint-limit cost: its objective is the soft one's minus them.
+  EXPECT_LE(h.hard->calcObjective(p.priorStates()), h.soft->calcObjective(p.priorStates()));
+}
+
+TEST(Ipopt, AgreesWithTheEksOnASmoothChain) {
+  // No bounds, smooth J: both reach the same stationary point.
+  const Pendulum pendulum;
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(3, 6);
+  eks::EksSettings settings;
+  settings.max_sweeps = 100;
+  const eks::EksResult eks = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
+  const ipopt::IpoptResult reference = ipopt::IpoptSolver().solve(pendulum, start);
+  ASSERT_TRUE(reference.success) << reference.status;
+  EXPECT_NEAR(eks.objective, reference.objective, 1e-8 * reference.objective);
+  EXPECT_LT((eks.states - reference.states).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(IpoptHorizon, EksAndIpoptAgreeOnACandyHorizon) {
+  // 12 steps from 3.75 s: the right hand near the cup, the obstacle 2 cm closer to the path.
+  CandyHorizon h(150, 12, Eigen::Vector3d(0.0, -0.02, 0.0));
+  const Eigen::MatrixXd initial = h.soft->priorStates();
+  const eks::EksResult eks = eks::ExtendedKalmanSmoother(h.s.optimizer.eks).solve(*h.soft, initial);
+  const ipopt::IpoptResult reference = ipopt::IpoptSolver().solve(*h.soft, initial);
+  ASSERT_TRUE(reference.success) << reference.status;
+  const double gap = (eks.objective - reference.objective) / std::abs(reference.objective);
+  std::cout << "J prior " << eks.initial_objective << ", EKS " << eks.objective << " (" << eks.sweeps << " sweeps), Ipopt "
+            << reference.objective << " (" << reference.iterations << " iterations, " << reference.status << "), gap " << gap
+            << ", max |x_EKS - x_Ipopt| " << (eks.states - reference.states).cwiseAbs().maxCoeff() << "\n";
+  // The same J from the same start. Ipopt is the tight optimum: the EKS is not meaningfully
+  // below it, and within 1 % above (measured: 0.5 %; its projected steps stop early where
+  // activations sit at 0, see validation/eks_vs_ipopt).
+  EXPECT_GT(gap, -1e-6);
+  EXPECT_LT(gap, 1e-2);
+  EXPECT_LT(reference.objective, 0.95 * eks.initial_objective);
+}
+
+TEST(IpoptHorizon, HardFormulationKeepsDistancesAndJointLimits) {
+  CandyHorizon h(150, 12);
+  // Move the obstacle, in the world the problem holds, 1 cm into the arm at the middle step:
+  // the prior then penetrates it and the hard form has to move the arm away.
+  const robot::CollisionModel& collision = *h.s.collision;
+  const int obstacle = collision.objectIndex("obstacle");
+  robot::KinematicsData kinematics = h.s.robot->createData();
+  robot::CollisionData data = collision.createData();
+  data.object_pose = h.prior.states[6].world.object_pose;
+  h.s.robot->calcKinematics(kinematics, h.prior.q.col(6));
+  collision.calcDistances(kinematics, data);
+  int closest = -1;
+  for (std::size_t p = 0; p < collision.pairs().size(); ++p)
+    if (collision.shapes()[collision.pairs()[p].b].object == obstacle && (closest < 0 || data.pair[p].distance < data.pair[closest].distance))
+      closest = static_cast<int>(p);
+  ASSERT_GE(closest, 0);
+  const Eigen::Vector3d shift = (data.pair[closest].distance + 0.01) * data.pair[closest].normal;  // normal: obstacle -> arm
+  for (predict::SimulationState& state : h.prior.states) state.world.object_pose[obstacle].translation() += shift;
+  const double prior_distance = h.minDistance(h.hard->priorStates());
+  ASSERT_LT(prior_distance, -0.005);
+
+  ipopt::IpoptSettings settings;
+  settings.formulation = ipopt::Formulation::Hard;
+  settings.max_iterations = 150;
+  const ipopt::IpoptResult result = ipopt::IpoptSolver(settings).solve(*h.hard, h.hard->priorStates());
+  std::cout << "hard: " << result.status << ", " << result.iterations << " iterations, J " << result.objective
+            << ", min distance prior " << prior_distance << " -> " << h.minDistance(result.states) << ", violation "
+            << result.max_constraint_violation << "\n";
+  // The transition contains RMRC's collision gradient, which jumps where nearest features
+  // switch: Ipopt may stop without convergence here; the point returned must be feasible.
+  ASSERT_TRUE(result.success || result.returned_best_feasible) << result.status;
+  EXPECT_GE(h.minDistance(result.states), -1e-6);
+  const int dof = h.s.robot->dof();
+  for (int t = 0; t < h.hard->steps(); ++t) {
+    EXPECT_TRUE((result.states.col(t).head(dof).array() >= h.s.robot->lowerLimits().array()).all()) << t;
+    EXPECT_TRUE((result.states.col(t).head(dof).array() <= h.s.robot->upperLimits().array()).all()) << t;
+  }
+  EXPECT_EQ(result.states.col(0), h.hard->priorStates().col(0)) << "x_0 is fixed to the current state";
+  EXPECT_LT(result.max_constraint_violation, 1e-6);
+}
