@@ -51,7 +51,7 @@ parameters:
   duration: 26.0
   block_steps: 40    # T_s (paper)
   horizon_steps: 80  # T_h (paper)
-  # CVODE BDF with the analytic Jacobian of the CTRNN and attractor ODE.
+  # Classic RK4 over each control step (cvode_bdf uses the ODE's analytic Jacobian instead).
   integrator: {method: rk4}
   rmrc:
     lambda: 2.0e-2       # regularization of eq. 3 (damping near singular arm poses: keeps f smooth for the optimizer)
@@ -67,6 +67,17 @@ parameters:
   # velocity estimate, which eq. 12 extrapolates over T_rho (at 4 m^2/s^3 the risk flickered
   # between 0.1 and 0.9 from one step to the next).
   tracker: {acceleration_noise: 0.5, measurement_noise: 0.005}
+
+# The horizon problem of eq. 11 (--mode optimized): similarity tasks default to the graspables'
+# hand (its grasp point) and grasp joints. Square roots of precisions: a joint may leave the MP
+# step by ~3 mrad per step (transition_q), the hands stay within ~1 cm of the prior at t = 0
+# (task_start) and ~30 cm at the horizon's end (task_end).
+optimizer:
+  precision: {transition_q: 300, transition_a: 10, task_start: 100, task_end: 3, prior_start: 100, prior_end: 0.3,
+              collision: 10, joint_limit: 10}
+  # Online budget: stop when a sweep gains less than 1e-4 of J; df/dq is reused while a state
+  # moves less than 1e-3 (rad, activation) from where it was differenced.
+  eks: {max_sweeps: 20, relative_decrease_tolerance: 1.0e-4, relinearization_tolerance: 1.0e-3}
 
 mps:
   # --- right hand, positions of the point between the finger tips ---

@@ -29,7 +29,13 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
     if (a <= 0.0) continue;
     const Eigen::MatrixXd& J = signals.jacobian[i];
     const int m = motion.mpDimension(static_cast<int>(i));
-    data.normal_matrix.noalias() += a * (J.transpose() * J);
+    // a J^T J over the joints the task depends on (an arm's task: the torso and that arm).
+    int columns = 0;
+    for (int c = 0; c < J.cols(); ++c)
+      if (!J.col(c).isZero(0.0)) data.task_columns[columns++] = c;
+    for (int x = 0; x < columns; ++x)
+      for (int y = 0; y <= x; ++y)
+        data.normal_matrix(data.task_columns[x], data.task_columns[y]) += a * J.col(data.task_columns[x]).dot(J.col(data.task_columns[y]));
     auto de = data.task_error.head(m);
     de = motion_state.segment(motion.mpStateOffset(static_cast<int>(i)), m) - signals.offset[i];
     data.rhs.noalias() += a * (J.transpose() * de);

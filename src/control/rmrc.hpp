@@ -33,14 +33,15 @@ struct RmrcParams {
 struct RmrcData {
   explicit RmrcData(int dof)
       : normal_matrix(dof, dof), rhs(dof), raw_step(dof), step(dof), room(dof), cost_gradient(dof), limit_gradient(dof),
-        task_error(dof), solver(dof) {}
-  Eigen::MatrixXd normal_matrix;
+        task_error(dof), task_columns(dof), solver(dof) {}
+  Eigen::MatrixXd normal_matrix;  ///< J^T W J + diag(lambda), lower triangle
   Eigen::VectorXd rhs;
   Eigen::VectorXd raw_step;  ///< eq. 2-3 before the limits
   Eigen::VectorXd step;      ///< after the velocity and position limits: q_{t+1} = q_t + step
   Eigen::VectorXd room;      ///< per joint: distance to the limit it moves towards
   Eigen::VectorXd cost_gradient, limit_gradient;
   Eigen::VectorXd task_error;  ///< scratch: de_i of one MP (its dimension is at most dof)
+  Eigen::VectorXi task_columns;  ///< scratch: the joints one MP's Jacobian depends on
   Eigen::LLT<Eigen::MatrixXd> solver;
   double collision_cost = 0.0, joint_limit_cost = 0.0;
   double velocity_scale = 1.0;  ///< s of the velocity limit

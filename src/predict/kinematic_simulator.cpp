@@ -42,7 +42,7 @@ void KinematicSimulator::evaluate(const SimulationState& state, double risk, Sim
   motion_.calcActivations(state.motion, ws.motion);
 }
 
-void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
+void KinematicSimulator::advanceMotion(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
   robot_.calcKinematics(ws.kinematics, state.q);
   for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
     ws.collision.object_pose[o] = state.world.object_pose[o];
@@ -53,9 +53,22 @@ void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWork
   motion::HierarchyDynamics dynamics(motion_, ws.motion);
   ws.last_advance = ws.integrator->advance(dynamics, state.t, dt_, state.motion);
   motion_.calcActivations(state.motion, ws.motion);
+}
+
+void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
+  advanceMotion(state, risk, ws);
   rmrc_.calcStep(motion_, ws.motion, state.motion, ws.kinematics, ws.collision, dt_, ws.rmrc);
   rmrc_.applyStep(state.q, ws.rmrc, ws.next_q);
   state.q = ws.next_q;
+  state.t += dt_;
+  robot_.calcKinematics(ws.kinematics, state.q);
+  updateGrasps(state, ws.kinematics);
+}
+
+void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q,
+                                SimulatorWorkspace& ws) const {
+  advanceMotion(state, risk, ws);
+  state.q = next_q;
   state.t += dt_;
   robot_.calcKinematics(ws.kinematics, state.q);
   updateGrasps(state, ws.kinematics);

@@ -77,6 +77,9 @@ class KinematicSimulator {
   SimulationState initialState(const Eigen::VectorXd& q, SimulatorWorkspace& workspace) const;
   /// One control step with the risk rho held.
   void step(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
+  /// One control step executing a planned joint position: the ODE advances as in step(), RMRC is
+  /// not evaluated, q becomes `next_q`, and grasps follow the hand at `next_q`.
+  void stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q, SimulatorWorkspace& workspace) const;
   /// T steps from a copy of `start` (the caller's state is not touched), the risk held.
   Prediction predict(const SimulationState& start, int steps, double risk, SimulatorWorkspace& workspace) const;
 
@@ -93,6 +96,8 @@ class KinematicSimulator {
 
  private:
   void updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics) const;
+  /// Signals at state.q and the ODE advanced over dt (the first half of a step).
+  void advanceMotion(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
 
   const robot::RobotModel& robot_;
   const robot::CollisionModel& collision_;

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "run/reactive_run.hpp"
+#include "run/closed_loop_run.hpp"
 #include "test_support.hpp"
 
 using namespace rhomp;
@@ -13,7 +13,7 @@ namespace {
 
 run::RunSummary runScenario(const std::string& file, const std::string& out) {
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath(file));
-  return run::runReactive(s, out);
+  return run::runClosedLoop(s, run::RunMode::Reactive, out);
 }
 
 }  // namespace
@@ -68,7 +68,7 @@ TEST(ReactiveRun, DisturbedCandyReactsThreeTimesInTheRightPhases) {
 TEST(ReactiveRun, ReachingOnAnotherArmConverges) {
   const test::TempFile dir("keep", "");
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
-  const run::RunSummary summary = run::runReactive(s, dir.dir());
+  const run::RunSummary summary = run::runClosedLoop(s, run::RunMode::Reactive, dir.dir());
   EXPECT_EQ(summary.steps, 320);
   EXPECT_GT(summary.min_joint_limit_margin_rad, 0.0);
   // The flange ends at target_b (the same steps again: the run is deterministic).

@@ -1,4 +1,4 @@
-#include "run/reactive_run.hpp"
+#include "run/closed_loop_run.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "horizon/block_planner.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
 
@@ -36,7 +37,16 @@ double percentile(std::vector<double> values, double fraction) {
 
 }  // namespace
 
-RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir) {
+RunMode parseRunMode(const std::string& name) {
+  if (name == "reactive") return RunMode::Reactive;
+  if (name == "optimized") return RunMode::Optimized;
+  throw InputError("--mode: '" + name + "' is not available (modes: reactive, optimized)");
+}
+
+RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::string& out_dir) {
+  if (mode == RunMode::Optimized && sc.horizon_steps <= sc.block_steps)
+    throw InputError(sc.file + ": parameters.horizon_steps (" + std::to_string(sc.horizon_steps) +
+                     ") must exceed parameters.block_steps (" + std::to_string(sc.block_steps) + ") for --mode optimized");
   const predict::KinematicSimulator& simulator = *sc.simulator;
   const robot::RobotModel& robot = *sc.robot;
   const motion::MotionModel& motion = *sc.motion;
@@ -67,12 +77,16 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
   csv << ",risk,active_reaction";
   for (const auto& object : collision.environment())
     for (const char* field : {"_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz"}) csv << "," << object.name << field;
-  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair\n";
+  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair,optimized\n";
   csv << std::setprecision(6);
 
   RunSummary summary;
   summary.scenario = sc.name;
-  summary.mode = "reactive";
+  summary.mode = mode == RunMode::Reactive ? "reactive" : "optimized";
+  std::unique_ptr<horizon::BlockPlanner> planner;
+  if (mode == RunMode::Optimized) planner = std::make_unique<horizon::BlockPlanner>(sc);
+  const horizon::BlockPlan* plan = nullptr;
+  int block_start = 0;
   summary.min_distance_m = std::numeric_limits<double>::infinity();
   summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
   const int steps = static_cast<int>(std::lround(sc.duration / sc.dt));
@@ -108,8 +122,18 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
       }
     }
 
+    if (planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
+      plan = &planner->plan(state, rho);
+      block_start = k;
+      summary.blocks.push_back({state.t, plan->result.sweeps, plan->result.accepted, plan->result.converged, plan->warm_started,
+                                plan->prediction_ms, plan->optimization_ms, plan->prior_objective, plan->result.initial_objective,
+                                plan->result.objective});
+    }
     const auto started = std::chrono::steady_clock::now();
-    simulator.step(state, rho, workspace);
+    if (plan)
+      simulator.stepTo(state, rho, plan->q(k - block_start + 1), workspace);
+    else
+      simulator.step(state, rho, workspace);
     step_times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count());
     const ode::AdvanceStats& advance = workspace.last_advance;
     summary.ode_steps += advance.steps;
@@ -161,7 +185,7 @@ RunSummary runReactive(const scenario::Scenario& sc, const std::string& out_dir)
     }
     const Eigen::Vector3d tracked = tracker.initialized() ? tracker.position() : Eigen::Vector3d::Constant(NAN);
     csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
-        << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "\n";
+        << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (plan ? 1 : 0) << "\n";
   }
   summary.steps = steps;
   summary.duration_s = steps * sc.dt;
@@ -191,6 +215,24 @@ std::string summaryJson(const RunSummary& s) {
   out["grasp_time_s"] = s.grasp_time_s >= 0 ? nlohmann::ordered_json(s.grasp_time_s) : nlohmann::ordered_json(nullptr);
   out["release_time_s"] = s.release_time_s >= 0 ? nlohmann::ordered_json(s.release_time_s) : nlohmann::ordered_json(nullptr);
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};
+  if (!s.blocks.empty()) {
+    std::vector<double> times, sweeps, decrease;
+    nlohmann::ordered_json blocks = nlohmann::ordered_json::array();
+    for (const BlockRecord& b : s.blocks) {
+      times.push_back(b.optimization_ms);
+      sweeps.push_back(b.sweeps);
+      decrease.push_back(b.prior_objective > 0 ? 1.0 - b.objective / b.prior_objective : 0.0);
+      blocks.push_back({{"t", b.t}, {"sweeps", b.sweeps}, {"accepted", b.accepted}, {"converged", b.converged},
+                        {"warm_started", b.warm_started}, {"prediction_ms", b.prediction_ms}, {"optimization_ms", b.optimization_ms},
+                        {"objective_prior", b.prior_objective}, {"objective_initial", b.initial_objective}, {"objective", b.objective}});
+    }
+    out["optimizer"] = {{"blocks", s.blocks.size()},
+                        {"sweeps_median", percentile(sweeps, 0.5)},
+                        {"optimization_ms_median", percentile(times, 0.5)},
+                        {"optimization_ms_max", percentile(times, 1.0)},
+                        {"relative_decrease_median", percentile(decrease, 0.5)},
+                        {"per_block", blocks}};
+  }
   return out.dump(2);
 }
 

@@ -1,0 +1,50 @@
+#pragma once
+/// @file
+/// One block of the receding horizon (paper sec. III-IV): from the state a block starts in, the
+/// kinematic prediction of the MP layer over T_h steps is the prior (Q, A); the horizon problem
+/// of eq. 11 around it is optimized by the EKS; the first T_s steps of the result are executed.
+/// The EKS starts from the better (lower J) of the prior and the previous solution shifted by
+/// T_s (its missing tail taken from the prior): the warm start.
+
+#include <atomic>
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "eks/extended_kalman_smoother.hpp"
+#include "predict/kinematic_simulator.hpp"
+#include "problem/horizon_problem.hpp"
+#include "scenario/scenario.hpp"
+
+namespace rhomp::horizon {
+
+struct BlockPlan {
+  predict::Prediction prior;        ///< the MP prediction, T_h steps
+  eks::EksResult result;            ///< result.states: the optimized (q; a), n x T_h
+  double prior_objective = 0.0;     ///< J of the prior
+  bool warm_started = false;        ///< the EKS started from the shifted previous solution
+  double prediction_ms = 0.0, optimization_ms = 0.0;
+
+  /// q_t of the optimized horizon.
+  auto q(int t) const { return result.states.col(t).head(prior.q.rows()); }
+};
+
+class BlockPlanner {
+ public:
+  /// Keeps a reference to the scenario (it must outlive the planner).
+  explicit BlockPlanner(const scenario::Scenario& scenario);
+
+  /// Predicts T_h steps from `start` with the risk held, optimizes, and returns the plan (valid
+  /// until the next call). `interrupt` is passed to the EKS.
+  const BlockPlan& plan(const predict::SimulationState& start, double risk, const std::atomic<bool>* interrupt = nullptr);
+
+ private:
+  const scenario::Scenario& scenario_;
+  predict::SimulatorWorkspace workspace_;
+  eks::ExtendedKalmanSmoother smoother_;
+  BlockPlan plan_;
+  std::unique_ptr<problem::HorizonProblem> problem_;
+  bool has_previous_ = false;
+};
+
+}  // namespace rhomp::horizon
