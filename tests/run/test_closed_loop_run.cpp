@@ -1,9 +1,10 @@
-/// The candy scenarios and the reaching scenario, run with the MP layer alone.
+/// The candy scenarios and the reaching scenario, run with the MP layer alone and optimized.
 
 #include <fstream>
 
 #include <gtest/gtest.h>
 
+#include "common/input_error.hpp"
 #include "run/closed_loop_run.hpp"
 #include "test_support.hpp"
 
@@ -11,9 +12,9 @@ using namespace rhomp;
 
 namespace {
 
-run::RunSummary runScenario(const std::string& file, const std::string& out) {
+run::RunSummary runScenario(const std::string& file, const std::string& out, run::RunMode mode = run::RunMode::Reactive) {
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath(file));
-  return run::runClosedLoop(s, run::RunMode::Reactive, out);
+  return run::runClosedLoop(s, mode, out);
 }
 
 }  // namespace
@@ -108,4 +109,46 @@ TEST(KinematicPrediction, LeavesTheCallersStateAndCarriesTheObject) {
   EXPECT_LT((state.q - prediction.q.col(119)).norm(), 1e-12);
   s.simulator->step(state, 0.0, ws);
   EXPECT_LT((state.q - prediction.final_state.q).norm(), 1e-12);
+}
+
+TEST(OptimizedRun, DisturbedCandyPlacesTheCupWithoutPenetrationAndLowersEveryBlocksObjective) {
+  const test::TempFile dir("keep", "");
+  const run::RunSummary summary = runScenario("models/scenarios/candy.yaml", dir.dir(), run::RunMode::Optimized);
+  EXPECT_EQ(summary.penetration_steps, 0);
+  EXPECT_GT(summary.min_distance_m, 0.0);
+  EXPECT_LT(summary.place_error_m, 0.02);
+  EXPECT_GT(summary.release_time_s, summary.grasp_time_s);
+  EXPECT_GT(summary.min_joint_limit_margin_rad, 0.0) << "the joint-limit cost keeps the optimized joints off their limits";
+  // One block per T_s = 40 steps of the 36 s run, each starting at the prior or better.
+  ASSERT_EQ(summary.blocks.size(), 36u);
+  for (const run::BlockRecord& block : summary.blocks) {
+    EXPECT_LE(block.initial_objective, block.prior_objective) << block.t;
+    EXPECT_LT(block.objective, block.initial_objective) << block.t;
+    EXPECT_GT(block.sweeps, 0);
+  }
+  std::ifstream json(dir.dir() + "/summary.json");
+  const std::string text((std::istreambuf_iterator<char>(json)), {});
+  for (const char* key : {"\"optimizer\"", "\"per_block\"", "\"optimization_ms\"", "\"objective_prior\"", "\"objective\""})
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+}
+
+TEST(OptimizedRun, NeedsAHorizonLongerThanABlock) {
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
+  s.horizon_steps = s.block_steps;
+  const test::TempFile dir("keep", "");
+  try {
+    run::runClosedLoop(s, run::RunMode::Optimized, dir.dir());
+    FAIL() << "expected an InputError";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("horizon_steps"), std::string::npos) << error.what();
+  }
+}
+
+TEST(OptimizedRun, UnknownModeIsNamed) {
+  try {
+    run::parseRunMode("rho");
+    FAIL() << "expected an InputError";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("'rho'"), std::string::npos) << error.what();
+  }
 }
