@@ -25,6 +25,7 @@ include(cmake/RhompWarnings.cmake)
 
 add_subdirectory(solvers)
 add_subdirectory(src)
+add_subdirectory(validation/eks_vs_ipopt)
 
 if(BUILD_TESTING)
   enable_testing()

@@ -27,7 +27,21 @@ struct RunOptions {
   std::string out;  ///< default results/<scenario name>
 };
 
+/// `rhomp validate eks-ipopt` (validation/eks_vs_ipopt).
+struct ValidateEksIpoptOptions {
+  std::string scenario;
+  int cases = 20;
+  unsigned seed = 1;
+  std::string out;  ///< default results/<scenario name>/eks-ipopt
+  std::string object = "obstacle";
+  double perturbation = 0.02;  ///< [m] per axis
+  int horizon_steps = 0;       ///< 0: the scenario's
+  int ipopt_max_iterations = 500;
+  int hard_max_iterations = 200;
+};
+
 int runInspect(const InspectOptions& options);
+int runValidateEksIpopt(const ValidateEksIpoptOptions& options);
 int runScenario(const RunOptions& options);
 int runFk(const FkOptions& options);
 

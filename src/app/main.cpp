@@ -33,6 +33,27 @@ int main(int argc, char** argv) {
   run_command->add_option("--mode", run.mode, "reactive: the MP layer alone")->capture_default_str();
   run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
 
+  rhomp::app::ValidateEksIpoptOptions eks_ipopt;
+  CLI::App* validate_command = app.add_subcommand("validate", "Validation studies; results under results/<scenario name>/");
+  validate_command->require_subcommand(1);
+  CLI::App* eks_ipopt_command =
+      validate_command->add_subcommand("eks-ipopt", "EKS against Ipopt on sampled horizon problems: cases.csv, summary.json, summary.md");
+  eks_ipopt_command->add_option("scenario", eks_ipopt.scenario, "Scenario file (YAML)")->required();
+  eks_ipopt_command->add_option("--cases", eks_ipopt.cases, "Number of horizon problems")->capture_default_str();
+  eks_ipopt_command->add_option("--seed", eks_ipopt.seed, "Seed of the object offsets")->capture_default_str();
+  eks_ipopt_command->add_option("--out", eks_ipopt.out, "Output folder (default results/<scenario name>/eks-ipopt)");
+  eks_ipopt_command->add_option("--object", eks_ipopt.object, "Environment object that is moved")->capture_default_str();
+  eks_ipopt_command->add_option("--perturbation", eks_ipopt.perturbation, "Standard deviation of its offset per axis [m]")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--horizon-steps", eks_ipopt.horizon_steps, "Horizon length T_h (0: the scenario's)")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--ipopt-max-iterations", eks_ipopt.ipopt_max_iterations,
+                                "Ipopt iteration limit of the soft (ground-truth) solve")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--hard-max-iterations", eks_ipopt.hard_max_iterations,
+                                "Ipopt iteration limit of the hard-constraint form (0: skip it)")
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -47,6 +68,7 @@ int main(int argc, char** argv) {
     if (*inspect_command) return rhomp::app::runInspect(inspect);
     if (*fk_command) return rhomp::app::runFk(fk);
     if (*run_command) return rhomp::app::runScenario(run);
+    if (*eks_ipopt_command) return rhomp::app::runValidateEksIpopt(eks_ipopt);
   } catch (const rhomp::InputError& error) {
     std::cerr << "rhomp: error: " << error.what() << "\n";
     return 2;

@@ -1,0 +1,29 @@
+/// @file
+/// `rhomp validate eks-ipopt SCENARIO [--cases N] [--seed S] [--out DIR] ...`.
+
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "eks_vs_ipopt/eks_vs_ipopt.hpp"
+
+namespace rhomp::app {
+
+int runValidateEksIpopt(const ValidateEksIpoptOptions& options) {
+  validation::EksIpoptOptions settings;
+  settings.scenario = options.scenario;
+  settings.cases = options.cases;
+  settings.seed = options.seed;
+  settings.out = options.out;
+  settings.object = options.object;
+  settings.perturbation = options.perturbation;
+  settings.horizon_steps = options.horizon_steps;
+  settings.ipopt_max_iterations = options.ipopt_max_iterations;
+  settings.hard_max_iterations = options.hard_max_iterations;
+  const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(settings, std::cerr);
+  std::cout << validation::summaryJson(summary, settings) << "\n";
+  const std::string out = options.out.empty() ? "results/" + summary.scenario + "/eks-ipopt" : options.out;
+  std::cerr << "rhomp: results are in " << out << "/ (cases.csv, summary.json, summary.md)\n";
+  return 0;
+}
+
+}  // namespace rhomp::app
