@@ -366,10 +366,10 @@ TEST(IpoptHorizon, EksAndIpoptAgreeOnACandyHorizon) {
             << reference.objective << " (" << reference.iterations << " iterations, " << reference.status << "), gap " << gap
             << ", max |x_EKS - x_Ipopt| " << (eks.states - reference.states).cwiseAbs().maxCoeff() << "\n";
   // The same J from the same start. Ipopt is the tight optimum: the EKS is not meaningfully
-  // below it, and within 1 % above (measured: 0.5 %; its projected steps stop early where
-  // activations sit at 0, see validation/eks_vs_ipopt).
+  // below it, and within 1e-3 above (measured 5e-5; an EKS that projected its steps onto the
+  // domain without holding active faces stopped 5e-3 above).
   EXPECT_GT(gap, -1e-6);
-  EXPECT_LT(gap, 1e-2);
+  EXPECT_LT(gap, 1e-3);
   EXPECT_LT(reference.objective, 0.95 * eks.initial_objective);
 }
 
