@@ -4,7 +4,8 @@ add_library(rhomp_common INTERFACE)
 target_include_directories(rhomp_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rhomp_common INTERFACE Eigen3::Eigen)
 # Lets tests forbid Eigen heap allocation in per-step code (Eigen::internal::set_is_malloc_allowed).
-target_compile_definitions(rhomp_common INTERFACE EIGEN_RUNTIME_NO_MALLOC)
+# EIGEN_DONT_PARALLELIZE: Eigen stays single-threaded where OpenMP is on (rhomp parallelizes itself).
+target_compile_definitions(rhomp_common INTERFACE EIGEN_RUNTIME_NO_MALLOC EIGEN_DONT_PARALLELIZE)
 
 add_library(rhomp_robot
   robot/urdf_reader.cpp
@@ -54,4 +55,4 @@ target_link_libraries(rhomp PRIVATE rhomp_run rhomp_scenario rhomp_robot CLI11::
 rhomp_set_warnings(rhomp)
 
 # The horizon problem (solvers/problem) needs the MP layer defined above.
-target_link_libraries(rhomp_horizon_problem PUBLIC rhomp_problem rhomp_predict)
+target_link_libraries(rhomp_horizon_problem PUBLIC rhomp_problem rhomp_predict PRIVATE OpenMP::OpenMP_CXX)

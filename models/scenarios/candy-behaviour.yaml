@@ -77,7 +77,7 @@ optimizer:
               collision: 10, joint_limit: 10}
   # Online budget: stop when a sweep gains less than 1e-4 of J; df/dq is reused while a state
   # moves less than 1e-3 (rad, activation) from where it was differenced.
-  eks: {max_sweeps: 20, relative_decrease_tolerance: 1.0e-4, relinearization_tolerance: 1.0e-3}
+  eks: {max_sweeps: 20, relative_decrease_tolerance: 1.0e-4, relinearization_tolerance: 1.0e-3, initial_damping: 0.1}
 
 mps:
   # --- right hand, positions of the point between the finger tips ---

@@ -1,6 +1,9 @@
 #include "problem/horizon_problem.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include <omp.h>
 
 #include "common/input_error.hpp"
 #include "motion/task_map.hpp"
@@ -28,7 +31,11 @@ HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, con
   limit_residual_.resize(dof_), limit_derivative_.resize(dof_), collision_residual_.resize(pairs_);
   collision_jacobian_.resize(pairs_, dof_);
   activation_jacobian_.resize(dof_, mps_);
-  base_next_.resize(dof_), perturbed_.resize(dof_ + mps_), next_.resize(dof_);
+  const auto threads = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+  for (std::size_t w = 0; w < threads; ++w) difference_transitions_.emplace_back(simulator);
+  difference_points_.assign(threads, Eigen::VectorXd(dof_ + mps_));
+  difference_values_.assign(threads, Eigen::VectorXd(dof_));
+  base_next_.resize(dof_);
   for (int t = 0; t < steps(); ++t) {
     simulator.robot().calcKinematics(kinematics_, prior.q.col(t));
     prior_frames_.emplace_back();
@@ -123,13 +130,17 @@ void HorizonProblem::calcTransition(int t, const Eigen::Ref<const Eigen::VectorX
     J.topRightCorner(dof_, mps_) = activation_jacobian_;
     differenced = dof_;
   }
-  // The rest by forward differences (the paper's choice).
+  // The rest by forward differences (the paper's choice), the columns spread over the threads.
   constexpr double h = 1e-6;
+#pragma omp parallel for schedule(static) num_threads(static_cast<int>(difference_transitions_.size()))
   for (int i = 0; i < differenced; ++i) {
-    perturbed_ = x;
-    perturbed_[i] += h;
-    transition_.calc(held, commands, perturbed_.head(dof_), perturbed_.tail(mps_), next_);
-    J.block(0, i, dof_, 1) = (next_ - base_next_) / h;
+    const auto worker = static_cast<std::size_t>(omp_get_thread_num());
+    Eigen::VectorXd& point = difference_points_[worker];
+    Eigen::VectorXd& value = difference_values_[worker];
+    point = x;
+    point[i] += h;
+    difference_transitions_[worker].calc(held, commands, point.head(dof_), point.tail(mps_), value);
+    J.block(0, i, dof_, 1) = (value - base_next_) / h;
   }
 }
 

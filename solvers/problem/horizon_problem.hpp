@@ -115,10 +115,13 @@ class HorizonProblem final : public ChainProblem {
 
   // Work memory: the problem is evaluated by one solver thread.
   mutable predict::Transition transition_;
+  /// Finite differences of f run on OpenMP threads (OMP_NUM_THREADS), each with its own workspace.
+  mutable std::vector<predict::Transition> difference_transitions_;
+  mutable std::vector<Eigen::VectorXd> difference_points_, difference_values_;
   mutable robot::KinematicsData kinematics_;
   mutable robot::CollisionData collision_data_;
   mutable robot::Jacobian6 frame_jacobian_;
-  mutable Eigen::VectorXd limit_residual_, limit_derivative_, collision_residual_, base_next_, perturbed_, next_;
+  mutable Eigen::VectorXd limit_residual_, limit_derivative_, collision_residual_, base_next_;
   mutable Eigen::MatrixXd collision_jacobian_, activation_jacobian_;
 };
 

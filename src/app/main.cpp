@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   rhomp::app::RunOptions run;
   CLI::App* run_command = app.add_subcommand("run", "Run a scenario closed loop and write run.csv and summary.json");
   run_command->add_option("scenario", run.scenario, "Scenario file (YAML)")->required();
-  run_command->add_option("--mode", run.mode, "reactive: the MP layer alone")->capture_default_str();
+  run_command->add_option("--mode", run.mode, "reactive: the MP layer alone; optimized: blocks of T_s steps from the EKS-optimized horizon")->capture_default_str();
   run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
 
   rhomp::app::ValidateEksIpoptOptions eks_ipopt;

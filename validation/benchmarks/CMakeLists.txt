@@ -9,3 +9,8 @@ add_executable(bench_motion motion_benchmarks.cpp)
 target_link_libraries(bench_motion PRIVATE rhomp_scenario benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(bench_motion PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rhomp_set_warnings(bench_motion)
+
+add_executable(bench_optimizer optimizer_benchmarks.cpp)
+target_link_libraries(bench_optimizer PRIVATE rhomp_horizon rhomp_ipopt benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(bench_optimizer PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rhomp_set_warnings(bench_optimizer)
