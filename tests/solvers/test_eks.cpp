@@ -6,65 +6,12 @@
 #include <gtest/gtest.h>
 
 #include "eks/extended_kalman_smoother.hpp"
+#include "solvers/linear_chain.hpp"
 
 using namespace rhomp;
+using test::LinearChain;
 
 namespace {
-
-/// r_t = C_t x - d_t, f_t(x) = A_t x + b_t: a linear-quadratic chain with random data.
-class LinearChain : public problem::ChainProblem {
- public:
-  LinearChain(int steps, int n, int m, unsigned seed) : T_(steps), n_(n), m_(m) {
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> N(0.0, 1.0);
-    auto random = [&](int rows, int cols) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(rows, cols, [&] { return N(rng); })); };
-    for (int t = 0; t < T_; ++t) {
-      C.push_back(random(m, n));
-      d.push_back(random(m, 1));
-      A.push_back(Eigen::MatrixXd::Identity(n, n) + 0.3 * random(n, n));
-      b.push_back(random(n, 1));
-      L.push_back((random(n, 1).array().abs() + 0.5).matrix());
-    }
-  }
-  int steps() const override { return T_; }
-  int stateDimension() const override { return n_; }
-  int residualDimension(int) const override { return m_; }
-  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
-                    Eigen::Ref<Eigen::MatrixXd> J) const override {
-    r = C[t] * x - d[t].col(0);
-    J = C[t];
-  }
-  void calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
-                      Eigen::Ref<Eigen::MatrixXd> J) const override {
-    next = A[t] * x + b[t].col(0);
-    J = A[t];
-  }
-  Eigen::VectorXd transitionSqrtPrecision(int t) const override { return L[t].col(0); }
-
-  /// The minimizer from the dense normal equations of the stacked least-squares problem.
-  Eigen::MatrixXd denseSolution() const {
-    const int rows = T_ * m_ + (T_ - 1) * n_, cols = T_ * n_;
-    Eigen::MatrixXd M = Eigen::MatrixXd::Zero(rows, cols);
-    Eigen::VectorXd c = Eigen::VectorXd::Zero(rows);
-    int row = 0;
-    for (int t = 0; t < T_; ++t, row += m_) {
-      M.block(row, t * n_, m_, n_) = C[t];
-      c.segment(row, m_) = d[t].col(0);
-    }
-    for (int t = 0; t + 1 < T_; ++t, row += n_) {  // L (x_{t+1} - A x_t - b)
-      M.block(row, t * n_, n_, n_) = -(L[t].col(0).asDiagonal() * A[t]);
-      M.block(row, (t + 1) * n_, n_, n_) = L[t].col(0).asDiagonal();
-      c.segment(row, n_) = L[t].col(0).cwiseProduct(b[t].col(0));
-    }
-    const Eigen::VectorXd x = (M.transpose() * M).ldlt().solve(M.transpose() * c);
-    return Eigen::Map<const Eigen::MatrixXd>(x.data(), n_, T_);
-  }
-
-  std::vector<Eigen::MatrixXd> C, d, A, b, L;
-
- private:
-  int T_, n_, m_;
-};
 
 /// A pendulum driven to the upright with a soft end goal: nonlinear transition and residuals.
 class Pendulum : public problem::ChainProblem {

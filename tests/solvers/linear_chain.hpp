@@ -1,0 +1,113 @@
+#pragma once
+/// @file
+/// A linear-quadratic ChainProblem with random data for the solver tests (EKS, Ipopt): its
+/// minimizer is known from the dense normal equations.
+
+#include <random>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+
+#include "problem/chain_problem.hpp"
+
+namespace rhomp::test {
+
+/// r_t = C_t x - d_t, f_t(x) = A_t x + b_t with random data; for the hard form x_t[0] >= floor
+/// (as the constraint c_t = x_t[0] - floor) and x_t[1] <= ceiling (as a bound), t > 0.
+class LinearChain : public problem::ChainProblem {
+ public:
+  LinearChain(int steps, int n, int m, unsigned seed) : T_(steps), n_(n), m_(m) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> N(0.0, 1.0);
+    auto random = [&](int rows, int cols) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(rows, cols, [&] { return N(rng); })); };
+    for (int t = 0; t < T_; ++t) {
+      C.push_back(random(m, n));
+      d.push_back(random(m, 1).col(0));
+      A.push_back(Eigen::MatrixXd::Identity(n, n) + 0.3 * random(n, n));
+      b.push_back(random(n, 1).col(0));
+      L.push_back((random(n, 1).array().abs() + 0.5).matrix().col(0));
+    }
+  }
+  int steps() const override { return T_; }
+  int stateDimension() const override { return n_; }
+  int residualDimension(int) const override { return m_; }
+  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
+                    Eigen::Ref<Eigen::MatrixXd> J) const override {
+    r = C[t] * x - d[t];
+    J = C[t];
+  }
+  void calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
+                      Eigen::Ref<Eigen::MatrixXd> J) const override {
+    next = A[t] * x + b[t];
+    J = A[t];
+  }
+  Eigen::VectorXd transitionSqrtPrecision(int t) const override { return L[t]; }
+  void stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const override {
+    ChainProblem::stateBounds(t, lower, upper);
+    if (t > 0) upper[1] = ceiling;
+  }
+  int constraintDimension(int t) const override { return t > 0 ? 1 : 0; }
+  void calcConstraints(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> values,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian) const override {
+    values[0] = x[0] - floor;
+    jacobian.setZero();
+    jacobian(0, 0) = 1.0;
+  }
+
+  /// The stacked least squares |M x - c|^2 of J (x = the trajectory, column-major).
+  void stacked(Eigen::MatrixXd& M, Eigen::VectorXd& c) const {
+    M = Eigen::MatrixXd::Zero(T_ * m_ + (T_ - 1) * n_, T_ * n_);
+    c = Eigen::VectorXd::Zero(M.rows());
+    int row = 0;
+    for (int t = 0; t < T_; ++t, row += m_) {
+      M.block(row, t * n_, m_, n_) = C[t];
+      c.segment(row, m_) = d[t];
+    }
+    for (int t = 0; t + 1 < T_; ++t, row += n_) {  // L (x_{t+1} - A x_t - b)
+      M.block(row, t * n_, n_, n_) = -(L[t].asDiagonal() * A[t]);
+      M.block(row, (t + 1) * n_, n_, n_) = L[t].asDiagonal();
+      c.segment(row, n_) = L[t].cwiseProduct(b[t]);
+    }
+  }
+  /// The unconstrained minimizer from the dense normal equations.
+  Eigen::MatrixXd denseSolution() const {
+    Eigen::MatrixXd M;
+    Eigen::VectorXd c;
+    stacked(M, c);
+    const Eigen::VectorXd x = (M.transpose() * M).ldlt().solve(M.transpose() * c);
+    return Eigen::Map<const Eigen::MatrixXd>(x.data(), n_, T_);
+  }
+  /// The minimizer with the variables in `fixed` (indices into the stacked x) held at `values`:
+  /// the KKT system [H E^T; E 0] [x; nu] = [M^T c; values]; `multipliers` gets -nu, the
+  /// gradient of J along each fixed variable (>= 0 for an active lower constraint, <= 0 for an
+  /// active upper one at a minimum).
+  Eigen::MatrixXd equalityConstrainedSolution(const std::vector<int>& fixed, const std::vector<double>& values,
+                                              Eigen::VectorXd& multipliers) const {
+    Eigen::MatrixXd M;
+    Eigen::VectorXd c;
+    stacked(M, c);
+    const int N = T_ * n_, k = static_cast<int>(fixed.size());
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(N + k, N + k);
+    Eigen::VectorXd rhs(N + k);
+    K.topLeftCorner(N, N) = M.transpose() * M;
+    rhs.head(N) = M.transpose() * c;
+    for (int i = 0; i < k; ++i) {
+      K(N + i, fixed[i]) = K(fixed[i], N + i) = 1.0;
+      rhs[N + i] = values[i];
+    }
+    const Eigen::VectorXd solution = K.partialPivLu().solve(rhs);
+    multipliers = -solution.tail(k);
+    return Eigen::Map<const Eigen::MatrixXd>(solution.data(), n_, T_);
+  }
+
+  std::vector<Eigen::MatrixXd> C, A;
+  std::vector<Eigen::VectorXd> d, b, L;
+  double floor = 0.0, ceiling = 0.0;
+
+ private:
+  int T_, n_, m_;
+};
+
+}  // namespace rhomp::test
