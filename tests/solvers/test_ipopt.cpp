@@ -261,6 +261,37 @@ TEST(Ipopt, AgreesWithTheEksOnASmoothChain) {
   EXPECT_LT((eks.states - reference.states).cwiseAbs().maxCoeff(), 1e-5);
 }
 
+TEST(IpoptHorizon, ObjectiveGradientMatchesFiniteDifferences) {
+  // dJ/dx of eq. 11 as both solvers assemble it (residual and transition Jacobians; df/dq by
+  // forward differences, df/da semi-analytic) against central differences of J, off the prior
+  // (activations inside (0, 1)) and with the cup carried, so that every term is active.
+  CandyHorizon h(230, 4);
+  const problem::HorizonProblem& problem = *h.soft;
+  const int n = problem.stateDimension(), dof = h.s.robot->dof();
+  std::mt19937 rng(6);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  std::uniform_real_distribution<double> activation(0.1, 0.9);
+  Eigen::MatrixXd x = problem.priorStates();
+  for (int t = 1; t < problem.steps(); ++t) {
+    for (int i = 0; i < dof; ++i) x(i, t) += noise(rng);
+    for (int i = dof; i < n; ++i) x(i, t) = activation(rng);
+  }
+  ipopt::ChainEvaluation evaluation(problem);
+  const Eigen::MatrixXd gradient = stackedGradient(evaluation, x);
+  const double h_step = 1e-5, scale = gradient.cwiseAbs().maxCoeff();
+  double worst = 0.0;
+  for (int t = 1; t < problem.steps(); ++t)
+    for (int i = 0; i < n; ++i) {
+      Eigen::MatrixXd xp = x, xm = x;
+      xp(i, t) += h_step;
+      xm(i, t) -= h_step;
+      const double derivative = (problem.calcObjective(xp) - problem.calcObjective(xm)) / (2 * h_step);
+      worst = std::max(worst, std::abs(derivative - gradient(i, t)));
+    }
+  std::cout << "max |dJ/dx - central difference| " << worst << " (largest |dJ/dx| " << scale << ")\n";
+  EXPECT_LT(worst, 1e-3 * scale);
+}
+
 TEST(IpoptHorizon, EksAndIpoptAgreeOnACandyHorizon) {
   // 12 steps from 3.75 s: the right hand near the cup, the obstacle 2 cm closer to the path.
   CandyHorizon h(150, 12, Eigen::Vector3d(0.0, -0.02, 0.0));
