@@ -54,9 +54,6 @@ class ExtendedKalmanSmoother {
   EksResult solve(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial,
                   const std::atomic<bool>* interrupt = nullptr) const;
 
-  /// The Gauss-Newton step with damping mu at `states`: delta (n x T) solving
-  /// (H + mu diag(H)) delta = -g, H and g of the linearized objective. `predicted_decrease`
-  /// (optional) receives the decrease of the quadratic model, -g^T delta / 2 + mu delta^T diag(H) delta / 2.
   /// Transition Jacobians kept between sweeps, with the states they were taken at.
   struct LinearizationCache {
     double tolerance = 0.0;
@@ -64,6 +61,11 @@ class ExtendedKalmanSmoother {
     std::vector<Eigen::VectorXd> point;
     int evaluations = 0;
   };
+  /// The Gauss-Newton step with damping mu at `states`: delta (n x T) solving
+  /// (H + mu diag(H)) delta = -g, H and g of the linearized objective, with the variables held
+  /// that sit on a face of the domain and descend out of it. `predicted_decrease` (optional)
+  /// receives the decrease of the quadratic model, -g^T delta / 2 + mu delta^T diag(H) delta / 2;
+  /// `cache` (optional) reuses transition Jacobians within its tolerance.
   static Eigen::MatrixXd calcStep(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& states,
                                   double damping, double* predicted_decrease = nullptr, LinearizationCache* cache = nullptr);
 

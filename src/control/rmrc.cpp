@@ -73,7 +73,7 @@ void Rmrc::calcActivationJacobian(const motion::MotionModel& motion, const motio
   const Eigen::VectorXd& velocity = robot_.velocityLimits();
   // d scaled / d raw = s I + raw (ds/draw)^T, ds/draw_j = -s^9 raw_j^7 / (v_j dt)^8.
   const double s = data.velocity_scale, s9 = std::pow(s, 9);
-  auto scale_gradient = data.task_error;  // scratch of size dof
+  Eigen::VectorXd& scale_gradient = data.task_error;  // scratch of size dof
   for (Eigen::Index j = 0; j < data.raw_step.size(); ++j)
     scale_gradient[j] = velocity[j] > 0.0 ? -s9 * std::pow(data.raw_step[j], 7) / std::pow(velocity[j] * dt, 8) : 0.0;
   for (std::size_t i = 0; i < motion.mps().size(); ++i) {
