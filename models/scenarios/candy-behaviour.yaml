@@ -68,13 +68,17 @@ parameters:
   # between 0.1 and 0.9 from one step to the next).
   tracker: {acceleration_noise: 0.5, measurement_noise: 0.005}
 
-# The horizon problem of eq. 11 (--mode optimized): similarity tasks default to the graspables'
-# hand (its grasp point) and grasp joints. Square roots of precisions: a joint may leave the MP
+# The horizon problem of eq. 11 (--mode optimized): similarity to the prior's 6D poses of both
+# hands (at the point between the finger tips) and the finger joints. Square roots of
+# precisions: a joint may leave the MP
 # step by ~3 mrad per step (transition_q), the hands stay within ~1 cm of the prior at t = 0
 # (task_start) and ~30 cm at the horizon's end (task_end).
 optimizer:
   precision: {transition_q: 300, transition_a: 10, task_start: 100, task_end: 3, prior_start: 100, prior_end: 0.3,
               collision: 10, joint_limit: 10}
+  similarity:
+    frames: [{link: r_hand_link, point: [0, 0, -0.15]}, {link: l_hand_link, point: [0, 0, -0.15]}]
+    joints: [r_finger_a, r_finger_b, l_finger_a, l_finger_b]
   # Online budget: stop when a sweep gains less than 1e-4 of J; df/dq is reused while a state
   # moves less than 1e-3 (rad, activation) from where it was differenced.
   eks: {max_sweeps: 20, relative_decrease_tolerance: 1.0e-4, relinearization_tolerance: 1.0e-3, initial_damping: 0.1}
