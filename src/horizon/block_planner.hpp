@@ -38,6 +38,11 @@ class BlockPlanner {
   /// until the next call). `interrupt` is passed to the EKS.
   const BlockPlan& plan(const predict::SimulationState& start, double risk, const std::atomic<bool>* interrupt = nullptr);
 
+  /// The warm start of the next block: `previous` shifted by T_s, its missing last T_s states and
+  /// x_0 (the state the block starts in) taken from the new prior's states.
+  static Eigen::MatrixXd warmStart(const Eigen::Ref<const Eigen::MatrixXd>& previous,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& prior_states, int block_steps);
+
  private:
   const scenario::Scenario& scenario_;
   predict::SimulatorWorkspace workspace_;

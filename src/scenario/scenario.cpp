@@ -665,4 +665,11 @@ Scenario loadScenario(const std::string& path) {
   return scenario;
 }
 
+std::unique_ptr<problem::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior, bool hard) {
+  const OptimizerSettings& o = scenario.optimizer;
+  return std::make_unique<problem::HorizonProblem>(*scenario.simulator, prior, o.similarity,
+                                                   hard ? o.precision.withoutCosts() : o.precision,
+                                                   scenario.rmrc->collisionParams(), o.joint_limits);
+}
+
 }  // namespace rhomp::scenario

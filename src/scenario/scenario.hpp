@@ -86,4 +86,10 @@ struct Scenario {
 /// Throws InputError naming the file, key path and value for anything wrong.
 Scenario loadScenario(const std::string& path);
 
+/// The horizon problem of eq. 11 around `prior` with the scenario's optimizer settings and
+/// collision cost; `hard`: the hard-constraint form (collision and joint-limit costs off, see
+/// PrecisionSchedule::withoutCosts). The scenario and `prior` must outlive it.
+std::unique_ptr<problem::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior,
+                                                            bool hard = false);
+
 }  // namespace rhomp::scenario

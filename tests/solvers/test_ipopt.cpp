@@ -184,11 +184,8 @@ struct CandyHorizon {
     for (int k = 0; k < start_step; ++k) s.simulator->step(state, 0.0, ws);
     state.world.object_pose[s.collision->objectIndex("obstacle")].translation() += obstacle_shift;
     prior = s.simulator->predict(state, steps, 0.0, ws);
-    const scenario::OptimizerSettings& o = s.optimizer;
-    soft = std::make_unique<problem::HorizonProblem>(*s.simulator, prior, o.similarity, o.precision, s.rmrc->collisionParams(),
-                                                     o.joint_limits);
-    hard = std::make_unique<problem::HorizonProblem>(*s.simulator, prior, o.similarity, o.precision.withoutCosts(),
-                                                     s.rmrc->collisionParams(), o.joint_limits);
+    soft = scenario::makeHorizonProblem(s, prior);
+    hard = scenario::makeHorizonProblem(s, prior, true);
   }
 
   /// min over t > 0 and pairs of the signed distance along a trajectory.

@@ -59,15 +59,9 @@ struct Fixture {
     auto result = std::make_unique<Case>();
     Case& c = *result;
     c.prior = s.simulator->predict(block_starts[i], horizon_steps, 0.0, ws);
-    c.problem = std::make_unique<problem::HorizonProblem>(*s.simulator, c.prior, s.optimizer.similarity, s.optimizer.precision,
-                                                          s.rmrc->collisionParams(), s.optimizer.joint_limits);
-    const Eigen::MatrixXd prior_states = c.problem->priorStates();
-    c.warm = prior_states;
-    if (horizon_steps == s.horizon_steps) {
-      c.warm = eks::ExtendedKalmanSmoother::shifted(previous_solutions[i], s.block_steps);
-      c.warm.rightCols(s.block_steps) = prior_states.rightCols(s.block_steps);
-      c.warm.col(0) = prior_states.col(0);
-    }
+    c.problem = scenario::makeHorizonProblem(s, c.prior);
+    c.warm = c.problem->priorStates();
+    if (horizon_steps == s.horizon_steps) c.warm = horizon::BlockPlanner::warmStart(previous_solutions[i], c.warm, s.block_steps);
     return result;
   }
 };

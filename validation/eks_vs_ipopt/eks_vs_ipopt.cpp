@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <memory>
 #include <random>
 #include <sstream>
 
@@ -145,8 +146,7 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   const std::string out = options.out.empty() ? "results/" + s.name + "/eks-ipopt" : options.out;
   std::filesystem::create_directories(out);
 
-  const scenario::OptimizerSettings& o = s.optimizer;
-  const eks::ExtendedKalmanSmoother smoother(o.eks);
+  const eks::ExtendedKalmanSmoother smoother(s.optimizer.eks);
   ipopt::IpoptSettings truth_settings;  // soft form, tolerance 1e-8
   truth_settings.max_iterations = options.ipopt_max_iterations;
   const ipopt::IpoptSolver reference(truth_settings);
@@ -174,7 +174,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
     start.world.object_pose[object].translation() += offset;
     const predict::Prediction prior = s.simulator->predict(start, T, 0.0, ws);
-    const problem::HorizonProblem soft(*s.simulator, prior, o.similarity, o.precision, s.rmrc->collisionParams(), o.joint_limits);
+    const std::unique_ptr<problem::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
+    const problem::HorizonProblem& soft = *soft_problem;
     const Eigen::MatrixXd initial = soft.priorStates();
 
     auto started = std::chrono::steady_clock::now();
@@ -185,8 +186,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     c.time_ipopt_ms = millisecondsSince(started);
 
     // The hard form: its constraints also measure distances of every trajectory.
-    const problem::HorizonProblem hard(*s.simulator, prior, o.similarity, o.precision.withoutCosts(), s.rmrc->collisionParams(),
-                                       o.joint_limits);
+    const std::unique_ptr<problem::HorizonProblem> hard_problem = scenario::makeHorizonProblem(s, prior, true);
+    const problem::HorizonProblem& hard = *hard_problem;
     c.objective_prior = eks.initial_objective;
     c.objective_eks = eks.objective;
     c.objective_ipopt = truth.objective;
