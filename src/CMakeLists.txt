@@ -21,6 +21,12 @@ rhomp_set_warnings(rhomp_robot)
 # The one file that includes Simbody headers is compiled as Debian compiled Simbody (no NDEBUG).
 set_source_files_properties(robot/simbody_system.cpp PROPERTIES COMPILE_OPTIONS -UNDEBUG)
 
+# The robot that executes: kinematic or Simbody forward dynamics under computed torque. Its
+# sources are compiled without NDEBUG (rhomp_simbody, for dynamic_plant.cpp); plant.hpp includes no Simbody.
+add_library(rhomp_plant plant/plant.cpp plant/kinematic_plant.cpp plant/dynamic_plant.cpp)
+target_link_libraries(rhomp_plant PUBLIC rhomp_robot PRIVATE rhomp_simbody)
+rhomp_set_warnings(rhomp_plant)
+
 add_library(rhomp_risk risk/hand_tracker.cpp risk/risk.cpp)
 target_link_libraries(rhomp_risk PUBLIC rhomp_common)
 rhomp_set_warnings(rhomp_risk)

@@ -16,13 +16,18 @@ namespace rhomp::robot {
 /// The root link is welded to Ground at the base pose; one mobilized body per link: Pin for
 /// revolute and continuous joints, Slider for prismatic ones, Weld for fixed ones; a mimic joint's
 /// coordinate is coupled to its master by a Constraint::CoordinateCoupler. Links without
-/// <inertial> get 1e-6 kg; physically invalid inertias a sphere of equal trace.
+/// <inertial> get 1e-6 kg; physically invalid inertias a sphere of equal trace. Gravity is
+/// 9.81 m/s^2 along -z of the world; there is no joint damping or friction.
 struct SimbodySystem {
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter{system};
   SimTK::GeneralForceSubsystem forces{system};
+  /// Joint torques (forces for prismatic joints) held in each State, zero by default: the input
+  /// of the dynamics plant. The system stays immutable; each plant's State carries its own.
+  SimTK::Force::DiscreteForces joint_forces{forces, matter};
   std::vector<SimTK::MobilizedBodyIndex> link_body;  ///< per link
   std::vector<SimTK::QIndex> movable_q;              ///< per movable joint (mimic ones included)
+  std::vector<SimTK::UIndex> movable_u;              ///< likewise
   SimTK::State default_state;                        ///< realized to Model
 };
 

@@ -120,7 +120,9 @@ std::unique_ptr<SimbodySystem, SimbodySystemDeleter> buildSimbodySystemOrThrow(R
   s.default_state = s.system.getDefaultState();
   s.system.realizeModel(s.default_state);
   for (const RobotModel::Impl::Movable& entry : m.movable) {
-    s.movable_q.push_back(s.matter.getMobilizedBody(s.link_body[entry.child_link]).getFirstQIndex(s.default_state));
+    const SimTK::MobilizedBody& body = s.matter.getMobilizedBody(s.link_body[entry.child_link]);
+    s.movable_q.push_back(body.getFirstQIndex(s.default_state));
+    s.movable_u.push_back(body.getFirstUIndex(s.default_state));
     s.default_state.updQ()[s.movable_q.back()] = entry.offset;
   }
   return result;

@@ -14,3 +14,8 @@ add_executable(bench_optimizer optimizer_benchmarks.cpp)
 target_link_libraries(bench_optimizer PRIVATE rhomp_horizon rhomp_ipopt benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(bench_optimizer PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rhomp_set_warnings(bench_optimizer)
+
+add_executable(bench_plant plant_benchmarks.cpp)
+target_link_libraries(bench_plant PRIVATE rhomp_plant benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(bench_plant PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rhomp_set_warnings(bench_plant)
