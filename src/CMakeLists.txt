@@ -44,16 +44,16 @@ target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
 rhomp_set_warnings(rhomp_predict)
 
 add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp)
-target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_eks rhomp_horizon_problem yaml-cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_horizon_problem yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
-# The receding horizon: a block's prediction and optimization (issue 5 adds the scheduler).
-add_library(rhomp_horizon horizon/block_planner.cpp)
-target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_horizon_problem rhomp_eks)
+# The receding horizon: a block's prediction and optimization, and the interruptible scheduler.
+add_library(rhomp_horizon horizon/block_planner.cpp horizon/receding_horizon.cpp)
+target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_horizon_problem rhomp_eks Threads::Threads)
 rhomp_set_warnings(rhomp_horizon)
 
 add_library(rhomp_run run/closed_loop_run.cpp)
-target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon nlohmann_json::nlohmann_json)
+target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_run)
 
 add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp)

@@ -24,6 +24,8 @@ struct FkOptions {
 struct RunOptions {
   std::string scenario;
   std::string mode = "reactive";
+  std::string plant = "dynamic";
+  bool realtime = false;
   std::string out;  ///< default results/<scenario name>
 };
 

@@ -30,7 +30,12 @@ int main(int argc, char** argv) {
   rhomp::app::RunOptions run;
   CLI::App* run_command = app.add_subcommand("run", "Run a scenario closed loop and write run.csv and summary.json");
   run_command->add_option("scenario", run.scenario, "Scenario file (YAML)")->required();
-  run_command->add_option("--mode", run.mode, "reactive: the MP layer alone; optimized: blocks of T_s steps from the EKS-optimized horizon")->capture_default_str();
+  run_command->add_option("--mode", run.mode,
+                          "reactive: the MP layer alone; optimized: blocks of T_s steps from the EKS-optimized horizon, "
+                          "sequentially; rho: the interruptible receding horizon (the full system)")->capture_default_str();
+  run_command->add_option("--plant", run.plant, "kinematic: commands executed exactly; dynamic: Simbody forward dynamics under computed torque")
+      ->capture_default_str();
+  run_command->add_flag("--realtime", run.realtime, "Pace the loop at dt on the wall clock (default: a simulated clock, runs repeat bit for bit)");
   run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
 
   rhomp::app::ValidateEksIpoptOptions eks_ipopt;

@@ -1,5 +1,5 @@
 /// @file
-/// `rhomp run SCENARIO [--mode reactive|optimized] [--out DIR]`.
+/// `rhomp run SCENARIO [--mode reactive|optimized|rho] [--plant kinematic|dynamic] [--realtime] [--out DIR]`.
 
 #include <iostream>
 
@@ -11,11 +11,14 @@
 namespace rhomp::app {
 
 int runScenario(const RunOptions& options) {
-  const run::RunMode mode = run::parseRunMode(options.mode);
+  run::RunOptions run_options;
+  run_options.mode = run::parseRunMode(options.mode);
+  run_options.plant = plant::parsePlantKind(options.plant);
+  run_options.realtime = options.realtime;
   const scenario::Scenario scenario = scenario::loadScenario(options.scenario);
   for (const std::string& warning : scenario.robot->description().warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   const std::string out = options.out.empty() ? "results/" + scenario.name : options.out;
-  const run::RunSummary summary = run::runClosedLoop(scenario, mode, out);
+  const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
   std::cout << run::summaryJson(summary) << "\n";
   std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json)\n";
   return 0;

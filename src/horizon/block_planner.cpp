@@ -13,7 +13,8 @@ double millisecondsSince(std::chrono::steady_clock::time_point started) {
 BlockPlanner::BlockPlanner(const scenario::Scenario& scenario)
     : scenario_(scenario), workspace_(scenario.simulator->createWorkspace()), smoother_(scenario.optimizer.eks) {}
 
-const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, double risk, const std::atomic<bool>* interrupt) {
+const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, double risk, const Eigen::MatrixXd* previous,
+                                    const std::atomic<bool>* interrupt) {
   const scenario::Scenario& s = scenario_;
   auto started = std::chrono::steady_clock::now();
   plan_.prior = s.simulator->predict(start, s.horizon_steps, risk, workspace_);
@@ -25,13 +26,12 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   plan_.prior_objective = problem_->calcObjective(prior_states);
   plan_.warm_started = false;
   Eigen::MatrixXd warm;
-  if (has_previous_) {
-    warm = warmStart(plan_.result.states, prior_states, s.block_steps);
+  if (previous && previous->cols() == prior_states.cols() && previous->rows() == prior_states.rows()) {
+    warm = warmStart(*previous, prior_states, s.block_steps);
     plan_.warm_started = problem_->calcObjective(warm) < plan_.prior_objective;
   }
   plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
   plan_.optimization_ms = millisecondsSince(started);
-  has_previous_ = true;
   return plan_;
 }
 

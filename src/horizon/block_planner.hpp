@@ -35,8 +35,10 @@ class BlockPlanner {
   explicit BlockPlanner(const scenario::Scenario& scenario);
 
   /// Predicts T_h steps from `start` with the risk held, optimizes, and returns the plan (valid
-  /// until the next call). `interrupt` is passed to the EKS.
-  const BlockPlan& plan(const predict::SimulationState& start, double risk, const std::atomic<bool>* interrupt = nullptr);
+  /// until the next call). `previous`: the optimized states of the block before, which started
+  /// T_s steps earlier (nullptr: none), for the warm start. `interrupt` is passed to the EKS.
+  const BlockPlan& plan(const predict::SimulationState& start, double risk, const Eigen::MatrixXd* previous = nullptr,
+                        const std::atomic<bool>* interrupt = nullptr);
 
   /// The warm start of the next block: `previous` shifted by T_s, its missing last T_s states and
   /// x_0 (the state the block starts in) taken from the new prior's states.
@@ -49,7 +51,6 @@ class BlockPlanner {
   eks::ExtendedKalmanSmoother smoother_;
   BlockPlan plan_;
   std::unique_ptr<problem::HorizonProblem> problem_;
-  bool has_previous_ = false;
 };
 
 }  // namespace rhomp::horizon

@@ -74,6 +74,13 @@ void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen
   updateGrasps(state, ws.kinematics);
 }
 
+void KinematicSimulator::setJointPositions(SimulationState& state, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                           SimulatorWorkspace& ws) const {
+  state.q = q;
+  robot_.calcKinematics(ws.kinematics, state.q);
+  updateGrasps(state, ws.kinematics);
+}
+
 void KinematicSimulator::updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics) const {
   for (const Graspable& g : graspables_) {
     const Eigen::Isometry3d& hand = kinematics.link_pose[g.hand_link];

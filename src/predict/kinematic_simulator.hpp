@@ -80,6 +80,9 @@ class KinematicSimulator {
   /// One control step executing a planned joint position: the ODE advances as in step(), RMRC is
   /// not evaluated, q becomes `next_q`, and grasps follow the hand at `next_q`.
   void stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q, SimulatorWorkspace& workspace) const;
+  /// Puts the robot at `q` without a step (the ODE, t and the activations stay): grasped objects
+  /// follow the hand, grasps and releases are evaluated there. For the measured state of a plant.
+  void setJointPositions(SimulationState& state, const Eigen::Ref<const Eigen::VectorXd>& q, SimulatorWorkspace& workspace) const;
   /// T steps from a copy of `start` (the caller's state is not touched), the risk held.
   Prediction predict(const SimulationState& start, int steps, double risk, SimulatorWorkspace& workspace) const;
 

@@ -7,11 +7,14 @@
 #include <fstream>
 #include <iomanip>
 #include <random>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
 #include "horizon/block_planner.hpp"
+#include "horizon/receding_horizon.hpp"
+#include "risk/disturbance.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
 
@@ -40,10 +43,21 @@ double percentile(std::vector<double> values, double fraction) {
 RunMode parseRunMode(const std::string& name) {
   if (name == "reactive") return RunMode::Reactive;
   if (name == "optimized") return RunMode::Optimized;
-  throw InputError("--mode: '" + name + "' is not available (modes: reactive, optimized)");
+  if (name == "rho") return RunMode::Rho;
+  throw InputError("--mode: '" + name + "' is not available (modes: reactive, optimized, rho)");
 }
 
-RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::string& out_dir) {
+const char* toString(RunMode mode) {
+  switch (mode) {
+    case RunMode::Reactive: return "reactive";
+    case RunMode::Optimized: return "optimized";
+    case RunMode::Rho: return "rho";
+  }
+  return "?";
+}
+
+RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options, const std::string& out_dir) {
+  const RunMode mode = options.mode;
   if (mode == RunMode::Optimized && sc.horizon_steps <= sc.block_steps)
     throw InputError(sc.file + ": parameters.horizon_steps (" + std::to_string(sc.horizon_steps) +
                      ") must exceed parameters.block_steps (" + std::to_string(sc.block_steps) + ") for --mode optimized");
@@ -51,6 +65,9 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
   const robot::RobotModel& robot = *sc.robot;
   const motion::MotionModel& motion = *sc.motion;
   const robot::CollisionModel& collision = *sc.collision;
+  std::unique_ptr<horizon::RecedingHorizonScheduler> scheduler;
+  if (mode == RunMode::Rho)
+    scheduler = std::make_unique<horizon::RecedingHorizonScheduler>(sc, options.realtime ? horizon::Clock::Wall : horizon::Clock::Simulated);
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   std::ofstream csv(out_dir + "/run.csv");
@@ -58,8 +75,11 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
 
   predict::SimulatorWorkspace workspace = simulator.createWorkspace();
   predict::SimulationState state = simulator.initialState(sc.initial_q, workspace);
+  const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
+  plant->reset(state.q);
   robot::CollisionData distances = collision.createData();
   risk::HandTracker tracker(sc.tracker);
+  risk::DisturbanceDetector detector(sc.disturbance);
   std::mt19937 rng(sc.hand.seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   std::vector<Eigen::Vector3d> hand_future, object_future(sc.risk_horizon_steps);
@@ -77,12 +97,14 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
   csv << ",risk,active_reaction";
   for (const auto& object : collision.environment())
     for (const char* field : {"_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz"}) csv << "," << object.name << field;
-  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair,optimized\n";
+  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair,optimized,block_join,tracking_error,effort_ratio\n";
   csv << std::setprecision(6);
 
   RunSummary summary;
   summary.scenario = sc.name;
-  summary.mode = mode == RunMode::Reactive ? "reactive" : "optimized";
+  summary.mode = toString(mode);
+  summary.plant = plant::toString(options.plant);
+  summary.realtime = options.realtime;
   std::unique_ptr<horizon::BlockPlanner> planner;
   if (mode == RunMode::Optimized) planner = std::make_unique<horizon::BlockPlanner>(sc);
   const horizon::BlockPlan* plan = nullptr;
@@ -90,13 +112,17 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
   summary.min_distance_m = std::numeric_limits<double>::infinity();
   summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
   const int steps = static_cast<int>(std::lround(sc.duration / sc.dt));
-  bool risky = false;
-  double last_risky = -1.0;
   // Grasp and release times are those of the target's object (else the first graspable's).
   const int tracked_object = sc.target ? sc.target->object
                                        : (simulator.graspables().empty() ? -1 : simulator.graspables().front().object);
   std::vector<double> step_times;
-  step_times.reserve(static_cast<std::size_t>(std::lround(sc.duration / sc.dt)));
+  step_times.reserve(static_cast<std::size_t>(steps));
+  std::vector<int> reaction_step;  // per reaction: the control step it was detected at
+  Eigen::VectorXd command = state.q, previous_command = state.q, velocity = Eigen::VectorXd::Zero(robot.dof()),
+                  new_velocity = velocity;
+  int optimized_steps = 0, quiet_steps = 0, quiet_optimized_steps = 0;
+  double tracking_square_sum = 0.0;
+  const auto wall_start = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) {
     const double t = k * sc.dt;
     // The human hand: truth for the world, a noisy (or missing) sample for the tracker.
@@ -121,26 +147,67 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
         }
       }
     }
+    const bool onset = detector.update(t, rho);
+    if (onset) {
+      summary.reactions.push_back({"none", t, -1.0});
+      reaction_step.push_back(k);
+    }
+    if (scheduler && k == 0) scheduler->start(state, detector.heldRisk(rho));  // the first block, planned before the clock starts
 
+    // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho).
+    bool optimized = false, block_join = false;
     if (planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
-      plan = &planner->plan(state, rho);
+      plan = &planner->plan(state, rho, plan ? &plan->result.states : nullptr);
       block_start = k;
-      summary.blocks.push_back({state.t, plan->result.sweeps, plan->result.accepted, plan->result.converged, plan->warm_started,
-                                plan->prediction_ms, plan->optimization_ms, plan->prior_objective, plan->result.initial_objective,
-                                plan->result.objective});
+      block_join = k > 0;
+      summary.blocks.push_back({state.t, plan->result.sweeps > 0 ? "optimized" : "predicted", plan->result.sweeps,
+                                plan->result.accepted, plan->result.converged, plan->warm_started, false, plan->prediction_ms,
+                                plan->optimization_ms, plan->prior_objective, plan->result.initial_objective, plan->result.objective});
     }
     const auto started = std::chrono::steady_clock::now();
-    if (plan)
+    if (scheduler) {
+      const Eigen::VectorXd& next = scheduler->command(k, state, detector.heldRisk(rho), onset);
+      optimized = scheduler->source() == horizon::BlockSource::Optimized;
+      block_join = k > 0 && scheduler->blockJoin();
+      simulator.stepTo(state, scheduler->blockRisk(), next, workspace);
+    } else if (plan) {
+      optimized = plan->result.sweeps > 0;
       simulator.stepTo(state, rho, plan->q(k - block_start + 1), workspace);
-    else
+    } else {
       simulator.step(state, rho, workspace);
-    step_times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count());
+    }
+    // The loop's computation: without a wait for the worker at a block join.
+    step_times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
+                         (scheduler ? 1000.0 * scheduler->lastWaitMs() : 0.0));
+    if (onset && mode == RunMode::Reactive) summary.reactions.back().latency_ms = step_times.back() / 1000.0;
+    if (onset && mode == RunMode::Optimized)
+      summary.reactions.back().latency_ms = 1000.0 * sc.dt * ((sc.block_steps - k % sc.block_steps) % sc.block_steps);
     const ode::AdvanceStats& advance = workspace.last_advance;
     summary.ode_steps += advance.steps;
     summary.ode_rhs_evaluations += advance.rhs_evaluations;
     summary.ode_jacobian_evaluations += advance.jacobian_evaluations;
 
-    // Evaluation (not timed): exact distances below 0.2 m, limits, grasp events, reactions.
+    // The plant executes the command; the MP layer goes on from what it measures.
+    previous_command.swap(command);
+    command = state.q;
+    plant->advance(command, sc.dt);
+    if (options.plant != plant::PlantKind::Kinematic) simulator.setJointPositions(state, plant->q(), workspace);
+
+    // Evaluation (not timed): smoothness, tracking, exact distances below 0.2 m, limits, grasp
+    // events, reactions.
+    new_velocity = (command - previous_command) / sc.dt;
+    const double velocity_change = k > 0 ? (new_velocity - velocity).cwiseAbs().maxCoeff() : 0.0;
+    velocity = new_velocity;
+    summary.max_joint_velocity_change = std::max(summary.max_joint_velocity_change, velocity_change);
+    if (block_join) summary.max_joint_velocity_jump = std::max(summary.max_joint_velocity_jump, velocity_change);
+    const double tracking_error = plant->trackingError();
+    summary.tracking_error_rad = std::max(summary.tracking_error_rad, tracking_error);
+    tracking_square_sum += tracking_error * tracking_error;
+    summary.peak_effort_ratio = std::max(summary.peak_effort_ratio, plant->peakEffortRatio());
+    summary.max_limit_violation_rad = std::max(summary.max_limit_violation_rad, plant->limitViolation());
+    optimized_steps += optimized;
+    if (!detector.active()) ++quiet_steps, quiet_optimized_steps += optimized;
+
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) distances.object_pose[o] = state.world.object_pose[o];
     collision.calcDistances(workspace.kinematics, distances, 0.2);
     double min_distance = std::numeric_limits<double>::infinity();
@@ -160,12 +227,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
     for (const int skill : sc.reaction_skills)
       if (workspace.motion.skill_activation[skill] > strongest)
         strongest = workspace.motion.skill_activation[skill], active = motion.skills()[skill].name;
-    // A disturbance starts when the risk exceeds 0.5 and ends when it has stayed below 0.25 for
-    // 0.5 s (tracking noise makes the predicted risk flicker).
-    if (rho > 0.5 && !risky) summary.reactions.push_back({"none", state.t, -1.0});
-    if (rho > 0.5) risky = true, last_risky = state.t;
-    if (rho > 0.25) last_risky = state.t;
-    if (risky && state.t - last_risky >= 0.5) risky = false;
     if (!summary.reactions.empty() && summary.reactions.back().t_start < 0 && active != "none") {
       summary.reactions.back().name = active;
       summary.reactions.back().t_start = state.t;
@@ -185,48 +246,100 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, RunMode mode, const std::
     }
     const Eigen::Vector3d tracked = tracker.initialized() ? tracker.position() : Eigen::Vector3d::Constant(NAN);
     csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
-        << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (plan ? 1 : 0) << "\n";
+        << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (optimized ? 1 : 0) << ","
+        << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio() << "\n";
+
+    if (options.realtime) {  // paced at dt
+      const auto deadline = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                             std::chrono::duration<double>((k + 1) * sc.dt));
+      if (std::chrono::steady_clock::now() > deadline) ++summary.realtime_overruns;
+      std::this_thread::sleep_until(deadline);
+    }
   }
   summary.steps = steps;
   summary.duration_s = steps * sc.dt;
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
   summary.step_time_median_us = percentile(step_times, 0.5);
   summary.step_time_p99_us = percentile(step_times, 0.99);
+  summary.optimized_fraction = steps > 0 ? static_cast<double>(optimized_steps) / steps : 0.0;
+  summary.optimized_fraction_outside_disturbances = quiet_steps > 0 ? static_cast<double>(quiet_optimized_steps) / quiet_steps : 0.0;
+  summary.tracking_error_rms_rad = steps > 0 ? std::sqrt(tracking_square_sum / steps) : 0.0;
+  if (scheduler) {
+    for (const horizon::ExecutedBlock& b : scheduler->blocks())
+      summary.blocks.push_back({b.start_step * sc.dt, b.reaction ? "reaction" : b.source == horizon::BlockSource::Optimized ? "optimized" : "predicted",
+                                b.sweeps, b.accepted, b.converged, b.warm_started, b.deadline_interrupted, b.prediction_ms,
+                                b.optimization_ms, b.prior_objective, b.initial_objective, b.objective, b.join_gap});
+    summary.interruptions = static_cast<int>(scheduler->interruptions().size());
+    for (const horizon::Interruption& interruption : scheduler->interruptions())
+      for (std::size_t r = 0; r < reaction_step.size(); ++r)
+        if (reaction_step[r] == interruption.detected_step && interruption.detected_step + interruption.lead_steps < steps) {
+          summary.reactions[r].latency_ms = interruption.latency_ms;
+          summary.reactions[r].compute_ms = interruption.compute_ms;
+        }
+  }
   std::ofstream(out_dir + "/summary.json") << summaryJson(summary) << "\n";
   return summary;
 }
 
 std::string summaryJson(const RunSummary& s) {
-  nlohmann::ordered_json out;
+  using Json = nlohmann::ordered_json;
+  const auto optional = [](double value) { return value >= 0 ? Json(value) : Json(nullptr); };
+  Json out;
   out["scenario"] = s.scenario;
   out["mode"] = s.mode;
+  out["plant"] = s.plant;
+  out["clock"] = s.realtime ? "wall" : "simulated";
   out["duration_s"] = s.duration_s;
   out["steps"] = s.steps;
-  out["place_error_m"] = s.place_error_m >= 0 ? nlohmann::ordered_json(s.place_error_m) : nlohmann::ordered_json(nullptr);
-  out["reactions"] = nlohmann::ordered_json::array();
-  for (const Reaction& r : s.reactions)
-    out["reactions"].push_back({{"name", r.name},
-                                {"t_risk", r.t_risk},
-                                {"t_start", r.t_start >= 0 ? nlohmann::ordered_json(r.t_start) : nlohmann::ordered_json(nullptr)}});
+  out["place_error_m"] = optional(s.place_error_m);
+  out["reactions"] = Json::array();
+  Json latency = Json::array(), compute = Json::array();
+  for (const Reaction& r : s.reactions) {
+    out["reactions"].push_back({{"name", r.name}, {"t_risk", r.t_risk}, {"t_start", optional(r.t_start)}, {"latency_ms", optional(r.latency_ms)}});
+    latency.push_back(optional(r.latency_ms));
+    compute.push_back(r.compute_ms);
+  }
+  out["reaction_latency_ms"] = latency;
+  if (s.mode == "rho") out["reaction_compute_ms"] = compute;
+  out["interruptions"] = s.interruptions;
+  out["optimized_fraction"] = s.optimized_fraction;
+  out["optimized_fraction_outside_disturbances"] = s.optimized_fraction_outside_disturbances;
+  out["max_joint_velocity_jump"] = optional(s.max_joint_velocity_jump);
+  out["max_joint_velocity_change"] = s.max_joint_velocity_change;
+  out["tracking_error_rad"] = s.tracking_error_rad;
+  out["tracking_error_rms_rad"] = s.tracking_error_rms_rad;
+  out["peak_effort_ratio"] = s.peak_effort_ratio;
+  out["max_limit_violation_rad"] = s.max_limit_violation_rad;
   out["min_distance_m"] = s.min_distance_m;
   out["min_joint_limit_margin_rad"] = s.min_joint_limit_margin_rad;
   out["penetration_steps"] = s.penetration_steps;
   out["step_time_us"] = {{"median", s.step_time_median_us}, {"p99", s.step_time_p99_us}};
-  out["grasp_time_s"] = s.grasp_time_s >= 0 ? nlohmann::ordered_json(s.grasp_time_s) : nlohmann::ordered_json(nullptr);
-  out["release_time_s"] = s.release_time_s >= 0 ? nlohmann::ordered_json(s.release_time_s) : nlohmann::ordered_json(nullptr);
+  if (s.realtime) out["realtime_overruns"] = s.realtime_overruns;
+  out["grasp_time_s"] = optional(s.grasp_time_s);
+  out["release_time_s"] = optional(s.release_time_s);
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};
   if (!s.blocks.empty()) {
     std::vector<double> times, sweeps, decrease;
-    nlohmann::ordered_json blocks = nlohmann::ordered_json::array();
+    Json blocks = Json::array();
+    int optimized = 0;
     for (const BlockRecord& b : s.blocks) {
-      times.push_back(b.optimization_ms);
-      sweeps.push_back(b.sweeps);
-      decrease.push_back(b.prior_objective > 0 ? 1.0 - b.objective / b.prior_objective : 0.0);
-      blocks.push_back({{"t", b.t}, {"sweeps", b.sweeps}, {"accepted", b.accepted}, {"converged", b.converged},
-                        {"warm_started", b.warm_started}, {"prediction_ms", b.prediction_ms}, {"optimization_ms", b.optimization_ms},
-                        {"objective_prior", b.prior_objective}, {"objective_initial", b.initial_objective}, {"objective", b.objective}});
+      if (b.source == "optimized") {
+        ++optimized;
+        times.push_back(b.optimization_ms);
+        sweeps.push_back(b.sweeps);
+        decrease.push_back(b.prior_objective > 0 ? 1.0 - b.objective / b.prior_objective : 0.0);
+      }
+      Json block = {{"t", b.t}, {"source", b.source}};
+      if (s.mode == "rho") block["join_gap_rad"] = b.join_gap;
+      if (b.source != "reaction")
+        block.update({{"sweeps", b.sweeps}, {"accepted", b.accepted}, {"converged", b.converged},
+                      {"warm_started", b.warm_started}, {"deadline_interrupted", b.deadline_interrupted},
+                      {"prediction_ms", b.prediction_ms}, {"optimization_ms", b.optimization_ms},
+                      {"objective_prior", b.prior_objective}, {"objective_initial", b.initial_objective}, {"objective", b.objective}});
+      blocks.push_back(block);
     }
     out["optimizer"] = {{"blocks", s.blocks.size()},
+                        {"optimized_blocks", optimized},
                         {"sweeps_median", percentile(sweeps, 0.5)},
                         {"optimization_ms_median", percentile(times, 0.5)},
                         {"optimization_ms_max", percentile(times, 1.0)},

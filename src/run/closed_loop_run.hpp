@@ -1,11 +1,17 @@
 #pragma once
 /// @file
-/// `rhomp run`: closed loop on the kinematic model, with the human hand tracked by the Kalman
-/// filter and the risk of eq. 12 fed into the CTRNNs (eq. 10). Modes:
-///  - reactive: the MP layer alone (its RMRC step moves the robot);
+/// `rhomp run`: the closed loop, with the human hand tracked by the Kalman filter and the risk
+/// of eq. 12 fed into the CTRNNs (eq. 10). Modes:
+///  - reactive: the MP layer alone (its RMRC step from the measured state gives the command);
 ///  - optimized: every T_s steps the horizon of T_h steps is predicted and optimized
-///    (horizon/block_planner.hpp), and its first T_s joint positions are executed while the
-///    MP layer's ODE runs on (sequential; the interruptible scheduler is issue 5's).
+///    (horizon/block_planner.hpp) with the clock stopped, and its first T_s joint positions are
+///    executed while the MP layer's ODE runs on (sequential: the optimizer alone);
+///  - rho: the full system of the paper, the interruptible receding horizon of sec. IV
+///    (horizon/receding_horizon.hpp), the next block optimized in parallel with the current one.
+/// Every command goes to a plant (plant/plant.hpp): the kinematic one executes it exactly, the
+/// dynamic one (Simbody, computed torque) tracks it; the MP layer sees the plant's joint positions.
+/// With `realtime` the loop is paced at dt on the wall clock (rho: real latencies); otherwise the
+/// clock is simulated and a run repeats bit for bit.
 /// Writes DIR/run.csv (one row per control step) and DIR/summary.json.
 ///
 /// The object's predicted trajectory for the risk is its current position held over T_rho (the
@@ -15,34 +21,50 @@
 #include <string>
 #include <vector>
 
+#include "plant/plant.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::run {
 
-/// One disturbance: from the risk exceeding 0.5 until it has stayed below 0.25 for 0.5 s.
+/// One disturbance (risk/disturbance.hpp, the scenario's parameters.disturbance).
 struct Reaction {
   std::string name;     ///< the reaction skill that answered, "none" if none did
-  double t_risk = 0.0;  ///< first time the risk exceeded 0.5
+  double t_risk = 0.0;  ///< when the disturbance was detected
   double t_start = -1;  ///< first time that skill's activation exceeded 0.5 (-1: never)
+  /// Detection to the first executed step computed with the risk [ms]: reactive, the step's
+  /// computation at the detecting tick; optimized, the wait for the next block; rho, k dt
+  /// (simulated clock) or measured (wall clock). -1: no reacting step within the run.
+  double latency_ms = -1.0;
+  double compute_ms = 0.0;  ///< rho: the computation of the reaction's first command [ms]
 };
 
-enum class RunMode { Reactive, Optimized };
-/// "reactive" or "optimized"; throws InputError naming the value otherwise.
+enum class RunMode { Reactive, Optimized, Rho };
+/// "reactive", "optimized" or "rho"; throws InputError naming the value otherwise.
 RunMode parseRunMode(const std::string& name);
+const char* toString(RunMode mode);
 
-/// One optimized block.
+struct RunOptions {
+  RunMode mode = RunMode::Reactive;
+  plant::PlantKind plant = plant::PlantKind::Dynamic;
+  bool realtime = false;  ///< pace the loop at dt on the wall clock
+};
+
+/// One executed block (optimized and rho modes).
 struct BlockRecord {
   double t = 0.0;                 ///< start time [s]
+  std::string source;             ///< "optimized", "predicted" (kinematic prediction) or "reaction"
   int sweeps = 0, accepted = 0;
-  bool converged = false, warm_started = false;
+  bool converged = false, warm_started = false, deadline_interrupted = false;
   double prediction_ms = 0.0, optimization_ms = 0.0;
   double prior_objective = 0.0;   ///< J of the MP prediction
   double initial_objective = 0.0; ///< J where the EKS started (prior or warm start)
   double objective = 0.0;         ///< J after the EKS
+  double join_gap = 0.0;          ///< rho: max_i |q_i| jump where the block took over [rad]
 };
 
 struct RunSummary {
-  std::string scenario, mode;
+  std::string scenario, mode, plant;
+  bool realtime = false;
   double duration_s = 0.0;
   int steps = 0;
   double place_error_m = -1.0;  ///< -1 without a target
@@ -53,12 +75,22 @@ struct RunSummary {
   double step_time_median_us = 0.0, step_time_p99_us = 0.0;
   double grasp_time_s = -1.0, release_time_s = -1.0;  ///< of the target's object; -1: never
   long ode_steps = 0, ode_rhs_evaluations = 0, ode_jacobian_evaluations = 0;
-  std::vector<BlockRecord> blocks;  ///< optimized mode
+  std::vector<BlockRecord> blocks;  ///< optimized and rho modes
+  int interruptions = 0;            ///< rho: optimizations dropped for a reaction
+  double optimized_fraction = 0.0;  ///< executed steps that came from optimized blocks
+  double optimized_fraction_outside_disturbances = 0.0;
+  /// max_i |v_i after - v_i before| of the commanded joint velocities at block joins [rad/s]
+  /// (-1 without joins), and over all steps.
+  double max_joint_velocity_jump = -1.0, max_joint_velocity_change = 0.0;
+  double tracking_error_rad = 0.0, tracking_error_rms_rad = 0.0;  ///< commanded - measured q, max and RMS over steps
+  double peak_effort_ratio = 0.0;   ///< max |tau_i| / effort_i (dynamic plant; > 1: saturated)
+  double max_limit_violation_rad = 0.0;  ///< how far the plant's q left its limits
+  int realtime_overruns = 0;        ///< wall clock: control steps that ended after their deadline
 };
 
 /// Runs the scenario for its duration; writes run.csv and summary.json into `out_dir` (created).
-/// Throws InputError if the optimized mode cannot run the scenario (T_h must exceed T_s).
-RunSummary runClosedLoop(const scenario::Scenario& scenario, RunMode mode, const std::string& out_dir);
+/// Throws InputError if the mode cannot run the scenario (optimized: T_h > T_s; rho: T_h >= T_s + 2).
+RunSummary runClosedLoop(const scenario::Scenario& scenario, const RunOptions& options, const std::string& out_dir);
 
 /// summary.json's content.
 std::string summaryJson(const RunSummary& summary);

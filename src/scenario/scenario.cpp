@@ -262,7 +262,7 @@ class Builder {
     if (!r_.has(r_.root(), "parameters")) return;
     const std::string key = "parameters";
     r_.expectMap(node, key, {"dt", "duration", "block_steps", "horizon_steps", "integrator", "rmrc", "neuron", "risk",
-                             "tracker", "joint_limits"});
+                             "tracker", "joint_limits", "disturbance", "receding_horizon", "plant"});
     r_.setEnclosing(node);
     if (r_.has(node, "dt")) s_.dt = r_.positive(node["dt"], key + ".dt");
     if (r_.has(node, "duration")) s_.duration = r_.positive(node["duration"], key + ".duration");
@@ -325,6 +325,49 @@ class Builder {
         const double steps = r_.positive(n["horizon"], k + ".horizon") / s_.dt;
         if (steps > 1e5) r_.fail(n["horizon"], k + ".horizon", "longer than 1e5 control steps");
         s_.risk_horizon_steps = std::max(1, static_cast<int>(std::lround(steps)));
+      }
+    }
+    if (r_.has(node, "disturbance")) {
+      const YAML::Node n = node["disturbance"];
+      const std::string k = key + ".disturbance";
+      r_.expectMap(n, k, {"onset_risk", "release_risk", "release_time", "held_risk"});
+      r_.setEnclosing(n);
+      risk::DisturbanceParams& d = s_.disturbance;
+      if (r_.has(n, "onset_risk")) d.onset_risk = r_.positive(n["onset_risk"], k + ".onset_risk");
+      if (r_.has(n, "release_risk")) d.release_risk = r_.nonNegative(n["release_risk"], k + ".release_risk");
+      if (r_.has(n, "release_time")) d.release_time = r_.nonNegative(n["release_time"], k + ".release_time");
+      if (r_.has(n, "held_risk")) d.held_risk = r_.nonNegative(n["held_risk"], k + ".held_risk");
+      if (d.held_risk > 1.0) r_.fail(n["held_risk"], k + ".held_risk", "must be in [0, 1]");
+      if (d.onset_risk >= 1.0) r_.fail(n, k + ".onset_risk", "must be below 1 (the risk of eq. 12 never exceeds 1)");
+      if (d.release_risk > d.onset_risk) r_.fail(n, k + ".release_risk", "must not exceed onset_risk");
+    }
+    if (r_.has(node, "receding_horizon")) {
+      const YAML::Node n = node["receding_horizon"];
+      const std::string k = key + ".receding_horizon";
+      r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps"});
+      r_.setEnclosing(n);
+      horizon::RecedingHorizonSettings& h = s_.receding_horizon;
+      if (r_.has(n, "modeled_reaction_ms")) h.modeled_reaction_ms = r_.nonNegative(n["modeled_reaction_ms"], k + ".modeled_reaction_ms");
+      if (r_.has(n, "deadline_margin_steps")) {
+        h.deadline_margin_steps = r_.integer(n["deadline_margin_steps"], k + ".deadline_margin_steps");
+        if (h.deadline_margin_steps < 0 || h.deadline_margin_steps >= s_.block_steps)
+          r_.fail(n["deadline_margin_steps"], k + ".deadline_margin_steps", "must be in [0, block_steps)");
+      }
+    }
+    if (r_.has(node, "plant")) {
+      const YAML::Node n = node["plant"];
+      const std::string k = key + ".plant";
+      r_.expectMap(n, k, {"servo_rate_hz", "natural_frequency_hz", "damping_ratio", "integrator_accuracy"});
+      r_.setEnclosing(n);
+      plant::PlantSettings& p = s_.plant;
+      if (r_.has(n, "servo_rate_hz")) p.servo_rate_hz = r_.positive(n["servo_rate_hz"], k + ".servo_rate_hz");
+      if (r_.has(n, "natural_frequency_hz")) p.natural_frequency_hz = r_.positive(n["natural_frequency_hz"], k + ".natural_frequency_hz");
+      if (r_.has(n, "damping_ratio")) p.damping_ratio = r_.nonNegative(n["damping_ratio"], k + ".damping_ratio");
+      if (r_.has(n, "integrator_accuracy")) p.integrator_accuracy = r_.positive(n["integrator_accuracy"], k + ".integrator_accuracy");
+      try {
+        p.validate();
+      } catch (const InputError& error) {
+        r_.fail(n, k, error.what());
       }
     }
     if (r_.has(node, "tracker")) {

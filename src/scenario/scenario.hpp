@@ -16,10 +16,13 @@
 
 #include "control/rmrc.hpp"
 #include "eks/extended_kalman_smoother.hpp"
+#include "horizon/receding_horizon_settings.hpp"
 #include "motion/hierarchy.hpp"
 #include "ode/integrator.hpp"
+#include "plant/plant.hpp"
 #include "predict/kinematic_simulator.hpp"
 #include "problem/horizon_problem.hpp"
+#include "risk/disturbance.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
 #include "robot/collision_model.hpp"
@@ -76,6 +79,9 @@ struct Scenario {
   risk::RiskParams risk;
   risk::HandTrackerParams tracker;
   int risk_horizon_steps = 20;  ///< T_rho
+  risk::DisturbanceParams disturbance;
+  horizon::RecedingHorizonSettings receding_horizon;
+  plant::PlantSettings plant;   ///< parameters.plant: the dynamic plant's servo
   HandDisturbance hand;
   int hand_object = -1;         ///< environment object that shows the hand, -1 without one
   std::optional<PlaceTarget> target;

@@ -12,9 +12,10 @@ using namespace rhomp;
 
 namespace {
 
-run::RunSummary runScenario(const std::string& file, const std::string& out, run::RunMode mode = run::RunMode::Reactive) {
+run::RunSummary runScenario(const std::string& file, const std::string& out, run::RunMode mode = run::RunMode::Reactive,
+                            plant::PlantKind plant = plant::PlantKind::Dynamic) {
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath(file));
-  return run::runClosedLoop(s, mode, out);
+  return run::runClosedLoop(s, {mode, plant, false}, out);
 }
 
 }  // namespace
@@ -69,7 +70,7 @@ TEST(ReactiveRun, DisturbedCandyReactsThreeTimesInTheRightPhases) {
 TEST(ReactiveRun, ReachingOnAnotherArmConverges) {
   const test::TempFile dir("keep", "");
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
-  const run::RunSummary summary = run::runClosedLoop(s, run::RunMode::Reactive, dir.dir());
+  const run::RunSummary summary = run::runClosedLoop(s, {}, dir.dir());
   EXPECT_EQ(summary.steps, 320);
   EXPECT_GT(summary.min_joint_limit_margin_rad, 0.0);
   // The flange ends at target_b (the same steps again: the run is deterministic).
@@ -137,7 +138,7 @@ TEST(OptimizedRun, NeedsAHorizonLongerThanABlock) {
   s.horizon_steps = s.block_steps;
   const test::TempFile dir("keep", "");
   try {
-    run::runClosedLoop(s, run::RunMode::Optimized, dir.dir());
+    run::runClosedLoop(s, {run::RunMode::Optimized}, dir.dir());
     FAIL() << "expected an InputError";
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("horizon_steps"), std::string::npos) << error.what();
@@ -146,9 +147,9 @@ TEST(OptimizedRun, NeedsAHorizonLongerThanABlock) {
 
 TEST(OptimizedRun, UnknownModeIsNamed) {
   try {
-    run::parseRunMode("rho");
+    run::parseRunMode("mpc");
     FAIL() << "expected an InputError";
   } catch (const InputError& error) {
-    EXPECT_NE(std::string(error.what()).find("'rho'"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("'mpc'"), std::string::npos) << error.what();
   }
 }

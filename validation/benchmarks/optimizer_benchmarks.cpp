@@ -41,8 +41,10 @@ struct Fixture {
     predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
     horizon::BlockPlanner planner(s);
+    Eigen::MatrixXd previous;
     for (int block = 0; block <= 14; ++block) {
-      const horizon::BlockPlan& plan = planner.plan(state, 0.0);
+      const horizon::BlockPlan& plan = planner.plan(state, 0.0, block > 0 ? &previous : nullptr);
+      previous = plan.result.states;
       if (block % 4 == 1) previous_solutions.push_back(plan.result.states);
       for (int k = 1; k <= s.block_steps; ++k) s.simulator->stepTo(state, 0.0, plan.q(k), ws);
       if (block % 4 == 1) block_starts.push_back(state);

@@ -1,0 +1,249 @@
+#include "horizon/receding_horizon.hpp"
+
+#include <cmath>
+
+#include "common/input_error.hpp"
+#include "horizon/block_planner.hpp"
+#include "scenario/scenario.hpp"
+
+namespace rhomp::horizon {
+
+namespace {
+double millisecondsSince(std::chrono::steady_clock::time_point started) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+}
+}  // namespace
+
+/// Plans the block that starts at `start_step`: from `from` (the state its predecessor starts
+/// in) the predecessor is rolled out, along its commands or by its kinematic prediction, then
+/// the block is predicted and optimized from where the rollout ends.
+struct RecedingHorizonScheduler::Job {
+  int start_step = 0;
+  predict::SimulationState from;
+  Eigen::MatrixXd rollout;   ///< the predecessor's commands q_1..q_{T_s}; empty: `predict_steps` MP steps
+  int predict_steps = 0;
+  double rollout_risk = 0.0; ///< the predecessor's risk
+  double risk = 0.0;         ///< the risk held in the block's prediction
+  Eigen::MatrixXd previous;  ///< the predecessor's optimized states (warm start); empty: none
+  std::atomic<bool> interrupt{false};
+  bool done = false;  ///< guarded by mutex_
+  Block result;
+};
+
+struct RecedingHorizonScheduler::WorkerState {
+  explicit WorkerState(const scenario::Scenario& scenario)
+      : planner(scenario), workspace(scenario.simulator->createWorkspace()) {}
+  BlockPlanner planner;
+  predict::SimulatorWorkspace workspace;
+};
+
+RecedingHorizonScheduler::RecedingHorizonScheduler(const scenario::Scenario& scenario, Clock clock)
+    : scenario_(scenario),
+      clock_(clock),
+      loop_workspace_(scenario.simulator->createWorkspace()),
+      worker_state_(std::make_unique<WorkerState>(scenario)) {
+  const int needed = scenario.block_steps + 2;  // a lead of at least one step
+  if (scenario.horizon_steps < needed)
+    throw InputError(scenario.file + ": parameters.horizon_steps (" + std::to_string(scenario.horizon_steps) +
+                     ") must be at least block_steps + 2 (" + std::to_string(needed) +
+                     ") for --mode rho");
+  worker_ = std::thread([this] { workerLoop(); });
+}
+
+RecedingHorizonScheduler::~RecedingHorizonScheduler() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+    queue_.clear();
+    if (next_job_) next_job_->interrupt = true;
+  }
+  job_queued_.notify_all();
+  worker_.join();
+}
+
+int RecedingHorizonScheduler::leadSteps() const {
+  const double compute_ms = clock_ == Clock::Simulated ? scenario_.receding_horizon.modeled_reaction_ms : max_reaction_ms_;
+  const double lead = 1.0 + std::floor(compute_ms / (1000.0 * scenario_.dt));
+  // The blocks hold T_h columns: a slower reaction than that allows still starts T_h - T_s - 1 steps ahead.
+  return static_cast<int>(std::min<double>(lead, scenario_.horizon_steps - scenario_.block_steps - 1));
+}
+
+void RecedingHorizonScheduler::start(const predict::SimulationState& initial, double risk) {
+  if (clock_ == Clock::Wall) {  // calibration of T_c: a state copy and one MP step
+    const auto started = std::chrono::steady_clock::now();
+    predict::SimulationState copy = initial;
+    scenario_.simulator->step(copy, risk, loop_workspace_);
+    max_reaction_ms_ = millisecondsSince(started);
+  }
+  auto first = std::make_shared<Job>();
+  first->start_step = 0;
+  first->from = initial;
+  first->risk = risk;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(first);
+  }
+  job_queued_.notify_one();
+  current_ = takeResult(first);
+  executed_.push_back(current_.record);
+  command_ = current_.q.col(0);
+  predict::SimulationState from = initial;
+  scenario_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
+  launchSuccessor(current_, std::move(from), risk);
+}
+
+Eigen::Ref<const Eigen::VectorXd> RecedingHorizonScheduler::column(Block& block, int j) {
+  if (j >= block.q.cols()) throw std::logic_error("RecedingHorizonScheduler: a block has no column " + std::to_string(j));
+  for (; block.streamed && block.computed < j; ++block.computed) {
+    scenario_.simulator->step(block.stream, block.risk, loop_workspace_);
+    block.q.col(block.computed + 1) = block.stream.q;
+  }
+  return block.q.col(j);
+}
+
+const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::SimulationState& live, double risk, bool disturbance) {
+  const int block_steps = scenario_.block_steps;
+  block_join_ = false;
+  last_wait_ms_ = 0.0;
+  if (disturbance && !pending_reaction_) {
+    // The reaction: the running job is dropped; the kinematic prediction from the state k steps
+    // ahead (reached by the current block's commands) gives the next block.
+    const auto started = std::chrono::steady_clock::now();
+    detected_at_ = started;
+    const int lead = leadSteps();
+    if (next_job_) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      next_job_->interrupt = true;
+      for (auto it = queue_.begin(); it != queue_.end(); ++it)
+        if (*it == next_job_) {
+          queue_.erase(it);
+          break;
+        }
+      next_job_.reset();
+      ++dropped_jobs_;
+    }
+    auto reaction = std::make_unique<Block>();
+    predict::SimulationState& s = reaction->stream;
+    s = live;
+    const int offset = k - current_.record.start_step;
+    scenario_.simulator->setJointPositions(s, column(current_, offset), loop_workspace_);
+    for (int j = 1; j <= lead; ++j) scenario_.simulator->stepTo(s, current_.risk, column(current_, offset + j), loop_workspace_);
+    reaction->record.start_step = k + lead;
+    reaction->record.source = BlockSource::Predicted;
+    reaction->record.reaction = true;
+    reaction->streamed = true;
+    reaction->risk = risk;
+    reaction->q.resize(live.q.size(), scenario_.horizon_steps);
+    reaction->q.col(0) = s.q;
+    launchSuccessor(*reaction, s, risk);
+    column(*reaction, 1);  // its first command, ready before its step starts
+    const double compute_ms = millisecondsSince(started);
+    if (clock_ == Clock::Wall) max_reaction_ms_ = std::max(max_reaction_ms_, compute_ms);
+    interruptions_.push_back({k, lead, compute_ms, 1000.0 * lead * scenario_.dt});
+    pending_reaction_ = std::move(reaction);
+  }
+
+  if (pending_reaction_ && pending_reaction_->record.start_step == k) {
+    current_ = std::move(*pending_reaction_);
+    pending_reaction_.reset();
+    block_join_ = true;
+    current_.record.join_gap = (current_.q.col(0) - command_).cwiseAbs().maxCoeff();
+    executed_.push_back(current_.record);
+    if (clock_ == Clock::Wall) interruptions_.back().latency_ms = millisecondsSince(detected_at_);
+  } else if (!pending_reaction_ && k == current_.record.start_step + block_steps) {
+    current_ = takeResult(next_job_);
+    next_job_.reset();
+    block_join_ = true;
+    current_.record.join_gap = (current_.q.col(0) - command_).cwiseAbs().maxCoeff();
+    executed_.push_back(current_.record);
+    predict::SimulationState from = live;
+    scenario_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
+    launchSuccessor(current_, std::move(from), risk);
+  }
+  if (clock_ == Clock::Wall && next_job_ && k == next_job_->start_step - scenario_.receding_horizon.deadline_margin_steps)
+    next_job_->interrupt = true;
+
+  command_ = column(current_, k + 1 - current_.record.start_step);
+  return command_;
+}
+
+void RecedingHorizonScheduler::launchSuccessor(const Block& block, predict::SimulationState from, double risk) {
+  const int block_steps = scenario_.block_steps;
+  auto job = std::make_shared<Job>();
+  job->start_step = block.record.start_step + block_steps;
+  job->from = std::move(from);
+  job->rollout_risk = block.risk;
+  job->risk = risk;
+  if (block.streamed)
+    job->predict_steps = block_steps;
+  else
+    job->rollout = block.q.middleCols(1, block_steps);
+  if (block.record.source == BlockSource::Optimized) job->previous = block.states;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(job);
+  }
+  job_queued_.notify_one();
+  next_job_ = std::move(job);
+}
+
+RecedingHorizonScheduler::Block RecedingHorizonScheduler::takeResult(const std::shared_ptr<Job>& job) {
+  const auto started = std::chrono::steady_clock::now();
+  std::unique_lock<std::mutex> lock(mutex_);
+  job_done_.wait(lock, [&] { return job->done; });
+  last_wait_ms_ = millisecondsSince(started);
+  return std::move(job->result);
+}
+
+void RecedingHorizonScheduler::workerLoop() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      job_queued_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      job = queue_.front();
+      queue_.pop_front();
+    }
+    runJob(*job);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      job->done = true;
+    }
+    job_done_.notify_all();
+  }
+}
+
+void RecedingHorizonScheduler::runJob(Job& job) {
+  const predict::KinematicSimulator& simulator = *scenario_.simulator;
+  WorkerState& w = *worker_state_;
+  predict::SimulationState state = job.from;
+  for (Eigen::Index j = 0; j < job.rollout.cols(); ++j) simulator.stepTo(state, job.rollout_risk, job.rollout.col(j), w.workspace);
+  for (int j = 0; j < job.predict_steps; ++j) simulator.step(state, job.rollout_risk, w.workspace);
+  const BlockPlan& plan = w.planner.plan(state, job.risk, job.previous.size() ? &job.previous : nullptr, &job.interrupt);
+
+  Block& block = job.result;
+  block.risk = job.risk;
+  ExecutedBlock& r = block.record;
+  r.start_step = job.start_step;
+  r.sweeps = plan.result.sweeps;
+  r.accepted = plan.result.accepted;
+  r.converged = plan.result.converged;
+  r.warm_started = plan.warm_started;
+  r.deadline_interrupted = plan.result.interrupted;
+  r.prediction_ms = plan.prediction_ms;
+  r.optimization_ms = plan.optimization_ms;
+  r.prior_objective = plan.prior_objective;
+  r.initial_objective = plan.result.initial_objective;
+  r.objective = plan.result.objective;
+  // Without one finished sweep the block is the kinematic prediction.
+  r.source = plan.result.sweeps > 0 ? BlockSource::Optimized : BlockSource::Predicted;
+  if (r.source == BlockSource::Optimized) {
+    block.states = plan.result.states;
+    block.q = plan.result.states.topRows(plan.prior.q.rows());
+  } else {
+    block.q = plan.prior.q;
+  }
+}
+
+}  // namespace rhomp::horizon
