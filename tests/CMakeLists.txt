@@ -31,6 +31,7 @@ rhomp_add_test(test_hierarchy SOURCES motion/test_hierarchy.cpp LIBS rhomp_scena
 rhomp_add_test(test_rmrc SOURCES control/test_rmrc.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_closed_loop_run SOURCES run/test_closed_loop_run.cpp LIBS rhomp_run)
+rhomp_add_test(test_receding_horizon SOURCES horizon/test_receding_horizon.cpp LIBS rhomp_horizon)
 rhomp_add_test(test_eks SOURCES solvers/test_eks.cpp LIBS rhomp_eks)
 rhomp_add_test(test_transition SOURCES predict/test_transition.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_horizon_problem SOURCES solvers/test_horizon_problem.cpp LIBS rhomp_horizon_problem rhomp_eks rhomp_scenario)

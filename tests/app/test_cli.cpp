@@ -87,6 +87,9 @@ TEST(Cli, BadInputGivesOneLineAndExitCode2) {
   expectOneLineError(runRhomp("inspect " + humanoid + " --scene /nonexistent.yaml"), "scene file not found");
   expectOneLineError(runRhomp("fk " + humanoid + " --link r_hand_link"), "--q is required");
   expectOneLineError(runRhomp("teleport"), "rhomp: error:");
+  const std::string candy = std::string(RHOMP_SOURCE_DIR) + "/models/scenarios/candy.yaml";
+  expectOneLineError(runRhomp("run " + candy + " --mode mpc"), "--mode: 'mpc' is not available");
+  expectOneLineError(runRhomp("run " + candy + " --plant rigid"), "--plant: unknown plant 'rigid'");
   const rhomp::test::TempFile malformed("bad.urdf", "<robot name='x'><link name='a'></robot>");
   expectOneLineError(runRhomp("inspect " + malformed.path()), "malformed XML");
   const rhomp::test::TempFile floating(

@@ -133,6 +133,79 @@ TEST(OptimizedRun, DisturbedCandyPlacesTheCupWithoutPenetrationAndLowersEveryBlo
     EXPECT_NE(text.find(key), std::string::npos) << key;
 }
 
+namespace {
+std::string fileText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+}  // namespace
+
+TEST(RhoRun, SimulatedClockRepeatsBitForBitAndTakesTheInterruptionPath) {
+  // The first 4 s of the candy run: the hand reaches for the cup from 1 s on.
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  s.duration = 4.0;
+  const test::TempFile first("keep", ""), second("keep", "");
+  const run::RunOptions options{run::RunMode::Rho, plant::PlantKind::Dynamic, false};
+  const run::RunSummary summary = run::runClosedLoop(s, options, first.dir());
+  run::runClosedLoop(s, options, second.dir());
+  const std::string csv = fileText(first.dir() + "/run.csv");
+  EXPECT_EQ(csv.size(), fileText(second.dir() + "/run.csv").size());
+  EXPECT_TRUE(csv == fileText(second.dir() + "/run.csv")) << "two simulated-clock runs differ";
+
+  // The disturbance dropped the running optimization; the kinematic prediction took over one
+  // step later, and the block after it was optimized again.
+  ASSERT_EQ(summary.reactions.size(), 1u);
+  EXPECT_EQ(summary.reactions[0].name, "cover_right");
+  EXPECT_DOUBLE_EQ(summary.reactions[0].latency_ms, 1000.0 * s.dt);
+  EXPECT_LT(summary.reactions[0].compute_ms, 1000.0 * s.dt);
+  EXPECT_EQ(summary.interruptions, 1);
+  std::size_t reaction = 0;
+  while (reaction < summary.blocks.size() && summary.blocks[reaction].source != "reaction") ++reaction;
+  ASSERT_LT(reaction + 1, summary.blocks.size());
+  EXPECT_NEAR(summary.blocks[reaction].t, summary.reactions[0].t_risk + s.dt, 1e-9);
+  EXPECT_EQ(summary.blocks[reaction + 1].source, "optimized");
+  EXPECT_NEAR(summary.blocks[reaction + 1].t, summary.blocks[reaction].t + s.block_steps * s.dt, 1e-9);
+  for (const run::BlockRecord& block : summary.blocks) EXPECT_LT(block.join_gap, 1e-4) << block.t;
+}
+
+TEST(RhoRun, DisturbedCandyPlacesTheCupWithoutPenetrationReactingWithinOneStep) {
+  const test::TempFile dir("keep", "");
+  const run::RunSummary summary = runScenario("models/scenarios/candy.yaml", dir.dir(), run::RunMode::Rho);
+  EXPECT_EQ(summary.penetration_steps, 0);
+  EXPECT_GT(summary.min_distance_m, 0.0);
+  EXPECT_LT(summary.place_error_m, 0.02);
+  EXPECT_GT(summary.release_time_s, summary.grasp_time_s);
+  ASSERT_EQ(summary.reactions.size(), 3u);
+  const char* names[] = {"cover_right", "retract", "cover_left"};
+  for (std::size_t r = 0; r < 3; ++r) {
+    EXPECT_EQ(summary.reactions[r].name, names[r]);
+    EXPECT_DOUBLE_EQ(summary.reactions[r].latency_ms, 25.0);
+    EXPECT_LT(summary.reactions[r].t_start - summary.reactions[r].t_risk, 1.0) << names[r];
+  }
+  EXPECT_EQ(summary.interruptions, 3);
+  EXPECT_GE(summary.optimized_fraction_outside_disturbances, 0.9);
+  // Joins: the commanded positions continue (the EKS's start clamp holds x_0 within 1e-4).
+  for (const run::BlockRecord& block : summary.blocks) EXPECT_LT(block.join_gap, 1e-4) << block.t;
+  // The dynamic plant follows the commands to within a hundredth of a radian or so.
+  EXPECT_LT(summary.tracking_error_rad, 0.05);
+  EXPECT_GT(summary.peak_effort_ratio, 0.0);
+  const std::string json = fileText(dir.dir() + "/summary.json");
+  for (const char* key : {"\"reaction_latency_ms\"", "\"optimized_fraction\"", "\"interruptions\"", "\"max_joint_velocity_jump\"",
+                          "\"tracking_error_rad\"", "\"peak_effort_ratio\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+}
+
+TEST(RhoRun, WallClockMeasuresTheReactionLatency) {
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  s.duration = 2.0;  // the first disturbance is detected at about 1.4 s
+  const test::TempFile dir("keep", "");
+  const run::RunSummary summary = run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Kinematic, true}, dir.dir());
+  EXPECT_TRUE(summary.realtime);
+  ASSERT_EQ(summary.reactions.size(), 1u);
+  EXPECT_GT(summary.reactions[0].latency_ms, 0.0);  // measured: about one control step
+  EXPECT_NE(fileText(dir.dir() + "/summary.json").find("\"clock\": \"wall\""), std::string::npos);
+}
+
 TEST(OptimizedRun, NeedsAHorizonLongerThanABlock) {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
   s.horizon_steps = s.block_steps;

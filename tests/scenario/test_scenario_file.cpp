@@ -64,6 +64,13 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
   expectError("{node: reach, excitation: 2.5}", "{node: reach, excitation: high}", "skills[0].children[0].excitation: expected a finite number, got 'high'");
   expectError("  dt: 0.025\n", "  dt: 0.025\n  speed: 3\n", "parameters.speed: unknown key");
   expectError("robot:\n", "robots:\n", "robots: unknown key");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  disturbance: {onset_risk: 1.5}\n", "parameters.disturbance.onset_risk: must be below 1");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  disturbance: {onset_risk: 0.5, release_risk: 0.7}\n",
+              "parameters.disturbance.release_risk: must not exceed onset_risk");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  receding_horizon: {deadline_margin_steps: 400}\n",
+              "parameters.receding_horizon.deadline_margin_steps: must be in [0, block_steps)");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  plant: {natural_frequency_hz: 200}\n", "plant.natural_frequency_hz: must be below");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  plant: {servo_rate: 200}\n", "parameters.plant.servo_rate: unknown key");
 }
 
 TEST(ScenarioFile, MissingFilesAreNamed) {

@@ -1,0 +1,98 @@
+/// The receding-horizon scheduler driven directly, with disturbances injected at chosen control
+/// steps: before a block join, at one, and inside a reacting block.
+
+#include <gtest/gtest.h>
+
+#include "common/input_error.hpp"
+#include "horizon/receding_horizon.hpp"
+#include "scenario/scenario.hpp"
+#include "test_support.hpp"
+
+using namespace rhomp;
+
+namespace {
+
+struct Drive {
+  std::vector<Eigen::VectorXd> commands;  ///< q_0, q_1, ...
+  std::vector<horizon::BlockSource> sources;
+};
+
+/// Runs `steps` control steps of the MP layer executing the scheduler's commands; the risk is 1
+/// from the first disturbance on.
+Drive drive(const scenario::Scenario& s, horizon::RecedingHorizonScheduler& scheduler, int steps, const std::vector<int>& disturbances) {
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  scheduler.start(state, 0.0);
+  Drive d;
+  d.commands.push_back(state.q);
+  for (int k = 0; k < steps; ++k) {
+    const bool disturbance = std::find(disturbances.begin(), disturbances.end(), k) != disturbances.end();
+    const double risk = !disturbances.empty() && k >= disturbances.front() ? 1.0 : 0.0;
+    const Eigen::VectorXd& command = scheduler.command(k, state, risk, disturbance);
+    d.commands.push_back(command);
+    d.sources.push_back(scheduler.source());
+    s.simulator->stepTo(state, scheduler.blockRisk(), command, ws);
+  }
+  return d;
+}
+
+}  // namespace
+
+TEST(RecedingHorizon, BlocksJoinContinuouslyAndDisturbancesStartReactionsOneStepAhead) {
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  ASSERT_EQ(s.block_steps, 40);
+  horizon::RecedingHorizonScheduler scheduler(s, horizon::Clock::Simulated);
+  // 39: just before the first join; 80: at the join that ends the first reaction; 100: inside
+  // the second reaction.
+  const Drive d = drive(s, scheduler, 200, {39, 80, 100});
+
+  const std::vector<std::pair<int, bool>> expected = {{0, false}, {40, true}, {81, true}, {101, true}, {141, false}, {181, false}};
+  const std::vector<horizon::ExecutedBlock>& blocks = scheduler.blocks();
+  ASSERT_EQ(blocks.size(), expected.size());
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    EXPECT_EQ(blocks[b].start_step, expected[b].first) << b;
+    EXPECT_EQ(blocks[b].reaction, expected[b].second) << b;
+    EXPECT_EQ(blocks[b].source, expected[b].second ? horizon::BlockSource::Predicted : horizon::BlockSource::Optimized) << b;
+    // The block starts where the commands were: the EKS's x_0 is held by its start clamp.
+    EXPECT_LT(blocks[b].join_gap, 1e-4) << b;
+  }
+  ASSERT_EQ(scheduler.interruptions().size(), 3u);
+  for (const horizon::Interruption& i : scheduler.interruptions()) {
+    EXPECT_EQ(i.lead_steps, 1);  // the modeled 1 ms of computation fits into one control step
+    EXPECT_DOUBLE_EQ(i.latency_ms, 25.0);
+  }
+  EXPECT_EQ(scheduler.droppedJobs(), 3);
+
+  // The commanded path is continuous, at joins too: no joint moves faster than its velocity
+  // limit (which the MP layer's RMRC respects; the EKS may leave f by a few mrad per step).
+  const Eigen::VectorXd& v = s.robot->velocityLimits();
+  for (std::size_t k = 1; k < d.commands.size(); ++k)
+    for (int j = 0; j < s.robot->dof(); ++j)
+      if (v[j] > 0) {
+        EXPECT_LE(std::abs(d.commands[k][j] - d.commands[k - 1][j]), v[j] * s.dt + 0.005) << "step " << k << " joint " << j;
+      }
+  // Reacting steps are the kinematic prediction: steps 40..80 came from the first reaction.
+  for (int k = 40; k < 81; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Predicted) << k;
+  for (int k = 141; k < 200; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Optimized) << k;
+}
+
+TEST(RecedingHorizon, ASlowerPredictionStartsTheReactionMoreStepsAhead) {
+  // The paper: the prediction took about 20 ms, so it started 2 steps (50 ms) ahead. A modeled
+  // 30 ms of computation does not fit into one 25 ms step: k = 2.
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  s.receding_horizon.modeled_reaction_ms = 30.0;
+  horizon::RecedingHorizonScheduler scheduler(s, horizon::Clock::Simulated);
+  drive(s, scheduler, 60, {10});
+  ASSERT_EQ(scheduler.interruptions().size(), 1u);
+  EXPECT_EQ(scheduler.interruptions()[0].lead_steps, 2);
+  EXPECT_DOUBLE_EQ(scheduler.interruptions()[0].latency_ms, 50.0);
+  ASSERT_GE(scheduler.blocks().size(), 2u);
+  EXPECT_EQ(scheduler.blocks()[1].start_step, 12);
+  EXPECT_TRUE(scheduler.blocks()[1].reaction);
+}
+
+TEST(RecedingHorizon, NeedsRoomForTheLeadSteps) {
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  s.horizon_steps = s.block_steps + 1;
+  EXPECT_THROW(horizon::RecedingHorizonScheduler(s, horizon::Clock::Simulated), InputError);
+}
