@@ -252,7 +252,11 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     if (options.realtime) {  // paced at dt
       const auto deadline = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                              std::chrono::duration<double>((k + 1) * sc.dt));
-      if (std::chrono::steady_clock::now() > deadline) ++summary.realtime_overruns;
+      const double lateness_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - deadline).count();
+      if (lateness_ms > 0.0) {
+        ++summary.realtime_overruns;
+        summary.realtime_max_lateness_ms = std::max(summary.realtime_max_lateness_ms, lateness_ms);
+      }
       std::this_thread::sleep_until(deadline);
     }
   }
@@ -314,7 +318,7 @@ std::string summaryJson(const RunSummary& s) {
   out["min_joint_limit_margin_rad"] = s.min_joint_limit_margin_rad;
   out["penetration_steps"] = s.penetration_steps;
   out["step_time_us"] = {{"median", s.step_time_median_us}, {"p99", s.step_time_p99_us}};
-  if (s.realtime) out["realtime_overruns"] = s.realtime_overruns;
+  if (s.realtime) out["realtime"] = {{"overruns", s.realtime_overruns}, {"max_lateness_ms", s.realtime_max_lateness_ms}};
   out["grasp_time_s"] = optional(s.grasp_time_s);
   out["release_time_s"] = optional(s.release_time_s);
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};

@@ -86,6 +86,7 @@ struct RunSummary {
   double peak_effort_ratio = 0.0;   ///< max |tau_i| / effort_i (dynamic plant; > 1: saturated)
   double max_limit_violation_rad = 0.0;  ///< how far the plant's q left its limits
   int realtime_overruns = 0;        ///< wall clock: control steps that ended after their deadline
+  double realtime_max_lateness_ms = 0.0;  ///< wall clock: the latest a step ended after its deadline
 };
 
 /// Runs the scenario for its duration; writes run.csv and summary.json into `out_dir` (created).

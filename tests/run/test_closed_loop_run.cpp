@@ -206,6 +206,23 @@ TEST(RhoRun, WallClockMeasuresTheReactionLatency) {
   EXPECT_NE(fileText(dir.dir() + "/summary.json").find("\"clock\": \"wall\""), std::string::npos);
 }
 
+TEST(RhoRun, WallClockInterruptsALateOptimizationAtItsDeadline) {
+  // Blocks of 4 steps (100 ms) leave an optimization 2 steps (50 ms) before its deadline: far
+  // less than the 20 sweeps of about 20 ms each the EKS may take on 80 steps.
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  s.block_steps = 4;
+  s.duration = 1.0;
+  const test::TempFile dir("keep", "");
+  const run::RunSummary summary = run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Kinematic, true}, dir.dir());
+  ASSERT_EQ(summary.blocks.size(), 10u);
+  int late = 0;
+  for (const run::BlockRecord& block : summary.blocks) {
+    late += block.deadline_interrupted || block.source == "predicted";
+    EXPECT_LT(block.join_gap, 1e-4) << block.t;
+  }
+  EXPECT_GT(late, 0);
+}
+
 TEST(OptimizedRun, NeedsAHorizonLongerThanABlock) {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-iiwa.yaml"));
   s.horizon_steps = s.block_steps;
