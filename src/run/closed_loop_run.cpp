@@ -196,10 +196,13 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     // Evaluation (not timed): smoothness, tracking, exact distances below 0.2 m, limits, grasp
     // events, reactions.
     new_velocity = (command - previous_command) / sc.dt;
-    const double velocity_change = k > 0 ? (new_velocity - velocity).cwiseAbs().maxCoeff() : 0.0;
+    Eigen::Index fastest_change = 0;
+    const double velocity_change = k > 0 ? (new_velocity - velocity).cwiseAbs().maxCoeff(&fastest_change) : 0.0;
     velocity = new_velocity;
-    summary.max_joint_velocity_change = std::max(summary.max_joint_velocity_change, velocity_change);
-    if (block_join) summary.max_joint_velocity_jump = std::max(summary.max_joint_velocity_jump, velocity_change);
+    if (velocity_change > summary.max_joint_velocity_change)
+      summary.max_joint_velocity_change = velocity_change, summary.max_velocity_change_at = {robot.jointNames()[fastest_change], t};
+    if (block_join && velocity_change > summary.max_joint_velocity_jump)
+      summary.max_joint_velocity_jump = velocity_change, summary.max_velocity_jump_at = {robot.jointNames()[fastest_change], t};
     const double tracking_error = plant->trackingError();
     summary.tracking_error_rad = std::max(summary.tracking_error_rad, tracking_error);
     tracking_square_sum += tracking_error * tracking_error;
@@ -309,7 +312,10 @@ std::string summaryJson(const RunSummary& s) {
   out["optimized_fraction"] = s.optimized_fraction;
   out["optimized_fraction_outside_disturbances"] = s.optimized_fraction_outside_disturbances;
   out["max_joint_velocity_jump"] = optional(s.max_joint_velocity_jump);
+  if (s.max_joint_velocity_jump >= 0)
+    out["max_joint_velocity_jump_at"] = {{"joint", s.max_velocity_jump_at.joint}, {"t", s.max_velocity_jump_at.t}};
   out["max_joint_velocity_change"] = s.max_joint_velocity_change;
+  out["max_joint_velocity_change_at"] = {{"joint", s.max_velocity_change_at.joint}, {"t", s.max_velocity_change_at.t}};
   out["tracking_error_rad"] = s.tracking_error_rad;
   out["tracking_error_rms_rad"] = s.tracking_error_rms_rad;
   out["peak_effort_ratio"] = s.peak_effort_ratio;

@@ -82,6 +82,10 @@ struct RunSummary {
   /// max_i |v_i after - v_i before| of the commanded joint velocities at block joins [rad/s]
   /// (-1 without joins), and over all steps.
   double max_joint_velocity_jump = -1.0, max_joint_velocity_change = 0.0;
+  struct Where {
+    std::string joint;
+    double t = 0.0;  ///< the control step's start [s]
+  } max_velocity_jump_at, max_velocity_change_at;
   double tracking_error_rad = 0.0, tracking_error_rms_rad = 0.0;  ///< commanded - measured q, max and RMS over steps
   double peak_effort_ratio = 0.0;   ///< max |tau_i| / effort_i (dynamic plant; > 1: saturated)
   double max_limit_violation_rad = 0.0;  ///< how far the plant's q left its limits
