@@ -163,7 +163,9 @@ const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::S
   if (clock_ == Clock::Wall && next_job_ && k == next_job_->start_step - scenario_.receding_horizon.deadline_margin_steps)
     next_job_->interrupt = true;
 
-  command_ = column(current_, k + 1 - current_.record.start_step);
+  const int j = k + 1 - current_.record.start_step;
+  command_ = column(current_, j);
+  prior_command_ = current_.prior.cols() > j ? current_.prior.col(j) : command_;
   return command_;
 }
 
@@ -241,6 +243,7 @@ void RecedingHorizonScheduler::runJob(Job& job) {
   if (r.source == BlockSource::Optimized) {
     block.states = plan.result.states;
     block.q = plan.result.states.topRows(plan.prior.q.rows());
+    block.prior = plan.prior.q;
   } else {
     block.q = plan.prior.q;
   }

@@ -89,6 +89,9 @@ class RecedingHorizonScheduler {
   /// true if a disturbance started now): the commanded joint positions for step k + 1.
   const Eigen::VectorXd& command(int k, const predict::SimulationState& live, double risk, bool disturbance);
 
+  /// The MP prediction's joint positions at the step of the last command (the prior the EKS
+  /// started from; for predicted blocks the command itself), as in the paper's Fig. 6.
+  const Eigen::VectorXd& priorCommand() const { return prior_command_; }
   /// Where the last command came from, and whether it was the first of its block.
   BlockSource source() const { return current_.record.source; }
   /// The risk the current block was predicted with: the MP layer executing it runs with this
@@ -108,6 +111,7 @@ class RecedingHorizonScheduler {
     ExecutedBlock record;
     Eigen::MatrixXd q;       ///< column j: the commanded q at step record.start_step + j
     Eigen::MatrixXd states;  ///< optimized blocks: the EKS states (q; a), for the next warm start
+    Eigen::MatrixXd prior;   ///< optimized blocks: the MP prediction's q, like q
     bool streamed = false;   ///< a reacting block: columns computed one per control step
     int computed = 0;        ///< streamed blocks: columns computed so far
     predict::SimulationState stream;  ///< streamed blocks: the prediction's state after `computed` steps
@@ -134,7 +138,7 @@ class RecedingHorizonScheduler {
   std::unique_ptr<Block> pending_reaction_;  ///< a reacting block that starts at a later step
   std::shared_ptr<Job> next_job_;            ///< plans the block after the current (or pending) one
   bool block_join_ = false;
-  Eigen::VectorXd command_;
+  Eigen::VectorXd command_, prior_command_;
   std::vector<ExecutedBlock> executed_;
   std::vector<Interruption> interruptions_;
   std::chrono::steady_clock::time_point detected_at_;

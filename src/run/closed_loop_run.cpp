@@ -97,7 +97,11 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   csv << ",risk,active_reaction";
   for (const auto& object : collision.environment())
     for (const char* field : {"_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz"}) csv << "," << object.name << field;
-  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair,optimized,block_join,tracking_error,effort_ratio\n";
+  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair,optimized,block_join,tracking_error,effort_ratio";
+  const bool has_prior = mode != RunMode::Reactive;  // the MP prediction beside the executed motion (Fig. 6)
+  if (has_prior)
+    for (const std::string& joint : robot.jointNames()) csv << ",prior_q_" << joint;
+  csv << "\n";
   csv << std::setprecision(6);
 
   RunSummary summary;
@@ -119,7 +123,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   step_times.reserve(static_cast<std::size_t>(steps));
   std::vector<int> reaction_step;  // per reaction: the control step it was detected at
   Eigen::VectorXd command = state.q, previous_command = state.q, velocity = Eigen::VectorXd::Zero(robot.dof()),
-                  new_velocity = velocity;
+                  new_velocity = velocity, prior_command_column = velocity;
   int optimized_steps = 0, quiet_steps = 0, quiet_optimized_steps = 0;
   double tracking_square_sum = 0.0;
   const auto wall_start = std::chrono::steady_clock::now();
@@ -156,6 +160,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
 
     // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho).
     bool optimized = false, block_join = false;
+    const Eigen::VectorXd* prior_command = nullptr;
     if (planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
       plan = &planner->plan(state, rho, plan ? &plan->result.states : nullptr);
       block_start = k;
@@ -169,10 +174,13 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       const Eigen::VectorXd& next = scheduler->command(k, state, detector.heldRisk(rho), onset);
       optimized = scheduler->source() == horizon::BlockSource::Optimized;
       block_join = k > 0 && scheduler->blockJoin();
+      prior_command = &scheduler->priorCommand();
       simulator.stepTo(state, scheduler->blockRisk(), next, workspace);
     } else if (plan) {
       optimized = plan->result.sweeps > 0;
       simulator.stepTo(state, rho, plan->q(k - block_start + 1), workspace);
+      prior_command_column = plan->prior.q.col(k - block_start + 1);
+      prior_command = &prior_command_column;
     } else {
       simulator.step(state, rho, workspace);
     }
@@ -250,7 +258,10 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     const Eigen::Vector3d tracked = tracker.initialized() ? tracker.position() : Eigen::Vector3d::Constant(NAN);
     csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
         << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (optimized ? 1 : 0) << ","
-        << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio() << "\n";
+        << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio();
+    if (has_prior)
+      for (int i = 0; i < robot.dof(); ++i) csv << "," << (*prior_command)[i];
+    csv << "\n";
 
     if (options.realtime) {  // paced at dt
       const auto deadline = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(

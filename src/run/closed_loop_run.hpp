@@ -16,7 +16,9 @@
 ///
 /// The object's predicted trajectory for the risk is its current position held over T_rho (the
 /// object moves only while grasped, slowly against a reaching hand). A row of run.csv is the
-/// state at its time t, with the activations, goal distances and risk of the step that ended there.
+/// state at its time t, with the activations, goal distances and risk of the step that ended there;
+/// in the optimized and rho modes the columns prior_q_<joint> hold the MP prediction's joint
+/// positions for that step (the block's prior: the paper's Fig. 6 red wireframe).
 
 #include <string>
 #include <vector>
