@@ -31,7 +31,7 @@ add_library(rhomp_risk risk/hand_tracker.cpp risk/risk.cpp)
 target_link_libraries(rhomp_risk PUBLIC rhomp_common)
 rhomp_set_warnings(rhomp_risk)
 
-add_library(rhomp_motion motion/task_map.cpp motion/world_state.cpp motion/hierarchy.cpp)
+add_library(rhomp_motion motion/task_map.cpp motion/world_state.cpp motion/hierarchy.cpp motion/neuron_stability.cpp)
 target_link_libraries(rhomp_motion PUBLIC rhomp_robot rhomp_ode)
 rhomp_set_warnings(rhomp_motion)
 

@@ -28,6 +28,7 @@ rhomp_add_test(test_plant SOURCES plant/test_plant.cpp LIBS rhomp_plant rhomp_si
 rhomp_add_test(test_risk SOURCES risk/test_risk.cpp LIBS rhomp_risk)
 rhomp_add_test(test_task_map SOURCES motion/test_task_map.cpp LIBS rhomp_motion)
 rhomp_add_test(test_hierarchy SOURCES motion/test_hierarchy.cpp LIBS rhomp_scenario)
+rhomp_add_test(test_neuron_stability SOURCES motion/test_neuron_stability.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_rmrc SOURCES control/test_rmrc.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_closed_loop_run SOURCES run/test_closed_loop_run.cpp LIBS rhomp_run)

@@ -17,6 +17,7 @@ int runScenario(const RunOptions& options) {
   run_options.realtime = options.realtime;
   const scenario::Scenario scenario = scenario::loadScenario(options.scenario);
   for (const std::string& warning : scenario.robot->description().warnings) std::cerr << "rhomp: warning: " << warning << "\n";
+  for (const std::string& warning : scenario.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   const std::string out = options.out.empty() ? "results/" + scenario.name : options.out;
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
   std::cout << run::summaryJson(summary) << "\n";

@@ -10,6 +10,7 @@
 
 #include "common/input_error.hpp"
 #include "common/pose.hpp"
+#include "motion/neuron_stability.hpp"
 #include "scenario/scene_file.hpp"
 #include "scenario/yaml_reader.hpp"
 
@@ -59,6 +60,8 @@ class Builder {
     s_.rmrc = std::make_unique<control::Rmrc>(*s_.robot, *s_.collision, rmrc_, collision_cost_, joint_limits_);
     s_.simulator = std::make_unique<predict::KinematicSimulator>(*s_.robot, *s_.collision, *s_.motion, *s_.rmrc,
                                                                  s_.integrator, graspables_, s_.dt);
+    const std::string unstable = motion::explicitStabilityWarning(*s_.motion, s_.integrator, s_.dt);
+    if (!unstable.empty()) s_.warnings.push_back(r_.file() + ": " + unstable);
   }
 
  private:

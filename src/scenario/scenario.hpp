@@ -87,6 +87,9 @@ struct Scenario {
   std::optional<PlaceTarget> target;
   std::vector<int> reaction_skills;
   OptimizerSettings optimizer;
+  /// Problems that do not stop a run, e.g. an explicit integrator past its linearized stability
+  /// limit for the neuron parameters (motion/neuron_stability.hpp); `rhomp run` prints them.
+  std::vector<std::string> warnings;
 };
 
 /// Throws InputError naming the file, key path and value for anything wrong.
