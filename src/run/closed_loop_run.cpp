@@ -106,6 +106,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
 
   RunSummary summary;
   summary.scenario = sc.name;
+  summary.scenario_file = std::filesystem::absolute(sc.file, ec).string();
   summary.mode = toString(mode);
   summary.plant = plant::toString(options.plant);
   summary.realtime = options.realtime;
@@ -304,6 +305,7 @@ std::string summaryJson(const RunSummary& s) {
   const auto optional = [](double value) { return value >= 0 ? Json(value) : Json(nullptr); };
   Json out;
   out["scenario"] = s.scenario;
+  out["scenario_file"] = s.scenario_file;
   out["mode"] = s.mode;
   out["plant"] = s.plant;
   out["clock"] = s.realtime ? "wall" : "simulated";

@@ -65,7 +65,7 @@ struct BlockRecord {
 };
 
 struct RunSummary {
-  std::string scenario, mode, plant;
+  std::string scenario, scenario_file, mode, plant;  ///< scenario_file: absolute path
   bool realtime = false;
   double duration_s = 0.0;
   int steps = 0;
