@@ -25,7 +25,7 @@ include(cmake/RhompWarnings.cmake)
 
 add_subdirectory(solvers)
 add_subdirectory(src)
-add_subdirectory(validation/eks_vs_ipopt)
+add_subdirectory(validation)  # validation/CMakeLists.txt: the studies behind `rhomp validate`
 
 if(BUILD_TESTING)
   enable_testing()

@@ -42,8 +42,26 @@ struct ValidateEksIpoptOptions {
   int hard_max_iterations = 200;
 };
 
+/// `rhomp validate reaction` (validation/reaction).
+struct ValidateReactionOptions {
+  std::string scenario;
+  int trials = 20;
+  unsigned seed = 1;
+  std::string out;      ///< default results/<scenario name>/reaction
+  double margin = 1.0;  ///< [s] each trial runs on this long after the expected detection
+};
+
+/// `rhomp validate claims` (validation/claims).
+struct ValidateClaimsOptions {
+  std::string scenario;
+  std::string out;        ///< default results/<scenario name>/claims
+  double duration = 0.0;  ///< [s] 0: the scenario's
+};
+
 int runInspect(const InspectOptions& options);
 int runValidateEksIpopt(const ValidateEksIpoptOptions& options);
+int runValidateReaction(const ValidateReactionOptions& options);
+int runValidateClaims(const ValidateClaimsOptions& options);
 int runScenario(const RunOptions& options);
 int runFk(const FkOptions& options);
 

@@ -59,6 +59,24 @@ int main(int argc, char** argv) {
                                 "Ipopt iteration limit of the hard-constraint form (0: skip it)")
       ->capture_default_str();
 
+  rhomp::app::ValidateReactionOptions reaction;
+  CLI::App* reaction_command = validate_command->add_subcommand(
+      "reaction", "Wall-clock reaction latency of --mode rho over disturbances at random phases: trials.csv, summary.json, summary.md");
+  reaction_command->add_option("scenario", reaction.scenario, "Scenario file (YAML) with a human hand")->required();
+  reaction_command->add_option("--trials", reaction.trials, "Number of disturbance onsets (a few seconds of wall time each)")
+      ->capture_default_str();
+  reaction_command->add_option("--seed", reaction.seed, "Seed of the phase offsets")->capture_default_str();
+  reaction_command->add_option("--out", reaction.out, "Output folder (default results/<scenario name>/reaction)");
+  reaction_command->add_option("--margin", reaction.margin, "How long each trial runs on after the expected detection [s]")
+      ->capture_default_str();
+
+  rhomp::app::ValidateClaimsOptions claims;
+  CLI::App* claims_command = validate_command->add_subcommand(
+      "claims", "The paper's claims: --mode reactive against --mode rho (dynamic plant, simulated clock): claims.md, claims.json");
+  claims_command->add_option("scenario", claims.scenario, "Scenario file (YAML)")->required();
+  claims_command->add_option("--out", claims.out, "Output folder (default results/<scenario name>/claims)");
+  claims_command->add_option("--duration", claims.duration, "Run length [s] (0: the scenario's)")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -74,6 +92,8 @@ int main(int argc, char** argv) {
     if (*fk_command) return rhomp::app::runFk(fk);
     if (*run_command) return rhomp::app::runScenario(run);
     if (*eks_ipopt_command) return rhomp::app::runValidateEksIpopt(eks_ipopt);
+    if (*reaction_command) return rhomp::app::runValidateReaction(reaction);
+    if (*claims_command) return rhomp::app::runValidateClaims(claims);
   } catch (const rhomp::InputError& error) {
     std::cerr << "rhomp: error: " << error.what() << "\n";
     return 2;

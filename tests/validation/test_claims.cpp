@@ -1,0 +1,92 @@
+/// `rhomp validate claims`: the files and the table's rows of a short run (the first 3 s of
+/// candy-obstacle.yaml, one disturbance), and its input errors. No thresholds on the figures.
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "claims/claims.hpp"
+#include "common/input_error.hpp"
+#include "test_support.hpp"
+
+using namespace rhomp;
+
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream stream(path);
+  return std::string(std::istreambuf_iterator<char>(stream), {});
+}
+
+std::pair<int, std::string> runRhomp(const std::string& arguments) {
+  const test::TempFile err_file("stderr.txt", "");
+  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
+  const int status = std::system(command.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
+}
+
+}  // namespace
+
+TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
+  const test::TempFile folder("unused", "");
+  validation::ClaimsOptions options;
+  options.scenario = test::sourcePath("models/scenarios/candy-obstacle.yaml");
+  options.duration = 3.0;  // the first disturbance comes at about 1.4 s
+  options.out = folder.dir() + "/out";
+  std::ostringstream progress;
+  const validation::ClaimsResult result = validation::runClaims(options, progress);
+  EXPECT_EQ(result.scenario, "candy-obstacle");
+  EXPECT_DOUBLE_EQ(result.duration_s, 3.0);
+  EXPECT_EQ(result.reactive.summary.mode, "reactive");
+  EXPECT_EQ(result.rho.summary.mode, "rho");
+  EXPECT_EQ(result.rho.summary.plant, "dynamic");
+  EXPECT_FALSE(result.rho.summary.realtime);
+  EXPECT_NE(result.reactive.closest_pair, "none");
+  ASSERT_FALSE(result.rho.summary.reactions.empty());
+
+  for (const char* mode : {"reactive", "rho"}) {
+    EXPECT_TRUE(std::filesystem::exists(options.out + "/" + mode + "/run.csv")) << mode;
+    EXPECT_TRUE(std::filesystem::exists(options.out + "/" + mode + "/summary.json")) << mode;
+  }
+  const std::string table = readFile(options.out + "/claims.md");
+  EXPECT_NE(table.find("| property | quantity | reactive (MP layer alone) | rho | what the paper claims | better |"), std::string::npos);
+  for (const char* quantity : {"| steps in penetration |", "| minimum distance [m]", "| minimum joint-limit margin [rad]",
+                               "| max joint velocity change over all steps", "| max joint velocity change at block joins",
+                               "| disturbance 1: reaction skill", "| cup grasped at", "| cup released at", "| place error [m] |",
+                               "| task success", "| optimized fraction of the executed steps |"})
+    EXPECT_NE(table.find(quantity), std::string::npos) << quantity;
+  for (const validation::ClaimsRow& row : result.rows)
+    EXPECT_TRUE(row.better == "rho" || row.better == "reactive" || row.better == "same" || row.better.rfind("n/a", 0) == 0 ||
+                row.better.find("(different reactions)") != std::string::npos)
+        << row.quantity << ": " << row.better;
+
+  const nlohmann::json json = nlohmann::json::parse(readFile(options.out + "/claims.json"));
+  for (const char* key : {"scenario", "reactive", "rho", "rows"}) EXPECT_TRUE(json.contains(key)) << key;
+  EXPECT_EQ(json["rows"].size(), result.rows.size());
+  for (const char* key : {"penetration_steps", "min_distance_m", "min_joint_limit_margin_rad", "max_joint_velocity_change", "reactions",
+                          "task_success", "optimized_fraction"})
+    EXPECT_TRUE(json["rho"].contains(key)) << key;
+  EXPECT_EQ(json["reactive"]["optimized_fraction"], 0.0);
+}
+
+TEST(ClaimsValidation, BadInputIsAClearError) {
+  validation::ClaimsOptions options;
+  options.scenario = test::sourcePath("models/scenarios/candy-obstacle.yaml");
+  options.duration = -1.0;
+  EXPECT_THROW(validation::runClaims(options, std::cerr), InputError);
+
+  auto [code, err] = runRhomp("validate claims /no/such/scenario.yaml");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("rhomp: error:"), std::string::npos) << err;
+  EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
+  std::tie(code, err) = runRhomp("validate claims " + options.scenario + " --duration -2");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("--duration must be a non-negative time"), std::string::npos) << err;
+}

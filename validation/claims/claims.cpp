@@ -1,0 +1,271 @@
+#include "claims/claims.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.hpp"
+#include "scenario/scenario.hpp"
+
+namespace rhomp::validation {
+namespace {
+
+std::string number(double value, int precision = 3) {
+  std::ostringstream text;
+  text << std::setprecision(precision) << value;
+  return text.str();
+}
+
+std::string fixed(double value, int decimals) {
+  std::ostringstream text;
+  text << std::fixed << std::setprecision(decimals) << value;
+  return text.str();
+}
+
+/// "rho", "reactive" or "same": which value is better, within `tolerance`.
+std::string better(double reactive, double rho, bool larger_is_better, double tolerance) {
+  if (std::abs(reactive - rho) <= tolerance) return "same";
+  return (rho > reactive) == larger_is_better ? "rho" : "reactive";
+}
+
+/// The row of run.csv with the smallest min_distance: its closest_pair and t.
+void readClosestPair(const std::string& csv_path, ClaimsRun& run) {
+  std::ifstream csv(csv_path);
+  std::string line;
+  if (!csv || !std::getline(csv, line)) throw std::runtime_error("claims: cannot read '" + csv_path + "'");
+  const auto split = [](const std::string& text) {
+    std::vector<std::string> fields;
+    std::stringstream stream(text);
+    for (std::string field; std::getline(stream, field, ',');) fields.push_back(field);
+    return fields;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw std::runtime_error("claims: '" + csv_path + "' has no column " + name);
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t t_column = column("t"), distance_column = column("min_distance"), pair_column = column("closest_pair");
+  double lowest = std::numeric_limits<double>::infinity();
+  while (std::getline(csv, line)) {
+    const std::vector<std::string> fields = split(line);
+    if (fields.size() <= std::max({t_column, distance_column, pair_column})) continue;
+    const double distance = std::strtod(fields[distance_column].c_str(), nullptr);
+    if (distance < lowest) {
+      lowest = distance;
+      run.closest_pair = fields[pair_column];
+      run.closest_t = std::strtod(fields[t_column].c_str(), nullptr);
+    }
+  }
+}
+
+ClaimsRun runMode(const scenario::Scenario& s, run::RunMode mode, const std::string& dir, std::ostream& progress) {
+  progress << "claims: " << run::toString(mode) << " (dynamic plant, simulated clock) ..." << std::flush;
+  const auto started = std::chrono::steady_clock::now();
+  ClaimsRun result;
+  result.summary = run::runClosedLoop(s, {mode, plant::PlantKind::Dynamic, false}, dir);
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  readClosestPair(dir + "/run.csv", result);
+  const run::RunSummary& r = result.summary;
+  for (const run::BlockRecord& block : r.blocks)
+    if (block.t > 0) result.max_join_gap_rad = std::max(result.max_join_gap_rad, block.join_gap);
+  result.task_success = r.grasp_time_s >= 0 && r.release_time_s >= 0 && r.place_error_m >= 0 && r.place_error_m < kPlaceTolerance;
+  progress << " " << number(result.wall_s) << " s: min distance " << number(r.min_distance_m) << " m (" << result.closest_pair << "), "
+           << r.penetration_steps << " penetrating steps, place error " << number(r.place_error_m) << " m, "
+           << r.reactions.size() << " disturbances" << std::endl;
+  return result;
+}
+
+std::string timeOrNever(double t) { return t >= 0 ? fixed(t, 3) + " s" : std::string("never"); }
+
+std::string velocityAt(double value, const run::RunSummary::Where& where) {
+  return fixed(value, 3) + " (" + (where.joint.empty() ? std::string("?") : where.joint) + ", " + fixed(where.t, 3) + " s)";
+}
+
+std::string reactionText(const run::Reaction& r) {
+  return r.name + ", detected " + fixed(r.t_risk, 3) + " s, latency " + (r.latency_ms >= 0 ? number(r.latency_ms, 3) + " ms" : std::string("-"));
+}
+
+std::vector<ClaimsRow> makeRows(const ClaimsResult& c) {
+  const run::RunSummary& a = c.reactive.summary;
+  const run::RunSummary& b = c.rho.summary;
+  std::vector<ClaimsRow> rows;
+  const std::string p1 = "1 continuous optimization", p2 = "2 future horizon (collisions, limits)",
+                    p3 = "3 full movement optimized (task, smoothness)", p4 = "4 interruptible (reaction)";
+  const std::string collision_claim = "no collision: the optimization keeps the robot and the cup off the obstacle and itself (Fig. 7, images 6, 9, 10)";
+
+  rows.push_back({p2, "steps in penetration", std::to_string(a.penetration_steps), std::to_string(b.penetration_steps), collision_claim,
+                  better(a.penetration_steps, b.penetration_steps, false, 0.0)});
+  rows.push_back({p2, "minimum distance [m] (pair, time)",
+                  fixed(a.min_distance_m, 4) + " (" + c.reactive.closest_pair + ", " + fixed(c.reactive.closest_t, 3) + " s)",
+                  fixed(b.min_distance_m, 4) + " (" + c.rho.closest_pair + ", " + fixed(c.rho.closest_t, 3) + " s)", collision_claim,
+                  better(a.min_distance_m, b.min_distance_m, true, 1e-4)});
+  rows.push_back({p2, "minimum joint-limit margin [rad] (< 0: beyond a limit)", fixed(a.min_joint_limit_margin_rad, 4),
+                  fixed(b.min_joint_limit_margin_rad, 4), "joint limits avoided (a cost term of eq. 11)",
+                  better(a.min_joint_limit_margin_rad, b.min_joint_limit_margin_rad, true, 1e-4)});
+  rows.push_back({p2, "max joint-limit violation of the plant [rad]", fixed(a.max_limit_violation_rad, 4), fixed(b.max_limit_violation_rad, 4),
+                  "joint limits avoided", better(a.max_limit_violation_rad, b.max_limit_violation_rad, false, 1e-4)});
+
+  rows.push_back({p3, "max joint velocity change over all steps [rad/s] (joint, time)",
+                  velocityAt(a.max_joint_velocity_change, a.max_velocity_change_at), velocityAt(b.max_joint_velocity_change, b.max_velocity_change_at),
+                  "a smooth movement without discontinuities (Fig. 6)", better(a.max_joint_velocity_change, b.max_joint_velocity_change, false, 1e-3)});
+  rows.push_back({p3, "max joint velocity change at block joins [rad/s] (joint, time)", "- (no blocks)",
+                  b.max_joint_velocity_jump >= 0 ? velocityAt(b.max_joint_velocity_jump, b.max_velocity_jump_at) : std::string("- (no joins)"),
+                  "the next block starts from the optimal final state of the current one: seamless joins", "n/a"});
+  rows.push_back({p3, "max joint position gap at block joins [rad]", "- (no blocks)",
+                  c.rho.max_join_gap_rad >= 0 ? number(c.rho.max_join_gap_rad, 3) : std::string("- (no joins)"), "no discontinuities", "n/a"});
+  rows.push_back({p3, "cup grasped at (earlier: faster)", timeOrNever(a.grasp_time_s), timeOrNever(b.grasp_time_s), "pick and place completed despite the disturbances",
+                  a.grasp_time_s >= 0 && b.grasp_time_s >= 0 ? better(a.grasp_time_s, b.grasp_time_s, false, 1e-9)
+                                                             : (a.grasp_time_s >= 0 ? "reactive" : b.grasp_time_s >= 0 ? "rho" : "same")});
+  rows.push_back({p3, "cup released at (earlier: faster)", timeOrNever(a.release_time_s), timeOrNever(b.release_time_s), "pick and place completed",
+                  a.release_time_s >= 0 && b.release_time_s >= 0 ? better(a.release_time_s, b.release_time_s, false, 1e-9)
+                                                                 : (a.release_time_s >= 0 ? "reactive" : b.release_time_s >= 0 ? "rho" : "same")});
+  rows.push_back({p3, "place error [m]", a.place_error_m >= 0 ? fixed(a.place_error_m, 4) : "-", b.place_error_m >= 0 ? fixed(b.place_error_m, 4) : "-",
+                  "the cup put to the table's centre", better(a.place_error_m, b.place_error_m, false, 1e-4)});
+  rows.push_back({p3, "task success (grasped, released, place error < 2 cm)", c.reactive.task_success ? "yes" : "no", c.rho.task_success ? "yes" : "no",
+                  "yes", c.reactive.task_success == c.rho.task_success ? "same" : (c.rho.task_success ? "rho" : "reactive")});
+
+  rows.push_back({p4, "disturbances detected", std::to_string(a.reactions.size()), std::to_string(b.reactions.size()),
+                  "3, each answered by one of three reactions (cover left, cover right, retract)", "n/a"});
+  const std::size_t disturbances = std::max(a.reactions.size(), b.reactions.size());
+  for (std::size_t i = 0; i < disturbances; ++i) {
+    const bool in_a = i < a.reactions.size(), in_b = i < b.reactions.size();
+    std::string verdict = "n/a";
+    if (in_a && in_b && a.reactions[i].latency_ms >= 0 && b.reactions[i].latency_ms >= 0)
+      verdict = better(a.reactions[i].latency_ms, b.reactions[i].latency_ms, false, 1e-3);
+    if (in_a && in_b && a.reactions[i].name != b.reactions[i].name) verdict += " (different reactions)";
+    rows.push_back({p4, "disturbance " + std::to_string(i + 1) + ": reaction skill, detection, latency",
+                    in_a ? reactionText(a.reactions[i]) : "-", in_b ? reactionText(b.reactions[i]) : "-",
+                    "optimization interrupted, the kinematic prediction from 2 steps ahead: reaction after 50 ms", verdict});
+  }
+  rows.push_back({p4, "interruptions of the optimization", "- (no optimization)", std::to_string(b.interruptions),
+                  "one per disturbance", "n/a"});
+
+  rows.push_back({p1, "optimized fraction of the executed steps", fixed(a.optimized_fraction, 3), fixed(b.optimized_fraction, 3),
+                  "continuously optimized; one T_s after a reaction the movement is optimal again",
+                  better(a.optimized_fraction, b.optimized_fraction, true, 1e-9)});
+  rows.push_back({p1, "optimized fraction outside disturbances", fixed(a.optimized_fraction_outside_disturbances, 3),
+                  fixed(b.optimized_fraction_outside_disturbances, 3), "continuously optimized",
+                  better(a.optimized_fraction_outside_disturbances, b.optimized_fraction_outside_disturbances, true, 1e-9)});
+
+  rows.push_back({"context", "plant tracking error, max [rad]", fixed(a.tracking_error_rad, 4), fixed(b.tracking_error_rad, 4), "-",
+                  better(a.tracking_error_rad, b.tracking_error_rad, false, 1e-4)});
+  rows.push_back({"context", "peak effort ratio (max torque / effort limit)", fixed(a.peak_effort_ratio, 3), fixed(b.peak_effort_ratio, 3), "-",
+                  better(a.peak_effort_ratio, b.peak_effort_ratio, false, 1e-3)});
+  return rows;
+}
+
+void writeMarkdown(const std::string& path, const ClaimsResult& c) {
+  std::ofstream out(path);
+  if (!out) throw InputError("--out: cannot write '" + path + "'");
+  int rho_better = 0, reactive_better = 0, same = 0;
+  for (const ClaimsRow& row : c.rows) {
+    if (row.property == "context") continue;
+    rho_better += row.better.rfind("rho", 0) == 0;
+    reactive_better += row.better.rfind("reactive", 0) == 0;
+    same += row.better.rfind("same", 0) == 0;
+  }
+  out << "# The paper's claims in numbers: " << c.scenario << "\n\n"
+      << "`" << c.file << "`, " << number(c.duration_s) << " s, both modes on the dynamic plant and the simulated clock. "
+      << "reactive: the MP layer alone (its RMRC step gives every command, with the null-space gradient of the collision and "
+      << "joint-limit costs); rho: the interruptible receding horizon of sec. IV (the next block optimized while the current one "
+      << "runs, the kinematic prediction on a disturbance). The reactive mode's latency is the measured computation of the "
+      << "detecting step (the MP layer reacts within that step); rho's is k dt on the simulated clock. "
+      << "\"better\" compares the two numbers of the row (n/a: only one mode has the quantity).\n\n"
+      << "Rows where rho is better: " << rho_better << ", the MP layer alone: " << reactive_better << ", the same: " << same
+      << " (context rows not counted).\n\n"
+      << "| property | quantity | reactive (MP layer alone) | rho | what the paper claims | better |\n|---|---|---|---|---|---|\n";
+  for (const ClaimsRow& row : c.rows)
+    out << "| " << row.property << " | " << row.quantity << " | " << row.reactive << " | " << row.rho << " | " << row.paper << " | "
+        << row.better << " |\n";
+  out << "\nRuns: reactive/ and rho/ (run.csv, summary.json); wall time " << number(c.reactive.wall_s) << " s and "
+      << number(c.rho.wall_s) << " s.\n";
+}
+
+nlohmann::ordered_json runJson(const ClaimsRun& run) {
+  const run::RunSummary& r = run.summary;
+  const auto optional = [](double value) { return value >= 0 ? nlohmann::ordered_json(value) : nlohmann::ordered_json(nullptr); };
+  nlohmann::ordered_json j;
+  j["penetration_steps"] = r.penetration_steps;
+  j["min_distance_m"] = r.min_distance_m;
+  j["closest_pair"] = run.closest_pair;
+  j["closest_t_s"] = run.closest_t;
+  j["min_joint_limit_margin_rad"] = r.min_joint_limit_margin_rad;
+  j["max_limit_violation_rad"] = r.max_limit_violation_rad;
+  j["max_joint_velocity_change"] = {{"value", r.max_joint_velocity_change}, {"joint", r.max_velocity_change_at.joint}, {"t", r.max_velocity_change_at.t}};
+  if (r.max_joint_velocity_jump >= 0)
+    j["max_joint_velocity_jump"] = {{"value", r.max_joint_velocity_jump}, {"joint", r.max_velocity_jump_at.joint}, {"t", r.max_velocity_jump_at.t}};
+  else
+    j["max_joint_velocity_jump"] = nullptr;
+  j["max_join_gap_rad"] = optional(run.max_join_gap_rad);
+  j["reactions"] = nlohmann::ordered_json::array();
+  for (const run::Reaction& reaction : r.reactions)
+    j["reactions"].push_back({{"name", reaction.name}, {"t_risk", reaction.t_risk}, {"t_start", optional(reaction.t_start)},
+                              {"latency_ms", optional(reaction.latency_ms)}});
+  j["interruptions"] = r.interruptions;
+  j["grasp_time_s"] = optional(r.grasp_time_s);
+  j["release_time_s"] = optional(r.release_time_s);
+  j["place_error_m"] = optional(r.place_error_m);
+  j["task_success"] = run.task_success;
+  j["optimized_fraction"] = r.optimized_fraction;
+  j["optimized_fraction_outside_disturbances"] = r.optimized_fraction_outside_disturbances;
+  j["tracking_error_rad"] = r.tracking_error_rad;
+  j["peak_effort_ratio"] = r.peak_effort_ratio;
+  j["wall_s"] = run.wall_s;
+  return j;
+}
+
+}  // namespace
+
+void ClaimsOptions::validate() const {
+  if (!(duration >= 0.0 && std::isfinite(duration)))
+    throw InputError("--duration must be a non-negative time in s, 0 for the scenario's (got " + number(duration) + ")");
+}
+
+ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress) {
+  options.validate();
+  scenario::Scenario s = scenario::loadScenario(options.scenario);
+  if (options.duration > 0) s.duration = options.duration;
+  const std::string out = options.out.empty() ? "results/" + s.name + "/claims" : options.out;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+
+  ClaimsResult result;
+  result.scenario = s.name;
+  result.file = options.scenario;
+  result.duration_s = std::lround(s.duration / s.dt) * s.dt;
+  result.reactive = runMode(s, run::RunMode::Reactive, out + "/reactive", progress);
+  result.rho = runMode(s, run::RunMode::Rho, out + "/rho", progress);
+  result.rows = makeRows(result);
+
+  std::ofstream(out + "/claims.json") << claimsJson(result) << "\n";
+  writeMarkdown(out + "/claims.md", result);
+  return result;
+}
+
+std::string claimsJson(const ClaimsResult& c) {
+  nlohmann::ordered_json j;
+  j["scenario"] = c.scenario;
+  j["file"] = c.file;
+  j["duration_s"] = c.duration_s;
+  j["plant"] = "dynamic";
+  j["clock"] = "simulated";
+  j["place_tolerance_m"] = kPlaceTolerance;
+  j["reactive"] = runJson(c.reactive);
+  j["rho"] = runJson(c.rho);
+  j["rows"] = nlohmann::ordered_json::array();
+  for (const ClaimsRow& row : c.rows)
+    j["rows"].push_back({{"property", row.property}, {"quantity", row.quantity}, {"reactive", row.reactive}, {"rho", row.rho},
+                         {"paper", row.paper}, {"better", row.better}});
+  return j.dump(2);
+}
+
+}  // namespace rhomp::validation

@@ -1,0 +1,70 @@
+#pragma once
+/// @file
+/// The paper's claims in numbers (`rhomp validate claims`): the MP layer alone (`--mode
+/// reactive`) against the interruptible receding horizon (`--mode rho`) on the same scenario,
+/// both on the dynamic plant and the simulated clock (deterministic but for the reactive mode's
+/// reaction latency, which is the measured computation of the detecting step).
+///
+/// The four properties of the paper's sec. VI, and the rows that show them:
+///  1. continuous optimization without interruption: optimized fraction of the executed steps;
+///  2. a future horizon adapts the movement better than the reactive MPs: penetration steps,
+///     minimum distance (collision avoidance), minimum joint-limit margin (joint-limit avoidance);
+///  3. the full movement of any sequential or parallel MP activation is optimized: task success
+///     (cup grasped, released, place error < 2 cm) and smoothness (max joint velocity change over
+///     all steps and at block joins);
+///  4. interruptible for quick reactions: latency per disturbance and the reaction skill.
+/// Each row says which mode is better (or "same"), whatever the numbers are.
+///
+/// Outputs in `out`: claims.json, claims.md (the table), and the runs' folders reactive/ and
+/// rho/ (run.csv, summary.json).
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "run/closed_loop_run.hpp"
+
+namespace rhomp::validation {
+
+struct ClaimsOptions {
+  std::string scenario;
+  std::string out;        ///< default results/<scenario name>/claims
+  double duration = 0.0;  ///< [s] 0: the scenario's
+  /// Throws InputError for a negative or non-finite duration.
+  void validate() const;
+};
+
+/// One run of the comparison.
+struct ClaimsRun {
+  run::RunSummary summary;
+  std::string closest_pair = "none";  ///< the pair at the minimum distance (run.csv's closest_pair)
+  double closest_t = -1.0;            ///< and when [s]
+  double max_join_gap_rad = -1.0;     ///< rho: max |q| jump where a block took over; -1 without blocks
+  bool task_success = false;          ///< grasped, released and placed within kPlaceTolerance
+  double wall_s = 0.0;
+};
+
+struct ClaimsRow {
+  std::string property;  ///< which of the four properties (or "context")
+  std::string quantity;
+  std::string reactive, rho;
+  std::string paper;     ///< what the paper claims
+  std::string better;    ///< "rho", "reactive", "same" or "n/a"
+};
+
+struct ClaimsResult {
+  std::string scenario, file;
+  double duration_s = 0.0;
+  ClaimsRun reactive, rho;
+  std::vector<ClaimsRow> rows;
+};
+
+constexpr double kPlaceTolerance = 0.02;  ///< [m] task success: the cup within 2 cm of the target
+
+/// Runs both modes (a progress line per run on `progress`) and writes the outputs.
+ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress);
+
+/// claims.json's content: the scenario, both runs' figures and the rows of the table.
+std::string claimsJson(const ClaimsResult& result);
+
+}  // namespace rhomp::validation
