@@ -49,7 +49,7 @@ rhomp_set_warnings(rhomp_scenario)
 
 # The receding horizon: a block's prediction and optimization, and the interruptible scheduler.
 add_library(rhomp_horizon horizon/block_planner.cpp horizon/receding_horizon.cpp)
-target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_horizon_problem rhomp_eks Threads::Threads)
+target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_horizon_problem rhomp_eks Threads::Threads PRIVATE OpenMP::OpenMP_CXX)
 rhomp_set_warnings(rhomp_horizon)
 
 add_library(rhomp_run run/closed_loop_run.cpp)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <omp.h>
+
 #include "common/input_error.hpp"
 #include "horizon/block_planner.hpp"
 #include "scenario/scenario.hpp"
@@ -198,6 +200,9 @@ RecedingHorizonScheduler::Block RecedingHorizonScheduler::takeResult(const std::
 }
 
 void RecedingHorizonScheduler::workerLoop() {
+  // On the wall clock the control loop needs a core of its own: the optimization's finite
+  // differences (OpenMP) get the others.
+  if (clock_ == Clock::Wall) omp_set_num_threads(std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1));
   for (;;) {
     std::shared_ptr<Job> job;
     {

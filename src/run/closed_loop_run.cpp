@@ -127,6 +127,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
                   new_velocity = velocity, prior_command_column = velocity;
   int optimized_steps = 0, quiet_steps = 0, quiet_optimized_steps = 0;
   double tracking_square_sum = 0.0;
+  // The first block is planned before the clock starts, with no disturbance known yet.
+  if (scheduler) scheduler->start(state, 0.0);
   const auto wall_start = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) {
     const double t = k * sc.dt;
@@ -157,7 +159,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       summary.reactions.push_back({"none", t, -1.0});
       reaction_step.push_back(k);
     }
-    if (scheduler && k == 0) scheduler->start(state, detector.heldRisk(rho));  // the first block, planned before the clock starts
 
     // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho).
     bool optimized = false, block_join = false;
