@@ -17,9 +17,8 @@
 /// overran their deadline.
 ///
 /// On time. A latency is only a wall-clock latency if the loop was paced when the disturbance
-/// came: while it is late (after a slow first block, which run::runClosedLoop plans inside the
-/// paced window, or after a wait for the worker) it runs steps back to back and the "latency" is
-/// one step's computation. A trial counts as on time when all its overrun steps can lie before the
+/// came: while it is late (after a wait for the worker, or when the machine is busy) it runs steps
+/// back to back and the "latency" is one step's computation. A trial counts as on time when all its overrun steps can lie before the
 /// detection (overruns <= detected step; late steps come first, as a catch-up, in these runs);
 /// the statistics are over the on-time trials, with those over all trials beside.
 ///
