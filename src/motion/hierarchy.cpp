@@ -5,6 +5,7 @@
 
 #include "common/input_error.hpp"
 #include "common/logistic.hpp"
+#include "motion/neuron_stability.hpp"
 
 namespace rhomp::motion {
 
@@ -25,6 +26,7 @@ MotionModel::MotionModel(std::vector<MovementPrimitive> mps, std::vector<Skill> 
                          int root_skill, const NeuronParams& params, int dof)
     : mps_(std::move(mps)), skills_(std::move(skills)), neurons_(std::move(neurons)), root_(root_skill), params_(params), dof_(dof) {
   params_.validate();
+  rest_state_ = neuronRestState(params_);
   const int num_skills = static_cast<int>(skills_.size()), num_mps = static_cast<int>(mps_.size());
   if (root_ < 0 || root_ >= num_skills) throw InputError("motion hierarchy: the root skill does not exist");
   neurons_into_mp_.resize(num_mps);
@@ -102,7 +104,7 @@ MotionData MotionModel::createData() const {
 
 Eigen::VectorXd MotionModel::initialState(const TaskContext& context, const WorldState& world, MotionData& data) const {
   Eigen::VectorXd state = Eigen::VectorXd::Zero(state_dimension_);
-  state.head(numNeurons()).setConstant(params_.h);
+  state.head(numNeurons()).setConstant(rest_state_);
   calcSignals(context, world, state, 0.0, data);
   for (std::size_t i = 0; i < mps_.size(); ++i) state.segment(mp_offset_[i], mpDimension(static_cast<int>(i))) = data.offset[i];
   calcSignals(context, world, state, 0.0, data);

@@ -112,7 +112,10 @@ class MotionModel {
   int mpDimension(int mp) const { return mps_[mp].task->dimension(); }
 
   MotionData createData() const;
-  /// Neurons at rest (u = h), every MP commanding where the robot is (y = e).
+  /// Neurons at rest, every MP commanding where the robot is (y = e). Rest is the stable fixed
+  /// point of eq. 4 without stimulus nearest h (neuron_stability.hpp): h + w0 f(h) = -1.797 for the
+  /// paper's values with kappa = 0; kappa > 0 pulls it towards 0 (-0.95 at kappa = 1), where u = h
+  /// would start every neuron with a transient of rate (1 + 3 kappa h^2) / tau.
   Eigen::VectorXd initialState(const TaskContext& context, const WorldState& world, MotionData& data) const;
 
   /// Offsets, Jacobians, g, p, r of all nodes at the state's y; `risk` is stored for the ODE.
@@ -137,6 +140,7 @@ class MotionModel {
   std::vector<Neuron> neurons_;
   int root_;
   NeuronParams params_;
+  double rest_state_ = 0.0;  ///< u of a neuron at rest (initialState)
   int dof_;
   std::vector<int> skill_order_;                      ///< root first, every skill after its parents
   std::vector<std::vector<int>> neurons_into_mp_, neurons_into_skill_, neurons_of_skill_;

@@ -162,8 +162,10 @@ std::string explicitStabilityWarning(const MotionModel& model, const ode::Integr
   const NeuronParams& p = model.params();
   return std::string("parameters.integrator: ") + ode::toString(settings.method) + " at a step of " + format("%.4g", 1e3 * step) +
          " ms is past its linearized stability limit of " + format("%.4g", 1e3 * limit.step) + " ms (tau " + format("%g", p.tau) +
-         ", kappa " + format("%g", p.kappa) + "; set by " + limit.limited_by + "): the MP layer may oscillate or diverge; use " +
-         "cvode_bdf or an integrator step below " + format("%.4g", 1e3 * limit.step) + " ms";
+         ", kappa " + format("%g", p.kappa) + "; set by " + limit.limited_by + ", the worst case of the stimuli its weights allow): " +
+         "the MP layer may oscillate or diverge; use cvode_adams with relative_tolerance 1e-6 (the fastest accurate integrator "
+         "where the explicit ones break, rhomp validate stiffness), cvode_bdf, or an integrator step below " +
+         format("%.4g", 1e3 * limit.step) + " ms";
 }
 
 }  // namespace rhomp::motion

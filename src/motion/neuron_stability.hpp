@@ -75,7 +75,10 @@ StepLimit hierarchyStepLimit(const MotionModel& model, ode::Method method);
 double explicitStep(const ode::IntegratorSettings& settings, double dt);
 
 /// A warning when `settings` is Euler or RK4 and its step exceeds hierarchyStepLimit (empty
-/// otherwise): names the step, the limit, what sets it and the remedy.
+/// otherwise): names the step, the limit, what sets it and the remedy the stiffness study
+/// supports (validation/stiffness: CVODE Adams at rtol 1e-6 was the fastest integrator with an
+/// activation error below 0.01 on the candy hierarchy wherever Euler and RK4 diverged). The
+/// limit is conservative with kappa > 0: it takes every neuron's most extreme stimulus.
 std::string explicitStabilityWarning(const MotionModel& model, const ode::IntegratorSettings& settings, double dt);
 
 }  // namespace rhomp::motion

@@ -154,10 +154,24 @@ TEST(NeuronStability, ScenarioWarnsPastTheLimit) {
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("rk4 at a step of 25 ms is past its linearized stability limit of 13.9"), std::string::npos) << warnings[0];
   EXPECT_NE(warnings[0].find("tau 0.005"), std::string::npos) << warnings[0];
-  EXPECT_NE(warnings[0].find("cvode_bdf"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("use cvode_adams with relative_tolerance 1e-6"), std::string::npos) << warnings[0];
   EXPECT_EQ(warningsOf("  integrator: {method: euler}\n  neuron: {tau: 0.011}\n").size(), 1u) << "Euler: 2 tau = 22 ms";
   EXPECT_TRUE(warningsOf("  integrator: {method: rk4}\n  neuron: {tau: 0.011}\n").empty()) << "RK4: 30.6 ms";
   EXPECT_TRUE(warningsOf("  integrator: {method: rk4, step: 0.005}\n  neuron: {tau: 0.005}\n").empty()) << "5 ms sub-steps";
   EXPECT_TRUE(warningsOf("  integrator: {method: cvode_bdf}\n  neuron: {tau: 0.001}\n").empty());
   EXPECT_EQ(warningsOf("  integrator: {method: rk4}\n  neuron: {tau: 0.05, kappa: 3.0}\n").size(), 1u) << "the cubic term";
+}
+
+TEST(NeuronStability, NeuronsStartAtTheirRestState) {
+  // kappa = 1: u = h = -1.8 is far from rest (F(h) = 5.8 + w0 f(h)); initialState starts at the fixed point.
+  const test::TempFile file("scenario.yaml", iiwaScenario("  integrator: {method: cvode_bdf}\n  neuron: {tau: 0.1, kappa: 1.0}\n"));
+  const scenario::Scenario s = scenario::loadScenario(file.path());
+  predict::SimulatorWorkspace workspace = s.simulator->createWorkspace();
+  const predict::SimulationState state = s.simulator->initialState(s.initial_q, workspace);
+  const double rest = neuronRestState(s.motion->params());
+  EXPECT_NEAR(rest, -0.95, 0.05);
+  for (int e = 0; e < s.motion->numNeurons(); ++e) {
+    EXPECT_DOUBLE_EQ(state.motion[e], rest);
+    EXPECT_NEAR(neuronDrive(s.motion->params(), state.motion[e], 0.0), 0.0, 1e-12);
+  }
 }

@@ -104,6 +104,34 @@ TEST(Integrators, FixedStepErrorOrders) {
   }
 }
 
+TEST(Integrators, CvodeErrorsFollowTheTolerance) {
+  // The analytic linear case for the two CVODE methods: each tolerance 100 times tighter divides
+  // the error by at least 10 (variable order and step: there is no fixed order to see), the error
+  // stays within a small multiple of the tolerance, and the work grows.
+  LinearSystem system(5.0, true);
+  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams}) {
+    double previous_error = 0.0;
+    long previous_steps = 0;
+    for (const double tolerance : {1e-4, 1e-6, 1e-8}) {
+      IntegratorSettings settings;
+      settings.method = method;
+      settings.relative_tolerance = tolerance;
+      settings.absolute_tolerance = tolerance * 1e-2;
+      auto integrator = makeIntegrator(settings, 3);
+      Eigen::VectorXd y;
+      AdvanceStats total;
+      const double t = integrate(*integrator, system, 0.025, 2.0, y, &total);
+      const double error = (y - system.exact(t)).norm();
+      EXPECT_LT(error, 50.0 * tolerance) << toString(method) << " tolerance " << tolerance;
+      if (previous_error > 0.0) {
+        EXPECT_GT(previous_error / error, 10.0) << toString(method) << " tolerance " << tolerance;
+        EXPECT_GT(total.steps, previous_steps) << toString(method);
+      }
+      previous_error = error, previous_steps = total.steps;
+    }
+  }
+}
+
 TEST(Integrators, BdfUsesTheAnalyticJacobianAndHandlesStiffness) {
   // k = 1e5: explicit methods at the control step diverge, BDF does not.
   LinearSystem stiff(1e5, true);
