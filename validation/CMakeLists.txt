@@ -3,3 +3,4 @@
 add_subdirectory(eks_vs_ipopt)
 add_subdirectory(reaction)
 add_subdirectory(claims)
+add_subdirectory(stiffness)

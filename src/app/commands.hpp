@@ -4,6 +4,7 @@
 /// Each returns the process exit code and throws InputError for bad input.
 
 #include <string>
+#include <vector>
 
 namespace rhomp::app {
 
@@ -58,10 +59,24 @@ struct ValidateClaimsOptions {
   double duration = 0.0;  ///< [s] 0: the scenario's
 };
 
+/// `rhomp validate stiffness` (validation/stiffness).
+struct ValidateStiffnessOptions {
+  std::string scenario;               ///< empty: models/scenarios/candy.yaml of the source tree
+  std::string out;                    ///< default results/<scenario name>/stiffness
+  std::string grid = "full";          ///< full or small
+  std::vector<std::string> systems;   ///< empty: neuron, network, hierarchy
+  std::string network_skill;          ///< empty: the skill with the most neurons driving only MPs
+  double duration = 0.0;              ///< [s] of the replayed run, 0: the scenario's
+  std::vector<double> tolerances;     ///< CVODE relative tolerances, empty: 1e-4, 1e-6
+  double activation_tolerance = 0.01;
+  int threads = 2;
+};
+
 int runInspect(const InspectOptions& options);
 int runValidateEksIpopt(const ValidateEksIpoptOptions& options);
 int runValidateReaction(const ValidateReactionOptions& options);
 int runValidateClaims(const ValidateClaimsOptions& options);
+int runValidateStiffness(const ValidateStiffnessOptions& options);
 int runScenario(const RunOptions& options);
 int runFk(const FkOptions& options);
 

@@ -77,6 +77,25 @@ int main(int argc, char** argv) {
   claims_command->add_option("--out", claims.out, "Output folder (default results/<scenario name>/claims)");
   claims_command->add_option("--duration", claims.duration, "Run length [s] (0: the scenario's)")->capture_default_str();
 
+  rhomp::app::ValidateStiffnessOptions stiffness;
+  CLI::App* stiffness_command = validate_command->add_subcommand(
+      "stiffness", "Integrators against the CTRNN and MP dynamics over tau and kappa: cells.csv, boundaries.csv, spectrum.csv, "
+                   "summary.json, summary.md");
+  stiffness_command->add_option("scenario", stiffness.scenario, "Scenario file (YAML; default: the candy of the source tree)");
+  stiffness_command->add_option("--out", stiffness.out, "Output folder (default results/<scenario name>/stiffness)");
+  stiffness_command->add_option("--grid", stiffness.grid, "full, or small (the test suite's, seconds)")->capture_default_str();
+  stiffness_command->add_option("--systems", stiffness.systems, "Any of neuron, network, hierarchy (default all)")->delimiter(',');
+  stiffness_command->add_option("--network-skill", stiffness.network_skill,
+                                "Skill whose network is the 'network' system (default: the one with the most neurons driving only MPs)");
+  stiffness_command->add_option("--duration", stiffness.duration, "Replayed part of the scenario's run [s] (0: all of it)")
+      ->capture_default_str();
+  stiffness_command->add_option("--tolerances", stiffness.tolerances, "CVODE relative tolerances (absolute: 1/100 of each; default 1e-4,1e-6)")
+      ->delimiter(',');
+  stiffness_command->add_option("--activation-tolerance", stiffness.activation_tolerance,
+                                "Largest activation error of an accurate cell (and of the recommendation)")
+      ->capture_default_str();
+  stiffness_command->add_option("--threads", stiffness.threads, "Replay cells run on this many threads")->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -94,6 +113,7 @@ int main(int argc, char** argv) {
     if (*eks_ipopt_command) return rhomp::app::runValidateEksIpopt(eks_ipopt);
     if (*reaction_command) return rhomp::app::runValidateReaction(reaction);
     if (*claims_command) return rhomp::app::runValidateClaims(claims);
+    if (*stiffness_command) return rhomp::app::runValidateStiffness(stiffness);
   } catch (const rhomp::InputError& error) {
     std::cerr << "rhomp: error: " << error.what() << "\n";
     return 2;

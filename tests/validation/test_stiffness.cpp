@@ -1,0 +1,215 @@
+/// `rhomp validate stiffness` on the small grid: the outputs, the single neuron's predicted
+/// stability bound against the measured one, the kinematic record against `rhomp run`, the
+/// skill network, and the input errors.
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.hpp"
+#include "run/closed_loop_run.hpp"
+#include "scenario/scenario.hpp"
+#include "stiffness/replay.hpp"
+#include "stiffness/stiffness.hpp"
+#include "test_support.hpp"
+
+using namespace rhomp;
+
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream stream(path);
+  return std::string(std::istreambuf_iterator<char>(stream), {});
+}
+
+std::pair<int, std::string> runRhomp(const std::string& arguments) {
+  const test::TempFile err_file("stderr.txt", "");
+  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
+  const int status = std::system(command.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
+}
+
+int lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
+
+}  // namespace
+
+TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
+  const test::TempFile folder("unused", "");
+  validation::StiffnessOptions options;
+  options.scenario = test::sourcePath("models/scenarios/candy.yaml");
+  options.grid = "small";
+  options.duration = 3.0;  // 120 control steps of the candy run
+  options.out = folder.dir() + "/out";
+  std::ostringstream progress;
+  const validation::StiffnessSummary summary = validation::runStiffnessStudy(options, progress);
+
+  // Grid: neuron 11 tau x 2 kappa x 1 S, replays 5 tau x 1 kappa; six integrators each.
+  ASSERT_EQ(summary.tau_grid_neuron.size(), 11u);
+  ASSERT_EQ(summary.tau_grid_replay.size(), 5u);
+  EXPECT_EQ(summary.cells.size(), (11u * 2 + 2 * 5) * 6);
+  EXPECT_EQ(summary.replay_steps, 120);
+  EXPECT_EQ(summary.network_skill, "transport_and_place");
+
+  // The single neuron: the linearized bound at the fixed points matches the measured divergence
+  // boundary within one grid cell, for Euler and RK4 and each kappa.
+  int neuron_boundaries = 0;
+  for (const validation::StabilityBoundary& b : summary.boundaries) {
+    if (b.system != "neuron") continue;
+    ++neuron_boundaries;
+    EXPECT_TRUE(b.agrees) << b.integrator << " kappa " << b.kappa << ": predicted cell " << b.predicted_cell << ", measured "
+                          << b.measured_cell;
+    EXPECT_GT(b.measured_cell, 0) << "explicit methods diverge at the smallest tau (4 ms)";
+    EXPECT_LT(b.measured_cell, 11) << "and stay bounded at the largest";
+  }
+  EXPECT_EQ(neuron_boundaries, 4);
+  // kappa = 0: tau >= dt / 2 (Euler) and dt / 2.785 (RK4).
+  for (const validation::StabilityBoundary& b : summary.boundaries)
+    if (b.system == "neuron" && b.kappa == 0.0) {
+      EXPECT_NEAR(b.predicted_tau, b.integrator == "euler" ? 0.0125 : 0.025 / 2.7853, 2e-4) << b.integrator;
+    }
+
+  // Every cell: CVODE stays bounded; the explicit ones diverge only below their bound; a diverged
+  // or failed cell says why; counts are consistent.
+  for (const validation::StiffnessCell& c : summary.cells) {
+    if (c.integrator.rfind("cvode", 0) == 0) {
+      EXPECT_EQ(c.status, "bounded") << c.system << " " << c.integrator << " tau " << c.tau << ": " << c.reason;
+      EXPECT_GE(c.steps, c.control_steps);
+      EXPECT_TRUE(std::isinf(c.step_limit));
+    } else {
+      EXPECT_EQ(c.steps, c.completed_steps) << "one step per control step";
+      EXPECT_EQ(c.rhs_evaluations, (c.integrator == "rk4" ? 4 : 1) * c.steps);
+      EXPECT_EQ(c.jacobian_evaluations, 0);
+    }
+    EXPECT_EQ(c.status != "bounded", !c.reason.empty()) << c.reason;
+    if (c.status == "bounded") {
+      EXPECT_EQ(c.completed_steps, c.control_steps);
+    }
+    EXPECT_EQ(c.accurate, c.status == "bounded" && c.activation_error_max <= options.activation_tolerance);
+    if (c.integrator.find("cvode_bdf") == 0) {
+      EXPECT_GT(c.jacobian_evaluations, 0);
+    }
+  }
+  // The replays at kappa = 0: the boundary of the eigenvalues along the run matches the measured one.
+  for (const validation::StabilityBoundary& b : summary.boundaries)
+    if (b.system != "neuron") {
+      EXPECT_TRUE(b.eigen_agrees) << b.system << " " << b.integrator;
+    }
+
+  // The spectrum of the full hierarchy at the scenario's cell, and the reference check.
+  ASSERT_EQ(summary.spectra.size(), 2u);
+  const validation::SpectrumStats& hierarchy = summary.spectra[1];
+  EXPECT_EQ(hierarchy.system, "hierarchy");
+  EXPECT_EQ(hierarchy.samples, 120);
+  EXPECT_GE(hierarchy.ratio_max, hierarchy.ratio_median);
+  EXPECT_GE(hierarchy.ratio_median, 1.0);
+  // The MP attractors' tracking gain 10 1/s sets the explicit limits at tau = 0.15 s.
+  EXPECT_NEAR(hierarchy.euler_step_limit, 0.2, 0.01);
+  EXPECT_NEAR(hierarchy.rk4_step_limit, 0.2785, 0.01);
+  ASSERT_EQ(summary.reference_checks.size(), 2u);
+  for (const validation::ReferenceCheck& c : summary.reference_checks) EXPECT_LT(c.state_difference, 1e-4) << c.system;
+
+  // The recommendation is one of the integrators, chosen at the scenario's cell.
+  EXPECT_FALSE(summary.recommendation.integrator.empty()) << summary.recommendation.reason;
+
+  // Outputs.
+  const std::string cells = readFile(options.out + "/cells.csv");
+  EXPECT_EQ(lines(cells), 1 + static_cast<int>(summary.cells.size()));
+  EXPECT_EQ(cells.rfind("system,tau_s,kappa,stimulus,integrator,status,", 0), 0u);
+  EXPECT_EQ(lines(readFile(options.out + "/boundaries.csv")), 1 + static_cast<int>(summary.boundaries.size()));
+  EXPECT_EQ(lines(readFile(options.out + "/spectrum.csv")), 1 + 2 * 120);
+  EXPECT_EQ(lines(readFile(options.out + "/spectrum_grid.csv")), 1 + 2 * 5);
+  const nlohmann::json json = nlohmann::json::parse(readFile(options.out + "/summary.json"));
+  for (const char* key : {"cells", "boundaries", "spectra", "recommendation", "run_time_s", "tau_grid_neuron_s", "reference_checks",
+                          "neuron_boundaries_agreeing", "status_counts", "own_cell"})
+    EXPECT_TRUE(json.contains(key)) << key;
+  EXPECT_EQ(json["neuron_boundaries_agreeing"], json["neuron_boundaries"]);
+  const std::string md = readFile(options.out + "/summary.md");
+  for (const char* heading : {"## At the scenario's tau and kappa", "## hierarchy: max activation error", "## Explicit stability at dt",
+                              "## Stiffness along the replayed run", "## Recommendation"})
+    EXPECT_NE(md.find(heading), std::string::npos) << heading;
+  const std::string text = progress.str();
+  EXPECT_NE(text.find("stiffness: neuron kappa 0:"), std::string::npos) << text;
+  EXPECT_NE(text.find("stiffness: hierarchy tau 0.15 kappa 0:"), std::string::npos) << text;
+}
+
+TEST(StiffnessStudy, RecordIsTheReactiveKinematicRun) {
+  scenario::Scenario sc = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  sc.duration = 3.0;  // the hand reaches in from t = 1 s: the risk is in the record
+  const test::TempFile folder("unused", "");
+  run::runClosedLoop(sc, run::RunOptions{run::RunMode::Reactive, plant::PlantKind::Kinematic, false}, folder.dir());
+  const validation::KinematicRecord record = validation::recordKinematicRun(sc, 120);
+  ASSERT_EQ(record.steps(), 120);
+  // run.csv's a_<mp> columns (6 significant digits) are the record's activations.
+  std::ifstream csv(folder.dir() + "/run.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::vector<std::string> names;
+  std::stringstream columns(header);
+  for (std::string name; std::getline(columns, name, ',');) names.push_back(name);
+  double largest_risk = 0.0;
+  for (int k = 0; k < 120 && std::getline(csv, row); ++k) {
+    std::stringstream fields(row);
+    std::vector<std::string> values;
+    for (std::string value; std::getline(fields, value, ',');) values.push_back(value);
+    for (std::size_t i = 0; i < sc.motion->mps().size(); ++i) {
+      const auto at = std::find(names.begin(), names.end(), "a_" + sc.motion->mps()[i].name) - names.begin();
+      EXPECT_NEAR(std::stod(values[at]), record.activation(static_cast<Eigen::Index>(i), k), 2e-6) << names[at] << " step " << k;
+    }
+    const auto risk = std::find(names.begin(), names.end(), "risk") - names.begin();
+    // run.csv's risk is the step's; the record holds it for the same step.
+    EXPECT_NEAR(std::stod(values[risk]), record.risk[k], 2e-6) << "step " << k;
+    largest_risk = std::max(largest_risk, record.risk[k]);
+  }
+  EXPECT_GT(largest_risk, 0.5);
+
+  // Replaying the record with the scenario's own integrator reproduces the run.
+  const validation::Replay again = validation::replay(record, *sc.robot, *sc.motion, sc.integrator);
+  ASSERT_EQ(again.completed, 120);
+  EXPECT_LT((again.activation.rightCols(120) - record.activation).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(StiffnessStudy, SubNetworkOfOneSkill) {
+  const scenario::Scenario sc = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  EXPECT_EQ(validation::defaultNetworkSkill(*sc.motion), "transport_and_place");
+  const auto network = validation::subNetwork(*sc.motion, "transport_and_place");
+  EXPECT_EQ(network->numNeurons(), 6);
+  EXPECT_EQ(network->mps().size(), 6u);
+  EXPECT_EQ(network->skills().size(), 1u);
+  EXPECT_EQ(network->stateDimension(), 6 + 3 + 3 + 2 + 2 + 3 + 3);
+  // A skill with skill children keeps its sub-skills: pick_and_place drives three of them.
+  const auto deeper = validation::subNetwork(*sc.motion, "pick_and_place");
+  EXPECT_EQ(deeper->skills().size(), 4u);
+  EXPECT_EQ(deeper->numNeurons(), 3 + 3 + 4 + 6);
+  EXPECT_THROW(validation::subNetwork(*sc.motion, "no_such_skill"), InputError);
+  EXPECT_THROW(validation::subNetwork(*sc.motion, "main"), InputError);
+}
+
+TEST(StiffnessStudy, BadInputIsAClearError) {
+  validation::StiffnessOptions options;
+  options.scenario = test::sourcePath("models/scenarios/candy.yaml");
+  options.grid = "huge";
+  EXPECT_THROW(options.validate(), InputError);
+  options.grid = "small";
+  options.systems = {"neuron", "pendulum"};
+  EXPECT_THROW(options.validate(), InputError);
+  options.systems = {"network"};
+  options.network_skill = "no_such_skill";
+  std::ostringstream progress;
+  EXPECT_THROW(validation::runStiffnessStudy(options, progress), InputError);
+
+  auto [code, err] = runRhomp("validate stiffness --grid huge");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("--grid must be 'full' or 'small', got 'huge'"), std::string::npos) << err;
+  std::tie(code, err) = runRhomp("validate stiffness /no/such/scenario.yaml --grid small");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
+  std::tie(code, err) = runRhomp("validate stiffness --tolerances 0.5");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("--tolerances"), std::string::npos) << err;
+}

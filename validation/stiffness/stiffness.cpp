@@ -1,0 +1,859 @@
+#include "stiffness/stiffness.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include <Eigen/Eigenvalues>
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.hpp"
+#include "motion/neuron_stability.hpp"
+#include "scenario/scenario.hpp"
+#include "stiffness/replay.hpp"
+
+namespace rhomp::validation {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kReferenceRelative = 1e-10, kReferenceAbsolute = 1e-12;
+constexpr double kNeuronPhase = 5.0;      ///< [s] each stimulus phase of the neuron
+constexpr double kSettledReference = 1e-6, kStillMoving = 1e-3;  ///< relative to 1 + |y_ref|
+constexpr double kBoundFactor = 10.0;     ///< B = 10 (1 + max |y_ref|)
+
+struct IntegratorSpec {
+  std::string label;
+  ode::IntegratorSettings settings;
+  bool isExplicit() const { return settings.method == ode::Method::ExplicitEuler || settings.method == ode::Method::Rk4; }
+};
+
+std::string shortNumber(double value, int digits = 3) {
+  if (std::isnan(value)) return "-";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  std::ostringstream text;
+  text << std::setprecision(digits) << value;
+  return text.str();
+}
+
+std::vector<IntegratorSpec> integratorsOf(const StiffnessOptions& options) {
+  std::vector<IntegratorSpec> list;
+  for (const ode::Method method : {ode::Method::ExplicitEuler, ode::Method::Rk4}) {
+    IntegratorSpec spec{ode::toString(method), {}};
+    spec.settings.method = method;
+    spec.settings.fixed_step = 0.0;  // one step per control step
+    list.push_back(spec);
+  }
+  for (const ode::Method method : {ode::Method::CvodeBdf, ode::Method::CvodeAdams})
+    for (const double tolerance : options.tolerances) {
+      char label[64];
+      std::snprintf(label, sizeof label, "%s@%.0e", ode::toString(method), tolerance);
+      IntegratorSpec spec{label, {}};
+      spec.settings.method = method;
+      spec.settings.relative_tolerance = tolerance;
+      spec.settings.absolute_tolerance = tolerance * 1e-2;
+      list.push_back(spec);
+    }
+  return list;
+}
+
+ode::IntegratorSettings referenceSettings(ode::Method method = ode::Method::CvodeBdf) {
+  ode::IntegratorSettings settings;
+  settings.method = method;
+  settings.relative_tolerance = kReferenceRelative;
+  settings.absolute_tolerance = kReferenceAbsolute;
+  settings.max_steps = 1000000;
+  return settings;
+}
+
+std::vector<double> geometric(double first, double ratio, int count) {
+  std::vector<double> values;
+  for (int i = 0; i < count; ++i) values.push_back(first * std::pow(ratio, i));
+  return values;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double position = p * static_cast<double>(values.size() - 1);
+  const std::size_t below = static_cast<std::size_t>(std::floor(position));
+  const std::size_t above = std::min(below + 1, values.size() - 1);
+  return values[below] + (position - static_cast<double>(below)) * (values[above] - values[below]);
+}
+
+// ---- the single neuron ----------------------------------------------------------------------------
+
+/// Eq. 4 for one neuron with a stimulus set per phase; analytic Jacobian.
+class NeuronSystem final : public ode::OdeSystem {
+ public:
+  explicit NeuronSystem(const motion::NeuronParams& params) : p_(params) {}
+  void setStimulus(double s) { s_ = s; }
+  int dimension() const override { return 1; }
+  void calcRhs(double, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::VectorXd> ydot) override {
+    ydot[0] = motion::neuronDrive(p_, y[0], s_) / p_.tau;
+  }
+  bool providesJacobian() const override { return true; }
+  void calcJacobian(double, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::MatrixXd> jacobian) override {
+    jacobian(0, 0) = motion::neuronDriveDerivative(p_, y[0]) / p_.tau;
+  }
+
+ private:
+  motion::NeuronParams p_;
+  double s_ = 0.0;
+};
+
+/// From rest: +S for `phase` steps, then -S for `phase` steps.
+Replay integrateNeuron(const motion::NeuronParams& params, double stimulus, int phase, double dt, const ode::IntegratorSettings& settings,
+                       double bound) {
+  const int steps = 2 * phase;
+  Replay result;
+  result.state = Eigen::MatrixXd::Constant(1, steps + 1, kNaN);
+  result.activation = Eigen::MatrixXd::Constant(1, steps + 1, kNaN);
+  NeuronSystem system(params);
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(1, motion::neuronRestState(params));
+  result.state(0, 0) = u[0];
+  result.activation(0, 0) = motion::sigmoid(u[0], params.slope);
+  const std::unique_ptr<ode::Integrator> integrator = ode::makeIntegrator(settings, 1);
+  for (int k = 0; k < steps; ++k) {
+    system.setStimulus(k < phase ? stimulus : -stimulus);
+    const auto started = std::chrono::steady_clock::now();
+    try {
+      const ode::AdvanceStats stats = integrator->advance(system, k * dt, dt, u);
+      result.stats.steps += stats.steps;
+      result.stats.rhs_evaluations += stats.rhs_evaluations;
+      result.stats.jacobian_evaluations += stats.jacobian_evaluations;
+    } catch (const ode::IntegrationError& error) {
+      result.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+      result.failed = true;
+      result.message = error.what();
+      result.non_finite = result.message.find("non-finite") != std::string::npos;
+      return result;
+    }
+    result.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    result.state(0, k + 1) = u[0];
+    result.activation(0, k + 1) = motion::sigmoid(u[0], params.slope);
+    result.completed = k + 1;
+    if (!(std::abs(u[0]) <= bound)) return result;
+  }
+  return result;
+}
+
+// ---- metrics and classification -------------------------------------------------------------
+
+double divergenceBound(const Replay& reference) {
+  return kBoundFactor * (1.0 + reference.state.leftCols(reference.completed + 1).cwiseAbs().maxCoeff());
+}
+
+/// Errors over the completed steps, status and reason (see the header).
+void measure(StiffnessCell& cell, const Replay& run, const Replay& reference, const std::vector<int>& hold_ends, double bound,
+             double activation_tolerance) {
+  cell.completed_steps = run.completed;
+  cell.control_steps = static_cast<int>(reference.state.cols()) - 1;
+  cell.steps = run.stats.steps;
+  cell.rhs_evaluations = run.stats.rhs_evaluations;
+  cell.jacobian_evaluations = run.stats.jacobian_evaluations;
+  cell.time_ms = run.time_ms;
+  cell.error_max = cell.activation_error_max = cell.final_error = 0.0;
+  for (int j = 0; j <= run.completed; ++j) {
+    const double error = (run.state.col(j) - reference.state.col(j)).cwiseAbs().maxCoeff();
+    const double activation = (run.activation.col(j) - reference.activation.col(j)).cwiseAbs().maxCoeff();
+    cell.error_max = std::isfinite(error) ? std::max(cell.error_max, error) : kInf;
+    cell.activation_error_max = std::isfinite(activation) ? std::max(cell.activation_error_max, activation) : kInf;
+    cell.final_error = std::isfinite(error) ? error : kInf;
+  }
+  cell.status = "bounded";
+  cell.reason.clear();
+  if (run.failed && !run.non_finite) {
+    cell.status = "failed";
+    cell.reason = run.message;
+  } else if (run.failed) {
+    cell.status = "diverged";
+    cell.reason = "non-finite state after " + std::to_string(run.completed) + " steps";
+  } else if (run.completed < cell.control_steps) {
+    cell.status = "diverged";
+    cell.reason = "|y| beyond " + shortNumber(bound) + " after " + std::to_string(run.completed) + " steps";
+  } else {
+    for (const int j : hold_ends) {
+      const double scale = 1.0 + reference.state.col(j).cwiseAbs().maxCoeff();
+      const double settled = (reference.state.col(j) - reference.state.col(j - 1)).cwiseAbs().maxCoeff();
+      const double moving = (run.state.col(j) - run.state.col(j - 1)).cwiseAbs().maxCoeff();
+      if (settled <= kSettledReference * scale && moving > kStillMoving * scale) {
+        cell.status = "diverged";
+        cell.reason = "still moving by " + shortNumber(moving) + " per step at step " + std::to_string(j) + " where the reference has settled";
+        break;
+      }
+    }
+  }
+  cell.accurate = cell.status == "bounded" && cell.activation_error_max <= activation_tolerance;
+}
+
+/// The first index j with flags[j..end) all true; flags.size() if flags.back() is false.
+int firstOfTail(const std::vector<bool>& flags) {
+  int j = static_cast<int>(flags.size());
+  while (j > 0 && flags[j - 1]) --j;
+  return j;
+}
+
+// ---- eigenvalues along a run -------------------------------------------------------------
+
+/// The largest h with h lambda inside the method's region for all h' in (0, h] (first exit along the ray).
+double rayLimit(ode::Method method, std::complex<double> lambda) {
+  if (method == ode::Method::ExplicitEuler) return -2.0 * lambda.real() / std::norm(lambda);
+  const double magnitude = std::abs(lambda);
+  constexpr int kScan = 400;
+  const double reach = 3.0 / magnitude;  // RK4's region lies within |z| < 3
+  double previous = 0.0;
+  for (int i = 1; i <= kScan; ++i) {
+    const double h = reach * i / kScan;
+    if (!motion::insideStabilityRegion(method, h * lambda)) {
+      double lo = previous, hi = h;
+      for (int k = 0; k < 50; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (motion::insideStabilityRegion(method, mid * lambda) ? lo : hi) = mid;
+      }
+      return lo;
+    }
+    previous = h;
+  }
+  return reach;
+}
+
+struct SpectrumSample {
+  double max_abs_real = 0, min_abs_real = kInf, max_abs = 0, max_positive_real = 0;
+  double euler_limit = kInf, rk4_limit = kInf;
+  double ratio() const { return min_abs_real > 0 && std::isfinite(min_abs_real) ? max_abs_real / min_abs_real : kNaN; }
+};
+
+SpectrumSample analyse(const Eigen::MatrixXd& jacobian) {
+  Eigen::EigenSolver<Eigen::MatrixXd> solver(jacobian, /*computeEigenvectors=*/false);
+  SpectrumSample sample;
+  for (Eigen::Index i = 0; i < solver.eigenvalues().size(); ++i) {
+    const std::complex<double> lambda = solver.eigenvalues()[i];
+    sample.max_abs = std::max(sample.max_abs, std::abs(lambda));
+    if (lambda.real() >= 0.0) {  // growth (a neuron between its fixed points): no explicit limit
+      sample.max_positive_real = std::max(sample.max_positive_real, lambda.real());
+      continue;
+    }
+    sample.max_abs_real = std::max(sample.max_abs_real, -lambda.real());
+    sample.min_abs_real = std::min(sample.min_abs_real, -lambda.real());
+    sample.euler_limit = std::min(sample.euler_limit, rayLimit(ode::Method::ExplicitEuler, lambda));
+    sample.rk4_limit = std::min(sample.rk4_limit, rayLimit(ode::Method::Rk4, lambda));
+  }
+  return sample;
+}
+
+// ---- one replay cell -------------------------------------------------------------------------
+
+struct ReplayJob {
+  std::string system;
+  const motion::MotionModel* model = nullptr;
+  double tau = 0, kappa = 0;
+  bool own = false;  ///< the scenario's tau and kappa
+};
+
+struct ReplayOutcome {
+  std::vector<StiffnessCell> cells;
+  SpectrumStats spectrum;
+  std::string spectrum_rows;  ///< spectrum.csv rows (own cell)
+  std::optional<ReferenceCheck> check;
+  bool reference_fallback = false;
+  std::string line;           ///< for the progress line
+};
+
+double largestDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return (a - b).cwiseAbs().maxCoeff();
+}
+
+ReplayOutcome runReplayJob(const ReplayJob& job, const KinematicRecord& record, const robot::RobotModel& robot,
+                           const motion::NeuronParams& base, const std::vector<IntegratorSpec>& integrators, double activation_tolerance) {
+  ReplayOutcome outcome;
+  motion::NeuronParams params = base;
+  params.tau = job.tau;
+  params.kappa = job.kappa;
+  const std::unique_ptr<motion::MotionModel> variant = withNeuronParams(*job.model, params);
+  const int steps = record.steps();
+  const double dt = record.dt;
+
+  // Eigenvalues of the Jacobian along the reference: every step at the scenario's cell, 50 samples elsewhere.
+  const int stride = job.own ? 1 : std::max(1, steps / 50);
+  SpectrumStats& stats = outcome.spectrum;
+  stats.system = job.system;
+  stats.tau = job.tau, stats.kappa = job.kappa;
+  stats.dimension = variant->stateDimension();
+  stats.slowest_rate = stats.euler_step_limit = stats.rk4_step_limit = kInf;
+  std::vector<double> ratios;
+  std::ostringstream rows;
+  rows << std::setprecision(8);
+  auto observe = [&](int k, const Eigen::MatrixXd& jacobian) {
+    const SpectrumSample sample = analyse(jacobian);
+    stats.euler_step_limit = std::min(stats.euler_step_limit, sample.euler_limit);
+    stats.rk4_step_limit = std::min(stats.rk4_step_limit, sample.rk4_limit);
+    stats.rate_max = std::max(stats.rate_max, sample.max_abs);
+    stats.slowest_rate = std::min(stats.slowest_rate, sample.min_abs_real);
+    stats.max_positive_real = std::max(stats.max_positive_real, sample.max_positive_real);
+    ++stats.samples;
+    if (std::isfinite(sample.ratio())) ratios.push_back(sample.ratio());
+    if (job.own)
+      rows << job.system << ',' << k * dt << ',' << sample.max_abs_real << ',' << sample.min_abs_real << ',' << sample.ratio() << ','
+           << sample.max_abs << ',' << sample.max_positive_real << ',' << sample.euler_limit << ',' << sample.rk4_limit << '\n';
+  };
+  Replay reference = replay(record, robot, *variant, referenceSettings(ode::Method::CvodeAdams), kInf, observe, stride);
+  if (reference.failed) {  // Adams' fixed-point iteration gave up: BDF
+    outcome.reference_fallback = true;
+    stats = SpectrumStats{job.system, job.tau, job.kappa, variant->stateDimension()};
+    stats.slowest_rate = stats.euler_step_limit = stats.rk4_step_limit = kInf;
+    ratios.clear();
+    rows.str("");
+    reference = replay(record, robot, *variant, referenceSettings(ode::Method::CvodeBdf), kInf, observe, stride);
+    if (reference.failed)
+      throw ode::IntegrationError("stiffness: the reference failed for the " + job.system + " at tau " + shortNumber(job.tau) + ", kappa " +
+                                  shortNumber(job.kappa) + ": " + reference.message);
+  }
+  stats.ratio_min = ratios.empty() ? kNaN : *std::min_element(ratios.begin(), ratios.end());
+  stats.ratio_median = percentile(ratios, 0.5);
+  stats.ratio_p90 = percentile(ratios, 0.9);
+  stats.ratio_max = ratios.empty() ? kNaN : *std::max_element(ratios.begin(), ratios.end());
+  outcome.spectrum_rows = rows.str();
+  if (job.own) {  // the reference against the other tight one
+    const Replay other = replay(record, robot, *variant, referenceSettings(outcome.reference_fallback ? ode::Method::CvodeAdams : ode::Method::CvodeBdf));
+    ReferenceCheck check{job.system, kInf, kInf};
+    if (!other.failed) {
+      check.state_difference = largestDifference(reference.state, other.state);
+      check.activation_difference = largestDifference(reference.activation, other.activation);
+    }
+    outcome.check = check;
+  }
+
+  const double bound = divergenceBound(reference);
+  std::ostringstream line;
+  for (const IntegratorSpec& spec : integrators) {
+    const Replay run = replay(record, robot, *variant, spec.settings, bound);
+    StiffnessCell cell;
+    cell.system = job.system;
+    cell.tau = job.tau, cell.kappa = job.kappa, cell.stimulus = 0.0;
+    cell.integrator = spec.label;
+    measure(cell, run, reference, {steps}, bound, activation_tolerance);
+    cell.step_limit = spec.isExplicit() ? motion::hierarchyStepLimit(*variant, spec.settings.method).step : kInf;
+    cell.eigen_step_limit = !spec.isExplicit() ? kInf
+                            : spec.settings.method == ode::Method::ExplicitEuler ? stats.euler_step_limit
+                                                                                  : stats.rk4_step_limit;
+    line << " " << spec.label << " " << (cell.status == "bounded" ? shortNumber(cell.activation_error_max, 2) : cell.status);
+    outcome.cells.push_back(cell);
+  }
+  outcome.line = line.str();
+  return outcome;
+}
+
+/// Runs job(i) for i < count on `threads` threads; job returns its progress line. The first
+/// exception stops the others and is rethrown.
+void runJobs(std::size_t count, int threads, const std::function<std::string(std::size_t)>& job, std::ostream& progress) {
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::mutex mutex;
+  std::exception_ptr error;
+  auto work = [&] {
+    for (std::size_t i = next++; i < count && !stop; i = next++) {
+      const auto started = std::chrono::steady_clock::now();
+      try {
+        const std::string line = job(i);
+        const std::lock_guard<std::mutex> lock(mutex);
+        progress << line << " (" << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2) << " s)\n";
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+        stop = true;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min<int>(threads, static_cast<int>(count)); ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& thread : pool) thread.join();
+  if (error) std::rethrow_exception(error);
+}
+
+// ---- output ------------------------------------------------------------------------------------
+
+void writeCells(const std::string& path, const std::vector<StiffnessCell>& cells) {
+  std::ofstream out(path);
+  if (!out) throw InputError("cannot write '" + path + "'");
+  out << std::setprecision(8);
+  out << "system,tau_s,kappa,stimulus,integrator,status,accurate,error_max,activation_error_max,final_error,completed_steps,"
+         "control_steps,steps,rhs_evaluations,jacobian_evaluations,time_ms,step_limit_s,eigen_step_limit_s,reason\n";
+  for (const StiffnessCell& c : cells) {
+    std::string reason = "\"";
+    for (const char ch : c.reason) reason += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    reason += "\"";
+    out << c.system << ',' << c.tau << ',' << c.kappa << ',' << c.stimulus << ',' << c.integrator << ',' << c.status << ','
+        << (c.accurate ? 1 : 0) << ',' << c.error_max << ',' << c.activation_error_max << ',' << c.final_error << ',' << c.completed_steps
+        << ',' << c.control_steps << ',' << c.steps << ',' << c.rhs_evaluations << ',' << c.jacobian_evaluations << ',' << c.time_ms << ','
+        << c.step_limit << ',' << c.eigen_step_limit << ',' << reason << '\n';
+  }
+}
+
+double cellTau(const std::vector<double>& grid, int cell) { return cell >= 0 && cell < static_cast<int>(grid.size()) ? grid[cell] : kNaN; }
+
+void writeBoundaries(const std::string& path, const StiffnessSummary& summary) {
+  std::ofstream out(path);
+  if (!out) throw InputError("cannot write '" + path + "'");
+  out << std::setprecision(8);
+  out << "system,integrator,kappa,stimulus,predicted_tau_s,predicted_cell_tau_s,eigen_cell_tau_s,measured_tau_s,predicted_cell,eigen_cell,"
+         "measured_cell,accurate_tau_s,agrees,eigen_agrees\n";
+  for (const StabilityBoundary& b : summary.boundaries) {
+    const std::vector<double>& grid = b.system == "neuron" ? summary.tau_grid_neuron : summary.tau_grid_replay;
+    out << b.system << ',' << b.integrator << ',' << b.kappa << ',' << b.stimulus << ',' << b.predicted_tau << ','
+        << cellTau(grid, b.predicted_cell) << ',' << cellTau(grid, b.eigen_cell) << ',' << b.measured_tau << ',' << b.predicted_cell << ','
+        << b.eigen_cell << ',' << b.measured_cell << ',' << b.accurate_tau << ',' << (b.agrees ? 1 : 0) << ','
+        << (b.system == "neuron" ? std::string("") : std::to_string(b.eigen_agrees ? 1 : 0)) << '\n';
+  }
+}
+
+std::string milliseconds(double seconds) { return shortNumber(1e3 * seconds) + " ms"; }
+
+}  // namespace
+
+void StiffnessOptions::validate() const {
+  if (scenario.empty()) throw InputError("a scenario file is required");
+  if (grid != "full" && grid != "small") throw InputError("--grid must be 'full' or 'small', got '" + grid + "'");
+  if (systems.empty()) throw InputError("--systems: name at least one of neuron, network, hierarchy");
+  for (const std::string& s : systems)
+    if (s != "neuron" && s != "network" && s != "hierarchy")
+      throw InputError("--systems: unknown system '" + s + "' (neuron, network, hierarchy)");
+  if (!(duration >= 0.0)) throw InputError("--duration must be non-negative, got " + std::to_string(duration));
+  if (tolerances.empty()) throw InputError("--tolerances: give at least one CVODE relative tolerance");
+  for (const double t : tolerances)
+    if (!(t > 0.0 && t < 0.1)) throw InputError("--tolerances: each must lie in (0, 0.1), got " + shortNumber(t));
+  if (!(activation_tolerance > 0.0))
+    throw InputError("--activation-tolerance must be positive, got " + std::to_string(activation_tolerance));
+  if (threads < 1) throw InputError("--threads must be at least 1, got " + std::to_string(threads));
+}
+
+StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream& progress) {
+  options.validate();
+  const auto study_start = std::chrono::steady_clock::now();
+  const scenario::Scenario sc = scenario::loadScenario(options.scenario);
+  const motion::MotionModel& model = *sc.motion;
+  const motion::NeuronParams base = model.params();
+  const bool small = options.grid == "small";
+  auto wanted = [&](const char* system) { return std::find(options.systems.begin(), options.systems.end(), system) != options.systems.end(); };
+
+  StiffnessSummary summary;
+  summary.scenario = sc.name;
+  summary.dt = sc.dt;
+  summary.tau = base.tau;
+  summary.kappa = base.kappa;
+  const std::string out = options.out.empty() ? "results/" + sc.name + "/stiffness" : options.out;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+
+  // Grids. The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau:
+  // the scenario's tau times powers of 2 (the scenario's cell is on the grid).
+  summary.tau_grid_neuron = small ? geometric(0.004, std::sqrt(2.0), 11) : geometric(0.002, std::pow(250.0, 1.0 / 16.0), 17);
+  summary.kappa_grid = small ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 0.1, 0.3, 1.0, 3.0, 10.0};
+  summary.stimulus_grid = small ? std::vector<double>{2.5} : std::vector<double>{1.2, 2.5, 5.0};
+  summary.tau_grid_replay = small ? geometric(base.tau / 16.0, 2.0, 5) : geometric(base.tau / 64.0, 2.0, 8);
+  std::vector<double> replay_kappas = small ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.3, 1.0, 3.0};
+  if (std::find(replay_kappas.begin(), replay_kappas.end(), base.kappa) == replay_kappas.end()) replay_kappas.push_back(base.kappa);
+  std::sort(replay_kappas.begin(), replay_kappas.end());
+  const std::vector<IntegratorSpec> integrators = integratorsOf(options);
+
+  // ---- neuron ----
+  if (wanted("neuron")) {
+    const int phase = static_cast<int>(std::lround(kNeuronPhase / sc.dt));
+    const std::vector<int> hold_ends{phase, 2 * phase};
+    const std::vector<double>& taus = summary.tau_grid_neuron;
+    for (const double kappa : summary.kappa_grid) {
+      const auto started = std::chrono::steady_clock::now();
+      int bounded_explicit = 0, explicit_cells = 0;
+      for (const double stimulus : summary.stimulus_grid) {
+        // per explicit integrator: measured bounded flags and predicted stable flags over tau
+        std::vector<std::vector<bool>> measured(integrators.size()), predicted(integrators.size()), accurate(integrators.size());
+        double visited_rate_tau = 0.0;  // max |F'(u*)| over the visited fixed points (tau-free)
+        for (const double tau : taus) {
+          motion::NeuronParams params = base;
+          params.tau = tau;
+          params.kappa = kappa;
+          const Replay reference = integrateNeuron(params, stimulus, phase, sc.dt, referenceSettings(), kInf);
+          if (reference.failed)
+            throw ode::IntegrationError("stiffness: the reference failed for the neuron at tau " + shortNumber(tau) + ", kappa " +
+                                        shortNumber(kappa) + ": " + reference.message);
+          // The fixed points the reference settles at (nearest stable one at the end of each phase).
+          double rate = 0.0;
+          for (const int j : hold_ends) {
+            const double s = j == phase ? stimulus : -stimulus;
+            double nearest = kInf;
+            double slope = 0.0;
+            for (const motion::NeuronFixedPoint& point : motion::neuronFixedPoints(params, s))
+              if (point.stable() && std::abs(point.u - reference.state(0, j)) < nearest)
+                nearest = std::abs(point.u - reference.state(0, j)), slope = -point.eigenvalue * tau;
+            rate = std::max(rate, slope);
+          }
+          visited_rate_tau = std::max(visited_rate_tau, rate);
+          const double bound = divergenceBound(reference);
+          for (std::size_t m = 0; m < integrators.size(); ++m) {
+            const IntegratorSpec& spec = integrators[m];
+            const Replay run = integrateNeuron(params, stimulus, phase, sc.dt, spec.settings, bound);
+            StiffnessCell cell;
+            cell.system = "neuron";
+            cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
+            cell.integrator = spec.label;
+            measure(cell, run, reference, hold_ends, bound, options.activation_tolerance);
+            cell.step_limit = spec.isExplicit() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
+            cell.eigen_step_limit = kNaN;
+            if (spec.isExplicit()) {
+              measured[m].push_back(cell.status == "bounded");
+              predicted[m].push_back(cell.step_limit >= sc.dt);
+              accurate[m].push_back(cell.accurate);
+              ++explicit_cells, bounded_explicit += cell.status == "bounded";
+            }
+            summary.cells.push_back(cell);
+          }
+        }
+        for (std::size_t m = 0; m < integrators.size(); ++m) {
+          if (!integrators[m].isExplicit()) continue;
+          StabilityBoundary b;
+          b.system = "neuron";
+          b.integrator = integrators[m].label;
+          b.kappa = kappa, b.stimulus = stimulus;
+          b.predicted_tau = sc.dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
+          b.predicted_cell = firstOfTail(predicted[m]);
+          b.measured_cell = firstOfTail(measured[m]);
+          b.measured_tau = cellTau(taus, b.measured_cell);
+          b.accurate_tau = cellTau(taus, firstOfTail(accurate[m]));
+          b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
+          summary.boundaries.push_back(b);
+        }
+      }
+      progress << "stiffness: neuron kappa " << shortNumber(kappa) << ": " << taus.size() * summary.stimulus_grid.size() << " cells x "
+               << integrators.size() << " integrators, explicit bounded in " << bounded_explicit << "/" << explicit_cells << " ("
+               << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2) << " s)\n";
+    }
+  }
+
+  // ---- replays: network and hierarchy ----
+  if (wanted("network") || wanted("hierarchy")) {
+    const double duration = options.duration > 0.0 ? options.duration : sc.duration;
+    const int steps = std::max(1, static_cast<int>(std::lround(duration / sc.dt)));
+    const auto started = std::chrono::steady_clock::now();
+    const KinematicRecord record = recordKinematicRun(sc, steps);
+    summary.replay_steps = steps;
+    progress << "stiffness: recorded " << steps << " control steps of the reactive kinematic run ("
+             << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2) << " s)\n";
+    std::vector<std::pair<std::string, std::unique_ptr<motion::MotionModel>>> systems;
+    if (wanted("network")) {
+      summary.network_skill = options.network_skill.empty() ? defaultNetworkSkill(model) : options.network_skill;
+      if (summary.network_skill.empty()) throw InputError(sc.file + ": no skill drives only MPs; name one with --network-skill");
+      systems.emplace_back("network", subNetwork(model, summary.network_skill));
+    }
+    if (wanted("hierarchy")) systems.emplace_back("hierarchy", withNeuronParams(model, base));
+    const std::vector<double>& taus = summary.tau_grid_replay;
+    std::vector<ReplayJob> jobs;
+    for (const auto& [system, system_model] : systems)
+      for (const double kappa : replay_kappas)
+        for (const double tau : taus) {
+          ReplayJob job{system, system_model.get(), tau, kappa};
+          job.own = std::abs(tau - base.tau) < 1e-12 * base.tau && kappa == base.kappa;
+          jobs.push_back(job);
+        }
+    std::vector<ReplayOutcome> outcomes(jobs.size());
+    runJobs(jobs.size(), options.threads, [&](std::size_t i) {
+      outcomes[i] = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
+      return "stiffness: " + jobs[i].system + " tau " + shortNumber(jobs[i].tau) + " kappa " + shortNumber(jobs[i].kappa) + ":" + outcomes[i].line;
+    }, progress);
+
+    std::ofstream spectrum(out + "/spectrum.csv");
+    if (!spectrum) throw InputError("cannot write '" + out + "/spectrum.csv'");
+    spectrum << "system,t_s,max_abs_real,min_abs_real,stiffness_ratio,max_abs,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      ReplayOutcome& outcome = outcomes[i];
+      summary.cells.insert(summary.cells.end(), outcome.cells.begin(), outcome.cells.end());
+      summary.reference_fallbacks += outcome.reference_fallback;
+      if (outcome.check) summary.reference_checks.push_back(*outcome.check);
+      summary.spectrum_grid.push_back(outcome.spectrum);
+      if (jobs[i].own) {
+        summary.spectra.push_back(outcome.spectrum);
+        spectrum << outcome.spectrum_rows;
+      }
+    }
+    // Boundaries over tau per system, kappa and explicit integrator.
+    for (const auto& [system, system_model] : systems)
+      for (const double kappa : replay_kappas)
+        for (std::size_t m = 0; m < integrators.size(); ++m) {
+          if (!integrators[m].isExplicit()) continue;
+          std::vector<bool> measured, predicted, eigen, accurate;
+          for (const StiffnessCell& c : summary.cells)
+            if (c.system == system && c.kappa == kappa && c.integrator == integrators[m].label) {
+              measured.push_back(c.status == "bounded");
+              predicted.push_back(c.step_limit >= sc.dt);
+              eigen.push_back(c.eigen_step_limit >= sc.dt);
+              accurate.push_back(c.accurate);
+            }
+          StabilityBoundary b;
+          b.system = system;
+          b.integrator = integrators[m].label;
+          b.kappa = kappa;
+          b.predicted_cell = firstOfTail(predicted);
+          b.predicted_tau = cellTau(taus, b.predicted_cell);
+          b.eigen_cell = firstOfTail(eigen);
+          b.measured_cell = firstOfTail(measured);
+          b.measured_tau = cellTau(taus, b.measured_cell);
+          b.accurate_tau = cellTau(taus, firstOfTail(accurate));
+          b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
+          b.eigen_agrees = std::abs(b.eigen_cell - b.measured_cell) <= 1;
+          summary.boundaries.push_back(b);
+        }
+    std::ofstream grid(out + "/spectrum_grid.csv");
+    if (!grid) throw InputError("cannot write '" + out + "/spectrum_grid.csv'");
+    grid << std::setprecision(8);
+    grid << "system,tau_s,kappa,dimension,samples,stiffness_ratio_min,stiffness_ratio_median,stiffness_ratio_p90,stiffness_ratio_max,"
+            "max_abs_eigenvalue,slowest_rate,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
+    for (const SpectrumStats& x : summary.spectrum_grid)
+      grid << x.system << ',' << x.tau << ',' << x.kappa << ',' << x.dimension << ',' << x.samples << ',' << x.ratio_min << ','
+           << x.ratio_median << ',' << x.ratio_p90 << ',' << x.ratio_max << ',' << x.rate_max << ',' << x.slowest_rate << ','
+           << x.max_positive_real << ',' << x.euler_step_limit << ',' << x.rk4_step_limit << '\n';
+  }
+
+  // ---- recommendation: at the scenario's tau and kappa, of the widest replayed system ----
+  const std::string basis = wanted("hierarchy") ? "hierarchy" : wanted("network") ? "network" : "";
+  if (!basis.empty()) {
+    const StiffnessCell* best = nullptr;
+    double best_margin = 0.0;
+    std::ostringstream rejected;
+    for (const StiffnessCell& c : summary.cells) {
+      if (c.system != basis || std::abs(c.tau - base.tau) > 1e-12 * base.tau || c.kappa != base.kappa) continue;
+      const double limit = std::min(c.step_limit, c.eigen_step_limit);
+      const double margin = limit / sc.dt;
+      if (!c.accurate || margin < 2.0) {
+        rejected << " " << c.integrator << " (" << (c.accurate ? "stability margin " + shortNumber(margin, 2) : c.status == "bounded" ? "activation error " + shortNumber(c.activation_error_max, 2) : c.status) << ")";
+        continue;
+      }
+      if (!best || c.time_ms < best->time_ms) best = &c, best_margin = margin;
+    }
+    Recommendation& r = summary.recommendation;
+    if (best) {
+      r.integrator = best->integrator;
+      r.method = best->integrator.substr(0, best->integrator.find('@'));
+      if (best->integrator.find('@') != std::string::npos) {
+        r.relative_tolerance = std::stod(best->integrator.substr(best->integrator.find('@') + 1));
+        r.absolute_tolerance = r.relative_tolerance * 1e-2;
+      }
+      r.stability_margin = std::isfinite(best_margin) ? best_margin : kInf;
+      std::ostringstream reason;
+      reason << "the fastest integrator of the " << basis << " at tau " << shortNumber(base.tau) << " s, kappa " << shortNumber(base.kappa)
+             << " that stays bounded with an activation error within " << shortNumber(options.activation_tolerance) << " ("
+             << shortNumber(best->activation_error_max, 2) << ") and, if explicit, a linearized stability margin of at least 2 ("
+             << (std::isfinite(best_margin) ? shortNumber(best_margin, 3) : std::string("unconditional")) << "): " << shortNumber(best->time_ms, 3)
+             << " ms for " << best->control_steps << " control steps";
+      for (const StiffnessCell& c : summary.cells)
+        if (c.system == basis && c.tau == best->tau && c.kappa == best->kappa && &c != best && c.status == "bounded")
+          reason << "; " << c.integrator << " " << shortNumber(c.time_ms, 3) << " ms";
+      if (!rejected.str().empty()) reason << "; not eligible:" << rejected.str();
+      r.reason = reason.str();
+    } else {
+      r.reason = "no integrator met the criteria at the scenario's tau and kappa:" + rejected.str();
+    }
+  }
+
+  summary.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count();
+  writeCells(out + "/cells.csv", summary.cells);
+  writeBoundaries(out + "/boundaries.csv", summary);
+  std::ofstream(out + "/summary.json") << summaryJson(summary) << "\n";
+  std::ofstream(out + "/summary.md") << summaryMarkdown(summary);
+  return summary;
+}
+
+namespace {
+
+nlohmann::json number(double value) {
+  if (std::isnan(value)) return nullptr;
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return value;
+}
+
+}  // namespace
+
+std::string summaryJson(const StiffnessSummary& s) {
+  nlohmann::json j;
+  j["scenario"] = s.scenario;
+  j["dt_s"] = s.dt;
+  j["tau_s"] = s.tau;
+  j["kappa"] = s.kappa;
+  j["network_skill"] = s.network_skill;
+  j["replay_steps"] = s.replay_steps;
+  j["tau_grid_neuron_s"] = s.tau_grid_neuron;
+  j["tau_grid_replay_s"] = s.tau_grid_replay;
+  j["kappa_grid"] = s.kappa_grid;
+  j["stimulus_grid"] = s.stimulus_grid;
+  j["cells"] = s.cells.size();
+  std::map<std::string, int> status;
+  for (const StiffnessCell& c : s.cells) ++status[c.system + "/" + c.status];
+  j["status_counts"] = status;
+  int agree = 0, neuron = 0, neuron_agree = 0, eigen_agree = 0;
+  j["boundaries"] = nlohmann::json::array();
+  for (const StabilityBoundary& b : s.boundaries) {
+    agree += b.agrees;
+    eigen_agree += b.system != "neuron" && b.eigen_agrees;
+    if (b.system == "neuron") ++neuron, neuron_agree += b.agrees;
+    const std::vector<double>& grid = b.system == "neuron" ? s.tau_grid_neuron : s.tau_grid_replay;
+    j["boundaries"].push_back({{"system", b.system}, {"integrator", b.integrator}, {"kappa", b.kappa}, {"stimulus", b.stimulus},
+                               {"predicted_tau_s", number(b.predicted_tau)}, {"predicted_cell_tau_s", number(cellTau(grid, b.predicted_cell))},
+                               {"eigen_cell_tau_s", number(cellTau(grid, b.eigen_cell))}, {"measured_tau_s", number(b.measured_tau)},
+                               {"accurate_tau_s", number(b.accurate_tau)}, {"agrees_within_one_cell", b.agrees},
+                               {"eigen_agrees_within_one_cell", b.system == "neuron" ? nlohmann::json(nullptr) : nlohmann::json(b.eigen_agrees)}});
+  }
+  j["boundaries_agreeing"] = agree;
+  j["replay_boundaries_agreeing_with_eigenvalues"] = eigen_agree;
+  j["neuron_boundaries"] = neuron;
+  j["neuron_boundaries_agreeing"] = neuron_agree;
+  j["spectra"] = nlohmann::json::array();
+  for (const SpectrumStats& x : s.spectra)
+    j["spectra"].push_back({{"system", x.system}, {"dimension", x.dimension}, {"samples", x.samples}, {"stiffness_ratio_min", number(x.ratio_min)},
+                            {"stiffness_ratio_median", number(x.ratio_median)}, {"stiffness_ratio_p90", number(x.ratio_p90)},
+                            {"stiffness_ratio_max", number(x.ratio_max)}, {"max_abs_eigenvalue", number(x.rate_max)},
+                            {"slowest_rate", number(x.slowest_rate)}, {"max_positive_real", number(x.max_positive_real)},
+                            {"euler_step_limit_s", number(x.euler_step_limit)}, {"rk4_step_limit_s", number(x.rk4_step_limit)}});
+  j["reference_checks"] = nlohmann::json::array();
+  for (const ReferenceCheck& c : s.reference_checks)
+    j["reference_checks"].push_back({{"system", c.system}, {"state_difference", number(c.state_difference)},
+                                     {"activation_difference", number(c.activation_difference)}});
+  j["reference_fallbacks"] = s.reference_fallbacks;
+  j["own_cell"] = nlohmann::json::array();
+  for (const StiffnessCell& c : s.cells)
+    if (c.system != "neuron" && std::abs(c.tau - s.tau) <= 1e-12 * s.tau && c.kappa == s.kappa)
+      j["own_cell"].push_back({{"system", c.system}, {"integrator", c.integrator}, {"status", c.status}, {"error_max", number(c.error_max)},
+                               {"activation_error_max", number(c.activation_error_max)}, {"steps", c.steps}, {"rhs_evaluations", c.rhs_evaluations},
+                               {"jacobian_evaluations", c.jacobian_evaluations}, {"time_ms", c.time_ms}, {"step_limit_s", number(c.step_limit)},
+                               {"eigen_step_limit_s", number(c.eigen_step_limit)}});
+  const Recommendation& r = s.recommendation;
+  j["recommendation"] = {{"integrator", r.integrator}, {"method", r.method}, {"relative_tolerance", r.relative_tolerance},
+                         {"absolute_tolerance", r.absolute_tolerance}, {"stability_margin", number(r.stability_margin)}, {"reason", r.reason}};
+  j["run_time_s"] = s.run_time_s;
+  return j.dump(2);
+}
+
+std::string summaryMarkdown(const StiffnessSummary& s) {
+  std::ostringstream md;
+  md << "# ODE stiffness study: " << s.scenario << "\n\n";
+  md << "dt = " << milliseconds(s.dt) << ", scenario tau = " << shortNumber(s.tau) << " s, kappa = " << shortNumber(s.kappa);
+  if (!s.network_skill.empty()) md << ", network = skill `" << s.network_skill << "`";
+  if (s.replay_steps > 0) md << ", " << s.replay_steps << " replayed control steps";
+  md << ". Reference at rtol 1e-10, atol 1e-12: CVODE BDF (neuron), CVODE Adams (replays). Explicit methods take one step per dt. "
+        "Run time " << shortNumber(s.run_time_s, 3) << " s.\n\n";
+
+  // The scenario's own cell.
+  bool any = false;
+  for (const StiffnessCell& c : s.cells) any |= c.system != "neuron";
+  if (any) {
+    md << "## At the scenario's tau and kappa\n\n";
+    md << "| system | integrator | status | max error (state) | max activation error | steps | RHS evals | Jacobians | time [ms] | "
+          "linearized step limit (fixed points / eigenvalues) |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const StiffnessCell& c : s.cells)
+      if (c.system != "neuron" && std::abs(c.tau - s.tau) <= 1e-12 * s.tau && c.kappa == s.kappa)
+        md << "| " << c.system << " | " << c.integrator << " | " << c.status << " | " << shortNumber(c.error_max, 2) << " | "
+           << shortNumber(c.activation_error_max, 2) << " | " << c.steps << " | " << c.rhs_evaluations << " | " << c.jacobian_evaluations << " | "
+           << shortNumber(c.time_ms, 3) << " | "
+           << (std::isfinite(c.step_limit) ? milliseconds(c.step_limit) + " / " + milliseconds(c.eigen_step_limit) : std::string("-")) << " |\n";
+    md << "\n";
+  }
+
+  // Maps of the replays over tau at the scenario's kappa: activation error or status per integrator.
+  for (const char* system : {"network", "hierarchy"}) {
+    std::vector<std::string> labels;
+    for (const StiffnessCell& c : s.cells)
+      if (c.system == system && std::find(labels.begin(), labels.end(), c.integrator) == labels.end()) labels.push_back(c.integrator);
+    if (labels.empty()) continue;
+    md << "## " << system << ": max activation error (time [ms]) over tau, kappa = " << shortNumber(s.kappa) << "\n\n| tau [s] |";
+    for (const std::string& l : labels) md << " " << l << " |";
+    md << " fastest accurate |\n|---|";
+    for (std::size_t i = 0; i <= labels.size(); ++i) md << "---|";
+    md << "\n";
+    for (const double tau : s.tau_grid_replay) {
+      md << "| " << shortNumber(tau) << " |";
+      const StiffnessCell* fastest = nullptr;
+      for (const std::string& l : labels)
+        for (const StiffnessCell& c : s.cells)
+          if (c.system == system && c.tau == tau && c.kappa == s.kappa && c.integrator == l) {
+            md << " " << (c.status == "bounded" ? shortNumber(c.activation_error_max, 2) + " (" + shortNumber(c.time_ms, 2) + ")" : c.status)
+               << " |";
+            if (c.accurate && (!fastest || c.time_ms < fastest->time_ms)) fastest = &c;
+          }
+      md << " " << (fastest ? fastest->integrator : std::string("none")) << " |\n";
+    }
+    md << "\n";
+  }
+
+  // Boundaries.
+  if (!s.boundaries.empty()) {
+    md << "## Explicit stability at dt: predicted against measured boundary (smallest stable tau [s])\n\n";
+    md << "Predicted: linearized at the fixed points (neuron: those the reference settles at; replays: over the stimulus ranges and "
+          "the MP gains); eigenvalues: the ODE Jacobian along the reference run. Measured: the smallest grid tau from which every larger "
+          "tau stays bounded. Agreement within one grid cell. Accurate from: the smallest grid tau from which every larger tau has an "
+          "activation error within the tolerance.\n\n";
+    md << "| system | integrator | kappa | S | predicted tau | predicted cell | eigenvalue cell | measured | within one cell (predicted / "
+          "eigenvalues) | accurate from |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const StabilityBoundary& b : s.boundaries) {
+      const std::vector<double>& grid = b.system == "neuron" ? s.tau_grid_neuron : s.tau_grid_replay;
+      md << "| " << b.system << " | " << b.integrator << " | " << shortNumber(b.kappa) << " | "
+         << (b.system == "neuron" ? shortNumber(b.stimulus) : std::string("-")) << " | " << shortNumber(b.predicted_tau) << " | "
+         << shortNumber(cellTau(grid, b.predicted_cell)) << " | " << (b.eigen_cell >= 0 ? shortNumber(cellTau(grid, b.eigen_cell)) : std::string("-"))
+         << " | " << (std::isnan(b.measured_tau) ? std::string("none") : shortNumber(b.measured_tau)) << " | " << (b.agrees ? "yes" : "no")
+         << (b.system == "neuron" ? "" : b.eigen_agrees ? " / yes" : " / no") << " | " << (std::isnan(b.accurate_tau) ? std::string("none") : shortNumber(b.accurate_tau)) << " |\n";
+    }
+    md << "\n";
+  }
+
+  if (!s.spectra.empty()) {
+    md << "## Stiffness along the replayed run (tau = " << shortNumber(s.tau) << " s, kappa = " << shortNumber(s.kappa) << ")\n\n";
+    md << "| system | dimension | samples | stiffness ratio min / median / p90 / max | max abs(lambda) [1/s] | slowest rate [1/s] | "
+          "largest Re lambda > 0 [1/s] | Euler step limit | RK4 step limit |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const SpectrumStats& x : s.spectra)
+      md << "| " << x.system << " | " << x.dimension << " | " << x.samples << " | " << shortNumber(x.ratio_min) << " / " << shortNumber(x.ratio_median)
+         << " / " << shortNumber(x.ratio_p90) << " / " << shortNumber(x.ratio_max) << " | " << shortNumber(x.rate_max) << " | "
+         << shortNumber(x.slowest_rate) << " | " << shortNumber(x.max_positive_real) << " | " << milliseconds(x.euler_step_limit) << " | "
+         << milliseconds(x.rk4_step_limit) << " |\n";
+    md << "\n";
+  }
+
+  if (!s.spectrum_grid.empty()) {
+    md << "Over tau at kappa = " << shortNumber(s.kappa) << " (50 samples a cell; spectrum_grid.csv has every kappa):\n\n"
+          "| system | tau [s] | stiffness ratio median / p90 / max | max abs(lambda) [1/s] | Euler step limit | RK4 step limit |\n"
+          "|---|---|---|---|---|---|\n";
+    for (const SpectrumStats& x : s.spectrum_grid)
+      if (x.kappa == s.kappa)
+        md << "| " << x.system << " | " << shortNumber(x.tau) << " | " << shortNumber(x.ratio_median) << " / " << shortNumber(x.ratio_p90) << " / "
+           << shortNumber(x.ratio_max) << " | " << shortNumber(x.rate_max) << " | " << milliseconds(x.euler_step_limit) << " | "
+           << milliseconds(x.rk4_step_limit) << " |\n";
+    md << "\n";
+  }
+
+  if (!s.reference_checks.empty()) {
+    md << "Reference check at the scenario's cell (CVODE Adams against CVODE BDF, both at rtol 1e-10): ";
+    for (const ReferenceCheck& c : s.reference_checks)
+      md << c.system << " state " << shortNumber(c.state_difference, 2) << ", activations " << shortNumber(c.activation_difference, 2) << "; ";
+    md << s.reference_fallbacks << " replay cells fell back to the BDF reference.\n\n";
+  }
+
+  if (!s.recommendation.reason.empty()) {
+    md << "## Recommendation\n\n";
+    if (!s.recommendation.integrator.empty()) md << "**" << s.recommendation.integrator << "**: ";
+    md << s.recommendation.reason << ".\n";
+  }
+  return md.str();
+}
+
+}  // namespace rhomp::validation

@@ -1,0 +1,29 @@
+/// @file
+/// `rhomp validate stiffness [SCENARIO] [--out DIR] [--grid full|small] ...`.
+
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "stiffness/stiffness.hpp"
+
+namespace rhomp::app {
+
+int runValidateStiffness(const ValidateStiffnessOptions& options) {
+  validation::StiffnessOptions settings;
+  settings.scenario = options.scenario.empty() ? std::string(RHOMP_DEFAULT_STIFFNESS_SCENARIO) : options.scenario;
+  settings.out = options.out;
+  settings.grid = options.grid;
+  if (!options.systems.empty()) settings.systems = options.systems;
+  settings.network_skill = options.network_skill;
+  settings.duration = options.duration;
+  if (!options.tolerances.empty()) settings.tolerances = options.tolerances;
+  settings.activation_tolerance = options.activation_tolerance;
+  settings.threads = options.threads;
+  const validation::StiffnessSummary summary = validation::runStiffnessStudy(settings, std::cerr);
+  std::cout << validation::summaryJson(summary) << "\n";
+  const std::string out = options.out.empty() ? "results/" + summary.scenario + "/stiffness" : options.out;
+  std::cerr << "rhomp: results are in " << out << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md)\n";
+  return 0;
+}
+
+}  // namespace rhomp::app
