@@ -51,7 +51,15 @@ parameters:
   duration: 26.0
   block_steps: 40    # T_s (paper)
   horizon_steps: 80  # T_h (paper)
-  # Classic RK4 over each control step (cvode_bdf uses the ODE's analytic Jacobian instead).
+  # Classic RK4, one step per control step: chosen by `rhomp validate stiffness` (results in
+  # results/candy/stiffness/summary.md). On the replayed candy run at tau 0.15 s it is the fastest
+  # integrator with a max activation error below 0.01: 0.0021 against a tight reference, 5 ms for
+  # the 1440 steps, where CVODE Adams at rtol 1e-6 needs 127 ms (error 2.3e-4) and CVODE BDF 1.4 s
+  # (its dense LU of the 90 x 90 Jacobian; error 6.7e-3 at rtol 1e-6, 0.07 at 1e-4). Its
+  # linearized stability limit is 279 ms, 11 times dt (set by the MPs' tracking gain 10 1/s; the
+  # neurons alone allow 2.785 tau = 418 ms); it stays bounded down to tau = 19 ms, but its error
+  # exceeds 0.01 below tau = 0.15 s (0.016 at 0.075 s) and at kappa = 3 (0.94). There, use
+  # cvode_adams with relative_tolerance 1e-6 (rhomp run warns when RK4 is past its limit).
   integrator: {method: rk4}
   rmrc:
     lambda: 2.0e-2       # regularization of eq. 3 (damping near singular arm poses: keeps f smooth for the optimizer)

@@ -114,8 +114,10 @@ TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
   ASSERT_EQ(summary.reference_checks.size(), 2u);
   for (const validation::ReferenceCheck& c : summary.reference_checks) EXPECT_LT(c.state_difference, 1e-4) << c.system;
 
-  // The recommendation is one of the integrators, chosen at the scenario's cell.
-  EXPECT_FALSE(summary.recommendation.integrator.empty()) << summary.recommendation.reason;
+  // The scenario follows the study's recommendation at its own tau and kappa.
+  const scenario::Scenario candy = scenario::loadScenario(options.scenario);
+  EXPECT_EQ(summary.recommendation.method, ode::toString(candy.integrator.method)) << summary.recommendation.reason;
+  EXPECT_GE(summary.recommendation.stability_margin, 2.0);
 
   // Outputs.
   const std::string cells = readFile(options.out + "/cells.csv");
