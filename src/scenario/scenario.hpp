@@ -75,7 +75,11 @@ struct Scenario {
   double duration = 10.0;
   int block_steps = 40;    ///< T_s
   int horizon_steps = 80;  ///< T_h
-  ode::IntegratorSettings integrator;
+  /// Without parameters.integrator: CVODE Adams at rtol 1e-6, the fastest integrator with an
+  /// activation error below 0.01 in every cell of the stiffness study where Euler and RK4 at dt
+  /// fail (`rhomp validate stiffness`; more accurate than BDF at 1e-6 and 5-10x faster on the
+  /// CTRNN and MP dynamics). A scenario within RK4's stability bound should choose rk4 (candy).
+  ode::IntegratorSettings integrator{ode::Method::CvodeAdams};
   risk::RiskParams risk;
   risk::HandTrackerParams tracker;
   int risk_horizon_steps = 20;  ///< T_rho
