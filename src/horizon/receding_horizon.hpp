@@ -25,7 +25,8 @@
 /// (the modeled latency is T_s dt, the paper's definition of T_s); jobs dropped by a disturbance
 /// are discarded, so a run repeats bit for bit. Wall: the caller paces the loop at dt; a job
 /// still running `deadline_margin_steps` before its block starts is interrupted and its best
-/// trajectory so far is used (if the EKS had not finished one sweep, its prior: a predicted block);
+/// trajectory so far is used (if the EKS had not finished one sweep, its prior: a predicted block;
+/// likewise for a non-finite EKS result);
 /// the worker's OpenMP threads leave one core to the control loop.
 
 #include <atomic>
