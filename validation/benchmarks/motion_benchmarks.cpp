@@ -1,5 +1,5 @@
 /// The MP layer on the candy scenario: one control step (ODE advance + RMRC + collision) and its
-/// parts, and a kinematic prediction of 40 steps. States are taken along the undisturbed run.
+/// parts, a kinematic prediction of 40 steps, and a reaction's first command. States are taken along the undisturbed run.
 /// Run: build/validation/benchmarks/bench_motion
 
 #include <benchmark/benchmark.h>
@@ -90,5 +90,21 @@ void BM_Prediction40Steps(benchmark::State& bench) {
   }
 }
 BENCHMARK(BM_Prediction40Steps)->Unit(benchmark::kMicrosecond);
+
+/// What a reaction of the receding horizon computes before its first command
+/// (horizon/receding_horizon.cpp, k = 1): a copy of the state, one step of the MP layer executing
+/// the current block's command (the state one step ahead), one MP step of the prediction.
+void BM_ReactionFirstCommand(benchmark::State& bench) {
+  Fixture& f = Fixture::get();
+  std::size_t i = 0;
+  for (auto _ : bench) {
+    const predict::SimulationState& live = f.states[i++ % f.states.size()];
+    predict::SimulationState ahead = live;
+    f.scenario.simulator->stepTo(ahead, 1.0, live.q, f.workspace);
+    f.scenario.simulator->step(ahead, 1.0, f.workspace);
+    benchmark::DoNotOptimize(ahead.q.data());
+  }
+}
+BENCHMARK(BM_ReactionFirstCommand)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
