@@ -52,12 +52,39 @@ add_library(rhomp_horizon horizon/block_planner.cpp horizon/receding_horizon.cpp
 target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_horizon_problem rhomp_eks Threads::Threads PRIVATE OpenMP::OpenMP_CXX)
 rhomp_set_warnings(rhomp_horizon)
 
+# The replay page DIR/view.html (view/replay_page.hpp): its code is read from view/web, three.js
+# from the npm package pinned in view/web/package-lock.json, installed into the build tree by npm ci.
+set(RHOMP_VIEW_WEB_BUILD ${CMAKE_BINARY_DIR}/view-web)
+set(RHOMP_THREE_JS ${RHOMP_VIEW_WEB_BUILD}/node_modules/three/build/three.min.js)
+file(MAKE_DIRECTORY ${RHOMP_VIEW_WEB_BUILD})
+find_program(RHOMP_NPM npm)
+if(RHOMP_NPM)
+  add_custom_command(OUTPUT ${RHOMP_THREE_JS}
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/view/web/package.json
+            ${CMAKE_CURRENT_SOURCE_DIR}/view/web/package-lock.json ${RHOMP_VIEW_WEB_BUILD}
+    COMMAND ${RHOMP_NPM} ci --no-audit --no-fund --loglevel=error
+    COMMAND ${CMAKE_COMMAND} -E touch ${RHOMP_THREE_JS}
+    WORKING_DIRECTORY ${RHOMP_VIEW_WEB_BUILD}
+    DEPENDS view/web/package.json view/web/package-lock.json
+    COMMENT "npm ci: three.js for the replay page")
+else()
+  message(WARNING "npm not found: rhomp writes no view.html until three.js is at ${RHOMP_THREE_JS}")
+  add_custom_command(OUTPUT ${RHOMP_THREE_JS} COMMAND ${CMAKE_COMMAND} -E echo "npm not found: no three.js")
+endif()
+add_custom_target(rhomp_view_web ALL DEPENDS ${RHOMP_THREE_JS})
+add_library(rhomp_view view/replay_page.cpp)
+target_link_libraries(rhomp_view PUBLIC rhomp_scenario PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(rhomp_view PRIVATE RHOMP_THREE_JS="${RHOMP_THREE_JS}"
+                                              RHOMP_VIEW_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/view/web")
+add_dependencies(rhomp_view rhomp_view_web)
+rhomp_set_warnings(rhomp_view)
+
 add_library(rhomp_run run/closed_loop_run.cpp)
-target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant nlohmann_json::nlohmann_json)
+target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant rhomp_view nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_run)
 
-add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp)
-target_link_libraries(rhomp PRIVATE rhomp_run rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp)
+target_link_libraries(rhomp PRIVATE rhomp_run rhomp_view rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)
 
 # The horizon problem (solvers/problem) needs the MP layer defined above.

@@ -49,3 +49,12 @@ add_dependencies(test_claims_validation rhomp)
 rhomp_add_test(test_stiffness_validation SOURCES validation/test_stiffness.cpp LIBS rhomp_validation_stiffness rhomp_run rhomp_scenario nlohmann_json::nlohmann_json)
 target_compile_definitions(test_stiffness_validation PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_stiffness_validation rhomp)
+
+# The replay page DIR/view.html: its content, and in headless Chromium (skipped without it).
+rhomp_add_test(test_replay_page SOURCES view/test_replay_page.cpp LIBS rhomp_view rhomp_run rhomp_scenario nlohmann_json::nlohmann_json)
+target_compile_definitions(test_replay_page PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
+add_dependencies(test_replay_page rhomp)
+add_test(NAME test_replay_page_browser
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/view/test_replay_page.py --rhomp $<TARGET_FILE:rhomp>
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/view/replay_page_browser)
+set_tests_properties(test_replay_page_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -30,6 +30,11 @@ struct RunOptions {
   std::string out;  ///< default results/<scenario name>
 };
 
+/// `rhomp view DIR` (view/replay_page.hpp).
+struct ViewOptions {
+  std::string dir;  ///< a run folder: run.csv and summary.json
+};
+
 /// `rhomp validate eks-ipopt` (validation/eks_vs_ipopt).
 struct ValidateEksIpoptOptions {
   std::string scenario;
@@ -78,6 +83,7 @@ int runValidateReaction(const ValidateReactionOptions& options);
 int runValidateClaims(const ValidateClaimsOptions& options);
 int runValidateStiffness(const ValidateStiffnessOptions& options);
 int runScenario(const RunOptions& options);
+int runView(const ViewOptions& options);
 int runFk(const FkOptions& options);
 
 }  // namespace rhomp::app

@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
   run_command->add_flag("--realtime", run.realtime, "Pace the loop at dt on the wall clock (default: a simulated clock, runs repeat bit for bit)");
   run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
 
+  rhomp::app::ViewOptions view;
+  CLI::App* view_command = app.add_subcommand("view", "(Re)write DIR/view.html, the run's 3D replay page (one self-contained file)");
+  view_command->add_option("dir", view.dir, "Run folder (run.csv, summary.json) of rhomp run")->required();
+
   rhomp::app::ValidateEksIpoptOptions eks_ipopt;
   CLI::App* validate_command = app.add_subcommand("validate", "Validation studies; results under results/<scenario name>/");
   validate_command->require_subcommand(1);
@@ -110,6 +114,7 @@ int main(int argc, char** argv) {
     if (*inspect_command) return rhomp::app::runInspect(inspect);
     if (*fk_command) return rhomp::app::runFk(fk);
     if (*run_command) return rhomp::app::runScenario(run);
+    if (*view_command) return rhomp::app::runView(view);
     if (*eks_ipopt_command) return rhomp::app::runValidateEksIpopt(eks_ipopt);
     if (*reaction_command) return rhomp::app::runValidateReaction(reaction);
     if (*claims_command) return rhomp::app::runValidateClaims(claims);

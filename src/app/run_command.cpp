@@ -21,7 +21,7 @@ int runScenario(const RunOptions& options) {
   const std::string out = options.out.empty() ? "results/" + scenario.name : options.out;
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
   std::cout << run::summaryJson(summary) << "\n";
-  std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json)\n";
+  std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json, view.html)\n";
   return 0;
 }
 

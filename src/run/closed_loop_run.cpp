@@ -17,6 +17,7 @@
 #include "risk/disturbance.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
+#include "view/replay_page.hpp"
 
 namespace rhomp::run {
 
@@ -298,6 +299,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
         }
   }
   std::ofstream(out_dir + "/summary.json") << summaryJson(summary) << "\n";
+  csv.close();
+  view::writeReplayPageOrWarn(out_dir, sc);  // view.html; a failure is a warning, not a failed run
   return summary;
 }
 

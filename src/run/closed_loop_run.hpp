@@ -12,7 +12,7 @@
 /// dynamic one (Simbody, computed torque) tracks it; the MP layer sees the plant's joint positions.
 /// With `realtime` the loop is paced at dt on the wall clock (rho: real latencies); otherwise the
 /// clock is simulated and a run repeats bit for bit.
-/// Writes DIR/run.csv (one row per control step) and DIR/summary.json.
+/// Writes DIR/run.csv (one row per control step), DIR/summary.json and DIR/view.html (view/replay_page.hpp).
 ///
 /// The object's predicted trajectory for the risk is its current position held over T_rho (the
 /// object moves only while grasped, slowly against a reaching hand). A row of run.csv is the
