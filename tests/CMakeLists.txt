@@ -58,3 +58,9 @@ add_test(NAME test_replay_page_browser
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/view/test_replay_page.py --rhomp $<TARGET_FILE:rhomp>
                  --out ${CMAKE_CURRENT_BINARY_DIR}/view/replay_page_browser)
 set_tests_properties(test_replay_page_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The notebooks of notebooks_export/: committed without outputs, and every one executed by
+# scripts/export_notebooks.sh on small outputs the test produces (a 3 s candy run, eks-ipopt, stiffness).
+add_test(NAME test_notebooks
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/test_notebooks.py $<TARGET_FILE:rhomp> ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300)
