@@ -7,11 +7,15 @@ packages=(
   libeigen3-dev libsimbody-dev libsundials-dev coinor-libipopt-dev liburdfdom-dev libfcl-dev
   libtinyxml2-dev libassimp-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
-  # The replay page (three.js from the npm registry, pinned in view/package-lock.json) and its
+  # The replay page (three.js from the npm registry, pinned in src/view/web/package-lock.json) and its
   # test in headless Chromium; the notebooks (Debian's python3, /usr/bin/python3).
   nodejs chromium chromium-driver python3-selenium
   python3-numpy python3-matplotlib python3-nbformat python3-nbconvert python3-ipykernel
 )
+
+# npm installs three.js into the build tree (src/CMakeLists.txt): a package of its own beside
+# Debian's nodejs, part of NodeSource's.
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for package in "${packages[@]}"; do

@@ -62,11 +62,11 @@ if(RHOMP_NPM)
   add_custom_command(OUTPUT ${RHOMP_THREE_JS}
     COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/view/web/package.json
             ${CMAKE_CURRENT_SOURCE_DIR}/view/web/package-lock.json ${RHOMP_VIEW_WEB_BUILD}
-    COMMAND ${RHOMP_NPM} ci --no-audit --no-fund --loglevel=error
-    COMMAND ${CMAKE_COMMAND} -E touch ${RHOMP_THREE_JS}
+    # Offline, the build goes on without it (rhomp then warns that it wrote no view.html).
+    COMMAND sh -c "'${RHOMP_NPM}' ci --no-audit --no-fund --loglevel=error && touch '${RHOMP_THREE_JS}' || echo 'warning: npm ci failed: no three.js for view.html'"
     WORKING_DIRECTORY ${RHOMP_VIEW_WEB_BUILD}
     DEPENDS view/web/package.json view/web/package-lock.json
-    COMMENT "npm ci: three.js for the replay page")
+    COMMENT "npm ci: three.js for the replay page" VERBATIM)
 else()
   message(WARNING "npm not found: rhomp writes no view.html until three.js is at ${RHOMP_THREE_JS}")
   add_custom_command(OUTPUT ${RHOMP_THREE_JS} COMMAND ${CMAKE_COMMAND} -E echo "npm not found: no three.js")

@@ -155,7 +155,10 @@ def main():
         # Play advances the frame.
         scrub_to(0)
         driver.execute_script(replay + 'play()')
-        time.sleep(0.6)
+        for _ in range(100):  # animation frames come slowly on a loaded machine
+            time.sleep(0.1)
+            if driver.execute_script(replay + 'frame()') > 0:
+                break
         driver.execute_script(replay + 'pause()')
         check(driver.execute_script(replay + 'frame()') > 0, 'play advances the replay')
         errors = [e for e in driver.get_log('browser') if e.get('level') == 'SEVERE']

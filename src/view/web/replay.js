@@ -197,6 +197,12 @@
   scrubber.max = String(Math.max(0, frameCount - 1));
   let current = 0, playing = false, playTime = t0, lastWall = 0;
 
+  const showPrior = document.getElementById('show-prior');
+  if (!prior) {
+    document.getElementById('prior-toggle').style.display = 'none';
+    document.getElementById('prior-legend').style.display = 'none';
+  }
+  showPrior.addEventListener('change', function () { setFrame(current); });
   function poseRobot(robot, poses) {
     robot.root.visible = !!poses;
     if (poses) robot.links.forEach(function (g, l) { setPose(g, poses, 7 * l); });
@@ -204,7 +210,7 @@
   function setFrame(i) {
     current = Math.max(0, Math.min(frameCount - 1, i | 0));
     poseRobot(executed, frames.executed[current]);
-    if (prior) poseRobot(prior, frames.prior[current]);
+    if (prior) poseRobot(prior, showPrior.checked ? frames.prior[current] : null);
     objects.forEach(function (g, o) { setPose(g, frames.objects[current], 7 * o); });
     scrubber.value = String(current);
     timeLabel.textContent = frames.t[current].toFixed(2) + ' s';
@@ -227,7 +233,7 @@
   }
   function tick(now) {
     if (!playing) return;
-    playTime += (now - lastWall) / 1000 * Number(speed.value);
+    playTime += Math.max(0, now - lastWall) / 1000 * Number(speed.value);
     lastWall = now;
     if (playTime >= t1) { playTime = t1; setPlaying(false); }
     let i = current;
