@@ -268,7 +268,7 @@
     objects.forEach(function (o) { box.expandByObject(o); });
     if (!box.isEmpty()) {
       box.getCenter(view.target);
-      view.distance = Math.min(6, Math.max(1.0, 0.95 * box.getSize(new THREE.Vector3()).length()));
+      view.distance = Math.min(6, Math.max(1.0, 1.15 * box.getSize(new THREE.Vector3()).length()));
     }
   })();
   resize();
