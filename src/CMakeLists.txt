@@ -43,7 +43,7 @@ add_library(rhomp_predict predict/kinematic_simulator.cpp predict/transition.cpp
 target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
 rhomp_set_warnings(rhomp_predict)
 
-add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp)
+add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/hand_sensor.cpp)
 target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_horizon_problem yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 

@@ -6,7 +6,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <random>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -15,8 +14,7 @@
 #include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
 #include "risk/disturbance.hpp"
-#include "risk/hand_tracker.hpp"
-#include "risk/risk.hpp"
+#include "scenario/hand_sensor.hpp"
 #include "view/replay_page.hpp"
 
 namespace rhomp::run {
@@ -79,11 +77,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
   plant->reset(state.q);
   robot::CollisionData distances = collision.createData();
-  risk::HandTracker tracker(sc.tracker);
+  scenario::HandSensor hand(sc);
   risk::DisturbanceDetector detector(sc.disturbance);
-  std::mt19937 rng(sc.hand.seed);
-  std::normal_distribution<double> noise(0.0, 1.0);
-  std::vector<Eigen::Vector3d> hand_future, object_future(sc.risk_horizon_steps);
 
   // Header: named columns (DESIGN: every output names its columns).
   csv << "t";
@@ -133,28 +128,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const auto wall_start = std::chrono::steady_clock::now();
   for (int k = 0; k < steps; ++k) {
     const double t = k * sc.dt;
-    // The human hand: truth for the world, a noisy (or missing) sample for the tracker.
-    double rho = 0.0;
-    if (sc.hand.present) {
-      Eigen::Vector3d sample;
-      if (sc.hand.samples_are_tracked) {
-        sample = sc.hand.sampleAt(t);
-      } else {
-        const Eigen::Vector3d truth = sc.hand.positionAt(t);
-        state.world.object_pose[sc.hand_object].translation() = truth;
-        sample = truth + sc.hand.noise * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-        if (sc.hand.inDropout(t)) sample.setConstant(std::numeric_limits<double>::quiet_NaN());
-      }
-      if (sc.hand.samples_are_tracked && sample.allFinite()) state.world.object_pose[sc.hand_object].translation() = sample;
-      tracker.step(sc.dt, sample);
-      if (tracker.initialized()) {
-        tracker.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future);
-        for (const predict::Graspable& g : simulator.graspables()) {
-          std::fill(object_future.begin(), object_future.end(), state.world.object_pose[g.object].translation());
-          rho = std::max(rho, risk::calcRisk(object_future, hand_future, sc.risk));
-        }
-      }
-    }
+    const double rho = hand.sense(t, state.world);  // the human hand, the tracker, eq. 12
     const bool onset = detector.update(t, rho);
     if (onset) {
       summary.reactions.push_back({"none", t, -1.0});
@@ -258,7 +232,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       csv << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z() << ","
           << rotation.w() << "," << rotation.x() << "," << rotation.y() << "," << rotation.z();
     }
-    const Eigen::Vector3d tracked = tracker.initialized() ? tracker.position() : Eigen::Vector3d::Constant(NAN);
+    const Eigen::Vector3d tracked = hand.tracker().initialized() ? hand.tracker().position() : Eigen::Vector3d::Constant(NAN);
     csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
         << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (optimized ? 1 : 0) << ","
         << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio();

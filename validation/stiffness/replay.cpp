@@ -3,11 +3,9 @@
 #include <chrono>
 #include <cmath>
 #include <map>
-#include <random>
 
 #include "common/input_error.hpp"
-#include "risk/hand_tracker.hpp"
-#include "risk/risk.hpp"
+#include "scenario/hand_sensor.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
@@ -22,37 +20,14 @@ KinematicRecord recordKinematicRun(const scenario::Scenario& sc, int steps) {
   record.risk.reserve(static_cast<std::size_t>(steps));
   record.activation.resize(static_cast<Eigen::Index>(sc.motion->mps().size()), steps);
 
-  // As run/closed_loop_run.cpp in reactive mode on the kinematic plant (same random sequence).
+  // As run/closed_loop_run.cpp in reactive mode on the kinematic plant (the same HandSensor).
   predict::SimulatorWorkspace workspace = simulator.createWorkspace();
   predict::SimulationState state = simulator.initialState(sc.initial_q, workspace);
-  risk::HandTracker tracker(sc.tracker);
-  std::mt19937 rng(sc.hand.seed);
-  std::normal_distribution<double> noise(0.0, 1.0);
-  std::vector<Eigen::Vector3d> hand_future, object_future(sc.risk_horizon_steps);
+  scenario::HandSensor hand(sc);
   robot::KinematicsData kinematics = robot.createData();
   for (int k = 0; k < steps; ++k) {
     const double t = k * sc.dt;
-    double rho = 0.0;
-    if (sc.hand.present) {
-      Eigen::Vector3d sample;
-      if (sc.hand.samples_are_tracked) {
-        sample = sc.hand.sampleAt(t);
-      } else {
-        const Eigen::Vector3d truth = sc.hand.positionAt(t);
-        state.world.object_pose[sc.hand_object].translation() = truth;
-        sample = truth + sc.hand.noise * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-        if (sc.hand.inDropout(t)) sample.setConstant(std::numeric_limits<double>::quiet_NaN());
-      }
-      if (sc.hand.samples_are_tracked && sample.allFinite()) state.world.object_pose[sc.hand_object].translation() = sample;
-      tracker.step(sc.dt, sample);
-      if (tracker.initialized()) {
-        tracker.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future);
-        for (const predict::Graspable& g : simulator.graspables()) {
-          std::fill(object_future.begin(), object_future.end(), state.world.object_pose[g.object].translation());
-          rho = std::max(rho, risk::calcRisk(object_future, hand_future, sc.risk));
-        }
-      }
-    }
+    const double rho = hand.sense(t, state.world);
     robot.calcKinematics(kinematics, state.q);
     record.kinematics.push_back(kinematics);
     record.world.push_back(state.world);
