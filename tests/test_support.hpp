@@ -1,12 +1,17 @@
 #pragma once
 /// @file
-/// Helpers shared by the tests: paths, random configurations, finite differences, temp files.
+/// Helpers shared by the tests: paths, random configurations, finite differences, temp files,
+/// reading files, running the rhomp command.
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
+#include <utility>
+
+#include <sys/wait.h>
 
 #include <Eigen/Core>
 
@@ -49,5 +54,21 @@ class TempFile {
  private:
   std::filesystem::path dir_, path_;
 };
+
+/// The whole content of a file ("" if it cannot be read).
+inline std::string readFile(const std::string& path) {
+  std::ifstream stream(path);
+  return std::string(std::istreambuf_iterator<char>(stream), {});
+}
+
+#ifdef RHOMP_EXECUTABLE
+/// Exit code and stderr of `rhomp ARGUMENTS` (stdout discarded), for tests of the command line.
+inline std::pair<int, std::string> runRhomp(const std::string& arguments) {
+  const TempFile err_file("stderr.txt", "");
+  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
+  const int status = std::system(command.c_str());
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
+}
+#endif
 
 }  // namespace rhomp::test

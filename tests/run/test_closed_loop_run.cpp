@@ -133,13 +133,6 @@ TEST(OptimizedRun, DisturbedCandyPlacesTheCupWithoutPenetrationAndLowersEveryBlo
     EXPECT_NE(text.find(key), std::string::npos) << key;
 }
 
-namespace {
-std::string fileText(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
-}  // namespace
-
 TEST(RhoRun, SimulatedClockRepeatsBitForBitAndTakesTheInterruptionPath) {
   // The first 4 s of the candy run: the hand reaches for the cup from 1 s on.
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
@@ -148,9 +141,9 @@ TEST(RhoRun, SimulatedClockRepeatsBitForBitAndTakesTheInterruptionPath) {
   const run::RunOptions options{run::RunMode::Rho, plant::PlantKind::Dynamic, false};
   const run::RunSummary summary = run::runClosedLoop(s, options, first.dir());
   run::runClosedLoop(s, options, second.dir());
-  const std::string csv = fileText(first.dir() + "/run.csv");
-  EXPECT_EQ(csv.size(), fileText(second.dir() + "/run.csv").size());
-  EXPECT_TRUE(csv == fileText(second.dir() + "/run.csv")) << "two simulated-clock runs differ";
+  const std::string csv = test::readFile(first.dir() + "/run.csv");
+  EXPECT_EQ(csv.size(), test::readFile(second.dir() + "/run.csv").size());
+  EXPECT_TRUE(csv == test::readFile(second.dir() + "/run.csv")) << "two simulated-clock runs differ";
 
   // The disturbance dropped the running optimization; the kinematic prediction took over one
   // step later, and the block after it was optimized again.
@@ -189,7 +182,7 @@ TEST(RhoRun, DisturbedCandyPlacesTheCupWithoutPenetrationReactingWithinOneStep) 
   // The dynamic plant follows the commands to within a hundredth of a radian or so.
   EXPECT_LT(summary.tracking_error_rad, 0.05);
   EXPECT_GT(summary.peak_effort_ratio, 0.0);
-  const std::string json = fileText(dir.dir() + "/summary.json");
+  const std::string json = test::readFile(dir.dir() + "/summary.json");
   for (const char* key : {"\"reaction_latency_ms\"", "\"optimized_fraction\"", "\"interruptions\"", "\"max_joint_velocity_jump\"",
                           "\"tracking_error_rad\"", "\"peak_effort_ratio\""})
     EXPECT_NE(json.find(key), std::string::npos) << key;
@@ -203,7 +196,7 @@ TEST(RhoRun, WallClockMeasuresTheReactionLatency) {
   EXPECT_TRUE(summary.realtime);
   ASSERT_EQ(summary.reactions.size(), 1u);
   EXPECT_GT(summary.reactions[0].latency_ms, 0.0);  // measured: about one control step
-  EXPECT_NE(fileText(dir.dir() + "/summary.json").find("\"clock\": \"wall\""), std::string::npos);
+  EXPECT_NE(test::readFile(dir.dir() + "/summary.json").find("\"clock\": \"wall\""), std::string::npos);
 }
 
 TEST(RhoRun, WallClockInterruptsALateOptimizationAtItsDeadline) {

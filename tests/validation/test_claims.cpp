@@ -18,22 +18,6 @@
 
 using namespace rhomp;
 
-namespace {
-
-std::string readFile(const std::string& path) {
-  std::ifstream stream(path);
-  return std::string(std::istreambuf_iterator<char>(stream), {});
-}
-
-std::pair<int, std::string> runRhomp(const std::string& arguments) {
-  const test::TempFile err_file("stderr.txt", "");
-  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
-}
-
-}  // namespace
-
 TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
   const test::TempFile folder("unused", "");
   validation::ClaimsOptions options;
@@ -55,7 +39,7 @@ TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
     EXPECT_TRUE(std::filesystem::exists(options.out + "/" + mode + "/run.csv")) << mode;
     EXPECT_TRUE(std::filesystem::exists(options.out + "/" + mode + "/summary.json")) << mode;
   }
-  const std::string table = readFile(options.out + "/claims.md");
+  const std::string table = test::readFile(options.out + "/claims.md");
   EXPECT_NE(table.find("| property | quantity | reactive (MP layer alone) | rho | what the paper claims | better |"), std::string::npos);
   for (const char* quantity : {"| steps in penetration |", "| minimum distance [m]", "| minimum joint-limit margin [rad]",
                                "| max joint velocity change over all steps", "| max joint velocity change at block joins",
@@ -67,7 +51,7 @@ TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
                 row.better.find("(different reactions)") != std::string::npos)
         << row.quantity << ": " << row.better;
 
-  const nlohmann::json json = nlohmann::json::parse(readFile(options.out + "/claims.json"));
+  const nlohmann::json json = nlohmann::json::parse(test::readFile(options.out + "/claims.json"));
   for (const char* key : {"scenario", "reactive", "rho", "rows"}) EXPECT_TRUE(json.contains(key)) << key;
   EXPECT_EQ(json["rows"].size(), result.rows.size());
   for (const char* key : {"penetration_steps", "min_distance_m", "min_joint_limit_margin_rad", "max_joint_velocity_change", "reactions",
@@ -82,11 +66,11 @@ TEST(ClaimsValidation, BadInputIsAClearError) {
   options.duration = -1.0;
   EXPECT_THROW(validation::runClaims(options, std::cerr), InputError);
 
-  auto [code, err] = runRhomp("validate claims /no/such/scenario.yaml");
+  auto [code, err] = test::runRhomp("validate claims /no/such/scenario.yaml");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("rhomp: error:"), std::string::npos) << err;
   EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
-  std::tie(code, err) = runRhomp("validate claims " + options.scenario + " --duration -2");
+  std::tie(code, err) = test::runRhomp("validate claims " + options.scenario + " --duration -2");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--duration must be a non-negative time"), std::string::npos) << err;
 }

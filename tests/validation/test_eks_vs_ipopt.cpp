@@ -18,23 +18,6 @@
 
 using namespace rhomp;
 
-namespace {
-
-std::string readFile(const std::string& path) {
-  std::ifstream stream(path);
-  return std::string(std::istreambuf_iterator<char>(stream), {});
-}
-
-/// Exit code and stderr of `rhomp ARGUMENTS`.
-std::pair<int, std::string> runRhomp(const std::string& arguments) {
-  const test::TempFile err_file("stderr.txt", "");
-  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
-}
-
-}  // namespace
-
 TEST(EksIpoptValidation, WritesCasesAndSummary) {
   const test::TempFile folder("unused", "");
   validation::EksIpoptOptions options;
@@ -50,7 +33,7 @@ TEST(EksIpoptValidation, WritesCasesAndSummary) {
   const std::string lines = progress.str();
   EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 2) << "a progress line per case";
 
-  const nlohmann::json json = nlohmann::json::parse(readFile(options.out + "/summary.json"));
+  const nlohmann::json json = nlohmann::json::parse(test::readFile(options.out + "/summary.json"));
   for (const char* key : {"cases", "median_gap", "p90_gap", "max_gap", "median_time_eks_ms", "median_time_ipopt_ms", "median_speedup",
                           "eks_infeasible_where_ipopt_feasible"})
     EXPECT_TRUE(json.contains(key)) << key;
@@ -64,10 +47,10 @@ TEST(EksIpoptValidation, WritesCasesAndSummary) {
     EXPECT_TRUE(c.hard_solved);
     EXPECT_GE(c.min_distance_hard, -1e-6) << c.hard_status;
   }
-  const std::string csv = readFile(options.out + "/cases.csv");
+  const std::string csv = test::readFile(options.out + "/cases.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << "header and two cases";
   EXPECT_EQ(csv.rfind("case,start_step,", 0), 0u);
-  EXPECT_NE(readFile(options.out + "/summary.md").find("| median gap |"), std::string::npos);
+  EXPECT_NE(test::readFile(options.out + "/summary.md").find("| median gap |"), std::string::npos);
 }
 
 TEST(EksIpoptValidation, BadInputIsAClearError) {
@@ -80,11 +63,11 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
   std::ostringstream progress;
   EXPECT_THROW(validation::runEksIpoptValidation(options, progress), InputError);
 
-  auto [code, err] = runRhomp("validate eks-ipopt /no/such/scenario.yaml --cases 2");
+  auto [code, err] = test::runRhomp("validate eks-ipopt /no/such/scenario.yaml --cases 2");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("rhomp: error:"), std::string::npos) << err;
   EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
-  std::tie(code, err) = runRhomp("validate eks-ipopt " + options.scenario + " --cases 0");
+  std::tie(code, err) = test::runRhomp("validate eks-ipopt " + options.scenario + " --cases 0");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--cases must be positive"), std::string::npos) << err;
 }

@@ -22,19 +22,6 @@ using namespace rhomp;
 
 namespace {
 
-std::string readFile(const std::string& path) {
-  std::ifstream stream(path);
-  return std::string(std::istreambuf_iterator<char>(stream), {});
-}
-
-/// Exit code and stderr of `rhomp ARGUMENTS`.
-std::pair<int, std::string> runRhomp(const std::string& arguments) {
-  const test::TempFile err_file("stderr.txt", "");
-  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
-}
-
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> fields;
   std::stringstream stream(line);
@@ -81,7 +68,7 @@ TEST(ReactionValidation, WritesOneRowPerTrialAndTheSummary) {
   if (on_time > 0) EXPECT_LE(summary.median_latency_ms, summary.max_latency_ms);
   else EXPECT_TRUE(std::isnan(summary.median_latency_ms)) << "no on-time trial: no statistic";
 
-  const std::string csv = readFile(options.out + "/trials.csv");
+  const std::string csv = test::readFile(options.out + "/trials.csv");
   std::stringstream rows(csv);
   std::string header;
   std::getline(rows, header);
@@ -93,12 +80,12 @@ TEST(ReactionValidation, WritesOneRowPerTrialAndTheSummary) {
   for (std::string row; std::getline(rows, row); ++count) EXPECT_EQ(split(row).size(), columns.size()) << row;
   EXPECT_EQ(count, 2) << "one row per trial";
 
-  const nlohmann::json json = nlohmann::json::parse(readFile(options.out + "/summary.json"));
+  const nlohmann::json json = nlohmann::json::parse(test::readFile(options.out + "/summary.json"));
   for (const char* key : {"trials", "median_latency_ms", "p90_latency_ms", "max_latency_ms", "median_compute_ms", "max_compute_ms",
                           "without_disturbance"})
     EXPECT_TRUE(json.contains(key)) << key;
   EXPECT_EQ(json["trials"], 2);
-  const std::string markdown = readFile(options.out + "/summary.md");
+  const std::string markdown = test::readFile(options.out + "/summary.md");
   EXPECT_NE(markdown.find("| reaction latency, median [ms] |"), std::string::npos);
   EXPECT_NE(markdown.find("| 50 |"), std::string::npos) << "the paper's 50 ms beside";
   EXPECT_TRUE(std::filesystem::exists(options.out + "/runs/00/run.csv"));
@@ -118,14 +105,14 @@ TEST(ReactionValidation, BadInputIsAClearError) {
   std::ostringstream progress;
   EXPECT_THROW(validation::runReactionValidation(options, progress), InputError);
 
-  auto [code, err] = runRhomp("validate reaction /no/such/scenario.yaml --trials 2");
+  auto [code, err] = test::runRhomp("validate reaction /no/such/scenario.yaml --trials 2");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("rhomp: error:"), std::string::npos) << err;
   EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
-  std::tie(code, err) = runRhomp("validate reaction " + test::sourcePath("models/scenarios/candy.yaml") + " --trials 0");
+  std::tie(code, err) = test::runRhomp("validate reaction " + test::sourcePath("models/scenarios/candy.yaml") + " --trials 0");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--trials must be positive"), std::string::npos) << err;
-  std::tie(code, err) = runRhomp("validate reaction " + test::sourcePath("models/scenarios/candy.yaml") + " --margin 0");
+  std::tie(code, err) = test::runRhomp("validate reaction " + test::sourcePath("models/scenarios/candy.yaml") + " --margin 0");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--margin must be a positive time"), std::string::npos) << err;
 }

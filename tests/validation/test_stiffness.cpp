@@ -23,18 +23,6 @@ using namespace rhomp;
 
 namespace {
 
-std::string readFile(const std::string& path) {
-  std::ifstream stream(path);
-  return std::string(std::istreambuf_iterator<char>(stream), {});
-}
-
-std::pair<int, std::string> runRhomp(const std::string& arguments) {
-  const test::TempFile err_file("stderr.txt", "");
-  const std::string command = std::string(RHOMP_EXECUTABLE) + " " + arguments + " >/dev/null 2>" + err_file.path();
-  const int status = std::system(command.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), readFile(err_file.path())};
-}
-
 int lines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
 
 }  // namespace
@@ -120,18 +108,18 @@ TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
   EXPECT_GE(summary.recommendation.stability_margin, 2.0);
 
   // Outputs.
-  const std::string cells = readFile(options.out + "/cells.csv");
+  const std::string cells = test::readFile(options.out + "/cells.csv");
   EXPECT_EQ(lines(cells), 1 + static_cast<int>(summary.cells.size()));
   EXPECT_EQ(cells.rfind("system,tau_s,kappa,stimulus,integrator,status,", 0), 0u);
-  EXPECT_EQ(lines(readFile(options.out + "/boundaries.csv")), 1 + static_cast<int>(summary.boundaries.size()));
-  EXPECT_EQ(lines(readFile(options.out + "/spectrum.csv")), 1 + 2 * 120);
-  EXPECT_EQ(lines(readFile(options.out + "/spectrum_grid.csv")), 1 + 2 * 5);
-  const nlohmann::json json = nlohmann::json::parse(readFile(options.out + "/summary.json"));
+  EXPECT_EQ(lines(test::readFile(options.out + "/boundaries.csv")), 1 + static_cast<int>(summary.boundaries.size()));
+  EXPECT_EQ(lines(test::readFile(options.out + "/spectrum.csv")), 1 + 2 * 120);
+  EXPECT_EQ(lines(test::readFile(options.out + "/spectrum_grid.csv")), 1 + 2 * 5);
+  const nlohmann::json json = nlohmann::json::parse(test::readFile(options.out + "/summary.json"));
   for (const char* key : {"cells", "boundaries", "spectra", "recommendation", "run_time_s", "tau_grid_neuron_s", "reference_checks",
                           "neuron_boundaries_agreeing", "status_counts", "own_cell"})
     EXPECT_TRUE(json.contains(key)) << key;
   EXPECT_EQ(json["neuron_boundaries_agreeing"], json["neuron_boundaries"]);
-  const std::string md = readFile(options.out + "/summary.md");
+  const std::string md = test::readFile(options.out + "/summary.md");
   for (const char* heading : {"## At the scenario's tau and kappa", "## hierarchy: max activation error", "## Explicit stability at dt",
                               "## Stiffness along the replayed run", "## Recommendation"})
     EXPECT_NE(md.find(heading), std::string::npos) << heading;
@@ -205,13 +193,13 @@ TEST(StiffnessStudy, BadInputIsAClearError) {
   std::ostringstream progress;
   EXPECT_THROW(validation::runStiffnessStudy(options, progress), InputError);
 
-  auto [code, err] = runRhomp("validate stiffness --grid huge");
+  auto [code, err] = test::runRhomp("validate stiffness --grid huge");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--grid must be 'full' or 'small', got 'huge'"), std::string::npos) << err;
-  std::tie(code, err) = runRhomp("validate stiffness /no/such/scenario.yaml --grid small");
+  std::tie(code, err) = test::runRhomp("validate stiffness /no/such/scenario.yaml --grid small");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
-  std::tie(code, err) = runRhomp("validate stiffness --tolerances 0.5");
+  std::tie(code, err) = test::runRhomp("validate stiffness --tolerances 0.5");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--tolerances"), std::string::npos) << err;
 }
