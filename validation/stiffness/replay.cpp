@@ -39,6 +39,22 @@ KinematicRecord recordKinematicRun(const scenario::Scenario& sc, int steps) {
   return record;
 }
 
+bool Replay::advance(ode::Integrator& integrator, ode::OdeSystem& system, double t, double dt, Eigen::Ref<Eigen::VectorXd> y) {
+  const auto started = std::chrono::steady_clock::now();
+  try {
+    const ode::AdvanceStats advanced = integrator.advance(system, t, dt, y);
+    stats.steps += advanced.steps;
+    stats.rhs_evaluations += advanced.rhs_evaluations;
+    stats.jacobian_evaluations += advanced.jacobian_evaluations;
+  } catch (const ode::IntegrationError& error) {
+    failed = true;
+    message = error.what();
+    non_finite = message.find("non-finite") != std::string::npos;
+  }
+  time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+  return !failed;
+}
+
 std::unique_ptr<motion::MotionModel> withNeuronParams(const motion::MotionModel& model, const motion::NeuronParams& params) {
   return std::make_unique<motion::MotionModel>(model.mps(), model.skills(), model.neurons(), model.root(), params, model.dof());
 }
@@ -136,20 +152,7 @@ Replay replay(const KinematicRecord& record, const robot::RobotModel& robot, con
       model.calcJacobian(y, data, jacobian);
       observer(k, jacobian);
     }
-    const auto started = std::chrono::steady_clock::now();
-    try {
-      const ode::AdvanceStats stats = integrator->advance(dynamics, k * record.dt, record.dt, y);
-      result.stats.steps += stats.steps;
-      result.stats.rhs_evaluations += stats.rhs_evaluations;
-      result.stats.jacobian_evaluations += stats.jacobian_evaluations;
-    } catch (const ode::IntegrationError& error) {
-      result.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-      result.failed = true;
-      result.message = error.what();
-      result.non_finite = result.message.find("non-finite") != std::string::npos;
-      return result;
-    }
-    result.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    if (!result.advance(*integrator, dynamics, k * record.dt, record.dt, y)) return result;
     keep(k + 1);
     result.completed = k + 1;
     if (!(y.cwiseAbs().maxCoeff() <= bound)) return result;

@@ -64,6 +64,10 @@ struct Replay {
   std::string message;
   ode::AdvanceStats stats;     ///< summed over the advances
   double time_ms = 0.0;        ///< the advances alone
+
+  /// One timed advance of `integrator` from t by dt, its cost added to stats and time_ms; false
+  /// (failed, message, non_finite set) if it threw an IntegrationError.
+  bool advance(ode::Integrator& integrator, ode::OdeSystem& system, double t, double dt, Eigen::Ref<Eigen::VectorXd> y);
 };
 
 /// Called with the step index and the ODE Jacobian at the start of that step (its signals held).

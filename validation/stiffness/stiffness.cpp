@@ -130,20 +130,7 @@ Replay integrateNeuron(const motion::NeuronParams& params, double stimulus, int 
   const std::unique_ptr<ode::Integrator> integrator = ode::makeIntegrator(settings, 1);
   for (int k = 0; k < steps; ++k) {
     system.setStimulus(k < phase ? stimulus : -stimulus);
-    const auto started = std::chrono::steady_clock::now();
-    try {
-      const ode::AdvanceStats stats = integrator->advance(system, k * dt, dt, u);
-      result.stats.steps += stats.steps;
-      result.stats.rhs_evaluations += stats.rhs_evaluations;
-      result.stats.jacobian_evaluations += stats.jacobian_evaluations;
-    } catch (const ode::IntegrationError& error) {
-      result.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-      result.failed = true;
-      result.message = error.what();
-      result.non_finite = result.message.find("non-finite") != std::string::npos;
-      return result;
-    }
-    result.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+    if (!result.advance(*integrator, system, k * dt, dt, u)) return result;
     result.state(0, k + 1) = u[0];
     result.activation(0, k + 1) = motion::sigmoid(u[0], params.slope);
     result.completed = k + 1;
