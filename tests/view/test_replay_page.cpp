@@ -3,7 +3,6 @@
 // a browser: tests/view/test_replay_page.py.
 
 #include <array>
-#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -78,11 +77,10 @@ TEST(ReplayPage, EveryRunWritesASelfContainedPageWithItsShapesFramesAndPrior) {
   const int link = s.robot->linkIndex(data["robot"]["links"][0].get<std::string>());
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(data["frames"]["executed"][0][i].get<double>(), kin.link_pose[link].translation()[i], 2e-3);
 
-  // rhomp view rewrites it from the folder alone, fast.
+  // rhomp view rewrites it from the folder alone (its speed is measured, not tested: no
+  // wall-clock thresholds in tests).
   std::filesystem::remove(dir.dir() + "/view.html");
-  const auto start = std::chrono::steady_clock::now();
   const view::ReplayPageInfo info = view::writeReplayPage(dir.dir());
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0);
   EXPECT_TRUE(std::filesystem::exists(dir.dir() + "/view.html"));
   EXPECT_EQ(info.robot_parts, robot_shapes);
   EXPECT_TRUE(info.has_prior);

@@ -239,6 +239,8 @@ ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress) {
   if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
 
   ClaimsResult result;
+
+  result.out = out;
   result.scenario = s.name;
   result.file = options.scenario;
   result.duration_s = std::lround(s.duration / s.dt) * s.dt;

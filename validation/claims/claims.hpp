@@ -54,6 +54,7 @@ struct ClaimsRow {
 
 struct ClaimsResult {
   std::string scenario, file;
+  std::string out;  ///< the folder the outputs are in
   double duration_s = 0.0;
   ClaimsRun reactive, rho;
   std::vector<ClaimsRow> rows;

@@ -15,8 +15,7 @@ int runValidateClaims(const ValidateClaimsOptions& options) {
   settings.duration = options.duration;
   const validation::ClaimsResult result = validation::runClaims(settings, std::cerr);
   std::cout << validation::claimsJson(result) << "\n";
-  const std::string out = options.out.empty() ? "results/" + result.scenario + "/claims" : options.out;
-  std::cerr << "rhomp: results are in " << out << "/ (claims.md, claims.json, reactive/, rho/)\n";
+  std::cerr << "rhomp: results are in " << result.out << "/ (claims.md, claims.json, reactive/, rho/)\n";
   return 0;
 }
 

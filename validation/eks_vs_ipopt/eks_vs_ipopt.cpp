@@ -156,6 +156,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   const ipopt::IpoptSolver hard_solver(hard_settings);
 
   EksIpoptSummary summary;
+
+  summary.out = out;
   summary.scenario = s.name;
   summary.horizon_steps = T;
   std::mt19937 rng(options.seed);

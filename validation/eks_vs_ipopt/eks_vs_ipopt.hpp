@@ -54,6 +54,7 @@ struct EksIpoptCase {
 struct EksIpoptSummary {
   std::string scenario;
   int horizon_steps = 0;
+  std::string out;  ///< the folder the outputs are in
   std::vector<EksIpoptCase> cases;
   double median_gap = 0, p90_gap = 0, max_gap = 0, min_gap = 0;
   double median_time_eks_ms = 0, median_time_ipopt_ms = 0, median_time_hard_ms = 0;

@@ -21,8 +21,7 @@ int runValidateEksIpopt(const ValidateEksIpoptOptions& options) {
   settings.hard_max_iterations = options.hard_max_iterations;
   const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(settings, std::cerr);
   std::cout << validation::summaryJson(summary, settings) << "\n";
-  const std::string out = options.out.empty() ? "results/" + summary.scenario + "/eks-ipopt" : options.out;
-  std::cerr << "rhomp: results are in " << out << "/ (cases.csv, summary.json, summary.md)\n";
+  std::cerr << "rhomp: results are in " << summary.out << "/ (cases.csv, summary.json, summary.md)\n";
   return 0;
 }
 

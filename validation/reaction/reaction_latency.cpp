@@ -174,6 +174,8 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
   const double block_time = s.block_steps * s.dt;
 
   ReactionSummary summary;
+
+  summary.out = out;
   summary.load_average_start = loadAverage();
   summary.scenario = s.name;
   summary.dt = s.dt;

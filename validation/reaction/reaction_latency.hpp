@@ -65,6 +65,7 @@ struct ReactionTrial {
 struct ReactionSummary {
   std::string scenario;
   double dt = 0.0;
+  std::string out;  ///< the folder the outputs are in
   int block_steps = 0;
   std::vector<ReactionTrial> trials;
   int with_latency = 0;          ///< trials with a measured latency

@@ -17,8 +17,7 @@ int runValidateReaction(const ValidateReactionOptions& options) {
   settings.margin = options.margin;
   const validation::ReactionSummary summary = validation::runReactionValidation(settings, std::cerr);
   std::cout << validation::reactionSummaryJson(summary, settings) << "\n";
-  const std::string out = options.out.empty() ? "results/" + summary.scenario + "/reaction" : options.out;
-  std::cerr << "rhomp: results are in " << out << "/ (trials.csv, summary.json, summary.md, runs/)\n";
+  std::cerr << "rhomp: results are in " << summary.out << "/ (trials.csv, summary.json, summary.md, runs/)\n";
   return 0;
 }
 

@@ -447,6 +447,7 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+  summary.out = out;
 
   // Grids. The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau:
   // the scenario's tau times powers of 2 (the scenario's cell is on the grid).

@@ -129,6 +129,7 @@ struct Recommendation {
 struct StiffnessSummary {
   std::string scenario;
   double dt = 0, tau = 0, kappa = 0;  ///< the scenario's
+  std::string out;  ///< the folder the outputs are in
   std::string network_skill;
   int replay_steps = 0;
   std::vector<double> tau_grid_neuron, tau_grid_replay, kappa_grid, stimulus_grid;

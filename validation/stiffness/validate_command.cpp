@@ -21,8 +21,7 @@ int runValidateStiffness(const ValidateStiffnessOptions& options) {
   settings.threads = options.threads;
   const validation::StiffnessSummary summary = validation::runStiffnessStudy(settings, std::cerr);
   std::cout << validation::summaryJson(summary) << "\n";
-  const std::string out = options.out.empty() ? "results/" + summary.scenario + "/stiffness" : options.out;
-  std::cerr << "rhomp: results are in " << out << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md)\n";
+  std::cerr << "rhomp: results are in " << summary.out << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md)\n";
   return 0;
 }
 
