@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -89,6 +90,13 @@ RobotModel::RobotModel(RobotDescription description, const Eigen::Isometry3d& ba
     else
       m.supporting[l].push_back(movable_of_joint[link.parent_joint]);
   }
+  m.supporting_coordinates.resize(d.links.size());
+  for (std::size_t l = 0; l < d.links.size(); ++l) {
+    std::vector<int>& owners = m.supporting_coordinates[l];
+    for (const int k : m.supporting[l]) owners.push_back(m.movable[k].owner);
+    std::sort(owners.begin(), owners.end());
+    owners.erase(std::unique(owners.begin(), owners.end()), owners.end());
+  }
   m.simbody = buildSimbodySystem(m);
 }
 
@@ -173,6 +181,36 @@ void RobotModel::calcFrameJacobian(const KinematicsData& data, int link, const E
     } else {  // revolute: v = a x (p - o), omega = a
       jacobian.col(entry.owner).head<3>() += entry.multiplier * axis.cross(point_world - data.joint_origin_world[k]);
       jacobian.col(entry.owner).tail<3>() += entry.multiplier * axis;
+    }
+  }
+}
+
+const std::vector<int>& RobotModel::supportingCoordinates(int link) const { return impl_->supporting_coordinates[link]; }
+
+void RobotModel::calcFrameJacobianDerivative(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                                             int q_index, Eigen::Ref<Jacobian6> derivative) const {
+  assert(derivative.cols() == dof());
+  derivative.setZero();
+  const std::vector<int>& chain = impl_->supporting[link];  // root first: a proximal joint comes first
+  const auto linear = [&](int k) -> Eigen::Vector3d {
+    const Eigen::Vector3d& axis = data.joint_axis_world[k];
+    return impl_->movable[k].prismatic ? axis : Eigen::Vector3d(axis.cross(point_world - data.joint_origin_world[k]));
+  };
+  for (std::size_t im = 0; im < chain.size(); ++im) {
+    const Impl::Movable& m = impl_->movable[chain[im]];
+    if (m.owner != q_index) continue;
+    const Eigen::Vector3d& axis_m = data.joint_axis_world[chain[im]];
+    for (std::size_t ij = 0; ij < chain.size(); ++ij) {
+      const Impl::Movable& j = impl_->movable[chain[ij]];
+      const double scale = m.multiplier * j.multiplier;
+      auto column = derivative.col(j.owner);
+      if (ij >= im) {  // m proximal to or equal j: the rotation about a_m turns column j
+        if (m.prismatic) continue;
+        column.head<3>() += scale * axis_m.cross(linear(chain[ij]));
+        if (!j.prismatic) column.tail<3>() += scale * axis_m.cross(data.joint_axis_world[chain[ij]]);
+      } else if (!j.prismatic) {  // j proximal to m: the point moves, a_j stays
+        column.head<3>() += scale * data.joint_axis_world[chain[ij]].cross(linear(chain[im]));
+      }
     }
   }
 }

@@ -90,6 +90,17 @@ class RobotModel {
   /// Jacobian of a point fixed to `link`, given by its world position: J = d(p, omega)/dq.
   void calcFrameJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
                          Eigen::Ref<Jacobian6> jacobian) const;
+  /// d J / d q_k of calcFrameJacobian(link, p) for the point p fixed to `link` (6 x n, overwritten):
+  /// slice k of the kinematic Hessian (as Pinocchio's getJointKinematicHessian). For movable joints
+  /// m, j supporting the link with m proximal to or equal j (axes a, origins o, columns
+  /// J_j = (v_j, omega_j)): dJ_j/dtheta_m = (a_m x v_j, a_m x omega_j) for a revolute m, and
+  /// dJ_m/dtheta_j = (a_j x v_m, 0) for a revolute j proximal to m; zero otherwise. Mimic joints
+  /// enter with their multipliers on both sides.
+  void calcFrameJacobianDerivative(const KinematicsData& data, int link, const Eigen::Vector3d& point_world, int q_index,
+                                   Eigen::Ref<Jacobian6> derivative) const;
+  /// The coordinates q_k that move `link` (sorted): outside them its Jacobians and their
+  /// derivatives are zero.
+  const std::vector<int>& supportingCoordinates(int link) const;
   /// Linear part only (3 x n).
   void calcPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
                          Eigen::Ref<Eigen::Matrix3Xd> jacobian) const;

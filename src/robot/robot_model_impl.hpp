@@ -44,6 +44,7 @@ struct RobotModel::Impl {
   std::vector<std::string> joint_names;
   Eigen::VectorXd lower, upper, velocity, effort;
   std::vector<std::vector<int>> supporting;  ///< per link: movable indices from the root
+  std::vector<std::vector<int>> supporting_coordinates;  ///< per link: the owners of `supporting`, sorted, unique
   std::vector<int> rigid_group;
   double total_mass = 0.0;
 

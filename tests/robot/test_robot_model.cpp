@@ -1,3 +1,5 @@
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
@@ -254,4 +256,50 @@ TEST(RobotModel, HomeConfigurationIsZeroClippedToLimits) {
   EXPECT_TRUE(offset_limits.homeConfiguration().isApprox(Eigen::Vector2d(0.5, -1.0)));
   EXPECT_DOUBLE_EQ(robot.lowerLimits()[2], 0.0);
   EXPECT_DOUBLE_EQ(robot.effortLimits()[2], 50.0);
+}
+
+namespace {
+
+/// calcFrameJacobianDerivative against central differences of calcFrameJacobian at the moving
+/// point (fixed to the link), and zero outside supportingCoordinates.
+void expectJacobianDerivativeMatchesFiniteDifferences(const RobotModel& robot, const Eigen::VectorXd& q, int link,
+                                                      const Eigen::Vector3d& point_in_link) {
+  KinematicsData data = robot.createData();
+  Jacobian6 plus(6, robot.dof()), minus(6, robot.dof()), derivative(6, robot.dof());
+  const std::vector<int>& support = robot.supportingCoordinates(link);
+  const double h = 1e-5;
+  for (int k = 0; k < robot.dof(); ++k) {
+    robot.calcKinematics(data, q);
+    robot.calcFrameJacobianDerivative(data, link, robot.pointPosition(data, link, point_in_link), k, derivative);
+    Eigen::VectorXd shifted = q;
+    shifted[k] += h;
+    robot.calcKinematics(data, shifted);
+    robot.calcFrameJacobian(data, link, robot.pointPosition(data, link, point_in_link), plus);
+    shifted[k] -= 2 * h;
+    robot.calcKinematics(data, shifted);
+    robot.calcFrameJacobian(data, link, robot.pointPosition(data, link, point_in_link), minus);
+    const Jacobian6 expected = (plus - minus) / (2 * h);
+    EXPECT_LT((derivative - expected).cwiseAbs().maxCoeff(), 1e-8) << "d/dq of " << robot.jointNames()[k];
+    if (std::find(support.begin(), support.end(), k) == support.end()) {
+      EXPECT_EQ(derivative.cwiseAbs().maxCoeff(), 0.0);
+    }
+  }
+}
+
+}  // namespace
+
+TEST(RobotModel, JacobianDerivativesMatchFiniteDifferences) {
+  const RobotModel chain = chainModel();
+  expectJacobianDerivativeMatchesFiniteDifferences(chain, Eigen::Vector3d(0.4, -0.7, 0.2), chain.linkIndex("tip"),
+                                                   Eigen::Vector3d(0.03, 0.02, -0.01));
+  const RobotModel mimic(readUrdfString(kMimicUrdf, "mimic.urdf"));
+  expectJacobianDerivativeMatchesFiniteDifferences(mimic, Eigen::Vector2d(0.3, 0.4), mimic.linkIndex("f2"),
+                                                   Eigen::Vector3d(0.01, 0.0, 0.05));
+  const RobotModel humanoid = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::VectorXd q = rhomp::test::randomConfiguration(humanoid, rng);
+    for (const char* frame : {"r_hand_link", "head_link", "l_finger_b_link"})
+      expectJacobianDerivativeMatchesFiniteDifferences(humanoid, q, humanoid.linkIndex(frame), Eigen::Vector3d(0.02, -0.01, -0.08));
+  }
 }
