@@ -1,5 +1,7 @@
 #include "motion/task_map.hpp"
 
+#include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace rhomp::motion {
@@ -10,6 +12,68 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
   m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return m;
+}
+
+/// scratch.coordinates = the union of the coordinates that move `link` and `moving` (-1: none), sorted:
+/// outside them J and all dJ/dq_k are zero.
+void collectCoordinates(const robot::RobotModel& robot, int link, int moving, TaskScratch& scratch) {
+  const std::vector<int>& a = robot.supportingCoordinates(link);
+  const std::vector<int>& b = moving >= 0 ? robot.supportingCoordinates(moving) : a;
+  std::size_t i = 0, j = 0;
+  int count = 0;
+  while (i < a.size() || j < b.size()) {
+    if (j == b.size() || (i < a.size() && a[i] < b[j])) scratch.coordinates[count++] = a[i++];
+    else if (i == a.size() || b[j] < a[i]) scratch.coordinates[count++] = b[j++];
+    else scratch.coordinates[count++] = a[i++], ++j;
+  }
+  scratch.num_coordinates = count;
+}
+
+/// For k in scratch.coordinates: column k of hessian_v = (dJ/dq_k)^T v and of jacobian_w = (dJ/dq_k) w,
+/// where slice(k) leaves the columns j in scratch.coordinates of dJ/dq_k in scratch.jacobian_derivative
+/// (the others are zero). The other columns of the outputs are zero.
+template <typename Slice>
+void contractSlices(TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& w,
+                    Eigen::Ref<Eigen::MatrixXd> hessian_v, Eigen::Ref<Eigen::MatrixXd> jacobian_w, Slice&& slice) {
+  assert(v.size() == 3 && w.size() == scratch.jacobian_derivative.cols());
+  hessian_v.setZero();
+  jacobian_w.setZero();
+  const Eigen::Vector3d v3 = v;
+  const int* const support = scratch.coordinates.data();
+  for (int x = 0; x < scratch.num_coordinates; ++x) {
+    const int k = support[x];
+    slice(k);
+    Eigen::Vector3d jw = Eigen::Vector3d::Zero();
+    for (int y = 0; y < scratch.num_coordinates; ++y) {
+      const int j = support[y];
+      hessian_v(j, k) = scratch.jacobian_derivative.col(j).dot(v3);
+      jw += w[j] * scratch.jacobian_derivative.col(j);
+    }
+    jacobian_w.col(k) = jw;
+  }
+}
+
+/// Full dJ/dq_k (dimension 3) from a slice that fills the columns in scratch.coordinates.
+template <typename Slice>
+void fullSlice(TaskScratch& scratch, int k, Eigen::Ref<Eigen::MatrixXd> derivative, Slice&& slice) {
+  scratch.jacobian_derivative.setZero();
+  slice(k);
+  derivative = scratch.jacobian_derivative;
+}
+
+/// c(t) of the inverse left Jacobian and g(t) = c'(t)/t. Below t = 0.1 their series (to t^6, error
+/// < 1e-16 there); the closed forms lose about eps/t^2 and eps/t^4 to cancellation.
+double inverseLeftJacobianC(double t) {
+  const double t2 = t * t;
+  if (t < 0.1) return 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 / 1209600.0));
+  return 1.0 / t2 - (1.0 + std::cos(t)) / (2.0 * t * std::sin(t));
+}
+
+double inverseLeftJacobianG(double t) {
+  const double t2 = t * t;
+  if (t < 0.1) return 1.0 / 360.0 + t2 * (1.0 / 7560.0 + t2 * (1.0 / 201600.0 + t2 / 5987520.0));
+  const double s = std::sin(0.5 * t);
+  return -2.0 / (t2 * t2) + 1.0 / (4.0 * t2 * s * s) + 1.0 / (2.0 * t2 * t * std::tan(0.5 * t));
 }
 
 }  // namespace
@@ -38,12 +102,14 @@ Eigen::Vector3d rotationLog(const Eigen::Matrix3d& rotation) {
 }
 
 Eigen::Matrix3d inverseLeftJacobian(const Eigen::Vector3d& phi) {
-  const double theta = phi.norm();
   const Eigen::Matrix3d P = skew(phi);
-  // 1/theta^2 - (1 + cos theta) / (2 theta sin theta), -> 1/12 as theta -> 0
-  const double c = theta < 1e-4 ? 1.0 / 12.0 + theta * theta / 720.0
-                                : 1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
-  return Eigen::Matrix3d::Identity() - 0.5 * P + c * P * P;
+  return Eigen::Matrix3d::Identity() - 0.5 * P + inverseLeftJacobianC(phi.norm()) * P * P;
+}
+
+Eigen::Matrix3d inverseLeftJacobianDerivative(const Eigen::Vector3d& phi, const Eigen::Vector3d& u) {
+  const double t = phi.norm();
+  const Eigen::Matrix3d P = skew(phi), U = skew(u);
+  return -0.5 * U + inverseLeftJacobianC(t) * (U * P + P * U) + (inverseLeftJacobianG(t) * phi.dot(u)) * P * P;
 }
 
 PositionTaskMap::PositionTaskMap(int link, const Eigen::Vector3d& point_in_link, FrameRef reference, const Eigen::Vector3d& goal)
@@ -60,6 +126,55 @@ void PositionTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Re
     scratch.point -= scratch.reference_point;
   }
   jacobian.noalias() = reference.linear().transpose() * scratch.point;
+}
+
+struct PositionTaskMap::Linearization {
+  Eigen::Matrix3d rotation;  // R_r
+  Eigen::Vector3d point;     // p
+  int moving;                // r, -1: static reference
+};
+
+// scratch.difference = D = J_p - J_rp, scratch.reference_frame = frame Jacobian of r at p.
+PositionTaskMap::Linearization PositionTaskMap::linearize(const TaskContext& c, TaskScratch& scratch) const {
+  const Linearization lin{c.framePose(reference_).linear(), c.robot.pointPosition(c.kinematics, link_, point_),
+                          c.movingLink(reference_)};
+  collectCoordinates(c.robot, link_, lin.moving, scratch);
+  c.robot.calcPointJacobian(c.kinematics, link_, lin.point, scratch.difference);
+  if (lin.moving >= 0) {
+    c.robot.calcFrameJacobian(c.kinematics, lin.moving, lin.point, scratch.reference_frame);
+    scratch.difference -= scratch.reference_frame.topRows<3>();
+  }
+  return lin;
+}
+
+void PositionTaskMap::calcSlice(const TaskContext& c, TaskScratch& scratch, const Linearization& lin, int k) const {
+  // column j: R_r^T (H_p e_j - H_rp e_j + D_k x J_wr e_j - w_rk x D_j)
+  const TaskScratch& s = scratch;
+  c.robot.calcFrameJacobianDerivative(c.kinematics, link_, lin.point, k, scratch.frame_derivative);
+  if (lin.moving >= 0)
+    c.robot.calcFrameJacobianDerivative(c.kinematics, lin.moving, lin.point, k, scratch.reference_derivative);
+  const Eigen::Vector3d D_k = s.difference.col(k), w_rk = s.reference_frame.col(k).tail<3>();
+  for (int x = 0; x < s.num_coordinates; ++x) {
+    const int j = s.coordinates[x];
+    Eigen::Vector3d column = s.frame_derivative.col(j).head<3>();
+    if (lin.moving >= 0)
+      column += D_k.cross(s.reference_frame.col(j).tail<3>()) - w_rk.cross(s.difference.col(j)) -
+                s.reference_derivative.col(j).head<3>();
+    scratch.jacobian_derivative.col(j).noalias() = lin.rotation.transpose() * column;
+  }
+}
+
+void PositionTaskMap::calcJacobianDerivative(const TaskContext& c, TaskScratch& scratch, int k,
+                                             Eigen::Ref<Eigen::MatrixXd> derivative) const {
+  const Linearization lin = linearize(c, scratch);
+  fullSlice(scratch, k, derivative, [&](int slice) { calcSlice(c, scratch, lin, slice); });
+}
+
+void PositionTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                                      const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                                      Eigen::Ref<Eigen::MatrixXd> jacobian_w) const {
+  const Linearization lin = linearize(c, scratch);
+  contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
 }
 
 OrientationTaskMap::OrientationTaskMap(int link, FrameRef reference, const Eigen::Matrix3d& goal)
@@ -79,6 +194,68 @@ void OrientationTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen:
   jacobian.noalias() = (inverseLeftJacobian(phi) * W.transpose()) * scratch.frame.bottomRows<3>();
 }
 
+struct OrientationTaskMap::Linearization {
+  Eigen::Matrix3d W;        // R_ref G
+  Eigen::Vector3d phi;      // log(W^T R_L)
+  Eigen::Matrix3d inverse;  // Jinv(phi)
+  Eigen::Matrix3d right;    // Jinv(phi) W^T
+  Eigen::Vector3d origin;   // link origin (the angular rows do not depend on the point)
+  int moving;               // r, -1: static reference
+};
+
+// scratch.frame, scratch.reference_frame: frame Jacobians of the link and r; scratch.difference = B,
+// scratch.jacobian = J.
+OrientationTaskMap::Linearization OrientationTaskMap::linearize(const TaskContext& c, TaskScratch& scratch) const {
+  const Eigen::Isometry3d& pose = c.robot.linkPose(c.kinematics, link_);
+  Linearization lin;
+  lin.W = c.framePose(reference_).linear() * goal_;
+  lin.phi = rotationLog(lin.W.transpose() * pose.linear());
+  lin.inverse = inverseLeftJacobian(lin.phi);
+  lin.right = lin.inverse * lin.W.transpose();
+  lin.origin = pose.translation();
+  lin.moving = c.movingLink(reference_);
+  collectCoordinates(c.robot, link_, lin.moving, scratch);
+  c.robot.calcFrameJacobian(c.kinematics, link_, lin.origin, scratch.frame);
+  scratch.work = scratch.frame.bottomRows<3>();
+  if (lin.moving >= 0) {
+    c.robot.calcFrameJacobian(c.kinematics, lin.moving, lin.origin, scratch.reference_frame);
+    scratch.work -= scratch.reference_frame.bottomRows<3>();
+  }
+  scratch.difference.noalias() = lin.W.transpose().lazyProduct(scratch.work);
+  scratch.jacobian.noalias() = lin.inverse.lazyProduct(scratch.difference);
+  return lin;
+}
+
+void OrientationTaskMap::calcSlice(const TaskContext& c, TaskScratch& scratch, const Linearization& lin, int k) const {
+  // column j: left B_j + Jinv W^T (H_wL - H_wr) e_j, left = dJinv[J e_k] - Jinv [W^T w_rk]x
+  const TaskScratch& s = scratch;
+  c.robot.calcFrameJacobianDerivative(c.kinematics, link_, lin.origin, k, scratch.frame_derivative);
+  Eigen::Matrix3d left = inverseLeftJacobianDerivative(lin.phi, s.jacobian.col(k));
+  if (lin.moving >= 0) {
+    c.robot.calcFrameJacobianDerivative(c.kinematics, lin.moving, lin.origin, k, scratch.reference_derivative);
+    left.noalias() -= lin.inverse * skew(lin.W.transpose() * s.reference_frame.col(k).tail<3>());
+  }
+  for (int x = 0; x < s.num_coordinates; ++x) {
+    const int j = s.coordinates[x];
+    Eigen::Vector3d angular = s.frame_derivative.col(j).tail<3>();
+    if (lin.moving >= 0) angular -= s.reference_derivative.col(j).tail<3>();
+    scratch.jacobian_derivative.col(j).noalias() = lin.right * angular + left * s.difference.col(j);
+  }
+}
+
+void OrientationTaskMap::calcJacobianDerivative(const TaskContext& c, TaskScratch& scratch, int k,
+                                                Eigen::Ref<Eigen::MatrixXd> derivative) const {
+  const Linearization lin = linearize(c, scratch);
+  fullSlice(scratch, k, derivative, [&](int slice) { calcSlice(c, scratch, lin, slice); });
+}
+
+void OrientationTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                                         const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                                         Eigen::Ref<Eigen::MatrixXd> jacobian_w) const {
+  const Linearization lin = linearize(c, scratch);
+  contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
+}
+
 JointTaskMap::JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal) : joints_(std::move(joints)), goal_(goal) {}
 
 void JointTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
@@ -88,6 +265,17 @@ void JointTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<E
     offset[i] = c.kinematics.q[joints_[i]] - goal_[i];
     jacobian(i, joints_[i]) = 1.0;
   }
+}
+
+void JointTaskMap::calcJacobianDerivative(const TaskContext&, TaskScratch&, int, Eigen::Ref<Eigen::MatrixXd> derivative) const {
+  derivative.setZero();
+}
+
+void JointTaskMap::calcSecondOrder(const TaskContext&, TaskScratch&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                   const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                                   Eigen::Ref<Eigen::MatrixXd> jacobian_w) const {
+  hessian_v.setZero();
+  jacobian_w.setZero();
 }
 
 GazeTaskMap::GazeTaskMap(int link, const Eigen::Vector3d& axis_in_link, FrameRef target_frame, const Eigen::Vector3d& target)
@@ -111,6 +299,71 @@ void GazeTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Ei
     scratch.point += scratch.reference_point;
   }
   jacobian.noalias() -= ((Eigen::Matrix3d::Identity() - d * d.transpose()) / distance) * scratch.point;
+}
+
+struct GazeTaskMap::Linearization {
+  Eigen::Vector3d a;       // R_L a_0
+  Eigen::Vector3d origin;  // p
+  Eigen::Vector3d target;  // t
+  Eigen::Vector3d d;       // (t - p) / rho
+  double distance;         // rho
+  Eigen::Matrix3d M;       // (I - d d^T) / rho
+  int moving;              // link carrying the target, -1: static
+};
+
+// scratch.frame: frame Jacobian of the link at p; scratch.difference = Delta = J_t - J_p.
+GazeTaskMap::Linearization GazeTaskMap::linearize(const TaskContext& c, TaskScratch& scratch) const {
+  const Eigen::Isometry3d& pose = c.robot.linkPose(c.kinematics, link_);
+  Linearization lin;
+  lin.a = pose.linear() * axis_;
+  lin.origin = pose.translation();
+  lin.target = c.framePose(target_frame_) * target_;
+  const Eigen::Vector3d to_target = lin.target - lin.origin;
+  lin.distance = std::max(to_target.norm(), 1e-6);
+  lin.d = to_target / lin.distance;
+  lin.M = (Eigen::Matrix3d::Identity() - lin.d * lin.d.transpose()) / lin.distance;
+  lin.moving = c.movingLink(target_frame_);
+  collectCoordinates(c.robot, link_, lin.moving, scratch);
+  c.robot.calcFrameJacobian(c.kinematics, link_, lin.origin, scratch.frame);
+  scratch.difference = -scratch.frame.topRows<3>();
+  if (lin.moving >= 0) {
+    c.robot.calcPointJacobian(c.kinematics, lin.moving, lin.target, scratch.reference_point);
+    scratch.difference += scratch.reference_point;
+  }
+  return lin;
+}
+
+void GazeTaskMap::calcSlice(const TaskContext& c, TaskScratch& scratch, const Linearization& lin, int k) const {
+  // column j: -(w_k x a) x J_wL e_j - a x H_wL e_j - dM_k Delta_j - M (H_t - H_p) e_j
+  const TaskScratch& s = scratch;
+  c.robot.calcFrameJacobianDerivative(c.kinematics, link_, lin.origin, k, scratch.frame_derivative);
+  if (lin.moving >= 0)
+    c.robot.calcFrameJacobianDerivative(c.kinematics, lin.moving, lin.target, k, scratch.reference_derivative);
+  const Eigen::Vector3d delta = s.difference.col(k);
+  const Eigen::Vector3d dd = lin.M * delta;
+  const Eigen::Matrix3d dM = -(dd * lin.d.transpose() + lin.d * dd.transpose() + lin.M * lin.d.dot(delta)) / lin.distance;
+  const Eigen::Vector3d da = s.frame.col(k).tail<3>().cross(lin.a);
+  for (int x = 0; x < s.num_coordinates; ++x) {
+    const int j = s.coordinates[x];
+    Eigen::Vector3d delta_derivative = -s.frame_derivative.col(j).head<3>();
+    if (lin.moving >= 0) delta_derivative += s.reference_derivative.col(j).head<3>();
+    scratch.jacobian_derivative.col(j).noalias() = -da.cross(s.frame.col(j).tail<3>()) -
+                                                   lin.a.cross(s.frame_derivative.col(j).tail<3>()) -
+                                                   dM * s.difference.col(j) - lin.M * delta_derivative;
+  }
+}
+
+void GazeTaskMap::calcJacobianDerivative(const TaskContext& c, TaskScratch& scratch, int k,
+                                         Eigen::Ref<Eigen::MatrixXd> derivative) const {
+  const Linearization lin = linearize(c, scratch);
+  fullSlice(scratch, k, derivative, [&](int slice) { calcSlice(c, scratch, lin, slice); });
+}
+
+void GazeTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                                  const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                                  Eigen::Ref<Eigen::MatrixXd> jacobian_w) const {
+  const Linearization lin = linearize(c, scratch);
+  contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
 }
 
 }  // namespace rhomp::motion

@@ -31,9 +31,17 @@ struct FrameRef {
 
 /// Work matrices of the task maps, sized once for the robot's dof.
 struct TaskScratch {
-  explicit TaskScratch(int dof) : frame(6, dof), reference_frame(6, dof), point(3, dof), reference_point(3, dof) {}
+  explicit TaskScratch(int dof)
+      : frame(6, dof), reference_frame(6, dof), frame_derivative(6, dof), reference_derivative(6, dof), point(3, dof),
+        reference_point(3, dof), difference(3, dof), jacobian(3, dof), work(3, dof), jacobian_derivative(3, dof),
+        coordinates(dof) {}
   robot::Jacobian6 frame, reference_frame;
+  robot::Jacobian6 frame_derivative, reference_derivative;  ///< dJ/dq_k of the task's and the reference's frame
   Eigen::Matrix3Xd point, reference_point;
+  /// Second order of the 3D maps: the Jacobian's factors, J, a work matrix and dJ/dq_k.
+  Eigen::Matrix3Xd difference, jacobian, work, jacobian_derivative;
+  Eigen::VectorXi coordinates;  ///< the coordinates that move the task (first num_coordinates), sorted
+  int num_coordinates = 0;
 };
 
 /// What task maps read: the kinematics and the environment objects: their world poses, and the
@@ -56,47 +64,93 @@ class TaskMap {
   /// Offset from the goal and its Jacobian (dimension x dof); `jacobian` is overwritten.
   virtual void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
                     Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
+  /// dJ/dq_k (dimension x dof, overwritten) of the Jacobian J that calc() returns, at the context's
+  /// kinematics; carried objects are taken to move rigidly with their link.
+  virtual void calcJacobianDerivative(const TaskContext& context, TaskScratch& scratch, int k,
+                                      Eigen::Ref<Eigen::MatrixXd> derivative) const = 0;
+  /// The contractions of the second derivative that RMRC needs (both overwritten):
+  /// hessian_v = d(J^T v)/dq (dof x dof, column k = (dJ/dq_k)^T v), v of size dimension();
+  /// jacobian_w = d(J w)/dq (dimension x dof, column k = (dJ/dq_k) w), w of size dof.
+  /// Loops only over the coordinates that move the task (the others' columns are zero); does not allocate.
+  virtual void calcSecondOrder(const TaskContext& context, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                               const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                               Eigen::Ref<Eigen::MatrixXd> jacobian_w) const = 0;
 };
 
+/// e = R_r^T (p - o_r) - goal, J = R_r^T D, D = J_p - J_rp (J_rp: p taken as fixed to the reference's
+/// moving link r, whose angular Jacobian is J_wr). With H. = dJ./dq_k (linear rows) and w_rk = J_wr e_k:
+/// dJ/dq_k = R_r^T (H_p - H_rp + [D e_k]x J_wr - [w_rk]x D), since dR_r/dq_k = [w_rk]x R_r.
 class PositionTaskMap final : public TaskMap {
  public:
   PositionTaskMap(int link, const Eigen::Vector3d& point_in_link, FrameRef reference, const Eigen::Vector3d& goal);
   int dimension() const override { return 3; }
   void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
             Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calcJacobianDerivative(const TaskContext& context, TaskScratch& scratch, int k,
+                              Eigen::Ref<Eigen::MatrixXd> derivative) const override;
+  void calcSecondOrder(const TaskContext& context, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                       const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian_w) const override;
 
  private:
   int link_;
   Eigen::Vector3d point_;
   FrameRef reference_;
   Eigen::Vector3d goal_;
+  struct Linearization;  ///< first-order quantities shared by the slices dJ/dq_k
+  Linearization linearize(const TaskContext& context, TaskScratch& scratch) const;
+  /// Columns scratch.coordinates of dJ/dq_k into scratch.jacobian_derivative.
+  void calcSlice(const TaskContext& context, TaskScratch& scratch, const Linearization& lin, int k) const;
 };
 
+/// e = phi = log(W^T R_L), J = Jinv(phi) B, B = W^T (J_wL - J_wr) (angular Jacobians of the link and of
+/// the reference's moving link r). With H_w. = dJ_w./dq_k, w_rk = J_wr e_k and dW/dq_k = [w_rk]x W:
+/// dJ/dq_k = dJinv(phi)[J e_k] B + Jinv(phi) (W^T (H_wL - H_wr) - [W^T w_rk]x B).
 class OrientationTaskMap final : public TaskMap {
  public:
   OrientationTaskMap(int link, FrameRef reference, const Eigen::Matrix3d& goal);
   int dimension() const override { return 3; }
   void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
             Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calcJacobianDerivative(const TaskContext& context, TaskScratch& scratch, int k,
+                              Eigen::Ref<Eigen::MatrixXd> derivative) const override;
+  void calcSecondOrder(const TaskContext& context, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                       const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian_w) const override;
 
  private:
   int link_;
   FrameRef reference_;
   Eigen::Matrix3d goal_;
+  struct Linearization;  ///< first-order quantities shared by the slices dJ/dq_k
+  Linearization linearize(const TaskContext& context, TaskScratch& scratch) const;
+  /// Columns scratch.coordinates of dJ/dq_k into scratch.jacobian_derivative.
+  void calcSlice(const TaskContext& context, TaskScratch& scratch, const Linearization& lin, int k) const;
 };
 
+/// e = q_S - goal: J is constant, dJ/dq_k = 0.
 class JointTaskMap final : public TaskMap {
  public:
   JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal);
   int dimension() const override { return static_cast<int>(joints_.size()); }
   void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
             Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calcJacobianDerivative(const TaskContext& context, TaskScratch& scratch, int k,
+                              Eigen::Ref<Eigen::MatrixXd> derivative) const override;
+  void calcSecondOrder(const TaskContext& context, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                       const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian_w) const override;
 
  private:
   std::vector<int> joints_;
   Eigen::VectorXd goal_;
 };
 
+/// e = a - d, a = R_L a_0, d = (t - p) / rho, rho = |t - p| (p the link origin, t the target);
+/// J = -[a]x J_wL - M Delta, M = (I - d d^T) / rho, Delta = J_t - J_p (J_t: t fixed to its moving link).
+/// With H. = dJ./dq_k, w_k = J_wL e_k, Delta_k = Delta e_k, dd_k = M Delta_k, drho_k = d^T Delta_k,
+/// dM_k = -(dd_k d^T + d dd_k^T) / rho - M drho_k / rho:
+/// dJ/dq_k = -[w_k x a]x J_wL - [a]x H_wL - dM_k Delta - M (H_t - H_p).
 class GazeTaskMap final : public TaskMap {
  public:
   /// The axis `axis_in_link` through the link origin should point at `target` (a point in `target_frame`).
@@ -104,17 +158,31 @@ class GazeTaskMap final : public TaskMap {
   int dimension() const override { return 3; }
   void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
             Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
+  void calcJacobianDerivative(const TaskContext& context, TaskScratch& scratch, int k,
+                              Eigen::Ref<Eigen::MatrixXd> derivative) const override;
+  void calcSecondOrder(const TaskContext& context, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
+                       const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian_w) const override;
 
  private:
   int link_;
   Eigen::Vector3d axis_;
   FrameRef target_frame_;
   Eigen::Vector3d target_;
+  struct Linearization;  ///< first-order quantities shared by the slices dJ/dq_k
+  Linearization linearize(const TaskContext& context, TaskScratch& scratch) const;
+  /// Columns scratch.coordinates of dJ/dq_k into scratch.jacobian_derivative.
+  void calcSlice(const TaskContext& context, TaskScratch& scratch, const Linearization& lin, int k) const;
 };
 
 /// log of a rotation (rotation vector) and the inverse of the left Jacobian of SO(3):
 /// d log(X) = J_l^{-1}(phi) omega for X -> exp([omega]) X.
 Eigen::Vector3d rotationLog(const Eigen::Matrix3d& rotation);
+/// Jinv(phi) = I - [phi]/2 + c(t) [phi]^2, t = |phi|, c(t) = 1/t^2 - (1 + cos t) / (2 t sin t) (series below t = 0.1).
 Eigen::Matrix3d inverseLeftJacobian(const Eigen::Vector3d& phi);
+/// Directional derivative d/ds Jinv(phi + s u) at s = 0:
+/// -[u]/2 + c(t) ([u][phi] + [phi][u]) + (c'(t)/t) (phi . u) [phi]^2,
+/// c'(t)/t = -2/t^4 + 1/(4 t^2 sin^2(t/2)) + cot(t/2)/(2 t^3) = 1/360 + t^2/7560 + t^4/201600 + t^6/5987520 + O(t^8).
+Eigen::Matrix3d inverseLeftJacobianDerivative(const Eigen::Vector3d& phi, const Eigen::Vector3d& u);
 
 }  // namespace rhomp::motion
