@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <optional>
 #include <set>
@@ -15,6 +16,10 @@
 #include <fcl/narrowphase/detail/primitive_shape_algorithm/capsule_capsule.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
 #include "common/input_error.hpp"
 #include "robot/mesh_loader.hpp"
 
@@ -22,8 +27,9 @@ namespace rhomp::robot {
 
 /// FCL side of the model. Pairs of spheres and capsules (a sphere is a capsule of length 0) use
 /// FCL's analytic capsule-capsule distance, which is exact and signed. Other pairs use GJK for
-/// the distance and, when they penetrate, FCL's contact query (MPR) for the depth: FCL 0.7's
-/// signed-distance EPA can fail an internal assertion on penetrating boxes and cylinders.
+/// the distance (its points polished, polishNearestPoints) and, when they penetrate, FCL's
+/// contact query (MPR) for the depth: FCL 0.7's signed-distance EPA can fail an internal
+/// assertion on penetrating boxes and cylinders.
 struct CollisionModel::Geometry {
   std::vector<std::shared_ptr<fcl::CollisionGeometryd>> per_shape;
   std::vector<std::optional<fcl::Capsuled>> as_capsule;  ///< spheres and capsules only
@@ -128,10 +134,312 @@ double segmentBoxDistanceSquared(const Eigen::Vector3d& a, const Eigen::Vector3d
   return best;
 }
 
+/// Tolerance of the nearest-feature identification: 1e-7 m for points, 1e-7 for normal components.
+constexpr double kFeatureTolerance = 1e-7;
+
+/// A feature of a primitive as a world point set, inflated by `inflation` (a sphere is its centre
+/// inflated by r, a capsule its segment, a cylinder side its axis): x(s) = origin + basis s
+/// (point, line, plane, disk: 0, 1, 2, 2 parameters) or a circle origin + radius (cos s u + sin s v),
+/// u, v the columns of basis. Bounded parameters are clamped (a box face to its edges, an edge or
+/// a segment to its ends, a disk to its rim, a cylinder's axis to a rim). `cone` holds the outward
+/// normals of the faces that meet at the feature (a circle adds its radial direction): the
+/// outward normal of the shape at the nearest point lies in the cone they span.
+struct CoreFeature {
+  enum class Kind { Point, Line, Plane, Disk, Circle } kind = Kind::Point;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 3, 2> basis = Eigen::Matrix<double, 3, 2>::Zero();
+  double radius = 0.0;  ///< circle, disk
+  double inflation = 0.0;
+  Eigen::Vector2d bound = Eigen::Vector2d::Zero();  ///< line, plane: |s_i| <= bound_i
+  std::array<bool, 2> fixed{false, false};          ///< clamped at a bound
+  bool axis = false;                                ///< line: a cylinder's axis
+  Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();  ///< cylinder: its orientation
+  std::array<Eigen::Vector3d, 3> cone;
+  int cone_count = 0;
+
+  int dims() const { return kind == Kind::Point ? 0 : (kind == Kind::Plane || kind == Kind::Disk ? 2 : 1); }
+  Eigen::Vector3d at(const Eigen::Vector2d& s) const {
+    if (kind == Kind::Circle) return origin + radius * (std::cos(s[0]) * basis.col(0) + std::sin(s[0]) * basis.col(1));
+    return origin + basis.leftCols(dims()) * s.head(dims());
+  }
+  /// dx/ds (3 x dims), zero for clamped parameters.
+  Eigen::Matrix<double, 3, 2> tangent(const Eigen::Vector2d& s) const {
+    Eigen::Matrix<double, 3, 2> t = basis;
+    if (kind == Kind::Circle) t.col(0) = radius * (-std::sin(s[0]) * basis.col(0) + std::cos(s[0]) * basis.col(1)), t.col(1).setZero();
+    for (int i = 0; i < 2; ++i)
+      if (fixed[i]) t.col(i).setZero();
+    return t;
+  }
+  void addCone(const Eigen::Vector3d& normal) { cone[cone_count++] = normal; }
+  /// The active constraints of the step s -> next: a bounded parameter that would leave the
+  /// feature is clamped at its bound (and fixed), a cylinder's axis past an end becomes the rim
+  /// there (the point facing `toward`, the other body's point), a disk past its edge its rim.
+  /// Returns whether s changed that way (then the step is not taken).
+  bool clamp(Eigen::Vector2d& s, const Eigen::Vector2d& next, const Eigen::Vector3d& toward) {
+    bool changed = false;
+    if (kind == Kind::Line || kind == Kind::Plane) {
+      for (int i = 0; i < dims(); ++i) {
+        if (fixed[i] || std::abs(next[i]) <= bound[i]) continue;
+        const double end = next[i] > 0 ? bound[i] : -bound[i];
+        if (axis) {
+          origin = origin + end * basis.col(0), basis = frame.leftCols<2>(), inflation = 0.0, kind = Kind::Circle;
+          addCone(end > 0 ? frame.col(2) : Eigen::Vector3d(-frame.col(2)));
+          const Eigen::Vector3d local = frame.transpose() * (toward - origin);
+          s = Eigen::Vector2d(std::atan2(local.y(), local.x()), 0.0);
+          return true;
+        }
+        s[i] = end, fixed[i] = true, changed = true;
+        addCone(end > 0 ? basis.col(i) : Eigen::Vector3d(-basis.col(i)));
+      }
+    } else if (kind == Kind::Disk && next.norm() > radius) {
+      kind = Kind::Circle;
+      s = Eigen::Vector2d(std::atan2(next[1], next[0]), 0.0);
+      changed = true;
+    }
+    return changed;
+  }
+  /// Whether `w` (toward the other body) lies in the normal cone: the point is nearest on the
+  /// whole shape, not only on the feature.
+  bool inNormalCone(const Eigen::Vector2d& s, const Eigen::Vector3d& w) const {
+    const double slack = -1e-9 * w.norm();
+    for (int i = 0; i < cone_count; ++i)
+      if (w.dot(cone[i]) < slack) return false;
+    return kind != Kind::Circle || w.dot(at(s) - origin) >= slack * radius;
+  }
+};
+
+/// The core feature of a primitive at its surface point `point` (world), with points within
+/// `tol` of an edge, rim or end taken to be on it, and its parameters there; false for meshes
+/// and points off the surface.
+bool coreFeature(const Shape& shape, const Eigen::Isometry3d& pose, const Eigen::Vector3d& point, double tol,
+                 CoreFeature& f, Eigen::Vector2d& s) {
+  const Eigen::Vector3d p = pose.inverse() * point;
+  const Eigen::Matrix3d& R = pose.linear();
+  s.setZero();
+  switch (shape.kind) {
+    case Shape::Kind::Sphere:
+      f.kind = CoreFeature::Kind::Point, f.origin = pose.translation(), f.inflation = shape.radius;
+      return true;
+    case Shape::Kind::Capsule:
+      f.origin = pose.translation(), f.basis.col(0) = R.col(2), f.inflation = shape.radius, f.bound[0] = 0.5 * shape.length;
+      f.kind = CoreFeature::Kind::Line, s[0] = std::clamp(p.z(), -f.bound[0], f.bound[0]);
+      return true;
+    case Shape::Kind::Cylinder: {
+      const double h = 0.5 * shape.length, radial = std::hypot(p.x(), p.y());
+      const bool on_cap = std::abs(p.z()) >= h - tol, on_side = radial >= shape.radius - tol;
+      f.frame = R;
+      if (on_side && !on_cap) {  // the axis, inflated
+        f.kind = CoreFeature::Kind::Line, f.origin = pose.translation(), f.basis.col(0) = R.col(2);
+        f.bound[0] = h, f.inflation = shape.radius, f.axis = true, s[0] = p.z();
+      } else if (on_cap) {  // the cap's disk, or its rim
+        f.origin = pose * Eigen::Vector3d(0, 0, p.z() > 0 ? h : -h), f.basis = R.leftCols<2>(), f.radius = shape.radius;
+        f.addCone(p.z() > 0 ? R.col(2) : Eigen::Vector3d(-R.col(2)));
+        f.kind = on_side ? CoreFeature::Kind::Circle : CoreFeature::Kind::Disk;
+        if (on_side) s[0] = std::atan2(p.y(), p.x()); else s = p.head<2>();
+      } else {
+        return false;
+      }
+      return true;
+    }
+    case Shape::Kind::Box: {
+      const Eigen::Vector3d half = 0.5 * shape.box_size;
+      Eigen::Vector3d corner = Eigen::Vector3d::Zero();
+      int free[3], count = 0;
+      for (int i = 0; i < 3; ++i) {
+        if (std::abs(p[i]) >= half[i] - tol) {
+          corner[i] = p[i] > 0 ? half[i] : -half[i];
+          f.addCone(p[i] > 0 ? R.col(i) : Eigen::Vector3d(-R.col(i)));
+        } else {
+          free[count++] = i;
+        }
+      }
+      if (count == 3) return false;  // not on the surface
+      f.kind = count == 0 ? CoreFeature::Kind::Point : (count == 1 ? CoreFeature::Kind::Line : CoreFeature::Kind::Plane);
+      f.origin = pose * corner;
+      for (int k = 0; k < count; ++k) f.basis.col(k) = R.col(free[k]), f.bound[k] = half[free[k]], s[k] = p[free[k]];
+      return true;
+    }
+    case Shape::Kind::Mesh:
+      return false;
+  }
+  return false;
+}
+
+enum class Polish { Done, Degenerate, Failed };
+
+/// One Newton solve of polishNearestPoints with the features GJK's points give at tolerance `tol`.
+Polish polishFrom(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const Shape& shape_b,
+                  const Eigen::Isometry3d& pose_b, double tol, PairDistance& out) {
+  CoreFeature fa, fb;
+  Eigen::Vector2d sa, sb;
+  if (!coreFeature(shape_a, pose_a, out.point_a, tol, fa, sa) || !coreFeature(shape_b, pose_b, out.point_b, tol, fb, sb))
+    return Polish::Failed;
+  bool converged = false;
+  for (int iteration = 0; iteration < 16 && !converged; ++iteration) {
+    const int da = fa.dims(), db = fb.dims();
+    const Eigen::Vector3d xa = fa.at(sa), xb = fb.at(sb), r = xa - xb;
+    Eigen::Matrix<double, 3, 4> J = Eigen::Matrix<double, 3, 4>::Zero();  // dr / d(s, t)
+    J.leftCols(da) = fa.tangent(sa).leftCols(da);
+    J.middleCols(da, db) = -fb.tangent(sb).leftCols(db);
+    if (iteration == 0) {  // a segment's end where the descent leaves the segment: fixed there
+      for (int side = 0; side < 2; ++side) {
+        CoreFeature& f = side == 0 ? fa : fb;
+        const double s0 = side == 0 ? sa[0] : sb[0];
+        const int column = side == 0 ? 0 : da;
+        if (f.kind == CoreFeature::Kind::Line && !f.axis && std::abs(s0) >= f.bound[0] && s0 * J.col(column).dot(r) < 0.0) {
+          f.fixed[0] = true;
+          f.addCone(s0 > 0 ? f.basis.col(0) : Eigen::Vector3d(-f.basis.col(0)));
+          J.col(column).setZero();
+        }
+      }
+    }
+    const Eigen::Vector4d g = J.transpose() * r;  // gradient of 1/2 |r|^2
+    Eigen::Matrix4d G = J.transpose() * J;       // and its Hessian
+    if (fa.kind == CoreFeature::Kind::Circle) G(0, 0) -= r.dot(xa - fa.origin);  // r . d^2 x_a / ds^2
+    if (fb.kind == CoreFeature::Kind::Circle) G(da, da) += r.dot(xb - fb.origin);
+    for (int i = 0; i < 4; ++i)  // clamped and unused parameters: no step
+      if (J.col(i).isZero(0.0)) G(i, i) = 1.0;
+    const Eigen::LLT<Eigen::Matrix4d> llt(G);
+    if (llt.info() != Eigen::Success) return Polish::Failed;
+    const auto pivots = llt.matrixLLT().diagonal().array().square();
+    if (pivots.minCoeff() < 1e-10 * pivots.maxCoeff()) return Polish::Degenerate;  // parallel: not unique
+    const Eigen::Vector4d step = -llt.solve(g);
+    if (!step.allFinite()) return Polish::Failed;
+    Eigen::Vector2d next_a = sa, next_b = sb;
+    next_a.head(da) += step.head(da);
+    next_b.head(db) += step.segment(da, db);
+    const bool clamped_a = fa.clamp(sa, next_a, xb), clamped_b = fb.clamp(sb, next_b, xa);
+    if (clamped_a || clamped_b) continue;
+    if ((fa.kind == CoreFeature::Kind::Circle && std::abs(step[0]) > 0.1) ||
+        (fb.kind == CoreFeature::Kind::Circle && std::abs(step[da]) > 0.1))
+      return Polish::Failed;  // far from GJK's point on a rim
+    if ((fa.at(next_a) - fb.at(next_b)).squaredNorm() > (1.0 + 1e-12) * r.squaredNorm()) return Polish::Failed;  // no descent
+    sa = next_a, sb = next_b;
+    converged = step.norm() < 1e-13;
+  }
+  const Eigen::Vector3d r = fa.at(sa) - fb.at(sb);
+  if (!converged || !fa.inNormalCone(sa, -r) || !fb.inNormalCone(sb, r)) return Polish::Failed;
+  const double length = r.norm(), distance = length - fa.inflation - fb.inflation;
+  if (!(distance > 0.0 && distance <= out.distance + 1e-10)) return Polish::Failed;
+  const Eigen::Vector3d n = r / length;
+  out.distance = distance;
+  out.point_a = fa.at(sa) - fa.inflation * n;
+  out.point_b = fb.at(sb) + fb.inflation * n;
+  return Polish::Done;
+}
+
+/// Refines GJK's nearest points of two primitives (on curved shapes only good to 1e-8 .. 1e-5 m,
+/// too coarse for finite differences of the gradient, let alone the Hessian) by Newton's method
+/// on 1/2 |x_a(s) - x_b(t)|^2 over the parameters of the nearest features, with their bounds as
+/// active constraints, from GJK's points. The result is accepted if it is a KKT point of the whole
+/// shapes (the normal in both normal cones), which for convex shapes is the global minimum, and
+/// not farther than GJK's. The features are first taken with a loose tolerance (1e-5 m, GJK's
+/// error on rims), then, unless they were degenerate, a tight one (1e-9 m). Keeps GJK's result
+/// (returns false) for meshes and for degenerate (parallel) features.
+bool polishNearestPoints(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const Shape& shape_b,
+                         const Eigen::Isometry3d& pose_b, PairDistance& out) {
+  const Polish loose = polishFrom(shape_a, pose_a, shape_b, pose_b, 1e-5, out);
+  if (loose != Polish::Failed) return loose == Polish::Done;
+  return polishFrom(shape_a, pose_a, shape_b, pose_b, 1e-9, out) == Polish::Done;
+}
+
+/// Pairs whose GJK points are polished: a cylinder or a box against a capsule, a cylinder or a
+/// box (GJK's pairs but spheres, which go to FCL's analytic sphere-cylinder; rhomp computes
+/// sphere/capsule against box itself).
+bool polished(Shape::Kind a, Shape::Kind b) {
+  const auto solid = [](Shape::Kind k) { return k == Shape::Kind::Cylinder || k == Shape::Kind::Box; };
+  return (solid(a) && (solid(b) || b == Shape::Kind::Capsule)) || (solid(b) && a == Shape::Kind::Capsule);
+}
+
 /// Distance from a world point to a shape's bounding box.
 double distanceToBoundingBox(const Eigen::Vector3d& point, const Eigen::Isometry3d& shape_pose, const CollisionShape& shape) {
   const Eigen::Vector3d local = shape_pose.linear().transpose() * (point - shape_pose.translation()) - shape.bound_center;
   return (local - local.cwiseMax(-shape.bound_half_extents).cwiseMin(shape.bound_half_extents)).norm();
+}
+
+/// Where the nearest point of one body can slide on its surface at first order: up to two unit
+/// world directions e_i normal to n, with the normal curvature k_i of the surface along e_i
+/// (sphere 1/r, flat 0). A direction across an edge (curvature infinite) is no slide direction.
+struct SlideDirections {
+  int count = 0;
+  std::array<Eigen::Vector3d, 2> direction;
+  std::array<double, 2> curvature{};
+  bool exact = true;  ///< false: within the tolerance of a feature switch, or an approximation
+  void add(const Eigen::Vector3d& e, double k) { direction[count] = e, curvature[count++] = k; }
+};
+
+/// v projected on the plane normal to the unit n, normalized (v not parallel to n).
+Eigen::Vector3d tangential(const Eigen::Vector3d& v, const Eigen::Vector3d& n) { return (v - v.dot(n) * n).normalized(); }
+
+/// The nearest feature of `shape` (world pose `pose`) at the world point `point`, where the
+/// body's outward normal is `outward`; t1, t2: unit tangent basis normal to it.
+SlideDirections nearestFeature(const Shape& shape, const Eigen::Isometry3d& pose, const Eigen::Vector3d& point,
+                               const Eigen::Vector3d& outward, const Eigen::Vector3d& t1, const Eigen::Vector3d& t2) {
+  constexpr double tol = kFeatureTolerance;
+  SlideDirections slide;
+  const Eigen::Vector3d p = pose.inverse() * point;               // shape frame
+  const Eigen::Vector3d o = pose.linear().transpose() * outward;  // shape frame
+  auto sphere = [&](double r) { slide.add(t1, 1.0 / r), slide.add(t2, 1.0 / r); };
+  auto face = [&] { slide.add(t1, 0.0), slide.add(t2, 0.0); };
+  auto side = [&](double r) {  // cylindrical surface: flat along the axis, 1/r across
+    const Eigen::Vector3d along = tangential(pose.linear().col(2), outward);
+    slide.add(along, 0.0), slide.add(outward.cross(along), 1.0 / r);
+  };
+  switch (shape.kind) {
+    case Shape::Kind::Sphere:
+      sphere(shape.radius);
+      break;
+    case Shape::Kind::Capsule: {  // |z| <= h: cylindrical side, beyond: a cap (sphere)
+      const double h = 0.5 * shape.length, z = std::abs(p.z());
+      if (z <= h) side(shape.radius); else sphere(shape.radius);
+      slide.exact = std::abs(z - h) > tol;
+      break;
+    }
+    case Shape::Kind::Cylinder: {
+      const double h = 0.5 * shape.length, radial = std::hypot(p.x(), p.y());
+      const bool on_side = radial >= shape.radius - tol, on_cap = std::abs(p.z()) >= h - tol;
+      if (on_side && on_cap) {  // rim: slides along the circle, k = (o . radial) / r (Meusnier)
+        const Eigen::Vector3d radial_unit(p.x() / radial, p.y() / radial, 0.0);
+        const double cos_radial = o.dot(radial_unit), cos_axial = p.z() > 0.0 ? o.z() : -o.z();
+        slide.add(tangential(pose.linear() * Eigen::Vector3d::UnitZ().cross(radial_unit), outward),
+                  std::max(cos_radial, 0.0) / shape.radius);
+        slide.exact = cos_radial > tol && cos_axial > tol;
+      } else if (on_side) {
+        side(shape.radius);
+      } else {
+        face();
+        slide.exact = on_cap;  // else not on the surface (a contact point of FCL's penetration query)
+      }
+      break;
+    }
+    case Shape::Kind::Box: {
+      const Eigen::Vector3d half = 0.5 * shape.box_size;
+      int on_planes = 0, free_axis = 0;
+      for (int i = 0; i < 3; ++i) {
+        if (std::abs(p[i]) >= half[i] - tol) {
+          ++on_planes;
+          slide.exact = slide.exact && (p[i] > 0.0 ? o[i] : -o[i]) > tol;  // inside the normal cone
+        } else {
+          free_axis = i;
+        }
+      }
+      if (on_planes == 1) {  // face: the normal is its normal
+        slide.exact = true;
+        face();
+      } else if (on_planes == 2) {  // edge along the free axis
+        slide.add(tangential(pose.linear().col(free_axis), outward), 0.0);
+      } else if (on_planes == 0) {  // not on the surface (FCL's penetration query)
+        face();
+        slide.exact = false;
+      }  // 3: a vertex does not slide
+      break;
+    }
+    case Shape::Kind::Mesh:  // approximate: every mesh point counts as a point of a face
+      face();
+      slide.exact = false;
+      break;
+  }
+  return slide;
 }
 
 }  // namespace
@@ -277,6 +585,14 @@ CollisionData CollisionModel::createData() const {
   data.object_carrier.assign(environment_.size(), -1);
   data.shape_pose.assign(shapes_.size(), Eigen::Isometry3d::Identity());
   data.pair.assign(pairs_.size(), PairDistance{});
+  const int dof = robot_->dof();
+  data.jacobian_a.setZero(6, dof);
+  data.jacobian_b.setZero(6, dof);
+  data.jacobian_derivative.setZero(6, dof);
+  data.contact_rows.setZero(6, dof);
+  data.contact_solved.setZero(6, dof);
+  data.distance_gradient.setZero(dof);
+  data.distance_hessian.setZero(dof, dof);
   return data;
 }
 
@@ -361,8 +677,16 @@ void CollisionModel::calcGeneralPairDistance(int p, CollisionData& data) const {
     // Touching, or GJK and MPR disagree at the boundary: distance 0 between the shapes' centres.
     out.distance = 0.0;
     out.point_a = out.point_b = 0.5 * (pose_a * shapes_[pair.a].bound_center + pose_b * shapes_[pair.b].bound_center);
+  } else if (polished(shapes_[pair.a].shape.kind, shapes_[pair.b].shape.kind) &&
+             (movingLink(shapes_[pair.a], data) >= 0 || movingLink(shapes_[pair.b], data) >= 0)) {  // static pairs: no gradient
+    polishNearestPoints(shapes_[pair.a].shape, pose_a, shapes_[pair.b].shape, pose_b, out);  // else GJK's points
   }
   setNormalFromPoints(p, data);
+}
+
+int CollisionModel::movingLink(const CollisionShape& shape, const CollisionData& data) const {
+  const int link = shape.link >= 0 ? shape.link : data.object_carrier[shape.object];
+  return link >= 0 && !robot_->supportingCoordinates(link).empty() ? link : -1;
 }
 
 void CollisionModel::setNormalFromPoints(int p, CollisionData& data) const {
@@ -408,14 +732,26 @@ void CollisionCostParams::validate() const {
 
 double CollisionModel::pairCost(double d, const CollisionCostParams& c) {
   if (d > c.margin) return 0.0;
-  if (d > 0.0) return c.weight * c.slope / (c.margin * c.margin) * (d - c.margin) * (d - c.margin);
-  return c.weight * (c.slope - 2.0 * c.slope * d / c.margin);
+  if (d > 0.0) {  // w s u^3 (2 - u)
+    const double u = (c.margin - d) / c.margin;
+    return c.weight * c.slope * u * u * u * (2.0 - u);
+  }
+  return c.weight * c.slope * (1.0 - 2.0 * d / c.margin);
 }
 
 double CollisionModel::pairCostDerivative(double d, const CollisionCostParams& c) {
   if (d > c.margin) return 0.0;
-  if (d > 0.0) return 2.0 * c.weight * c.slope / (c.margin * c.margin) * (d - c.margin);
+  if (d > 0.0) {  // -2 w s / d_l u^2 (3 - 2 u)
+    const double u = (c.margin - d) / c.margin;
+    return -2.0 * c.weight * c.slope / c.margin * u * u * (3.0 - 2.0 * u);
+  }
   return -2.0 * c.weight * c.slope / c.margin;
+}
+
+double CollisionModel::pairCostSecondDerivative(double d, const CollisionCostParams& c) {
+  if (d > c.margin || d <= 0.0) return 0.0;
+  const double u = (c.margin - d) / c.margin;  // 12 w s u (1 - u) / d_l^2
+  return 12.0 * c.weight * c.slope / (c.margin * c.margin) * u * (1.0 - u);
 }
 
 double CollisionModel::calcCost(const KinematicsData& kinematics, CollisionData& data,
@@ -437,9 +773,10 @@ void CollisionModel::calcResiduals(const KinematicsData& kinematics, CollisionDa
     const PairDistance& pair = data.pair[p];
     if (!pair.exact || pair.distance > params.margin) continue;
     double slope = 0.0;
-    if (pair.distance > 0.0) {
-      residual[p] = root * (params.margin - pair.distance) / params.margin;
-      slope = -root / params.margin;
+    if (pair.distance > 0.0) {  // rho = sqrt(2 w s) u^(3/2) sqrt(2 - u), rho' = c' / rho in closed form
+      const double u = (params.margin - pair.distance) / params.margin, root_u = std::sqrt(u), tail = std::sqrt(2.0 - u);
+      residual[p] = root * u * root_u * tail;
+      slope = -root / params.margin * root_u * (3.0 - 2.0 * u) / tail;
     } else {
       const double inside = std::sqrt(1.0 - 2.0 * pair.distance / params.margin);
       residual[p] = root * inside;
@@ -463,9 +800,8 @@ void CollisionModel::calcDistancesAndJacobian(const KinematicsData& kinematics, 
 void CollisionModel::addDistanceGradient(const KinematicsData& kinematics, const CollisionData& data, int p, double scale,
                                          Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> row) const {
   // The link that moves each side: its own, or the one carrying the object (-1: static).
-  auto movingLink = [&](const CollisionShape& shape) { return shape.link >= 0 ? shape.link : data.object_carrier[shape.object]; };
   const PairDistance& pair = data.pair[p];
-  const int link_a = movingLink(shapes_[pairs_[p].a]), link_b = movingLink(shapes_[pairs_[p].b]);
+  const int link_a = movingLink(shapes_[pairs_[p].a], data), link_b = movingLink(shapes_[pairs_[p].b], data);
   if (link_a >= 0) robot_->addProjectedPointJacobian(kinematics, link_a, pair.point_a, pair.normal, scale, row);
   if (link_b >= 0) robot_->addProjectedPointJacobian(kinematics, link_b, pair.point_b, pair.normal, -scale, row);
 }
@@ -481,6 +817,140 @@ double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, Col
     if (!pair.exact || pair.distance > params.margin) continue;
     cost += pairCost(pair.distance, params);
     addDistanceGradient(kinematics, data, static_cast<int>(p), pairCostDerivative(pair.distance, params), gradient);
+  }
+  return cost;
+}
+
+void CollisionModel::calcPairDistanceHessian(const KinematicsData& kinematics, CollisionData& data, int p) const {
+  const CollisionPair& pair = pairs_[p];
+  PairDistance& out = data.pair[p];
+  const CollisionShape& shape_a = shapes_[pair.a];
+  const CollisionShape& shape_b = shapes_[pair.b];
+  const Eigen::Vector3d n = out.normal;
+  const double d = out.distance;
+  const Eigen::Index dof = robot_->dof();
+  // Tangent basis T = (t1, t2) of the plane normal to n; the outward normals are -n (a) and n (b).
+  const Eigen::Vector3d t1 = n.cross(std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).normalized();
+  const Eigen::Vector3d t2 = n.cross(t1);
+  SlideDirections slide_a = nearestFeature(shape_a.shape, data.shape_pose[pair.a], out.point_a, -n, t1, t2);
+  SlideDirections slide_b = nearestFeature(shape_b.shape, data.shape_pose[pair.b], out.point_b, n, t1, t2);
+  const bool capsules = geometry_->as_capsule[pair.a] && geometry_->as_capsule[pair.b];
+  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules);
+
+  // Frame Jacobians of the material points at p_a, p_b (the carrier moves a carried object).
+  const int link_a = movingLink(shape_a, data), link_b = movingLink(shape_b, data);
+  if (link_a >= 0) robot_->calcFrameJacobian(kinematics, link_a, out.point_a, data.jacobian_a); else data.jacobian_a.setZero();
+  if (link_b >= 0) robot_->calcFrameJacobian(kinematics, link_b, out.point_b, data.jacobian_b); else data.jacobian_b.setZero();
+
+  // grad d = n^T (J^v_a - J^v_b); B = [T^T (J^v_a - J^v_b); (n x e_ai)^T J^w_a; (n x e_bi)^T J^w_b].
+  Eigen::Matrix<double, 6, 3> projection = Eigen::Matrix<double, 6, 3>::Zero();
+  projection.row(0) = t1.transpose();
+  projection.row(1) = t2.transpose();
+  for (int i = 0; i < slide_a.count; ++i) projection.row(2 + i) = n.cross(slide_a.direction[i]).transpose();
+  for (int i = 0; i < slide_b.count; ++i) projection.row(4 + i) = n.cross(slide_b.direction[i]).transpose();
+  for (Eigen::Index j = 0; j < dof; ++j) {
+    const Eigen::Vector3d relative = data.jacobian_a.col(j).head<3>() - data.jacobian_b.col(j).head<3>();
+    data.distance_gradient[j] = n.dot(relative);
+    data.contact_rows.col(j).head<2>() = projection.topRows<2>() * relative;
+    data.contact_rows.col(j).segment<2>(2) = projection.middleRows<2>(2) * data.jacobian_a.col(j).tail<3>();
+    data.contact_rows.col(j).tail<2>() = projection.bottomRows<2>() * data.jacobian_b.col(j).tail<3>();
+  }
+
+  // A = [d I, P_a, P_b; P_a^T, -K_a, 0; P_b^T, 0, -K_b]; unused slide slots are decoupled (1 on
+  // the diagonal, zero rows of B).
+  const std::array<SlideDirections*, 2> slides{&slide_a, &slide_b};
+  auto system = [&]() {
+    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+    a(0, 0) = a(1, 1) = d;
+    for (int side = 0; side < 2; ++side) {
+      const SlideDirections& slide = *slides[side];
+      for (int i = 0; i < 2; ++i) {
+        const int k = 2 + 2 * side + i;
+        if (i >= slide.count) {
+          a(k, k) = 1.0;
+          continue;
+        }
+        a(0, k) = a(k, 0) = t1.dot(slide.direction[i]);
+        a(1, k) = a(k, 1) = t2.dot(slide.direction[i]);
+        a(k, k) = -slide.curvature[i];
+      }
+    }
+    return a;
+  };
+  const Eigen::Matrix<double, 6, 6> a = system();
+  const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(a);
+  Eigen::Matrix<double, 6, 6> inverse;
+  if (lu.rcond() > 1e-10) {
+    inverse = lu.inverse();
+  } else {
+    // Non-unique nearest points (parallel faces, edges or segments, touching vertices): the
+    // pseudo-inverse. Exact if B has no component in the null space of A (the motion keeps the
+    // contact set degenerate, e.g. a box edge that stays parallel to a face); otherwise d has a
+    // kink there and its curvature in those directions is left out.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(a);
+    const double largest = eigen.eigenvalues().cwiseAbs().maxCoeff(), scale = data.contact_rows.cwiseAbs().maxCoeff();
+    inverse.setZero();
+    for (int i = 0; i < 6; ++i) {
+      const Eigen::Matrix<double, 6, 1> v = eigen.eigenvectors().col(i);
+      if (std::abs(eigen.eigenvalues()[i]) > 1e-10 * largest) {
+        inverse.noalias() += v * v.transpose() / eigen.eigenvalues()[i];
+      } else {
+        double leak = 0.0;  // max_j |v^T B_j|
+        for (Eigen::Index j = 0; j < dof; ++j) leak = std::max(leak, std::abs(v.dot(data.contact_rows.col(j))));
+        if (leak > 1e-9 * scale) out.hessian_exact = false;
+      }
+    }
+  }
+
+  // Hess d = B^T A^-1 B + n^T (H_a(p_a) - H_b(p_b)).
+  data.contact_solved.noalias() = inverse.lazyProduct(data.contact_rows);
+  data.distance_hessian.noalias() = data.contact_rows.transpose().lazyProduct(data.contact_solved);
+  for (int side = 0; side < 2; ++side) {
+    const int link = side == 0 ? link_a : link_b;
+    if (link < 0) continue;
+    const Eigen::Vector3d& point = side == 0 ? out.point_a : out.point_b;
+    const double sign = side == 0 ? 1.0 : -1.0;
+    for (const int k : robot_->supportingCoordinates(link)) {  // row k: n^T dJ^v/dq_k
+      robot_->calcFrameJacobianDerivative(kinematics, link, point, k, data.jacobian_derivative);
+      for (Eigen::Index j = 0; j < dof; ++j) data.distance_hessian(k, j) += sign * n.dot(data.jacobian_derivative.col(j).head<3>());
+    }
+  }
+  for (Eigen::Index j = 0; j < dof; ++j)  // symmetric up to rounding: make it exactly so
+    for (Eigen::Index i = j + 1; i < dof; ++i)
+      data.distance_hessian(i, j) = data.distance_hessian(j, i) = 0.5 * (data.distance_hessian(i, j) + data.distance_hessian(j, i));
+}
+
+void CollisionModel::calcDistanceHessian(const KinematicsData& kinematics, CollisionData& data, int pair,
+                                         Eigen::Ref<Eigen::VectorXd> gradient, Eigen::Ref<Eigen::MatrixXd> hessian) const {
+  assert(data.pair[pair].exact);
+  calcPairDistanceHessian(kinematics, data, pair);
+  gradient = data.distance_gradient;
+  hessian = data.distance_hessian;
+}
+
+double CollisionModel::calcCostGradientAndHessian(const KinematicsData& kinematics, CollisionData& data,
+                                                  const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
+                                                  Eigen::Ref<Eigen::MatrixXd> hessian) const {
+  calcDistances(kinematics, data, params.margin);
+  gradient.setZero();
+  hessian.setZero();
+  data.approximate_hessians = 0;
+  const Eigen::Index dof = robot_->dof();
+  double cost = 0.0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const PairDistance& pair = data.pair[p];
+    if (!pair.exact || pair.distance > params.margin) continue;
+    cost += pairCost(pair.distance, params);
+    calcPairDistanceHessian(kinematics, data, static_cast<int>(p));
+    data.approximate_hessians += !pair.hessian_exact;
+    const double first = pairCostDerivative(pair.distance, params), second = pairCostSecondDerivative(pair.distance, params);
+    const Eigen::VectorXd& g = data.distance_gradient;
+    gradient += first * g;
+    hessian += first * data.distance_hessian;  // + c'' g g^T
+    if (second != 0.0)
+      for (Eigen::Index j = 0; j < dof; ++j)
+        if (g[j] != 0.0)
+          for (Eigen::Index i = 0; i < dof; ++i) hessian(i, j) += second * g[i] * g[j];
   }
   return cost;
 }

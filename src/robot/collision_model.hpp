@@ -2,20 +2,30 @@
 /// @file
 /// Collision model on FCL: the robot's collision shapes (from the URDF), the environment objects
 /// (from a scene), the list of pairs to check, signed distances with nearest points, and the
-/// collision cost of the paper's reference [19] with its analytic gradient.
+/// collision cost of the paper's reference [19] with its analytic gradient and Hessian.
 ///
-/// Cost per pair, with distance d, margin d_l (the notes' d_limit), slope s and weight w:
+/// Cost per pair, with distance d, margin d_l (the notes' d_limit), slope s, weight w and
+/// u = (d_l - d) / d_l:
 ///   c(d) = 0                              for d > d_l
-///        = w s / d_l^2 (d - d_l)^2        for 0 < d <= d_l
-///        = w (s - 2 s d / d_l)            for d <= 0   (linear into penetration, C1 at 0)
+///        = w s u^3 (2 - u)                for 0 < d <= d_l
+///        = w s (1 - 2 d / d_l)            for d <= 0   (linear into penetration)
+/// c, c', c'' vanish at d_l; at 0 both branches give c = w s, c' = -2 w s / d_l, c'' = 0: the cost
+/// is C2 in d (c'' = 12 w s u (1 - u) / d_l^2 inside), so the RMRC step that carries its gradient
+/// (eq. 2) is C1 wherever the distances are differentiable. The reactive MP layer uses the same shape.
 /// Gradient: dc/dq = c'(d) n^T (J_a(p_a) - J_b(p_b)), n the unit normal from body b to body a at
-/// the nearest points p_a, p_b, J the point Jacobians. Distances: FCL's analytic capsule distance
+/// the nearest points p_a, p_b, J the point Jacobians. Hessian: c''(d) grad d grad d^T + c'(d) Hess d,
+/// Hess d from contact kinematics (calcDistanceHessian). Distances: FCL's analytic capsule distance
 /// for sphere/capsule pairs (signed), rhomp's exact segment-box distance for sphere/capsule
-/// against box, FCL's GJK (to 1e-12 m) for the rest. Exact for separated pairs and for
-/// penetrating sphere/capsule pairs; for other penetrating pairs the points come
-/// from FCL's contact position (MPR), so the rotational part of the gradient is approximate
-/// (seen: within about 10 % for a capsule in a tilted box); its direction still pushes them apart.
+/// against box, FCL's GJK (to 1e-12 m) for the rest, with the nearest points of a cylinder or box
+/// against a capsule, cylinder or box polished by Newton's method on the nearest features (GJK's
+/// points are off by 1e-8 .. 1e-5 m on a cylinder's rim or side, which shows in finite
+/// differences of the gradient). Exact for separated pairs and for penetrating sphere/capsule
+/// pairs (up to GJK where polishing does not apply: parallel features, meshes); for other
+/// penetrating pairs the points come from FCL's contact position (MPR), so the rotational part
+/// of the gradient is approximate (seen: within about 10 % for a capsule in a tilted box); its
+/// direction still pushes them apart.
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -92,6 +102,12 @@ struct PairDistance {
   Eigen::Vector3d point_b = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, from b to a: the direction that increases d
   bool exact = false;  ///< false: only a lower bound from bounding volumes (pair beyond the cutoff)
+  /// Set by calcDistanceHessian (and calcCostGradientAndHessian for the pairs within the margin):
+  /// false when Hess d is approximate: a mesh, a penetrating pair other than sphere/capsule
+  /// against sphere/capsule, a nearest point within 1e-7 m (or a normal within 1e-7 rad) of a
+  /// feature switch (segment parameter at its clamp, box point at an edge of a face, ...), or
+  /// non-unique nearest points (parallel faces or segments) that a motion can tilt (a kink).
+  bool hessian_exact = false;
 };
 
 /// Workspace of a CollisionModel. Object poses are inputs the caller may change between steps.
@@ -104,6 +120,17 @@ struct CollisionData {
   /// but a sphere/capsule-box pair): each costs a few microseconds and two small heap objects
   /// inside FCL (GJKInitializer::createGJKObject).
   int gjk_queries = 0;
+  /// Pairs within the margin of the last calcCostGradientAndHessian whose Hess d was approximate
+  /// (PairDistance::hessian_exact false).
+  int approximate_hessians = 0;
+
+  /// Work space of the distance Hessians, sized by createData (dof columns).
+  Jacobian6 jacobian_a, jacobian_b;  ///< frame Jacobians of the material points at p_a, p_b
+  Jacobian6 jacobian_derivative;     ///< one slice dJ/dq_k
+  Eigen::Matrix<double, 6, Eigen::Dynamic> contact_rows;    ///< B of calcDistanceHessian
+  Eigen::Matrix<double, 6, Eigen::Dynamic> contact_solved;  ///< A^-1 B
+  Eigen::VectorXd distance_gradient;                        ///< grad d of one pair
+  Eigen::MatrixXd distance_hessian;                         ///< Hess d of one pair
 };
 
 class CollisionModel {
@@ -141,9 +168,45 @@ class CollisionModel {
   double calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
                              Eigen::Ref<Eigen::VectorXd> gradient) const;
 
-  /// The cost as residuals, c = 1/2 sum_p rho_p^2, for least-squares solvers:
-  ///   rho(d) = sqrt(2 w s) (d_l - d) / d_l on (0, d_l], sqrt(2 w s (1 - 2 d / d_l)) for d <= 0, 0 beyond;
-  /// C1 at 0 and d_l. `jacobian` (pairs x dof) rows are rho'(d) n^T (J_a - J_b).
+  /// The same, its gradient and its Hessian d^2 c / dq^2 (dof x dof, overwritten): the sum over
+  /// the pairs within the margin of c''(d) grad d grad d^T + c'(d) Hess d (calcDistanceHessian).
+  /// Sets PairDistance::hessian_exact of those pairs and CollisionData::approximate_hessians.
+  /// Allocates nothing for pairs rhomp computes itself (sphere/capsule/box; FCL's GJK allocates).
+  double calcCostGradientAndHessian(const KinematicsData& kinematics, CollisionData& data,
+                                    const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
+                                    Eigen::Ref<Eigen::MatrixXd> hessian) const;
+
+  /// grad d and Hess d (size dof, dof x dof; overwritten) of pair `pair` of the last calcDistances,
+  /// which must have computed it (PairDistance::exact). With the frame Jacobians J^v, J^w of the
+  /// material points at p_a, p_b (zero for static objects; a carried object moves with its
+  /// carrier), a tangent basis T (3 x 2) of the plane normal to n, and for each body the
+  /// directions e_i in which its nearest point can slide (T^T e_i the columns of P) with the
+  /// normal curvature k_i of its surface along e_i (the nearest feature: sphere 2 directions 1/r;
+  /// capsule or cylinder side: axis 0, across 1/r; capsule cap 1/r; box or cylinder face 2
+  /// directions 0; box edge: along it 0; cylinder rim: along it (o . radial) / r, o the outward
+  /// normal (Meusnier); box vertex: none), contact kinematics (Montana) give
+  ///   Hess d = n^T (H_a(p_a) - H_b(p_b)) + B^T A^-1 B,
+  ///   A = [d I_2, P_a, P_b; P_a^T, -K_a, 0; P_b^T, 0, -K_b],
+  ///   B = [T^T (J^v_a - J^v_b); ((n x e_ai)^T J^w_a)_i; ((n x e_bi)^T J^w_b)_i],
+  /// H the kinematic Hessians (RobotModel::calcFrameJacobianDerivative). Eliminating the slides,
+  /// with the radius tensors R = K^-1 (infinite along flat directions, 0 across edges), this is
+  /// n^T (H_a - H_b) + Z^T M Z - W_a^T R_a W_a - W_b^T R_b W_b, Z = U + R_a W_a + R_b W_b,
+  /// M = (R_a + R_b + d I)^-1, U = T^T (J^v_a - J^v_b), W = T^T (J^w x n); the form with K needs
+  /// no infinite radii. When A is singular (non-unique nearest points: parallel faces, edges or
+  /// segments) A^-1 is its pseudo-inverse, exact if B has no component in the null space of A
+  /// (the motions keep the contact degenerate, e.g. a box edge that stays parallel to a face);
+  /// otherwise d has a kink and the curvature in those directions is left out. Exact where
+  /// PairDistance::hessian_exact (set here). Approximate: a mesh point counts as a face; for
+  /// penetration other than sphere/capsule pairs the points come from FCL's contact query; a
+  /// kink of a degenerate contact; nearest points within the tolerance of a feature switch
+  /// (the one-sided second derivatives differ there).
+  void calcDistanceHessian(const KinematicsData& kinematics, CollisionData& data, int pair,
+                           Eigen::Ref<Eigen::VectorXd> gradient, Eigen::Ref<Eigen::MatrixXd> hessian) const;
+
+  /// The cost as residuals, c = 1/2 sum_p rho_p^2, for least-squares solvers: rho = sqrt(2 c(d)),
+  ///   rho' = c' / rho = -sqrt(2 w s) / d_l u^(1/2) (3 - 2 u) / sqrt(2 - u) on (0, d_l],
+  ///   rho = sqrt(2 w s (1 - 2 d / d_l)), rho' = -2 w s / (d_l rho) for d <= 0, 0 beyond;
+  /// C1 (rho' -> 0 at d_l). `jacobian` (pairs x dof) rows are rho'(d) n^T (J_a - J_b).
   void calcResiduals(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
                      Eigen::Ref<Eigen::VectorXd> residual, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
 
@@ -155,6 +218,7 @@ class CollisionModel {
 
   static double pairCost(double distance, const CollisionCostParams& params);
   static double pairCostDerivative(double distance, const CollisionCostParams& params);
+  static double pairCostSecondDerivative(double distance, const CollisionCostParams& params);
 
  private:
   void buildPairs(const CollisionPairOptions& options);
@@ -164,7 +228,11 @@ class CollisionModel {
   /// FCL: GJK for the distance, the contact query (MPR) in penetration.
   void calcGeneralPairDistance(int pair, CollisionData& data) const;
   void setNormalFromPoints(int pair, CollisionData& data) const;
+  /// The link that moves a shape: its own, the one carrying it (an object), -1 if none does.
+  int movingLink(const CollisionShape& shape, const CollisionData& data) const;
   /// Adds scale * dd_p/dq to `row` (the distance of pair p from the last calcDistances).
+  /// grad d, Hess d of pair p into data.distance_gradient, data.distance_hessian; sets hessian_exact.
+  void calcPairDistanceHessian(const KinematicsData& kinematics, CollisionData& data, int pair) const;
   void addDistanceGradient(const KinematicsData& kinematics, const CollisionData& data, int pair, double scale,
                            Eigen::Ref<Eigen::VectorXd, 0, Eigen::InnerStride<>> row) const;
 

@@ -26,51 +26,72 @@ JointLimitCost::JointLimitCost(const RobotModel& robot, const JointLimitCostPara
   }
 }
 
-double JointLimitCost::scaledDeviation(Eigen::Index i, double q, double& scale) const {
-  scale = 0.0;
+double JointLimitCost::normalized(Eigen::Index i, double q, double& du_dq) const {
+  du_dq = 0.0;
   if (!active_[i]) return 0.0;
   if (params_.shape == JointLimitCostParams::Shape::Centered) {
-    scale = range_[i];
+    du_dq = 1.0 / range_[i];
     return (q - middle_[i]) / range_[i];
   }
   if (q > upper_[i] - margin_[i]) {
-    scale = margin_[i];
+    du_dq = 1.0 / margin_[i];
     return (q - (upper_[i] - margin_[i])) / margin_[i];
   }
   if (q < lower_[i] + margin_[i]) {
-    scale = margin_[i];
-    return (q - (lower_[i] + margin_[i])) / margin_[i];
+    du_dq = -1.0 / margin_[i];
+    return (lower_[i] + margin_[i] - q) / margin_[i];
   }
   return 0.0;
 }
 
 double JointLimitCost::calc(const Eigen::Ref<const Eigen::VectorXd>& q) const {
-  double cost = 0.0, scale = 0.0;
+  const bool border = params_.shape == JointLimitCostParams::Shape::Border;
+  double cost = 0.0, du_dq = 0.0;
   for (Eigen::Index i = 0; i < q.size(); ++i) {
-    const double scaled = scaledDeviation(i, q[i], scale);
-    cost += scaled * scaled;
+    const double u = normalized(i, q[i], du_dq);
+    cost += border ? u * u * u : u * u;  // c_i = w/2 u^3 or w/2 u^2
   }
   return 0.5 * params_.weight * cost;
 }
 
 double JointLimitCost::calcWithGradient(const Eigen::Ref<const Eigen::VectorXd>& q,
                                         Eigen::Ref<Eigen::VectorXd> gradient) const {
-  double cost = 0.0, scale = 0.0;
+  const bool border = params_.shape == JointLimitCostParams::Shape::Border;
+  const double w = params_.weight;
+  double cost = 0.0, du_dq = 0.0;
   for (Eigen::Index i = 0; i < q.size(); ++i) {
-    const double scaled = scaledDeviation(i, q[i], scale);
-    cost += scaled * scaled;
-    gradient[i] = scale > 0.0 ? params_.weight * scaled / scale : 0.0;
+    const double u = normalized(i, q[i], du_dq);
+    cost += border ? u * u * u : u * u;
+    gradient[i] = border ? 1.5 * w * u * u * du_dq : w * u * du_dq;
   }
-  return 0.5 * params_.weight * cost;
+  return 0.5 * w * cost;
+}
+
+double JointLimitCost::calcWithGradientAndHessian(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                                  Eigen::Ref<Eigen::VectorXd> gradient,
+                                                  Eigen::Ref<Eigen::VectorXd> hessian_diagonal) const {
+  const bool border = params_.shape == JointLimitCostParams::Shape::Border;
+  const double w = params_.weight;
+  double cost = 0.0, du_dq = 0.0;
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    const double u = normalized(i, q[i], du_dq);
+    cost += border ? u * u * u : u * u;
+    gradient[i] = border ? 1.5 * w * u * u * du_dq : w * u * du_dq;
+    hessian_diagonal[i] = border ? 3.0 * w * u * du_dq * du_dq : w * du_dq * du_dq;
+  }
+  return 0.5 * w * cost;
 }
 
 void JointLimitCost::calcResiduals(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> residual,
                                    Eigen::Ref<Eigen::VectorXd> derivative) const {
+  const bool border = params_.shape == JointLimitCostParams::Shape::Border;
   const double root_weight = std::sqrt(params_.weight);
-  double scale = 0.0;
+  double du_dq = 0.0;
   for (Eigen::Index i = 0; i < q.size(); ++i) {
-    residual[i] = root_weight * scaledDeviation(i, q[i], scale);
-    derivative[i] = scale > 0.0 ? root_weight / scale : 0.0;
+    const double u = normalized(i, q[i], du_dq);
+    const double root_u = border ? std::sqrt(u) : 0.0;  // Border: u >= 0
+    residual[i] = border ? root_weight * u * root_u : root_weight * u;
+    derivative[i] = border ? 1.5 * root_weight * root_u * du_dq : root_weight * du_dq;
   }
 }
 

@@ -1,5 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -13,6 +19,18 @@
 
 using namespace rhomp::robot;
 using rhomp::test::kFiniteDifferenceStep;
+
+// Counts every malloc of the process while `counting` is set (forwarding to glibc), for the
+// no-allocation test of the Hessian.
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+}  // namespace
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* malloc(std::size_t size) {
+  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
 
 namespace {
 
@@ -61,6 +79,110 @@ Eigen::VectorXd numericCostGradient(const RobotModel& robot, const CollisionMode
     numeric[i] = (c_plus - model.calcCost(kinematics, data, params)) / (2 * kFiniteDifferenceStep);
   }
   return numeric;
+}
+
+/// Central differences of grad d of pair `pair` (rows of calcDistancesAndJacobian) around q;
+/// `prepare(q)` sets the kinematics and the poses of carried objects. Leaves the data at q.
+template <typename Prepare>
+Eigen::MatrixXd numericDistanceHessian(const CollisionModel& model, KinematicsData& kinematics, CollisionData& data, int pair,
+                                       const Eigen::VectorXd& q, Prepare prepare, double step) {
+  const Eigen::Index dof = q.size(), pairs = static_cast<Eigen::Index>(model.pairs().size());
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd distance(pairs);
+  Eigen::MatrixXd jacobian(pairs, dof), numeric(dof, dof);
+  for (Eigen::Index i = 0; i < dof; ++i) {
+    Eigen::VectorXd plus = q, minus = q;
+    plus[i] += step;
+    minus[i] -= step;
+    prepare(plus);
+    model.calcDistancesAndJacobian(kinematics, data, inf, distance, jacobian);
+    const Eigen::VectorXd gradient_plus = jacobian.row(pair).transpose();
+    prepare(minus);
+    model.calcDistancesAndJacobian(kinematics, data, inf, distance, jacobian);
+    numeric.col(i) = (gradient_plus - jacobian.row(pair).transpose()) / (2 * step);
+  }
+  prepare(q);
+  model.calcDistances(kinematics, data);
+  return numeric;
+}
+
+/// max |analytic - numeric| relative to the largest entry of the numeric Hessian (plus 1e-4,
+/// above the differences' rounding noise of about 1e-10, for Hessians that vanish).
+double relativeMismatch(const Eigen::MatrixXd& analytic, const Eigen::MatrixXd& numeric) {
+  return (analytic - numeric).cwiseAbs().maxCoeff() / (numeric.cwiseAbs().maxCoeff() + 1e-4);
+}
+
+/// "sphere-capsule", "capsule-box", ...: the shape kinds of a pair, in the order sphere,
+/// capsule, cylinder, box, mesh.
+std::string pairKinds(const CollisionModel& model, int pair) {
+  auto rank = [](Shape::Kind k) {
+    switch (k) {
+      case Shape::Kind::Sphere: return 0;
+      case Shape::Kind::Capsule: return 1;
+      case Shape::Kind::Cylinder: return 2;
+      case Shape::Kind::Box: return 3;
+      case Shape::Kind::Mesh: break;
+    }
+    return 4;
+  };
+  const char* names[] = {"sphere", "capsule", "cylinder", "box", "mesh"};
+  const int a = rank(model.shapes()[model.pairs()[pair].a].shape.kind), b = rank(model.shapes()[model.pairs()[pair].b].shape.kind);
+  return std::string(names[std::min(a, b)]) + "-" + names[std::max(a, b)];
+}
+
+/// Largest relative Hessian mismatch and the number of pairs checked, per kind of pair.
+struct MismatchTable {
+  std::map<std::string, std::pair<double, int>> rows;
+  void add(const std::string& kind, double mismatch) {
+    auto& row = rows[kind];
+    row.first = std::max(row.first, mismatch);
+    ++row.second;
+  }
+  int count(const std::string& kind) const { return rows.count(kind) ? rows.at(kind).second : 0; }
+  void print(const std::string& title) const {
+    std::cout << title << ": largest relative Hess d mismatch per pair kind (pairs checked)\n";
+    for (const auto& [kind, row] : rows) std::cout << "  " << kind << ": " << row.first << " (" << row.second << ")\n";
+  }
+};
+
+/// Moves environment object `object` (a static one) along `direction` from `center` until the
+/// distance of pair `pair` is about `target`; random orientation from the caller.
+void placeObjectAt(const CollisionModel& model, const KinematicsData& kinematics, CollisionData& data, int object, int pair,
+                   const Eigen::Vector3d& center, const Eigen::Vector3d& direction, const Eigen::Matrix3d& rotation,
+                   double target) {
+  double offset = model.shapes()[model.pairs()[pair].a].bound_radius + model.shapes()[model.pairs()[pair].b].bound_radius;
+  for (int iteration = 0; iteration < 8; ++iteration) {
+    data.object_pose[object].linear() = rotation;
+    data.object_pose[object].translation() = center + offset * direction;
+    model.calcDistances(kinematics, data);
+    offset += target - data.pair[pair].distance;
+  }
+  data.object_pose[object].translation() = center + offset * direction;
+  model.calcDistances(kinematics, data);
+}
+
+/// q moved by Gauss-Newton steps on the joints until pair `pair` is at distance `target`.
+Eigen::VectorXd reachDistance(const RobotModel& robot, const CollisionModel& model, KinematicsData& kinematics,
+                              CollisionData& data, int pair, Eigen::VectorXd q, double target) {
+  const Eigen::Index pairs = static_cast<Eigen::Index>(model.pairs().size());
+  Eigen::VectorXd distance(pairs);
+  Eigen::MatrixXd jacobian(pairs, robot.dof());
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    robot.calcKinematics(kinematics, q);
+    model.calcDistancesAndJacobian(kinematics, data, std::numeric_limits<double>::infinity(), distance, jacobian);
+    const Eigen::VectorXd g = jacobian.row(pair).transpose();
+    if (std::abs(distance[pair] - target) < 1e-6 || g.squaredNorm() == 0.0) break;
+    q -= (distance[pair] - target) / g.squaredNorm() * g;
+    q = q.cwiseMax(robot.lowerLimits()).cwiseMin(robot.upperLimits());
+  }
+  return q;
+}
+
+int pairIndex(const CollisionModel& model, const std::string& name) {
+  for (int p = 0; p < static_cast<int>(model.pairs().size()); ++p)
+    if (model.pairName(p) == name) return p;
+  ADD_FAILURE() << "no pair " << name;
+  return 0;
 }
 
 }  // namespace
@@ -118,22 +240,85 @@ TEST(CollisionModel, BoxDistancesAgreeWithGeometry) {
   EXPECT_TRUE(inside.normal.isApprox(Eigen::Vector3d::UnitZ(), 1e-4)) << inside.normal.transpose();
 }
 
-TEST(CollisionModel, CostIsC1AndZeroBeyondTheMargin) {
+TEST(CollisionModel, CostIsC2AndZeroBeyondTheMargin) {
   const CollisionCostParams params{0.05, 2.0, 3.0};
-  EXPECT_EQ(CollisionModel::pairCost(0.06, params), 0.0);
-  EXPECT_EQ(CollisionModel::pairCostDerivative(0.06, params), 0.0);
-  EXPECT_NEAR(CollisionModel::pairCost(0.0, params), params.weight * params.slope, 1e-12);
-  // Value and slope continuous at d = 0 and at d = margin.
-  for (const double kink : {0.0, params.margin}) {
-    EXPECT_NEAR(CollisionModel::pairCost(kink - 1e-12, params), CollisionModel::pairCost(kink + 1e-12, params), 1e-9);
-    EXPECT_NEAR(CollisionModel::pairCostDerivative(kink - 1e-12, params),
-                CollisionModel::pairCostDerivative(kink + 1e-12, params), 1e-6);
+  const double ws = params.weight * params.slope, dl = params.margin;
+  auto c = [&](double d) { return CollisionModel::pairCost(d, params); };
+  auto c1 = [&](double d) { return CollisionModel::pairCostDerivative(d, params); };
+  auto c2 = [&](double d) { return CollisionModel::pairCostSecondDerivative(d, params); };
+  for (const double d : {0.06, dl + 1e-12}) EXPECT_EQ(c(d) + c1(d) + c2(d), 0.0) << d;
+  // The formula: w s u^3 (2 - u) inside, w s (1 - 2 d / d_l) in penetration.
+  for (const double d : {0.01, 0.025, 0.04}) {
+    const double u = (dl - d) / dl;
+    EXPECT_NEAR(c(d), ws * u * u * u * (2 - u), 1e-14) << d;
   }
-  for (const double d : {-0.02, 0.01, 0.03, 0.049}) {
-    const double h = 1e-7;
-    const double numeric = (CollisionModel::pairCost(d + h, params) - CollisionModel::pairCost(d - h, params)) / (2 * h);
-    EXPECT_NEAR(CollisionModel::pairCostDerivative(d, params), numeric, 1e-5) << d;
+  EXPECT_NEAR(c(-0.02), ws * (1 + 2 * 0.02 / dl), 1e-14);
+  // At contact: c = w s, c' = -2 w s / d_l, c'' = 0.
+  EXPECT_NEAR(c(0.0), ws, 1e-14);
+  EXPECT_NEAR(c1(0.0), -2 * ws / dl, 1e-12);
+  EXPECT_EQ(c2(0.0), 0.0);
+  // Value, slope and curvature continuous at d = 0 and at d = margin, seen from both sides.
+  for (const double kink : {0.0, dl}) {
+    for (const double h : {1e-6, 1e-9}) {
+      EXPECT_NEAR(c(kink - h), c(kink + h), 2 * h * 2 * ws / dl + 1e-15) << kink;
+      EXPECT_NEAR(c1(kink - h), c1(kink + h), 1e-12 + 30 * ws / (dl * dl) * h) << kink;
+      EXPECT_NEAR(c2(kink - h), c2(kink + h), 1e-12 + 30 * ws / (dl * dl * dl) * h) << kink;
+    }
   }
+  // Derivatives against central differences, on both branches and near both joints.
+  for (const double d : {-0.02, -1e-4, 1e-4, 0.01, 0.03, 0.049, 0.0499}) {
+    const double h = 1e-6;
+    EXPECT_NEAR(c1(d), (c(d + h) - c(d - h)) / (2 * h), 1e-7 * ws / dl) << d;
+    EXPECT_NEAR(c2(d), (c1(d + h) - c1(d - h)) / (2 * h), 1e-6 * ws / (dl * dl)) << d;
+  }
+}
+
+TEST(CollisionModel, ResidualsReproduceCostAndGradient) {
+  // 1/2 |rho|^2 = c and J^T rho = grad c, at humanoid configurations with pairs within the margin
+  // (penetrating ones included), and rho' = c' / rho along d (-> 0 at d_l: C1).
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  const CollisionCostParams params{0.08, 2.0, 1.5};
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  const int pairs = static_cast<int>(model.pairs().size());
+  Eigen::VectorXd residual(pairs), gradient(robot.dof());
+  Eigen::MatrixXd jacobian(pairs, robot.dof());
+  std::mt19937 rng(21);
+  int checked = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    robot.calcKinematics(kinematics, rhomp::test::randomConfiguration(robot, rng, 0.1));
+    const double cost = model.calcCostAndGradient(kinematics, data, params, gradient);
+    model.calcResiduals(kinematics, data, params, residual, jacobian);
+    if (cost == 0.0) continue;
+    ++checked;
+    EXPECT_NEAR(0.5 * residual.squaredNorm(), cost, 1e-12 * (1 + cost));
+    const Eigen::VectorXd projected = jacobian.transpose() * residual;
+    EXPECT_LT((projected - gradient).lpNorm<Eigen::Infinity>(), 1e-10 * (1 + gradient.lpNorm<Eigen::Infinity>()));
+  }
+  EXPECT_GE(checked, 10);
+  // rho(d) of one pair: the probe sphere above a ball, moved along the line of centres.
+  const RobotModel probe_robot = probe("<sphere radius=\"0.1\"/>");
+  const CollisionModel probe_model(probe_robot, {object("ball", Shape::sphere(0.1), Eigen::Vector3d::Zero())});
+  KinematicsData probe_kinematics = probe_robot.createData();
+  CollisionData probe_data = probe_model.createData();
+  Eigen::VectorXd rho(1);
+  Eigen::MatrixXd rho_jacobian(1, 4);
+  auto residualAt = [&](double d, double* slope) {
+    probe_robot.calcKinematics(probe_kinematics, Eigen::Vector4d(0, 0, 0.2 + d, 0));
+    probe_model.calcResiduals(probe_kinematics, probe_data, params, rho, rho_jacobian);
+    if (slope) *slope = rho_jacobian(0, 2);  // d rho / dz = rho'(d)
+    return rho[0];
+  };
+  for (const double d : {-0.01, 0.02, 0.05, 0.079}) {
+    double slope = 0.0;
+    residualAt(d, &slope);
+    const double h = 1e-6;
+    EXPECT_NEAR(slope, (residualAt(d + h, nullptr) - residualAt(d - h, nullptr)) / (2 * h), 1e-6) << d;
+  }
+  double slope_near_margin = 1.0;  // rho' ~ sqrt(d_l - d) near the margin
+  residualAt(params.margin - 1e-12, &slope_near_margin);
+  EXPECT_LT(std::abs(slope_near_margin), 1e-3);
 }
 
 TEST(CollisionModel, HumanoidPairsExcludeAdjacentAndTouchingLinks) {
@@ -286,6 +471,19 @@ TEST(CollisionModel, CalcOverwritesNanFilledData) {
   EXPECT_TRUE(std::isfinite(model.calcCostAndGradient(kinematics, data, CollisionCostParams{}, gradient)));
   EXPECT_TRUE(gradient.allFinite());
   for (const PairDistance& pair : data.pair) EXPECT_TRUE(std::isfinite(pair.distance));
+  // The Hessian's work space too, at a configuration with pairs within the margin.
+  for (auto* work : {&data.jacobian_a, &data.jacobian_b, &data.jacobian_derivative}) work->setConstant(nan);
+  data.contact_rows.setConstant(nan);
+  data.contact_solved.setConstant(nan);
+  data.distance_gradient.setConstant(nan);
+  data.distance_hessian.setConstant(nan);
+  std::mt19937 rng(7);
+  robot.calcKinematics(kinematics, rhomp::test::randomConfiguration(robot, rng, 0.1));
+  Eigen::MatrixXd hessian = Eigen::MatrixXd::Constant(robot.dof(), robot.dof(), nan);
+  gradient.setConstant(nan);
+  EXPECT_GT(model.calcCostGradientAndHessian(kinematics, data, CollisionCostParams{0.1, 1.0, 1.0}, gradient, hessian), 0.0);
+  EXPECT_TRUE(gradient.allFinite());
+  EXPECT_TRUE(hessian.allFinite());
 }
 
 TEST(CollisionModel, CapsuleBoxDistanceMatchesGjk) {
@@ -356,4 +554,409 @@ TEST(CollisionModel, CarriedObjectsMoveWithTheirLink) {
   }
   EXPECT_GT(std::abs(gradient[1]), 1e-3) << "moving the tool along y moves the ball to the wall";
   EXPECT_GT(std::abs(gradient[3]), 1e-3) << "rolling the tool swings the ball: the roll column must see it";
+}
+
+TEST(CollisionModel, SphereSphereHessianIsAnalytic) {
+  // Probe sphere (centre on the roll axis) and a ball: Hess d = (I - n n^T) / |c_a - c_b| on the
+  // three slides, zero in the roll.
+  const RobotModel robot = probe("<sphere radius=\"0.1\"/>");
+  const CollisionModel model(robot, {object("ball", Shape::sphere(0.2), Eigen::Vector3d(1, 0.5, 0))});
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  const Eigen::Vector4d q(0.2, 0.1, 0.3, 0.7);
+  robot.calcKinematics(kinematics, q);
+  model.calcDistances(kinematics, data);
+  Eigen::VectorXd gradient(4);
+  Eigen::MatrixXd hessian(4, 4);
+  model.calcDistanceHessian(kinematics, data, 0, gradient, hessian);
+  EXPECT_TRUE(data.pair[0].hessian_exact);
+  const Eigen::Vector3d difference = Eigen::Vector3d(0.2, 0.1, 0.3) - Eigen::Vector3d(1, 0.5, 0);
+  const Eigen::Vector3d n = difference.normalized();
+  Eigen::Matrix4d expected = Eigen::Matrix4d::Zero();
+  expected.topLeftCorner<3, 3>() = (Eigen::Matrix3d::Identity() - n * n.transpose()) / difference.norm();
+  EXPECT_LT((hessian - expected).cwiseAbs().maxCoeff(), 1e-12) << hessian;
+  EXPECT_LT((gradient.head<3>() - n).norm(), 1e-12);
+}
+
+TEST(CollisionModel, DistanceHessianOfEveryFeatureMatchesFiniteDifferences) {
+  // The probe (slides and a roll) as sphere, capsule, cylinder or box against each primitive at
+  // random poses: faces, edges, vertices, cylinder sides, caps and rims, capsule sides and caps.
+  const std::vector<std::pair<std::string, Shape>> shapes = {
+      {"<sphere radius=\"0.05\"/>", Shape::sphere(0.07)},
+      {"<capsule radius=\"0.03\" length=\"0.2\"/>", Shape::capsule(0.04, 0.15)},
+      {"<cylinder radius=\"0.04\" length=\"0.12\"/>", Shape::cylinder(0.05, 0.1)},
+      {"<box size=\"0.1 0.16 0.06\"/>", Shape::box(Eigen::Vector3d(0.12, 0.08, 0.2))}};
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  MismatchTable table;
+  int approximate = 0;
+  for (const auto& [geometry, unused] : shapes) {
+    const RobotModel robot = probe(geometry);
+    for (const auto& [unused_geometry, shape] : shapes) {
+      const CollisionModel model(robot, {object("thing", shape, Eigen::Vector3d::Zero())});
+      KinematicsData kinematics = robot.createData();
+      CollisionData data = model.createData();
+      auto prepare = [&](const Eigen::VectorXd& q) { robot.calcKinematics(kinematics, q); };
+      Eigen::VectorXd gradient(4);
+      Eigen::MatrixXd hessian(4, 4);
+      for (int trial = 0; trial < 30; ++trial) {
+        const Eigen::Vector4d q(0, 0, 0, 3.0 * u(rng));
+        prepare(q);
+        const Eigen::Vector3d direction = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+        const Eigen::Matrix3d rotation = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), 3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))).linear();
+        placeObjectAt(model, kinematics, data, 0, 0, Eigen::Vector3d::Zero(), direction, rotation, 0.01 + 0.04 * (1 + u(rng)));
+        if (!(data.pair[0].distance > 2e-3)) continue;
+        model.calcDistanceHessian(kinematics, data, 0, gradient, hessian);
+        if (!data.pair[0].hessian_exact) {
+          ++approximate;
+          continue;
+        }
+        const Eigen::MatrixXd numeric = numericDistanceHessian(model, kinematics, data, 0, q, prepare, 1e-6);
+        const double mismatch = relativeMismatch(hessian, numeric);
+        table.add(pairKinds(model, 0), mismatch);
+        EXPECT_LT(mismatch, 1e-5) << geometry << " against " << toString(shape.kind) << ", trial " << trial << "\n"
+                                  << hessian << "\n numeric\n" << numeric;
+        EXPECT_LT((hessian - hessian.transpose()).cwiseAbs().maxCoeff(), 1e-14);
+      }
+    }
+  }
+  table.print("probe against primitives");
+  std::cout << "  approximate (feature switch within tolerance): " << approximate << "\n";
+  for (const auto& [kind, row] : table.rows) EXPECT_GE(row.second, 20) << kind;
+  EXPECT_EQ(table.rows.size(), 10u);
+}
+
+TEST(CollisionModel, HumanoidDistanceHessiansMatchFiniteDifferences) {
+  // The pairs of the humanoid and the candy scene at random configurations: self pairs
+  // (capsule-capsule, sphere-capsule, capsule-box with the torso, capsule-cylinder with the
+  // waist), arms against table, cup and obstacle, and penetrating capsule pairs.
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  auto prepare = [&](const Eigen::VectorXd& q) { robot.calcKinematics(kinematics, q); };
+  Eigen::VectorXd gradient(robot.dof());
+  Eigen::MatrixXd hessian(robot.dof(), robot.dof());
+  std::mt19937 rng(41);
+  MismatchTable table;
+  int approximate = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::VectorXd q = rhomp::test::randomConfiguration(robot, rng, 0.05);
+    prepare(q);
+    model.calcDistances(kinematics, data);
+    for (int p = 0; p < static_cast<int>(model.pairs().size()); ++p) {
+      const double d = data.pair[p].distance;
+      const bool capsules = pairKinds(model, p) == "capsule-capsule" || pairKinds(model, p) == "sphere-capsule" ||
+                            pairKinds(model, p) == "sphere-sphere";
+      const std::string kind = pairKinds(model, p) + (d < 0 ? " penetrating" : "");
+      if (d > 0.1 || (d < 0 && !capsules) || std::abs(d) < 2e-3 || table.count(kind) >= 6) continue;
+      model.calcDistanceHessian(kinematics, data, p, gradient, hessian);
+      if (!data.pair[p].hessian_exact) {
+        ++approximate;
+        continue;
+      }
+      if (hessian.cwiseAbs().maxCoeff() == 0.0) continue;  // both sides static (base)
+      const Eigen::MatrixXd numeric = numericDistanceHessian(model, kinematics, data, p, q, prepare, 1e-6);
+      const double mismatch = relativeMismatch(hessian, numeric);
+      table.add(kind, mismatch);
+      EXPECT_LT(mismatch, 1e-5) << model.pairName(p) << " d = " << d << " trial " << trial;
+    }
+  }
+  // Penetrating sphere/capsule pairs (their signed distance is analytic): rare at random
+  // configurations, so the joints are moved until the pair is 1 cm deep.
+  for (const char* name : {"l_forearm_link/r_forearm_link", "l_hand_link/r_upper_arm_link", "l_finger_a_link/r_finger_b_link",
+                           "head_link/l_hand_link", "l_shoulder_link/r_forearm_link", "head_link/r_forearm_link"}) {
+    const int p = pairIndex(model, name);
+    for (int trial = 0; trial < 4; ++trial) {
+      const Eigen::VectorXd q =
+          reachDistance(robot, model, kinematics, data, p, rhomp::test::randomConfiguration(robot, rng, 0.1), -0.01 - 0.005 * trial);
+      prepare(q);
+      model.calcDistances(kinematics, data);
+      if (!(data.pair[p].distance < -2e-3)) continue;
+      model.calcDistanceHessian(kinematics, data, p, gradient, hessian);
+      EXPECT_TRUE(data.pair[p].hessian_exact) << name;
+      const Eigen::MatrixXd numeric = numericDistanceHessian(model, kinematics, data, p, q, prepare, 1e-6);
+      const double mismatch = relativeMismatch(hessian, numeric);
+      table.add(pairKinds(model, p) + " penetrating", mismatch);
+      EXPECT_LT(mismatch, 1e-5) << name << " d = " << data.pair[p].distance;
+    }
+  }
+  table.print("humanoid and candy scene");
+  std::cout << "  approximate (skipped): " << approximate << "\n";
+  for (const char* kind : {"capsule-capsule", "sphere-capsule", "capsule-box", "capsule-cylinder", "box-box",
+                           "capsule-capsule penetrating", "sphere-capsule penetrating"})
+    EXPECT_GE(table.count(kind), 3) << kind;
+}
+
+TEST(CollisionModel, HumanoidHessiansWithObjectsMovedNextToLinks) {
+  // Pair kinds the random configurations rarely bring within reach: the candy scene's objects
+  // placed (at random orientations) next to a robot shape. box-box: torso/obstacle;
+  // cylinder-box: waist/obstacle; sphere-box: head/table; cylinder-cylinder: waist/cup;
+  // sphere-cylinder: head/cup; capsule-cylinder: forearm/cup.
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  auto prepare = [&](const Eigen::VectorXd& q) { robot.calcKinematics(kinematics, q); };
+  Eigen::VectorXd gradient(robot.dof());
+  Eigen::MatrixXd hessian(robot.dof(), robot.dof());
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  MismatchTable table;
+  int approximate = 0;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"torso_link", "obstacle"}, {"waist_link", "obstacle"}, {"head_link", "table"},
+      {"waist_link", "cup"},      {"head_link", "cup"},       {"r_forearm_link", "cup"}};
+  for (const auto& [link, name] : cases) {
+    const int p = pairIndex(model, link + "/" + name), object = model.objectIndex(name);
+    for (int trial = 0; trial < 8; ++trial) {
+      const Eigen::VectorXd q = rhomp::test::randomConfiguration(robot, rng, 0.1);
+      prepare(q);
+      model.calcShapePoses(kinematics, data);
+      const Eigen::Vector3d center = data.shape_pose[model.pairs()[p].a].translation();
+      const Eigen::Vector3d direction = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+      const Eigen::Matrix3d rotation = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), 3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))).linear();
+      placeObjectAt(model, kinematics, data, object, p, center, direction, rotation, 0.03 + 0.02 * u(rng));
+      if (!(data.pair[p].distance > 2e-3)) continue;
+      model.calcDistanceHessian(kinematics, data, p, gradient, hessian);
+      if (!data.pair[p].hessian_exact) {
+        ++approximate;
+        continue;
+      }
+      const Eigen::MatrixXd numeric = numericDistanceHessian(model, kinematics, data, p, q, prepare, 1e-6);
+      const double mismatch = relativeMismatch(hessian, numeric);
+      table.add(pairKinds(model, p), mismatch);
+      EXPECT_LT(mismatch, 1e-5) << model.pairName(p) << " trial " << trial;
+    }
+    data.object_pose[object] = model.environment()[object].pose;
+  }
+  table.print("objects next to links");
+  std::cout << "  approximate (skipped): " << approximate << "\n";
+  for (const char* kind : {"box-box", "cylinder-box", "sphere-box", "cylinder-cylinder", "sphere-cylinder", "capsule-cylinder"})
+    EXPECT_GE(table.count(kind), 4) << kind;
+}
+
+TEST(CollisionModel, CarriedCupHessianMatchesFiniteDifferences) {
+  // The cup carried by the right hand (it moves with the hand's Jacobian) against the obstacle,
+  // placed next to it, and against the table.
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  CollisionPairOptions options;
+  options.carriable_objects = {"cup"};
+  options.excluded = {{"r_hand_link", "cup"}, {"r_finger_a_link", "cup"}, {"r_finger_b_link", "cup"}};
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()), options);
+  const int cup = model.objectIndex("cup"), obstacle = model.objectIndex("obstacle"), hand = robot.linkIndex("r_hand_link");
+  const int p = pairIndex(model, "cup/obstacle");
+  const Eigen::Isometry3d in_hand = rhomp::poseFromXyzRpy(Eigen::Vector3d(0.02, 0.0, -0.09), Eigen::Vector3d(0.2, 0.1, 0));
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  data.object_carrier[cup] = hand;
+  auto prepare = [&](const Eigen::VectorXd& q) {
+    robot.calcKinematics(kinematics, q);
+    data.object_pose[cup] = kinematics.link_pose[hand] * in_hand;
+  };
+  Eigen::VectorXd gradient(robot.dof());
+  Eigen::MatrixXd hessian(robot.dof(), robot.dof());
+  std::mt19937 rng(47);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double worst = 0.0;
+  int checked = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const Eigen::VectorXd q = rhomp::test::randomConfiguration(robot, rng, 0.1);
+    prepare(q);
+    const Eigen::Vector3d direction = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const Eigen::Matrix3d rotation = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), 3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))).linear();
+    placeObjectAt(model, kinematics, data, obstacle, p, data.object_pose[cup].translation(), direction, rotation, 0.03 + 0.02 * u(rng));
+    if (!(data.pair[p].distance > 2e-3)) continue;
+    model.calcDistanceHessian(kinematics, data, p, gradient, hessian);
+    if (!data.pair[p].hessian_exact) continue;
+    const Eigen::MatrixXd numeric = numericDistanceHessian(model, kinematics, data, p, q, prepare, 1e-6);
+    worst = std::max(worst, relativeMismatch(hessian, numeric));
+    EXPECT_LT(relativeMismatch(hessian, numeric), 1e-5) << "trial " << trial;
+    EXPECT_GT(hessian.cwiseAbs().maxCoeff(), 1e-3) << "the carried cup must move with the hand";
+    ++checked;
+  }
+  std::cout << "carried cup/obstacle: largest relative Hess d mismatch " << worst << " (" << checked << ")\n";
+  EXPECT_GE(checked, 6);
+}
+
+TEST(CollisionModel, CostHessianMatchesFiniteDifferencesOfTheGradient) {
+  // calcCostGradientAndHessian against central differences of calcCostAndGradient, at humanoid
+  // configurations with several pairs within the margin (all with exact Hessians).
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  const CollisionCostParams params{0.08, 1.0, 2.0};
+  const int dof = robot.dof();
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  Eigen::VectorXd gradient(dof), reference_gradient(dof), plus_gradient(dof), minus_gradient(dof);
+  Eigen::MatrixXd hessian(dof, dof), numeric(dof, dof);
+  std::mt19937 rng(53);
+  int checked = 0, approximate = 0;
+  double worst = 0.0;
+  for (int trial = 0; trial < 200 && checked < 10; ++trial) {
+    const Eigen::VectorXd q = rhomp::test::randomConfiguration(robot, rng, 0.1);
+    robot.calcKinematics(kinematics, q);
+    const double cost = model.calcCostGradientAndHessian(kinematics, data, params, gradient, hessian);
+    int active = 0;
+    bool near_contact = false;
+    for (const PairDistance& pair : data.pair) {
+      active += pair.exact && pair.distance <= params.margin;
+      near_contact |= pair.exact && std::abs(pair.distance) < 2e-3;
+    }
+    if (active < 2 || near_contact) continue;
+    if (data.approximate_hessians > 0) {
+      ++approximate;
+      continue;
+    }
+    EXPECT_NEAR(cost, model.calcCostAndGradient(kinematics, data, params, reference_gradient), 1e-14);
+    EXPECT_LT((gradient - reference_gradient).cwiseAbs().maxCoeff(), 1e-12);
+    const double step = 1e-6;
+    for (int i = 0; i < dof; ++i) {
+      Eigen::VectorXd plus = q, minus = q;
+      plus[i] += step;
+      minus[i] -= step;
+      robot.calcKinematics(kinematics, plus);
+      model.calcCostAndGradient(kinematics, data, params, plus_gradient);
+      robot.calcKinematics(kinematics, minus);
+      model.calcCostAndGradient(kinematics, data, params, minus_gradient);
+      numeric.col(i) = (plus_gradient - minus_gradient) / (2 * step);
+    }
+    const double mismatch = relativeMismatch(hessian, numeric);
+    worst = std::max(worst, mismatch);
+    EXPECT_LT(mismatch, 1e-5) << "trial " << trial << " with " << active << " pairs within the margin";
+    ++checked;
+  }
+  std::cout << "cost Hessian: largest relative mismatch " << worst << " (" << checked << " configurations, " << approximate
+            << " skipped with approximate pair Hessians)\n";
+  EXPECT_GE(checked, 10);
+}
+
+TEST(CollisionModel, ApproximateHessiansAreFlagged) {
+  const CollisionCostParams params{0.1, 1.0, 1.0};
+  Eigen::VectorXd gradient(4);
+  Eigen::MatrixXd hessian(4, 4);
+  auto flagged = [&](const std::string& geometry, const EnvironmentObject& thing, const Eigen::Vector4d& q) {
+    const RobotModel robot = probe(geometry);
+    const CollisionModel model(robot, {thing});
+    KinematicsData kinematics = robot.createData();
+    CollisionData data = model.createData();
+    robot.calcKinematics(kinematics, q);
+    model.calcCostGradientAndHessian(kinematics, data, params, gradient, hessian);
+    EXPECT_LT(data.pair[0].distance, params.margin) << geometry;
+    EXPECT_TRUE(hessian.allFinite()) << geometry;
+    EXPECT_LT((hessian - hessian.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_EQ(data.approximate_hessians, data.pair[0].hessian_exact ? 0 : 1);
+    return !data.pair[0].hessian_exact;
+  };
+  const EnvironmentObject slab = object("slab", Shape::box(Eigen::Vector3d(1, 1, 0.1)), Eigen::Vector3d(0, 0, -0.5));
+  const EnvironmentObject tilted_slab =
+      object("slab", Shape::box(Eigen::Vector3d(1, 1, 0.1)), Eigen::Vector3d(0, 0, -0.5), Eigen::Vector3d(0, 0.2, 0));
+  const std::string cube = "<box size=\"0.1 0.1 0.1\"/>", rod = "<capsule radius=\"0.05\" length=\"0.3\"/>";
+  // Parallel faces: the nearest points are not unique, and rolling the cube makes an edge nearest.
+  EXPECT_TRUE(flagged(cube, slab, Eigen::Vector4d(0, 0, -0.35, 0)));
+  // Rolled, an edge along x is nearest, still not unique, but every motion of the probe keeps
+  // it parallel to the slab: exact (the pseudo-inverse of calcDistanceHessian).
+  EXPECT_FALSE(flagged(cube, slab, Eigen::Vector4d(0.1, 0, -0.35, 0.3)));
+  // On a tilted slab a vertex is nearest: exact.
+  EXPECT_FALSE(flagged(cube, tilted_slab, Eigen::Vector4d(0.1, 0, -0.32, 0.3)));
+  // A capsule lying parallel to a tilted slab cannot stay parallel when it rolls; upright over
+  // it, its cap is nearest.
+  EXPECT_TRUE(flagged(rod, object("slab", Shape::box(Eigen::Vector3d(1, 1, 0.1)), Eigen::Vector3d(0, 0, -0.5), Eigen::Vector3d(0.3, 0, 0)),
+                      Eigen::Vector4d(0, 0, -0.36, 0.3 + M_PI / 2)));
+  EXPECT_FALSE(flagged(rod, tilted_slab, Eigen::Vector4d(0, 0, -0.25, 0.2)));
+  // The segment parameter at its clamp: a ball level with the end of an upright capsule.
+  EXPECT_TRUE(flagged(rod, object("ball", Shape::sphere(0.05), Eigen::Vector3d(0.15, 0, 0.15)), Eigen::Vector4d::Zero()));
+  EXPECT_FALSE(flagged(rod, object("ball", Shape::sphere(0.05), Eigen::Vector3d(0.15, 0, 0.1)), Eigen::Vector4d::Zero()));
+  // A sphere right above an edge of a box face: face and edge meet there.
+  EXPECT_TRUE(flagged("<sphere radius=\"0.05\"/>", slab, Eigen::Vector4d(0.5, 0.2, -0.35, 0)));
+  EXPECT_FALSE(flagged("<sphere radius=\"0.05\"/>", slab, Eigen::Vector4d(0.4, 0.2, -0.35, 0)));
+  // Penetration of a box (FCL's contact query) is approximate, of capsules exact.
+  EXPECT_TRUE(flagged("<sphere radius=\"0.05\"/>", slab, Eigen::Vector4d(0.1, 0.2, -0.42, 0)));
+  EXPECT_FALSE(flagged(rod, object("rod", Shape::capsule(0.05, 0.3), Eigen::Vector3d(0.06, 0.02, 0.1), Eigen::Vector3d(0.3, M_PI / 2, 0)),
+                       Eigen::Vector4d(0.01, -0.02, 0.03, 0.2)));
+  // A mesh point counts as a face: approximate.
+  const rhomp::test::TempFile mesh("tetra.stl",
+                                   "solid t\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\nendloop\nendfacet\n"
+                                   "facet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0 0.1\nvertex 0.1 0 0\nendloop\nendfacet\n"
+                                   "facet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 0 0.1 0\nvertex 0 0 0.1\nendloop\nendfacet\n"
+                                   "facet normal 0 0 0\nouter loop\nvertex 0.1 0 0\nvertex 0 0 0.1\nvertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n");
+  EXPECT_TRUE(flagged("<mesh filename=\"" + mesh.path() + "\"/>", slab, Eigen::Vector4d(0.1, 0, -0.42, 0.2)));
+}
+
+TEST(CollisionModel, CostHessianAllocatesNothingForSpheresCapsulesAndBoxes) {
+  // The humanoid's spheres and capsules against the table, the obstacle and a capsule bar, at
+  // configurations without penetration (FCL's contact query allocates) or GJK pairs.
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  CollisionPairOptions options;
+  for (const char* box_or_cylinder : {"base_link", "waist_link", "torso_link"}) {
+    for (const LinkDescription& link : robot.description().links) options.excluded.emplace_back(box_or_cylinder, link.name);
+    for (const char* name : {"table", "obstacle", "cup", "bar"}) options.excluded.emplace_back(box_or_cylinder, name);
+  }
+  for (const LinkDescription& link : robot.description().links) options.excluded.emplace_back(link.name, "cup");
+  auto environment = rhomp::scenario::readSceneFile(rhomp::test::candyScene());
+  environment.push_back({"bar", Shape::capsule(0.03, 0.6), rhomp::poseFromXyzRpy(Eigen::Vector3d(0.3, 0, 0.8), Eigen::Vector3d(M_PI / 2, 0, 0))});
+  const CollisionModel collision(robot, environment, options);
+  const CollisionCostParams params{0.3, 1.0, 1.0};
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = collision.createData();
+  Eigen::VectorXd gradient(robot.dof());
+  Eigen::MatrixXd hessian(robot.dof(), robot.dof());
+  std::mt19937 rng(9);
+  std::vector<Eigen::VectorXd> configurations;
+  for (int i = 0; i < 200 && configurations.size() < 10; ++i) {
+    const Eigen::VectorXd q = rhomp::test::randomConfiguration(robot, rng, 0.1);
+    robot.calcKinematics(kinematics, q);
+    collision.calcDistances(kinematics, data, params.margin);
+    bool penetrating = false, active = false;
+    for (const PairDistance& pair : data.pair) penetrating |= pair.exact && pair.distance < 1e-3, active |= pair.exact;
+    if (!penetrating && active) configurations.push_back(q);
+  }
+  ASSERT_GE(configurations.size(), 5u);
+  double total = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    allocations = 0;
+    counting = pass == 1;
+    for (const Eigen::VectorXd& q : configurations) {
+      robot.calcKinematics(kinematics, q);
+      total += collision.calcCostGradientAndHessian(kinematics, data, params, gradient, hessian) + hessian.sum();
+      EXPECT_EQ(data.gjk_queries, 0);
+    }
+    counting = false;
+  }
+  EXPECT_EQ(allocations.load(), 0) << "mallocs";
+  EXPECT_TRUE(std::isfinite(total));
+}
+
+TEST(CollisionModel, HessianTimeBesideTheGradient) {
+  // Rough timing at candy states with pairs within the margin (printed, no threshold).
+  const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
+  const CollisionModel model(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
+  const CollisionCostParams params{0.05, 1.0, 1.0};
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  Eigen::VectorXd gradient(robot.dof());
+  Eigen::MatrixXd hessian(robot.dof(), robot.dof());
+  std::mt19937 rng(59);
+  std::vector<KinematicsData> states;
+  int active = 0;
+  while (states.size() < 20) {
+    robot.calcKinematics(kinematics, rhomp::test::randomConfiguration(robot, rng, 0.15));
+    if (model.calcCostAndGradient(kinematics, data, params, gradient) == 0.0) continue;
+    for (const PairDistance& pair : data.pair) active += pair.exact && pair.distance <= params.margin;
+    states.push_back(kinematics);
+  }
+  auto time = [&](auto call) {
+    const auto start = std::chrono::steady_clock::now();
+    const int repeats = 50;
+    for (int r = 0; r < repeats; ++r)
+      for (const KinematicsData& state : states) call(state);
+    return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() / (repeats * states.size());
+  };
+  double sink = 0.0;
+  const double gradient_time = time([&](const KinematicsData& k) { sink += model.calcCostAndGradient(k, data, params, gradient); });
+  const double hessian_time =
+      time([&](const KinematicsData& k) { sink += model.calcCostGradientAndHessian(k, data, params, gradient, hessian); });
+  std::cout << "per call, " << static_cast<double>(active) / states.size() << " pairs within the margin: calcCostAndGradient "
+            << gradient_time << " us, calcCostGradientAndHessian " << hessian_time << " us\n";
+  EXPECT_TRUE(std::isfinite(sink));
 }
