@@ -12,7 +12,6 @@ find_package(assimp REQUIRED)                            # collision meshes (STL
 find_package(yaml-cpp REQUIRED)                          # scene and scenario files
 find_package(nlohmann_json 3 REQUIRED)                   # JSON outputs
 find_package(CLI11 REQUIRED)                             # the rhomp command line
-find_package(OpenMP REQUIRED)                            # OpenMP::OpenMP_CXX (GCC's libgomp): finite differences in parallel
 find_package(Threads REQUIRED)                           # Threads::Threads: the receding horizon's worker thread
 
 find_package(PkgConfig REQUIRED)

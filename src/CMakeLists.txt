@@ -39,17 +39,23 @@ add_library(rhomp_control control/rmrc.cpp)
 target_link_libraries(rhomp_control PUBLIC rhomp_motion rhomp_robot)
 rhomp_set_warnings(rhomp_control)
 
-add_library(rhomp_predict predict/kinematic_simulator.cpp predict/transition.cpp)
+add_library(rhomp_predict predict/kinematic_simulator.cpp)
 target_link_libraries(rhomp_predict PUBLIC rhomp_control rhomp_motion)
 rhomp_set_warnings(rhomp_predict)
 
+# The paper's horizon problem (eq. 11): the transition with its exact derivatives and the named
+# cost terms, as a solvers/problem ChainProblem.
+add_library(rhomp_optimize optimize/transition.cpp optimize/horizon_problem.cpp)
+target_link_libraries(rhomp_optimize PUBLIC rhomp_predict rhomp_problem)
+rhomp_set_warnings(rhomp_optimize)
+
 add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/hand_sensor.cpp)
-target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_horizon_problem yaml-cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_optimize yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
 # The receding horizon: a block's prediction and optimization, and the interruptible scheduler.
 add_library(rhomp_horizon horizon/block_planner.cpp horizon/receding_horizon.cpp)
-target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_horizon_problem rhomp_eks Threads::Threads PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_optimize rhomp_eks Threads::Threads)
 rhomp_set_warnings(rhomp_horizon)
 
 # The replay page DIR/view.html (view/replay_page.hpp): its code is read from view/web, three.js
@@ -86,6 +92,3 @@ rhomp_set_warnings(rhomp_run)
 add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp)
 target_link_libraries(rhomp PRIVATE rhomp_run rhomp_view rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)
-
-# The horizon problem (solvers/problem) needs the MP layer defined above.
-target_link_libraries(rhomp_horizon_problem PUBLIC rhomp_problem rhomp_predict PRIVATE OpenMP::OpenMP_CXX)

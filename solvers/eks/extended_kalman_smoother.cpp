@@ -1,160 +1,522 @@
 #include "eks/extended_kalman_smoother.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
-#include <vector>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "common/input_error.hpp"
+#include "problem/thread_pool.hpp"
 
 namespace rhomp::eks {
 
-Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& problem,
-                                                 const Eigen::Ref<const Eigen::MatrixXd>& states, double damping,
-                                                 double* predicted_decrease, LinearizationCache* cache) {
-  const int T = problem.steps(), n = problem.stateDimension();
-  // Blocks of H: diagonal D_t, upper B_t = H(t, t+1); gradient g_t.
-  std::vector<Eigen::MatrixXd> D(T, Eigen::MatrixXd::Zero(n, n)), B(std::max(T - 1, 0), Eigen::MatrixXd::Zero(n, n));
-  std::vector<Eigen::VectorXd> g(T, Eigen::VectorXd::Zero(n));
-  Eigen::VectorXd next(n);
-  Eigen::MatrixXd A(n, n);
-  int max_rows = 0;
-  for (int t = 0; t < T; ++t) max_rows = std::max(max_rows, problem.residualDimension(t));
-  Eigen::VectorXd r(max_rows), r_rows(max_rows);
-  Eigen::MatrixXd J(max_rows, n), J_rows(max_rows, n);
-  for (int t = 0; t < T; ++t) {
-    const int m = problem.residualDimension(t);
-    problem.calcResidual(t, states.col(t), r.head(m), J.topRows(m));
-    // J^T J and J^T r over the rows that depend on x_t (most collision and joint-limit rows are
-    // zero away from contact and limits); the lower triangle of D_t is what the factorization reads.
-    int rows = 0;
-    for (int i = 0; i < m; ++i)
-      if (!J.row(i).isZero(0.0)) {
-        J_rows.row(rows) = J.row(i);
-        r_rows[rows++] = r[i];
-      }
-    D[t].selfadjointView<Eigen::Lower>().rankUpdate(J_rows.topRows(rows).transpose());
-    g[t].noalias() += J_rows.topRows(rows).transpose() * r_rows.head(rows);
-    if (t + 1 == T) continue;
-    // e = x_{t+1} - f(x_t): de/dx_t = -A, de/dx_{t+1} = I, weighted by L^2.
-    if (!cache) {
-      problem.calcTransition(t, states.col(t), next, A);
-    } else if (cache->point[t].size() == n && (states.col(t) - cache->point[t]).cwiseAbs().maxCoeff() <= cache->tolerance) {
-      problem.calcTransitionValue(t, states.col(t), next);
-      A = cache->jacobian[t];
-    } else {
-      problem.calcTransition(t, states.col(t), next, A);
-      cache->jacobian[t] = A;
-      cache->point[t] = states.col(t);
-      ++cache->evaluations;
-    }
-    const Eigen::VectorXd w = problem.transitionSqrtPrecision(t).array().square();
-    const Eigen::VectorXd e = states.col(t + 1) - next;
-    D[t].noalias() += A.transpose() * w.asDiagonal() * A;
-    D[t + 1].diagonal() += w;
-    B[t].noalias() = -A.transpose() * w.asDiagonal();
-    g[t].noalias() -= A.transpose() * w.cwiseProduct(e);
-    g[t + 1] += w.cwiseProduct(e);
+namespace {
+/// Forward and backward passes per step at most: the first and the re-solves with the variables
+/// that leave the domain fixed onto its faces.
+constexpr int kBoundPasses = 4;
+
+double millisecondsSince(std::chrono::steady_clock::time_point started) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+}
+}  // namespace
+
+void EksSettings::validate() const {
+  if (max_sweeps < 0 || !(initial_damping >= 0.0) || !(step_tolerance >= 0.0) || !(relative_decrease_tolerance >= 0.0) ||
+      !(relinearization_tolerance >= 0.0) || threads < 0)
+    throw InputError("eks settings: max_sweeps, initial_damping, the tolerances and threads must not be negative (got max_sweeps " +
+                     std::to_string(max_sweeps) + ", initial_damping " + std::to_string(initial_damping) + ", threads " +
+                     std::to_string(threads) + ")");
+}
+
+/// Everything a solve needs, per time step, sized once per problem. Blocks of the normal
+/// equations H delta = -g: diagonal D_t (lower triangle), upper B_t = H(t, t+1).
+struct ExtendedKalmanSmoother::Workspace {
+  const problem::ChainProblem* problem = nullptr;
+  std::uint64_t problem_id = 0;
+  int T = 0, n = 0, carried = 0;
+  std::vector<std::unique_ptr<problem::ChainData>> data;  ///< per thread
+  std::vector<Eigen::VectorXd> weight, root_weight;       ///< W_t = L_t^2 and L_t
+  std::vector<Eigen::VectorXd> lower, upper;              ///< the domain
+  // The linearization at `states`.
+  Eigen::MatrixXd states;
+  std::vector<Eigen::MatrixXd> D, B, F;  ///< F_t: df/dx without the carried rows
+  std::vector<Eigen::VectorXd> g, e;     ///< gradient, transition error x_{t+1} - f(x_t)
+  std::vector<double> step_objective;    ///< l_t + the transition term of t
+  std::vector<Eigen::VectorXd> scaling;  ///< diag(D_t), floored: Marquardt's damping scale
+  /// Per variable of a step: free, held (delta = 0) or fixed (delta = target, onto a face).
+  enum Constraint : char { kFree = 0, kHeld = 1, kFixed = 2 };
+  std::vector<Eigen::Array<char, Eigen::Dynamic, 1>> constraint;
+  std::vector<Eigen::VectorXd> target;   ///< delta of the fixed variables, 0 elsewhere
+  std::vector<char> has_fixed;           ///< per t: any fixed variable
+  // Reused transition Jacobians (relinearization tolerance).
+  std::vector<Eigen::MatrixXd> cached_F;
+  std::vector<Eigen::VectorXd> cached_at;
+  std::vector<char> cached;
+  // The factorization S_t = L_t L_t^T and the forward vectors z_t.
+  std::vector<Eigen::LLT<Eigen::MatrixXd>> S;
+  std::vector<Eigen::VectorXd> z;
+  Eigen::MatrixXd S_work, X;             ///< scratch of the factorization (one thread at a time)
+  std::vector<Eigen::MatrixXd> FtW_thread;  ///< per thread: F^T W_q
+  std::vector<Eigen::VectorXd> weighted_error;  ///< per thread: -W_q e_q
+  std::vector<Eigen::MatrixXd> curvature_thread;  ///< per thread: the transition's curvature
+  /// Per thread, for the curvature's block: storage of at most kCurvatureBlock rows inline, so
+  /// that the decomposition allocates nothing (a larger block uses heap-sized matrices).
+  using CurvatureBlock = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 48, 48>;
+  std::vector<Eigen::SelfAdjointEigenSolver<CurvatureBlock>> eigen_thread;
+  std::vector<Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>> large_eigen_thread;
+  Eigen::VectorXd y, rhs, product;
+  Eigen::MatrixXd delta, candidate;
+  std::vector<double> candidate_objective;
+  // The pipeline of one linearization.
+  std::unique_ptr<std::atomic<bool>[]> ready;
+  std::atomic<bool> factor_token{false};
+  std::atomic<int> next_factor{0};
+  double damping = 0.0;
+  bool factorization_ok = true;
+  std::atomic<int> linearized_transitions{0};
+
+  void prepare(const problem::ChainProblem& p, int threads);
+  void linearizeStep(int worker, int t, double tolerance, bool curvature);
+  void completeStep(int t);
+  void factorizeStep(int t);
+  void advanceFactorization();
+  /// Linearizes every step of `states` in parallel, the forward pass with damping mu behind it.
+  void linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature);
+  /// The forward pass again (another damping, or more fixed variables).
+  void refactorize(double mu);
+  /// Backward pass: delta, with the held and fixed variables at their values.
+  void backward();
+  /// Fixes the free variables that delta takes out of the domain onto its faces; returns how many.
+  int fixLeavingVariables();
+  /// Frees the fixed variables again (a new damping: a new step).
+  void releaseFixed();
+  /// The decrease of the undamped Gauss-Newton model along delta.
+  double predictedDecrease();
+  /// J(candidate), the steps evaluated in parallel and summed in order (the same sum for any
+  /// number of threads).
+  double evaluateCandidate(problem::ThreadPool& pool);
+};
+
+void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, int threads) {
+  if (problem == &p && problem_id == p.id() && static_cast<int>(data.size()) == threads && T == p.steps() &&
+      n == p.stateDimension())
+    return;
+  problem = &p;
+  problem_id = p.id();
+  T = p.steps();
+  n = p.stateDimension();
+  carried = p.carriedDimension();
+  if (T < 1 || n < 1 || carried < 0 || carried > n)
+    throw InputError("eks: the problem needs T >= 1 steps and 0 <= carried <= n (got T = " + std::to_string(T) + ", n = " +
+                     std::to_string(n) + ", carried = " + std::to_string(carried) + ")");
+  const int nq = n - carried;
+  data.clear();
+  for (int w = 0; w < threads; ++w) data.push_back(p.createData());
+  weight.assign(std::max(T - 1, 0), Eigen::VectorXd(n));
+  root_weight = weight;
+  for (int t = 0; t + 1 < T; ++t) {
+    root_weight[t] = p.transitionSqrtPrecision(t);
+    if (root_weight[t].size() != n) throw InputError("eks: transitionSqrtPrecision(" + std::to_string(t) + ") has the wrong size");
+    weight[t] = root_weight[t].cwiseAbs2();
   }
-  // Variables on a face of the domain whose descent direction leaves it are held (delta = 0):
-  // the projection would undo their step, and the model would promise a decrease the flat
-  // outside cannot give (a projected Gauss-Newton step on the free variables).
-  Eigen::VectorXd lower(n), upper(n);
-  for (int t = 0; t < T; ++t) {
-    problem.stateDomain(t, lower, upper);
+  lower.assign(T, Eigen::VectorXd(n));
+  upper.assign(T, Eigen::VectorXd(n));
+  for (int t = 0; t < T; ++t) p.stateDomain(t, lower[t], upper[t]);
+  states.resize(n, T);
+  D.assign(T, Eigen::MatrixXd(n, n));
+  B.assign(std::max(T - 1, 0), Eigen::MatrixXd(n, n));
+  F.assign(std::max(T - 1, 0), Eigen::MatrixXd(nq, n));
+  g.assign(T, Eigen::VectorXd(n));
+  e.assign(std::max(T - 1, 0), Eigen::VectorXd(n));
+  step_objective.assign(T, 0.0);
+  constraint.assign(T, Eigen::Array<char, Eigen::Dynamic, 1>::Constant(n, kFree));
+  target.assign(T, Eigen::VectorXd::Zero(n));
+  has_fixed.assign(T, 0);
+  scaling.assign(T, Eigen::VectorXd(n));
+  cached_F.assign(std::max(T - 1, 0), Eigen::MatrixXd(nq, n));
+  cached_at.assign(std::max(T - 1, 0), Eigen::VectorXd(n));
+  cached.assign(std::max(T - 1, 0), 0);
+  S.assign(T, Eigen::LLT<Eigen::MatrixXd>(n));
+  z.assign(T, Eigen::VectorXd(n));
+  S_work.resize(n, n);
+  X.resize(n, n);
+  FtW_thread.assign(threads, Eigen::MatrixXd(n, nq));
+  weighted_error.assign(threads, Eigen::VectorXd(nq));
+  curvature_thread.assign(threads, Eigen::MatrixXd(n, n));
+  eigen_thread.assign(threads, Eigen::SelfAdjointEigenSolver<CurvatureBlock>());
+  large_eigen_thread.assign(threads, Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>());
+  y.resize(n);
+  rhs.resize(n);
+  product.resize(n);
+  delta.resize(n, T);
+  candidate.resize(n, T);
+  candidate_objective.assign(T, 0.0);
+  ready.reset(new std::atomic<bool>[T]);
+}
+
+/// The parts of D_t, g_t, B_t that step t's own functions give (the rest is completeStep's).
+void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double tolerance, bool curvature) {
+  const problem::ChainProblem& p = *problem;
+  problem::ChainData& d = *data[worker];
+  const auto x = states.col(t);
+  p.calcCostDiff(d, t, x);
+  D[t].setZero();
+  g[t].setZero();
+  p.addCostGaussNewton(d, g[t], D[t]);
+  step_objective[t] = 0.5 * d.residual.squaredNorm();
+  if (t + 1 == T) {
+    scaling[t] = D[t].diagonal();
+    return;
+  }
+  const bool reuse = tolerance > 0.0 && cached[t] && (x - cached_at[t]).cwiseAbs().maxCoeff() <= tolerance;
+  if (reuse) {
+    p.calcTransition(d, t, x);
+    F[t] = cached_F[t];
+  } else {
+    p.calcTransitionDiff(d, t, x);
+    F[t] = d.transition_jacobian;
+    cached_F[t] = F[t];
+    cached_at[t] = x;
+    cached[t] = 1;
+    linearized_transitions.fetch_add(1, std::memory_order_relaxed);
+  }
+  e[t] = states.col(t + 1) - d.next;
+  const Eigen::VectorXd& w = weight[t];
+  step_objective[t] += 0.5 * e[t].dot(w.cwiseProduct(e[t]));
+  // With A = [F; 0 I] (the carried rows): A^T W A = F^T W_q F + [0 0; 0 W_c], A^T W e likewise,
+  // B_t = H(t, t+1) = -A^T W.
+  const int nq = n - carried;
+  Eigen::MatrixXd& FtW = FtW_thread[worker];
+  const auto root = root_weight[t].head(nq);
+  FtW.noalias() = F[t].transpose() * root.asDiagonal();
+  D[t].selfadjointView<Eigen::Lower>().rankUpdate(FtW);
+  FtW.array().rowwise() *= root.transpose().array();
+  D[t].diagonal().tail(carried) += w.tail(carried);
+  g[t].noalias() -= FtW * e[t].head(nq);
+  g[t].tail(carried) -= w.tail(carried).cwiseProduct(e[t].tail(carried));
+  B[t].leftCols(nq) = -FtW;
+  B[t].rightCols(carried).setZero();
+  B[t].bottomRightCorner(carried, carried).diagonal() = -w.tail(carried);
+  scaling[t] = D[t].diagonal();  // Marquardt's scale from the Gauss-Newton part (positive)
+  // Beyond Gauss-Newton: sum_k (W e)_k d^2 f_k, where the problem has it (not with a reused F:
+  // its curvature belongs to the point F was taken at).
+  // Its negative part is left out (its eigenvalues clipped at 0): the model stays convex, so the
+  // damped system stays positive definite and the model never promises more than Gauss-Newton.
+  if (curvature && !reuse) {
+    Eigen::VectorXd& v = weighted_error[worker];
+    v = -w.head(nq).cwiseProduct(e[t].head(nq));
+    Eigen::MatrixXd& C = curvature_thread[worker];
+    C.setZero();
+    p.addTransitionCurvature(d, t, v, C);
+    int first = n, last = -1;  // the block of variables it covers
+    for (int i = 0; i < n; ++i)
+      if (!C.col(i).isZero(0.0)) first = std::min(first, i), last = i;
+    if (last >= first) {
+      const int size = last - first + 1;
+      auto addPositivePart = [&](auto& solver) {
+        solver.compute(C.block(first, first, size, size));
+        if (solver.info() != Eigen::Success) return;
+        auto block = D[t].block(first, first, size, size);
+        for (int k = 0; k < size; ++k)
+          if (solver.eigenvalues()[k] > 0.0)
+            block.template selfadjointView<Eigen::Lower>().rankUpdate(solver.eigenvectors().col(k), solver.eigenvalues()[k]);
+      };
+      if (size <= CurvatureBlock::MaxRowsAtCompileTime)
+        addPositivePart(eigen_thread[worker]);
+      else
+        addPositivePart(large_eigen_thread[worker]);
+    }
+  }
+}
+
+/// D_t and g_t get the transition of t - 1 (the model is then complete and stays intact).
+/// Variables on a face of the domain whose descent leaves it are held (delta = 0): the
+/// projection would undo their step, and the model would promise a decrease the flat outside
+/// cannot give (a projected Gauss-Newton step).
+void ExtendedKalmanSmoother::Workspace::completeStep(int t) {
+  if (t > 0) {
+    D[t].diagonal() += weight[t - 1];
+    g[t] += weight[t - 1].cwiseProduct(e[t - 1]);
+  }
+  for (int i = 0; i < n; ++i) {
+    const double x = states(i, t);
+    const bool held = (x <= lower[t][i] && g[t][i] > 0.0) || (x >= upper[t][i] && g[t][i] < 0.0);
+    constraint[t][i] = held ? kHeld : kFree;
+  }
+  target[t].setZero();
+  has_fixed[t] = 0;
+  if (t > 0) scaling[t] += weight[t - 1];
+  scaling[t] = scaling[t].cwiseMax(1e-12);
+}
+
+/// Forward pass (block Cholesky) of the system without the held and fixed variables (their
+/// rows and columns removed, the fixed ones' known delta moved to the right-hand side):
+/// S_t = D_t + mu diag - B_{t-1}^T S_{t-1}^-1 B_{t-1}, z_t = -g_t - B_{t-1}^T S_{t-1}^-1 z_{t-1}.
+void ExtendedKalmanSmoother::Workspace::factorizeStep(int t) {
+  z[t] = -g[t];
+  if (has_fixed[t]) z[t].noalias() -= D[t].selfadjointView<Eigen::Lower>() * target[t];
+  if (t > 0 && has_fixed[t - 1]) z[t].noalias() -= B[t - 1].transpose() * target[t - 1];
+  if (t + 1 < T && has_fixed[t + 1]) z[t].noalias() -= B[t] * target[t + 1];
+  S_work.triangularView<Eigen::Lower>() = D[t];
+  S_work.diagonal() += damping * scaling[t];
+  for (int i = 0; i < n; ++i) {
+    if (constraint[t][i] == kFree) continue;
+    S_work.row(i).head(i).setZero();
+    S_work.col(i).tail(n - i).setZero();
+    S_work(i, i) = 1.0;
+    z[t][i] = 0.0;
+  }
+  if (t > 0) {
+    X = B[t - 1];
     for (int i = 0; i < n; ++i) {
-      const double x = states(i, t);
-      if (!((x <= lower[i] && g[t][i] > 0.0) || (x >= upper[i] && g[t][i] < 0.0))) continue;
-      g[t][i] = 0.0;
-      D[t].row(i).setZero();
-      D[t].col(i).setZero();
-      D[t](i, i) = 1.0;
-      if (t > 0) B[t - 1].col(i).setZero();
-      if (t + 1 < T) B[t].row(i).setZero();
+      if (constraint[t - 1][i] != kFree) X.row(i).setZero();
+      if (constraint[t][i] != kFree) X.col(i).setZero();
     }
+    S[t - 1].matrixL().solveInPlace(X);  // L^-1 B
+    S_work.selfadjointView<Eigen::Lower>().rankUpdate(X.transpose(), -1.0);
+    y = z[t - 1];
+    S[t - 1].matrixL().solveInPlace(y);
+    z[t].noalias() -= X.transpose() * y;
   }
-  // Marquardt's damping mu diag(H) (a floor keeps it positive definite where diag(H) vanishes).
-  std::vector<Eigen::VectorXd> scaling(T);
-  for (int t = 0; t < T; ++t) {
-    scaling[t] = D[t].diagonal().cwiseMax(1e-12);
-    D[t].diagonal() += damping * scaling[t];
-  }
-  // Forward pass (block Cholesky): S_t = D_t - B_{t-1}^T S_{t-1}^-1 B_{t-1}; z_t likewise.
-  std::vector<Eigen::LLT<Eigen::MatrixXd>> S(T);
-  std::vector<Eigen::VectorXd> z(T);
-  for (int t = 0; t < T; ++t) {
-    Eigen::MatrixXd St = D[t];
-    Eigen::VectorXd zt = -g[t];
-    if (t > 0) {
-      St.noalias() -= B[t - 1].transpose() * S[t - 1].solve(B[t - 1]);
-      zt.noalias() -= B[t - 1].transpose() * S[t - 1].solve(z[t - 1]);
+  S[t].compute(S_work);
+  if (S[t].info() != Eigen::Success) factorization_ok = false;
+}
+
+/// Factorizes the steps that are linearized, in order; one thread at a time (the token).
+void ExtendedKalmanSmoother::Workspace::advanceFactorization() {
+  for (;;) {
+    if (factor_token.exchange(true)) return;  // another thread factorizes
+    int t = next_factor.load();
+    while (t < T && ready[t].load()) {
+      completeStep(t);
+      factorizeStep(t);
+      next_factor.store(++t);
     }
-    S[t].compute(St);
-    z[t] = zt;
+    factor_token.store(false);
+    // A step may have become ready after the last check and before the token was released.
+    if (!(t < T && ready[t].load())) return;
   }
-  // Backward pass: delta_t = S_t^-1 (z_t - B_t delta_{t+1}).
-  Eigen::MatrixXd delta(n, T);
+}
+
+/// delta_t = S_t^-1 (z_t - B_t delta_{t+1}) over the free variables (the held and fixed are
+/// decoupled in S_t: zero in the recursion, then set).
+void ExtendedKalmanSmoother::Workspace::backward() {
   for (int t = T - 1; t >= 0; --t) {
-    Eigen::VectorXd rhs = z[t];
+    rhs = z[t];
     if (t + 1 < T) rhs.noalias() -= B[t] * delta.col(t + 1);
-    delta.col(t) = S[t].solve(rhs);
+    S[t].solveInPlace(rhs);
+    for (int i = 0; i < n; ++i)
+      if (constraint[t][i] != kFree) rhs[i] = 0.0;
+    delta.col(t) = rhs;
   }
-  if (predicted_decrease) {
-    double decrease = 0.0;
-    for (int t = 0; t < T; ++t)
-      decrease += 0.5 * (damping * delta.col(t).dot(scaling[t].cwiseProduct(delta.col(t))) - g[t].dot(delta.col(t)));
-    *predicted_decrease = decrease;
+  for (int t = 0; t < T; ++t)
+    if (has_fixed[t]) delta.col(t) += target[t];
+}
+
+int ExtendedKalmanSmoother::Workspace::fixLeavingVariables() {
+  int fixed = 0;
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < n; ++i) {
+      if (constraint[t][i] != kFree) continue;
+      const double x = states(i, t) + delta(i, t);
+      if (x >= lower[t][i] && x <= upper[t][i]) continue;
+      constraint[t][i] = kFixed;
+      target[t][i] = (x < lower[t][i] ? lower[t][i] : upper[t][i]) - states(i, t);
+      has_fixed[t] = 1;
+      ++fixed;
+    }
+  return fixed;
+}
+
+void ExtendedKalmanSmoother::Workspace::releaseFixed() {
+  for (int t = 0; t < T; ++t) {
+    if (!has_fixed[t]) continue;
+    for (int i = 0; i < n; ++i)
+      if (constraint[t][i] == kFixed) constraint[t][i] = kFree;
+    target[t].setZero();
+    has_fixed[t] = 0;
   }
-  return delta;
+}
+
+/// -(g^T delta + delta^T H delta / 2), H = tridiag(B^T, D, B).
+double ExtendedKalmanSmoother::Workspace::predictedDecrease() {
+  double decrease = 0.0;
+  for (int t = 0; t < T; ++t) {
+    const auto d = delta.col(t);
+    product.noalias() = D[t].selfadjointView<Eigen::Lower>() * d;
+    decrease -= g[t].dot(d) + 0.5 * d.dot(product);
+    if (t + 1 == T) continue;
+    product.noalias() = B[t] * delta.col(t + 1);
+    decrease -= d.dot(product);
+  }
+  return decrease;
+}
+
+ExtendedKalmanSmoother::ExtendedKalmanSmoother(const EksSettings& settings)
+    : settings_(settings), pool_(nullptr), workspace_(std::make_unique<Workspace>()) {
+  settings_.validate();
+  pool_ = std::make_unique<problem::ThreadPool>(settings_.threads);
+}
+
+ExtendedKalmanSmoother::~ExtendedKalmanSmoother() = default;
+ExtendedKalmanSmoother::ExtendedKalmanSmoother(ExtendedKalmanSmoother&&) noexcept = default;
+
+int ExtendedKalmanSmoother::threads() const { return pool_->threads(); }
+
+void ExtendedKalmanSmoother::Workspace::linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature) {
+  releaseFixed();  // the forward pass reads step t + 1's fixed variables before t + 1 completes
+  damping = mu;
+  factorization_ok = true;
+  next_factor.store(0);
+  factor_token.store(false);
+  for (int t = 0; t < T; ++t) ready[t].store(false);
+  pool.run(T, [&](int worker, int t) {
+    linearizeStep(worker, t, tolerance, curvature);
+    ready[t].store(true);
+    advanceFactorization();
+  });
+  if (next_factor.load() != T) throw std::logic_error("eks: the forward pass did not reach the end");
+}
+
+void ExtendedKalmanSmoother::Workspace::refactorize(double mu) {
+  damping = mu;
+  factorization_ok = true;
+  for (int t = 0; t < T; ++t) factorizeStep(t);
+}
+
+double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool& pool) {
+  const problem::ChainProblem& p = *problem;
+  pool.run(T, [&](int worker, int t) {
+    problem::ChainData& d = *data[worker];
+    const auto x = candidate.col(t);
+    p.calcCost(d, t, x);
+    double value = 0.5 * d.residual.squaredNorm();
+    if (t + 1 < T) {
+      p.calcTransition(d, t, x);
+      const auto error = candidate.col(t + 1) - d.next;
+      value += 0.5 * error.dot(weight[t].cwiseProduct(error));
+    }
+    candidate_objective[t] = value;
+  });
+  double objective = 0.0;
+  for (const double value : candidate_objective) objective += value;
+  return objective;
 }
 
 EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial,
-                                        const std::atomic<bool>* interrupt) const {
+                                        const std::atomic<bool>* interrupt) {
+  Workspace& ws = *workspace_;
+  ws.prepare(problem, pool_->threads());
+  if (initial.rows() != ws.n || initial.cols() != ws.T)
+    throw InputError("eks: the initial trajectory is " + std::to_string(initial.rows()) + " x " + std::to_string(initial.cols()) +
+                     ", the problem needs " + std::to_string(ws.n) + " x " + std::to_string(ws.T));
   EksResult result;
-  result.states = initial;
-  result.initial_objective = result.objective = problem.calcObjective(initial);
-  result.objective_history.push_back(result.objective);
+  result.objective_history.reserve(settings_.max_sweeps + 1);
+  ws.states = initial;
+  std::fill(ws.cached.begin(), ws.cached.end(), 0);
+  ws.linearized_transitions.store(0);
   double damping = settings_.initial_damping, nu = 2.0;
-  Eigen::VectorXd lower(problem.stateDimension()), upper(problem.stateDimension());
-  LinearizationCache cache;
-  cache.tolerance = settings_.relinearization_tolerance;
-  cache.jacobian.resize(problem.steps());
-  cache.point.resize(problem.steps());
+  bool linearized = false;
+  // J(initial): from the first linearization (its step objectives), or evaluated when no sweep runs.
+  auto started = std::chrono::steady_clock::now();
+  if (settings_.max_sweeps > 0 && !(interrupt && interrupt->load())) {
+    ws.linearizeAndFactorize(*pool_, damping, settings_.relinearization_tolerance, settings_.transition_curvature);
+    linearized = true;
+    result.linearizations = 1;
+    result.objective = 0.0;
+    for (const double value : ws.step_objective) result.objective += value;
+    result.times.linearize += millisecondsSince(started);
+  } else {
+    ws.candidate = ws.states;
+    result.objective = ws.evaluateCandidate(*pool_);
+    result.times.evaluate += millisecondsSince(started);
+  }
+  result.initial_objective = result.objective;
+  result.objective_history.push_back(result.objective);
+
   for (int sweep = 0; sweep < settings_.max_sweeps; ++sweep) {
     if (interrupt && interrupt->load()) {
       result.interrupted = true;
       break;
     }
-    double predicted = 0.0;
-    const Eigen::MatrixXd delta = calcStep(problem, result.states, damping, &predicted, &cache);
-    ++result.sweeps;
-    Eigen::MatrixXd candidate = result.states + delta;
-    for (int t = 0; t < problem.steps(); ++t) {  // x_t in the problem's domain (activations in [0, 1])
-      problem.stateDomain(t, lower, upper);
-      candidate.col(t) = candidate.col(t).cwiseMax(lower).cwiseMin(upper);
+    started = std::chrono::steady_clock::now();
+    if (!linearized) {
+      ws.linearizeAndFactorize(*pool_, damping, settings_.relinearization_tolerance, settings_.transition_curvature);
+      linearized = true;
+      ++result.linearizations;
+      result.times.linearize += millisecondsSince(started);
+      started = std::chrono::steady_clock::now();
+    } else if (sweep > 0) {
+      ws.releaseFixed();
+      ws.refactorize(damping);
     }
-    const double objective = problem.calcObjective(candidate);
-    const double decrease = result.objective - objective;
-    if (std::isfinite(objective) && decrease >= 0.0) {  // accept
+    ++result.sweeps;
+    bool rejected = !ws.factorization_ok;
+    double predicted = 0.0;
+    if (!rejected) {
+      // A variable the step takes out of the domain is fixed onto its face and the others solved
+      // again (an active-set step on the model): clipping it instead would break the model's
+      // balance of the other variables (a clipped activation, q's transition no longer matched).
+      ws.backward();
+      for (int pass = 1; pass < kBoundPasses && ws.factorization_ok && ws.fixLeavingVariables() > 0; ++pass) {
+        ws.refactorize(damping);
+        ws.backward();
+      }
+      rejected = !ws.factorization_ok;
+      predicted = ws.predictedDecrease();
+      for (int t = 0; t < ws.T; ++t)  // x_t in the problem's domain (activations in [0, 1])
+        ws.candidate.col(t) = (ws.states.col(t) + ws.delta.col(t)).cwiseMax(ws.lower[t]).cwiseMin(ws.upper[t]);
+    }
+    result.times.factorize += millisecondsSince(started);
+    double decrease = -1.0, objective = 0.0;
+    if (!rejected) {
+      started = std::chrono::steady_clock::now();
+      objective = ws.evaluateCandidate(*pool_);
+      result.times.evaluate += millisecondsSince(started);
+      decrease = result.objective - objective;
+      rejected = !(std::isfinite(objective) && decrease >= 0.0);
+    }
+    if (!rejected) {  // accept
       const double gain_ratio = predicted > 0.0 ? decrease / predicted : 1.0;
-      result.states = candidate;
+      const double step = ws.delta.cwiseAbs().maxCoeff();
+      ws.states.swap(ws.candidate);
       result.objective = objective;
       result.objective_history.push_back(objective);
       ++result.accepted;
+      linearized = false;
       damping *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain_ratio - 1.0, 3));
       nu = 2.0;
-      if (delta.cwiseAbs().maxCoeff() < settings_.step_tolerance ||
+      if (step < settings_.step_tolerance ||
           decrease <= settings_.relative_decrease_tolerance * std::max(1.0, std::abs(objective))) {
         result.converged = true;
         break;
       }
-    } else {  // reject: the linearization promised too much
+    } else {  // reject: the linearization promised too much (or S was not positive definite)
       damping = std::max(damping, 1e-9) * nu;
       nu *= 2.0;
     }
   }
+  result.states = ws.states;
   result.final_damping = damping;
-  result.transition_linearizations = cache.evaluations;
+  result.transition_linearizations = ws.linearized_transitions.load();
   return result;
+}
+
+Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& states,
+                                                 double damping, double* predicted_decrease) {
+  Workspace& ws = *workspace_;
+  ws.prepare(problem, pool_->threads());
+  ws.states = states;
+  std::fill(ws.cached.begin(), ws.cached.end(), 0);
+  ws.linearizeAndFactorize(*pool_, damping, 0.0, settings_.transition_curvature);
+  if (!ws.factorization_ok) throw std::runtime_error("eks: the damped Gauss-Newton matrix is not positive definite");
+  ws.backward();
+  if (predicted_decrease) *predicted_decrease = ws.predictedDecrease();
+  return ws.delta;
 }
 
 Eigen::MatrixXd ExtendedKalmanSmoother::shifted(const Eigen::Ref<const Eigen::MatrixXd>& states, int steps) {

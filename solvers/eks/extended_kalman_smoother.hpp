@@ -1,26 +1,41 @@
 #pragma once
 /// @file
 /// The iterated extended Kalman smoother of the paper's sec. III-B on a ChainProblem: each sweep
-/// linearizes the residuals and transitions at the current trajectory and solves the Gauss-Newton
+/// linearizes the costs and transitions at the current trajectory and solves the Gauss-Newton
 /// step exactly. The normal equations of a chain are block tridiagonal; their block Cholesky
 /// factorization is the forward (filter) pass and the back substitution the backward (RTS) pass,
 /// O(T n^3) (notes/optimization.md). Levenberg-Marquardt damping mu diag(H) (Marquardt's scaling:
 /// the precisions of q, a and x_0 differ by orders of magnitude) with accept/reject on the true
 /// objective and Nielsen's update from the gain ratio rho = actual / predicted decrease:
-/// accepted (rho > 0): mu *= max(1/3, 1 - (2 rho - 1)^3); rejected: mu *= nu, nu *= 2.
-/// Transition Jacobians (the costly part: finite differences of the RMRC step) may be reused
-/// while a state stays within `relinearization_tolerance` of where they were taken (AICO's
-/// relocation rule, notes/optimization.md); values and residual Jacobians are always exact.
-/// Each candidate is projected onto the problem's stateDomain (the activations onto [0, 1]).
-/// Stops on a small step, a small relative decrease or the sweep limit; an interruption flag,
-/// checked between sweeps, returns the best trajectory found so far.
+/// accepted (rho > 0): mu *= max(1/3, 1 - (2 rho - 1)^3); rejected: mu *= nu, nu *= 2 (a rejected
+/// sweep refactorizes the same linearization).
+///
+/// Parallel over time steps on a ThreadPool (blocking, so it degrades gracefully on shared
+/// cores): the steps are linearized in parallel, and the forward pass runs behind them on
+/// whichever thread finds the next step ready (a pipeline: step t needs step t - 1 factorized);
+/// the candidates' objectives are evaluated in parallel. Results do not depend on the number of
+/// threads. The transition's carried rows (ChainProblem::carriedDimension, a_{t+1} = a_t) are
+/// not formed as matrices. All work memory is sized at the first solve of a problem size and
+/// reused: a sweep allocates nothing.
+///
+/// Transition Jacobians may be reused while a state stays within `relinearization_tolerance` of
+/// where they were taken (AICO's relocation rule); values and cost Jacobians are always exact.
+/// Each candidate is projected onto the problem's stateDomain (the activations onto [0, 1]),
+/// and variables on a face of it whose descent leaves it are held. Stops on a small step, a small
+/// relative decrease or the sweep limit; an interruption flag, checked between sweeps, returns
+/// the best trajectory found so far.
 
 #include <atomic>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "problem/chain_problem.hpp"
+
+namespace rhomp::problem {
+class ThreadPool;
+}
 
 namespace rhomp::eks {
 
@@ -30,6 +45,19 @@ struct EksSettings {
   double step_tolerance = 1e-8;   ///< stop when max |delta| falls below it
   double relative_decrease_tolerance = 1e-10;  ///< stop when an accepted sweep lowers J by less, relative
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
+  int threads = 0;  ///< threads in all, the caller's included (0: one per core)
+  /// Add the problem's exact transition curvature (ChainProblem::addTransitionCurvature) to the
+  /// Gauss-Newton model; false: plain Gauss-Newton.
+  bool transition_curvature = true;
+  /// Throws InputError for a negative sweep limit, damping or tolerance.
+  void validate() const;
+};
+
+/// Wall time of a solve by phase [ms].
+struct EksTimes {
+  double linearize = 0.0;  ///< cost and transition derivatives, with the forward pass running behind them
+  double factorize = 0.0;  ///< refactorizations after a rejected sweep, and the backward passes
+  double evaluate = 0.0;   ///< objectives of the candidates (values only)
 };
 
 struct EksResult {
@@ -37,44 +65,48 @@ struct EksResult {
   double initial_objective = 0.0;
   double objective = 0.0;
   std::vector<double> objective_history;  ///< J after each accepted sweep, starting with J(initial)
-  int sweeps = 0;                  ///< linearizations solved
+  int sweeps = 0;                  ///< Gauss-Newton steps solved (linearized or refactorized)
+  int linearizations = 0;          ///< of them, at a new trajectory
   double final_damping = 0.0;      ///< mu after the last sweep
   int accepted = 0;
-  int transition_linearizations = 0;  ///< df_t/dx_t evaluated (at most sweeps * (T - 1))
+  int transition_linearizations = 0;  ///< df_t/dx_t evaluated (at most linearizations * (T - 1))
   bool converged = false;
   bool interrupted = false;
+  EksTimes times;
 };
 
 class ExtendedKalmanSmoother {
  public:
-  explicit ExtendedKalmanSmoother(const EksSettings& settings = {}) : settings_(settings) {}
+  /// Throws InputError for invalid settings. Starts the settings' threads.
+  explicit ExtendedKalmanSmoother(const EksSettings& settings = {});
+  ~ExtendedKalmanSmoother();
+  ExtendedKalmanSmoother(ExtendedKalmanSmoother&&) noexcept;
 
   /// Optimizes from `initial` (n x T, e.g. the prior or the previous solution shifted). If
   /// `interrupt` becomes true the best trajectory so far is returned at the next sweep boundary.
+  /// One solve at a time per smoother (it owns the work memory).
   EksResult solve(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial,
-                  const std::atomic<bool>* interrupt = nullptr) const;
+                  const std::atomic<bool>* interrupt = nullptr);
 
-  /// Transition Jacobians kept between sweeps, with the states they were taken at.
-  struct LinearizationCache {
-    double tolerance = 0.0;
-    std::vector<Eigen::MatrixXd> jacobian;
-    std::vector<Eigen::VectorXd> point;
-    int evaluations = 0;
-  };
   /// The Gauss-Newton step with damping mu at `states`: delta (n x T) solving
   /// (H + mu diag(H)) delta = -g, H and g of the linearized objective, with the variables held
   /// that sit on a face of the domain and descend out of it. `predicted_decrease` (optional)
-  /// receives the decrease of the quadratic model, -g^T delta / 2 + mu delta^T diag(H) delta / 2;
-  /// `cache` (optional) reuses transition Jacobians within its tolerance.
-  static Eigen::MatrixXd calcStep(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& states,
-                                  double damping, double* predicted_decrease = nullptr, LinearizationCache* cache = nullptr);
+  /// receives the decrease of the quadratic model, -g^T delta / 2 + mu delta^T diag(H) delta / 2.
+  Eigen::MatrixXd calcStep(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& states, double damping,
+                           double* predicted_decrease = nullptr);
 
   /// Shifts a solution by `steps` for the next receding-horizon problem: x_t <- x_{t+steps}, the
   /// last states repeated (warm start).
   static Eigen::MatrixXd shifted(const Eigen::Ref<const Eigen::MatrixXd>& states, int steps);
 
+  const EksSettings& settings() const { return settings_; }
+  int threads() const;
+
  private:
+  struct Workspace;
   EksSettings settings_;
+  std::unique_ptr<problem::ThreadPool> pool_;
+  std::unique_ptr<Workspace> workspace_;
 };
 
 }  // namespace rhomp::eks

@@ -6,18 +6,19 @@
 
 namespace rhomp::ipopt {
 
-ChainEvaluation::ChainEvaluation(const problem::ChainProblem& problem)
-    : problem_(problem), n_(problem.stateDimension()), T_(problem.steps()), next_(n_), lower_(n_), upper_(n_) {
+ChainEvaluation::ChainEvaluation(const problem::ChainProblem& problem, int threads)
+    : problem_(problem), n_(problem.stateDimension()), T_(problem.steps()), pool_(threads), lower_(n_), upper_(n_) {
   if (n_ <= 0 || T_ <= 0)
     throw InputError("chain problem: needs at least one state of positive dimension (got n = " + std::to_string(n_) +
                      ", T = " + std::to_string(T_) + ")");
+  for (int w = 0; w < pool_.threads(); ++w) data_.push_back(problem.createData());
+  cost_.assign(T_, 0.0);
   constraint_offset_.push_back(0);
   for (int t = 0; t < T_; ++t) {
-    const int m = problem.residualDimension(t), c = problem.constraintDimension(t);
-    if (m < 0 || c < 0)
-      throw InputError("chain problem: negative residual or constraint dimension at t = " + std::to_string(t));
-    residual_.emplace_back(m);
-    residual_jacobian_.emplace_back(m, n_);
+    const int c = problem.constraintDimension(t);
+    if (c < 0) throw InputError("chain problem: negative constraint dimension at t = " + std::to_string(t));
+    cost_gradient_.emplace_back(n_);
+    cost_hessian_.emplace_back(n_, n_);
     constraint_jacobian_.emplace_back(c, n_);
     constraint_offset_.push_back(constraint_offset_.back() + c);
     if (t + 1 < T_) {
@@ -32,26 +33,46 @@ ChainEvaluation::ChainEvaluation(const problem::ChainProblem& problem)
   constraint_values_.resize(constraint_offset_.back());
 }
 
-void ChainEvaluation::evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states) {
-  for (int t = 0; t < T_; ++t) {
-    problem_.calcResidual(t, states.col(t), residual_[t], residual_jacobian_[t]);
-    if (t + 1 == T_) continue;
-    problem_.calcTransition(t, states.col(t), next_, transition_jacobian_[t]);
-    transition_error_[t] = states.col(t + 1) - next_;
-  }
+void ChainEvaluation::evaluateSteps(const Eigen::Ref<const Eigen::MatrixXd>& states, bool derivatives) {
+  pool_.run(T_, [&](int worker, int t) {
+    problem::ChainData& d = *data_[worker];
+    const auto x = states.col(t);
+    if (derivatives) {
+      problem_.calcCostDiff(d, t, x);
+      cost_gradient_[t].setZero();
+      cost_hessian_[t].setZero();
+      problem_.addCostGaussNewton(d, cost_gradient_[t], cost_hessian_[t]);
+    } else {
+      problem_.calcCost(d, t, x);
+    }
+    cost_[t] = 0.5 * d.residual.squaredNorm();
+    if (t + 1 == T_) return;
+    if (derivatives) {
+      problem_.calcTransitionDiff(d, t, x);
+      problem_.fullTransitionJacobian(d, transition_jacobian_[t]);
+    } else {
+      problem_.calcTransition(d, t, x);
+    }
+    transition_error_[t] = states.col(t + 1) - d.next;
+  });
 }
 
+void ChainEvaluation::evaluateValues(const Eigen::Ref<const Eigen::MatrixXd>& states) { evaluateSteps(states, false); }
+void ChainEvaluation::evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states) { evaluateSteps(states, true); }
+
 void ChainEvaluation::evaluateConstraints(const Eigen::Ref<const Eigen::MatrixXd>& states) {
-  for (int t = 0; t < T_; ++t) {
+  pool_.run(T_, [&](int worker, int t) {
     const int c = constraint_offset_[t + 1] - constraint_offset_[t];
-    if (c > 0) problem_.calcConstraints(t, states.col(t), constraint_values_.segment(constraint_offset_[t], c), constraint_jacobian_[t]);
-  }
+    if (c > 0)
+      problem_.calcConstraints(*data_[worker], t, states.col(t), constraint_values_.segment(constraint_offset_[t], c),
+                               constraint_jacobian_[t]);
+  });
 }
 
 double ChainEvaluation::objective() const {
   double cost = 0.0;
   for (int t = 0; t < T_; ++t) {
-    cost += 0.5 * residual_[t].squaredNorm();
+    cost += cost_[t];
     if (t + 1 < T_) cost += 0.5 * transition_error_[t].dot(weight_[t].cwiseProduct(transition_error_[t]));
   }
   return cost;
@@ -60,14 +81,14 @@ double ChainEvaluation::objective() const {
 void ChainEvaluation::gradient(Eigen::Ref<Eigen::MatrixXd> gradient) const {
   for (int t = 0; t < T_; ++t) {
     auto g = gradient.col(t);
-    g.noalias() = residual_jacobian_[t].transpose() * residual_[t];
+    g = cost_gradient_[t];
     if (t + 1 < T_) g.noalias() -= transition_jacobian_[t].transpose() * weight_[t].cwiseProduct(transition_error_[t]);
     if (t > 0) g += weight_[t - 1].cwiseProduct(transition_error_[t - 1]);
   }
 }
 
 void ChainEvaluation::hessianDiagonalBlock(int t, Eigen::Ref<Eigen::MatrixXd> block) const {
-  block.noalias() = residual_jacobian_[t].transpose() * residual_jacobian_[t];
+  block = cost_hessian_[t].selfadjointView<Eigen::Lower>();
   if (t + 1 < T_) block.noalias() += transition_jacobian_[t].transpose() * weight_[t].asDiagonal() * transition_jacobian_[t];
   if (t > 0) block.diagonal() += weight_[t - 1];
 }

@@ -1,28 +1,36 @@
 #pragma once
 /// @file
-/// A ChainProblem evaluated at one trajectory x (n x T): residuals r_t, their Jacobians J_t,
+/// A ChainProblem evaluated at one trajectory x (n x T), the steps in parallel on a ThreadPool
+/// with one ChainData per thread: costs l_t with their gradients and Gauss-Newton Hessians,
 /// transitions f_t with A_t = df_t/dx_t, and the transition errors e_t = x_{t+1} - f_t(x_t) with
-/// weights W_t = diag(L_t)^2. From them, with one evaluation shared:
-///   J(x)  = 1/2 sum_t |r_t|^2 + 1/2 sum_{t<T-1} e_t^T W_t e_t
+/// weights W_t = diag(L_t)^2. From them:
+///   J(x)  = sum_t l_t + 1/2 sum_{t<T-1} e_t^T W_t e_t
 ///   g_t   = J_t^T r_t - A_t^T W_t e_t + W_{t-1} e_{t-1}                       (dJ/dx_t)
 ///   H_tt  = J_t^T J_t + A_t^T W_t A_t + W_{t-1},  H_{t+1,t} = -W_t A_t       (Gauss-Newton)
 /// The Gauss-Newton Hessian is block tridiagonal; it is exact where residuals and transitions
-/// are linear. The hard-constraint form's inequalities c_t(x_t) >= 0 are evaluated separately.
+/// are linear. evaluateValues() computes what J needs only (Ipopt's eval_f and line search);
+/// evaluate() also the derivatives. The hard-constraint form's inequalities c_t(x_t) >= 0 are
+/// evaluated separately.
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "problem/chain_problem.hpp"
+#include "problem/thread_pool.hpp"
 
 namespace rhomp::ipopt {
 
 class ChainEvaluation {
  public:
-  /// Allocates all work memory; evaluate() then allocates only what the problem does.
-  explicit ChainEvaluation(const problem::ChainProblem& problem);
+  /// Allocates all work memory; the evaluations then allocate only what the problem does.
+  /// `threads` in all (0: one per core).
+  explicit ChainEvaluation(const problem::ChainProblem& problem, int threads = 1);
 
-  /// Residuals, transitions and their Jacobians at `states` (n x T).
+  /// The costs and transition errors at `states` (n x T): objective() only.
+  void evaluateValues(const Eigen::Ref<const Eigen::MatrixXd>& states);
+  /// The same with their derivatives: objective(), gradient() and the Hessian blocks.
   void evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states);
   /// c_t and dc_t/dx_t at `states`, stacked over t (constraintCount() rows).
   void evaluateConstraints(const Eigen::Ref<const Eigen::MatrixXd>& states);
@@ -46,13 +54,18 @@ class ChainEvaluation {
   double maxViolation(const Eigen::Ref<const Eigen::MatrixXd>& states);
 
   const problem::ChainProblem& problem() const { return problem_; }
+  int threads() const { return pool_.threads(); }
 
  private:
+  void evaluateSteps(const Eigen::Ref<const Eigen::MatrixXd>& states, bool derivatives);
+
   const problem::ChainProblem& problem_;
   int n_, T_;
-  std::vector<Eigen::VectorXd> residual_, transition_error_, weight_;
-  std::vector<Eigen::MatrixXd> residual_jacobian_, transition_jacobian_;
-  Eigen::VectorXd next_;
+  problem::ThreadPool pool_;
+  std::vector<std::unique_ptr<problem::ChainData>> data_;  ///< per thread
+  std::vector<double> cost_;                                ///< l_t
+  std::vector<Eigen::VectorXd> cost_gradient_, transition_error_, weight_;
+  std::vector<Eigen::MatrixXd> cost_hessian_, transition_jacobian_;  ///< J_t^T J_t (lower), full A_t
   std::vector<int> constraint_offset_;
   Eigen::VectorXd constraint_values_, lower_, upper_;
   std::vector<Eigen::MatrixXd> constraint_jacobian_;

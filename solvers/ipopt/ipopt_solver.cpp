@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include <IpIpoptApplication.hpp>
@@ -55,8 +56,9 @@ std::string statusText(Ipopt::ApplicationReturnStatus status) {
 /// its Jacobian. Callbacks never throw: an exception becomes `false` and its message is kept.
 class ChainNlp final : public Ipopt::TNLP {
  public:
-  ChainNlp(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial, Formulation formulation)
-      : problem_(problem), evaluation_(problem), hard_(formulation == Formulation::Hard), n_(problem.stateDimension()),
+  ChainNlp(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial, Formulation formulation,
+           int threads)
+      : problem_(problem), evaluation_(problem, threads), hard_(formulation == Formulation::Hard), n_(problem.stateDimension()),
         T_(problem.steps()), initial_(initial), states_(initial), solution_(initial), block_(n_, n_) {}
 
   const Eigen::MatrixXd& solution() const { return solution_; }
@@ -108,14 +110,14 @@ class ChainNlp final : public Ipopt::TNLP {
 
   bool eval_f(Index, const Number* x, bool new_x, Number& obj_value) override {
     return guarded([&] {
-      ensureObjective(x, new_x);
+      ensureValues(x, new_x);
       obj_value = evaluation_.objective();
     });
   }
 
   bool eval_grad_f(Index, const Number* x, bool new_x, Number* grad_f) override {
     return guarded([&] {
-      ensureObjective(x, new_x);
+      ensureDerivatives(x, new_x);
       evaluation_.gradient(Eigen::Map<Eigen::MatrixXd>(grad_f, n_, T_));
     });
   }
@@ -164,7 +166,7 @@ class ChainNlp final : public Ipopt::TNLP {
         }
         return;
       }
-      ensureObjective(x, new_x);
+      ensureDerivatives(x, new_x);
       for (int t = 0; t < T_; ++t) {
         evaluation_.hessianDiagonalBlock(t, block_);
         for (int j = 0; j < n_; ++j)
@@ -199,13 +201,21 @@ class ChainNlp final : public Ipopt::TNLP {
   void takeX(const Number* x, bool new_x) {
     if (!new_x) return;
     states_ = Eigen::Map<const Eigen::MatrixXd>(x, n_, T_);
-    objective_current_ = constraints_current_ = false;
+    objective_current_ = derivatives_current_ = constraints_current_ = false;
   }
-  void ensureObjective(const Number* x, bool new_x) {
+  /// Values only (eval_f, the line search's trial points).
+  void ensureValues(const Number* x, bool new_x) {
     takeX(x, new_x);
     if (objective_current_) return;
-    evaluation_.evaluate(states_);
+    evaluation_.evaluateValues(states_);
     objective_current_ = true;
+    recordIfBest();
+  }
+  void ensureDerivatives(const Number* x, bool new_x) {
+    takeX(x, new_x);
+    if (derivatives_current_) return;
+    evaluation_.evaluate(states_);
+    objective_current_ = derivatives_current_ = true;
     recordIfBest();
   }
   void ensureConstraints(const Number* x, bool new_x) {
@@ -230,7 +240,7 @@ class ChainNlp final : public Ipopt::TNLP {
   bool hard_;
   int n_, T_;
   Eigen::MatrixXd initial_, states_, solution_, block_;
-  bool objective_current_ = false, constraints_current_ = false;
+  bool objective_current_ = false, derivatives_current_ = false, constraints_current_ = false;
   Eigen::MatrixXd best_feasible_;
   double best_objective_ = std::numeric_limits<double>::infinity();
   std::string callback_error_;
@@ -243,6 +253,7 @@ void IpoptSettings::validate() const {
     throw InputError("ipopt settings: tolerance, acceptable_tolerance and max_cpu_seconds must be positive (got " +
                      std::to_string(tolerance) + ", " + std::to_string(acceptable_tolerance) + ", " +
                      std::to_string(max_cpu_seconds) + ")");
+  if (threads < 0) throw InputError("ipopt settings: threads must not be negative (got " + std::to_string(threads) + ")");
   if (max_iterations < 0) throw InputError("ipopt settings: max_iterations must not be negative (got " + std::to_string(max_iterations) + ")");
   if (print_level < 0 || print_level > 12)
     throw InputError("ipopt settings: print_level must be in 0 .. 12 (got " + std::to_string(print_level) + ")");
@@ -258,8 +269,9 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
   if (!initial.allFinite()) throw InputError("ipopt: the initial trajectory has NaN or Inf entries");
 
   IpoptResult result;
-  result.initial_objective = problem.calcObjective(initial);
-  Ipopt::SmartPtr<ChainNlp> nlp = new ChainNlp(problem, initial, settings_.formulation);
+  const std::unique_ptr<problem::ChainData> data = problem.createData();
+  result.initial_objective = problem.calcObjective(*data, initial);
+  Ipopt::SmartPtr<ChainNlp> nlp = new ChainNlp(problem, initial, settings_.formulation, settings_.threads);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   Ipopt::OptionsList& options = *app->Options();
   const bool options_ok = options.SetStringValue("sb", "yes") && options.SetIntegerValue("print_level", settings_.print_level) &&
@@ -283,16 +295,16 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
   if (!result.success && !nlp->callbackError().empty()) result.status += " (an evaluation failed: " + nlp->callbackError() + ")";
   if (Ipopt::IsValid(app->Statistics())) result.iterations = app->Statistics()->IterationCount();
   result.states = nlp->solution();
-  result.objective = problem.calcObjective(result.states);
+  result.objective = problem.calcObjective(*data, result.states);
   // A failed solve (nonsmooth J or c, e.g. nearest features switching) returns the best
   // feasible point it evaluated, if that is better than where it stopped.
   if (!result.success && nlp->bestFeasible().size() > 0 && nlp->bestFeasibleObjective() < result.objective) {
     result.states = nlp->bestFeasible();
-    result.objective = problem.calcObjective(result.states);
+    result.objective = problem.calcObjective(*data, result.states);
     result.returned_best_feasible = true;
     result.status += "; returned the best feasible iterate";
   }
-  if (settings_.formulation == Formulation::Hard) result.max_constraint_violation = ChainEvaluation(problem).maxViolation(result.states);
+  if (settings_.formulation == Formulation::Hard) result.max_constraint_violation = ChainEvaluation(problem, settings_.threads).maxViolation(result.states);
   return result;
 }
 

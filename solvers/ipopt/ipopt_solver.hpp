@@ -30,7 +30,8 @@ struct IpoptSettings {
   int max_iterations = 500;
   double max_cpu_seconds = 1e6;
   int print_level = 0;                 ///< 0 .. 12; the banner is always off (`sb yes`)
-  /// Throws InputError for non-positive tolerances or limits, or a print level outside 0 .. 12.
+  int threads = 0;                     ///< of the evaluations, the caller's included (0: one per core)
+  /// Throws InputError for non-positive tolerances or limits, negative threads, or a print level outside 0 .. 12.
   void validate() const;
 };
 

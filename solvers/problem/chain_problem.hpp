@@ -1,32 +1,90 @@
 #pragma once
 /// @file
 /// The structure every horizon problem of rhomp has (eq. 11 as a MAP problem): states
-/// x_0 .. x_{T-1}, a transition x_{t+1} = f_t(x_t) + noise, and residuals of each state. With
-/// whitened residuals (their precisions folded in as square roots) the negative log posterior is
-///   J(x) = 1/2 sum_t |r_t(x_t)|^2 + 1/2 sum_{t<T-1} |L_t (x_{t+1} - f_t(x_t))|^2,
+/// x_0 .. x_{T-1}, a transition x_{t+1} = f_t(x_t) + noise, and a cost of each state. With
+/// whitened residuals (precisions folded in as square roots) the negative log posterior is
+///   J(x) = sum_t l_t(x_t) + 1/2 sum_{t<T-1} |L_t (x_{t+1} - f_t(x_t))|^2,
+///   l_t(x_t) = 1/2 sum_k |r_{t,k}(x_t)|^2  (a named sum of residual terms, Crocoddyl's CostModelSum),
 /// L_t = diag of the transition's square-root precision. The EKS (solvers/eks) and the Ipopt
 /// reference read this one interface, so their results are comparable by construction.
+///
+/// Model / data split (Crocoddyl, Pinocchio): a problem is immutable; every evaluator (a solver
+/// thread) owns a ChainData from createData() and the calc functions write only into it. The value
+/// functions (calcCost, calcTransition) serve objective evaluations and line-search trials; the
+/// Diff variants also give the derivatives of a linearization.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
 namespace rhomp::problem {
 
+/// How a cost term's Jacobian is stored in ChainData::term_jacobian.
+enum class TermShape {
+  Dense,     ///< dimension x variables
+  Diagonal,  ///< dimension == variables and r_i depends on x[first + i] only: one column, dr_i/dx_{first+i}
+};
+
+/// One named item of the state cost: a whitened residual of `dimension` rows that depends on the
+/// variables [first, first + variables) of x_t.
+struct CostTerm {
+  std::string name;
+  int dimension = 0;
+  int first = 0, variables = 0;
+  TermShape shape = TermShape::Dense;
+  int offset = 0;  ///< its first row in ChainData::residual (set by ChainProblem::setCostTerms)
+};
+
+/// The workspace of one evaluator of a ChainProblem. Problems derive their own from it.
+struct ChainData {
+  virtual ~ChainData() = default;
+  Eigen::VectorXd residual;                    ///< r_t, the terms stacked in costTerms() order
+  std::vector<Eigen::MatrixXd> term_jacobian;  ///< per term (TermShape), from calcCostDiff
+  Eigen::VectorXd next;                        ///< f_t(x_t)
+  /// d f_t / d x_t without the carried rows (ChainProblem::carriedDimension): (n - c) x n
+  Eigen::MatrixXd transition_jacobian;
+  /// Scratch of the Gauss-Newton accumulation (addGaussNewton): the non-zero rows of a dense term.
+  Eigen::MatrixXd compact_jacobian;
+  Eigen::VectorXd compact_residual;
+};
+
 class ChainProblem {
  public:
   virtual ~ChainProblem() = default;
-  virtual int steps() const = 0;            ///< T
-  virtual int stateDimension() const = 0;   ///< n, the same for every t
-  virtual int residualDimension(int t) const = 0;
-  /// Whitened residual r_t(x_t) and its Jacobian dr_t/dx_t (residualDimension(t) x n).
-  virtual void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> residual,
-                            Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
-  /// f_t(x_t) and df_t/dx_t (n x n), t < T - 1.
-  virtual void calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
-                              Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
-  /// f_t(x_t) alone (for objective evaluations); the default calls calcTransition.
-  virtual void calcTransitionValue(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next) const;
+  /// Unique per problem object: solvers keep their workspaces (ChainData) for the same id.
+  std::uint64_t id() const { return id_; }
+  virtual int steps() const = 0;           ///< T
+  virtual int stateDimension() const = 0;  ///< n, the same for every t
+  /// The last c components of x are carried unchanged by the transition (as a_{t+1} = a_t of
+  /// eq. 11): f_t(x)_i = x_i for them, and their rows of df/dx are those of the identity.
+  virtual int carriedDimension() const { return 0; }
+
+  /// The named terms of the state cost, the same for every t (their weights may depend on t).
+  const std::vector<CostTerm>& costTerms() const { return terms_; }
+  int residualDimension() const { return residual_dimension_; }
+
+  /// A workspace for one evaluator (one per thread), sized once.
+  virtual std::unique_ptr<ChainData> createData() const = 0;
+
+  /// r_t(x_t) into data.residual.
+  virtual void calcCost(ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const = 0;
+  /// r_t(x_t) and every term's Jacobian into data.
+  virtual void calcCostDiff(ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const = 0;
+  /// f_t(x_t) into data.next, t < T - 1.
+  virtual void calcTransition(ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const = 0;
+  /// f_t(x_t) and df_t/dx_t (the rows that are not carried) into data.
+  virtual void calcTransitionDiff(ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const = 0;
   /// The diagonal of L_t, t < T - 1.
-  virtual Eigen::VectorXd transitionSqrtPrecision(int t) const = 0;
+  virtual const Eigen::VectorXd& transitionSqrtPrecision(int t) const = 0;
+  /// Second-order information of the transition beyond Gauss-Newton, where a problem has it
+  /// exactly: after calcTransitionDiff(data, t, x), adds sum_k v_k d^2 f_k / dx^2 (v of size
+  /// n - carried) to the lower triangle of `hessian` (n x n) in the variables it covers (the
+  /// solvers pass v = -W_t e_t, the weighted transition error). Default: nothing (Gauss-Newton).
+  virtual void addTransitionCurvature(ChainData& /*data*/, int /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*v*/,
+                                      Eigen::Ref<Eigen::MatrixXd> /*hessian*/) const {}
 
   /// The box outside which the problem is flat in x_t (e.g. activations the transition clips to
   /// [0, 1]): restricting x_t to it changes no minimum and keeps derivative-based solvers off
@@ -38,11 +96,33 @@ class ChainProblem {
   virtual void stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const;
   virtual int constraintDimension(int /*t*/) const { return 0; }
   /// c_t(x_t) and dc_t/dx_t (constraintDimension(t) x n).
-  virtual void calcConstraints(int /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*x*/, Eigen::Ref<Eigen::VectorXd> /*values*/,
-                               Eigen::Ref<Eigen::MatrixXd> /*jacobian*/) const {}
+  virtual void calcConstraints(ChainData& /*data*/, int /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*x*/,
+                               Eigen::Ref<Eigen::VectorXd> /*values*/, Eigen::Ref<Eigen::MatrixXd> /*jacobian*/) const {}
 
+  // ---- built on the functions above --------------------------------------------------------
   /// J(x) for the stacked states (n x T).
-  double calcObjective(const Eigen::Ref<const Eigen::MatrixXd>& states) const;
+  double calcObjective(ChainData& data, const Eigen::Ref<const Eigen::MatrixXd>& states) const;
+  /// J split by term: one entry per cost term, then the transition; they sum to J.
+  Eigen::VectorXd calcObjectiveTerms(ChainData& data, const Eigen::Ref<const Eigen::MatrixXd>& states) const;
+  /// The names of calcObjectiveTerms' entries ("transition" last).
+  std::vector<std::string> objectiveTermNames() const;
+  /// The full df_t/dx_t (n x n) from data after calcTransitionDiff: the carried rows added.
+  void fullTransitionJacobian(const ChainData& data, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
+  /// After calcCostDiff: gradient += J_t^T r_t and the lower triangle of hessian += J_t^T J_t
+  /// (the Gauss-Newton Hessian of l_t), term by term over the rows that depend on x_t.
+  void addCostGaussNewton(ChainData& data, Eigen::Ref<Eigen::VectorXd> gradient, Eigen::Ref<Eigen::MatrixXd> hessian) const;
+
+ protected:
+  ChainProblem();
+  /// Sets the named terms (their offsets follow their order). Derived problems call it once.
+  void setCostTerms(std::vector<CostTerm> terms);
+  /// Sizes the generic fields of `data` for this problem.
+  void initData(ChainData& data) const;
+
+ private:
+  std::uint64_t id_;
+  std::vector<CostTerm> terms_;
+  int residual_dimension_ = 0;
 };
 
 }  // namespace rhomp::problem

@@ -10,8 +10,17 @@ double millisecondsSince(std::chrono::steady_clock::time_point started) {
 }
 }  // namespace
 
-BlockPlanner::BlockPlanner(const scenario::Scenario& scenario)
-    : scenario_(scenario), workspace_(scenario.simulator->createWorkspace()), smoother_(scenario.optimizer.eks) {}
+namespace {
+eks::EksSettings withThreads(eks::EksSettings settings, int threads) {
+  if (threads >= 0) settings.threads = threads;
+  return settings;
+}
+}  // namespace
+
+BlockPlanner::BlockPlanner(const scenario::Scenario& scenario, int threads)
+    : scenario_(scenario), workspace_(scenario.simulator->createWorkspace()),
+      smoother_(withThreads(scenario.optimizer.eks, threads)), problem_(scenario::makeHorizonProblem(scenario)),
+      data_(problem_->createData()) {}
 
 const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, double risk, const Eigen::MatrixXd* previous,
                                     const std::atomic<bool>* interrupt) {
@@ -21,14 +30,14 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   plan_.prediction_ms = millisecondsSince(started);
 
   started = std::chrono::steady_clock::now();
-  problem_ = scenario::makeHorizonProblem(s, plan_.prior);
+  problem_->setPrior(plan_.prior);
   const Eigen::MatrixXd prior_states = problem_->priorStates();
-  plan_.prior_objective = problem_->calcObjective(prior_states);
+  plan_.prior_objective = problem_->calcObjective(*data_, prior_states);
   plan_.warm_started = false;
   Eigen::MatrixXd warm;
   if (previous && previous->cols() == prior_states.cols() && previous->rows() == prior_states.rows()) {
     warm = warmStart(*previous, prior_states, s.block_steps);
-    plan_.warm_started = problem_->calcObjective(warm) < plan_.prior_objective;
+    plan_.warm_started = problem_->calcObjective(*data_, warm) < plan_.prior_objective;
   }
   plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
   plan_.optimization_ms = millisecondsSince(started);

@@ -13,7 +13,7 @@
 
 #include "eks/extended_kalman_smoother.hpp"
 #include "predict/kinematic_simulator.hpp"
-#include "problem/horizon_problem.hpp"
+#include "optimize/horizon_problem.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::horizon {
@@ -32,7 +32,8 @@ struct BlockPlan {
 class BlockPlanner {
  public:
   /// Keeps a reference to the scenario (it must outlive the planner).
-  explicit BlockPlanner(const scenario::Scenario& scenario);
+  /// `threads`: of the EKS, the caller's included (-1: the scenario's optimizer.eks.threads).
+  explicit BlockPlanner(const scenario::Scenario& scenario, int threads = -1);
 
   /// Predicts T_h steps from `start` with the risk held, optimizes, and returns the plan (valid
   /// until the next call). `previous`: the optimized states of the block before, which started
@@ -50,7 +51,8 @@ class BlockPlanner {
   predict::SimulatorWorkspace workspace_;
   eks::ExtendedKalmanSmoother smoother_;
   BlockPlan plan_;
-  std::unique_ptr<problem::HorizonProblem> problem_;
+  std::unique_ptr<optimize::HorizonProblem> problem_;  ///< one for every block (the EKS keeps its workspace)
+  std::unique_ptr<problem::ChainData> data_;
 };
 
 }  // namespace rhomp::horizon

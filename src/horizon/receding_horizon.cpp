@@ -1,8 +1,8 @@
 #include "horizon/receding_horizon.hpp"
 
+#include <algorithm>
 #include <cmath>
-
-#include <omp.h>
+#include <thread>
 
 #include "common/input_error.hpp"
 #include "horizon/block_planner.hpp"
@@ -13,6 +13,13 @@ namespace rhomp::horizon {
 namespace {
 double millisecondsSince(std::chrono::steady_clock::time_point started) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+}
+
+/// On the wall clock the control loop needs a core of its own: the optimization gets the others
+/// (the scenario's optimizer.eks.threads where it sets them).
+int optimizerThreads(const scenario::Scenario& scenario, Clock clock) {
+  if (clock != Clock::Wall || scenario.optimizer.eks.threads > 0) return -1;
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1);
 }
 }  // namespace
 
@@ -33,8 +40,8 @@ struct RecedingHorizonScheduler::Job {
 };
 
 struct RecedingHorizonScheduler::WorkerState {
-  explicit WorkerState(const scenario::Scenario& scenario)
-      : planner(scenario), workspace(scenario.simulator->createWorkspace()) {}
+  WorkerState(const scenario::Scenario& scenario, int threads)
+      : planner(scenario, threads), workspace(scenario.simulator->createWorkspace()) {}
   BlockPlanner planner;
   predict::SimulatorWorkspace workspace;
 };
@@ -43,7 +50,7 @@ RecedingHorizonScheduler::RecedingHorizonScheduler(const scenario::Scenario& sce
     : scenario_(scenario),
       clock_(clock),
       loop_workspace_(scenario.simulator->createWorkspace()),
-      worker_state_(std::make_unique<WorkerState>(scenario)) {
+      worker_state_(std::make_unique<WorkerState>(scenario, optimizerThreads(scenario, clock))) {
   const int needed = scenario.block_steps + 2;  // a lead of at least one step
   if (scenario.horizon_steps < needed)
     throw InputError(scenario.file + ": parameters.horizon_steps (" + std::to_string(scenario.horizon_steps) +
@@ -200,9 +207,6 @@ RecedingHorizonScheduler::Block RecedingHorizonScheduler::takeResult(const std::
 }
 
 void RecedingHorizonScheduler::workerLoop() {
-  // On the wall clock the control loop needs a core of its own: the optimization's finite
-  // differences (OpenMP) get the others.
-  if (clock_ == Clock::Wall) omp_set_num_threads(std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1));
   for (;;) {
     std::shared_ptr<Job> job;
     {

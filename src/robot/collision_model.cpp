@@ -768,22 +768,31 @@ void CollisionModel::calcResiduals(const KinematicsData& kinematics, CollisionDa
   calcDistances(kinematics, data, params.margin);
   residual.setZero();
   jacobian.setZero();
-  const double root = std::sqrt(2.0 * params.weight * params.slope);
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const PairDistance& pair = data.pair[p];
     if (!pair.exact || pair.distance > params.margin) continue;
     double slope = 0.0;
-    if (pair.distance > 0.0) {  // rho = sqrt(2 w s) u^(3/2) sqrt(2 - u), rho' = c' / rho in closed form
-      const double u = (params.margin - pair.distance) / params.margin, root_u = std::sqrt(u), tail = std::sqrt(2.0 - u);
-      residual[p] = root * u * root_u * tail;
-      slope = -root / params.margin * root_u * (3.0 - 2.0 * u) / tail;
-    } else {
-      const double inside = std::sqrt(1.0 - 2.0 * pair.distance / params.margin);
-      residual[p] = root * inside;
-      slope = -root / (params.margin * inside);
-    }
+    residual[p] = pairResidual(pair.distance, params, &slope);
     addDistanceGradient(kinematics, data, static_cast<int>(p), slope, jacobian.row(static_cast<Eigen::Index>(p)).transpose());
   }
+}
+
+double CollisionModel::pairResidual(double distance, const CollisionCostParams& params, double* derivative) {
+  double slope = 0.0, residual = 0.0;
+  const double root = std::sqrt(2.0 * params.weight * params.slope);
+  if (distance > params.margin) {
+    residual = 0.0;
+  } else if (distance > 0.0) {  // rho = sqrt(2 w s) u^(3/2) sqrt(2 - u), rho' = c' / rho in closed form
+    const double u = (params.margin - distance) / params.margin, root_u = std::sqrt(u), tail = std::sqrt(2.0 - u);
+    residual = root * u * root_u * tail;
+    slope = -root / params.margin * root_u * (3.0 - 2.0 * u) / tail;
+  } else {
+    const double inside = std::sqrt(1.0 - 2.0 * distance / params.margin);
+    residual = root * inside;
+    slope = -root / (params.margin * inside);
+  }
+  if (derivative) *derivative = slope;
+  return residual;
 }
 
 void CollisionModel::calcDistancesAndJacobian(const KinematicsData& kinematics, CollisionData& data, double cutoff,

@@ -219,6 +219,8 @@ class CollisionModel {
   static double pairCost(double distance, const CollisionCostParams& params);
   static double pairCostDerivative(double distance, const CollisionCostParams& params);
   static double pairCostSecondDerivative(double distance, const CollisionCostParams& params);
+  /// rho(d) of calcResiduals (1/2 rho^2 = pairCost), and d rho / dd into `derivative` if given.
+  static double pairResidual(double distance, const CollisionCostParams& params, double* derivative = nullptr);
 
  private:
   void buildPairs(const CollisionPairOptions& options);

@@ -403,7 +403,7 @@ class Builder {
     o.joint_limits = joint_limits_;
     const std::string key = "optimizer";
     const YAML::Node node = r_.has(root, "optimizer") ? root["optimizer"] : YAML::Node(YAML::NodeType::Map);
-    r_.expectMap(node, key, {"precision", "similarity", "eks"});
+    r_.expectMap(node, key, {"precision", "similarity", "eks", "transition_derivative"});
     r_.setEnclosing(node);
     if (r_.has(node, "precision")) {
       const YAML::Node n = node["precision"];
@@ -411,7 +411,7 @@ class Builder {
       r_.expectMap(n, k, {"transition_q", "transition_a", "task_start", "task_end", "prior_start", "prior_end", "start_clamp",
                           "collision", "joint_limit"});
       r_.setEnclosing(n);
-      problem::PrecisionSchedule& p = o.precision;
+      optimize::PrecisionSchedule& p = o.precision;
       const std::pair<const char*, double*> fields[] = {
           {"transition_q", &p.transition_q}, {"transition_a", &p.transition_a}, {"task_start", &p.task_start},
           {"task_end", &p.task_end},         {"prior_start", &p.prior_start},   {"prior_end", &p.prior_end},
@@ -447,10 +447,20 @@ class Builder {
             o.similarity.joints.push_back(j);
       }
     }
+    if (r_.has(node, "transition_derivative")) {
+      const std::string value = r_.string(node["transition_derivative"], key + ".transition_derivative");
+      if (value == "exact")
+        o.transition_derivative = optimize::TransitionDerivative::Exact;
+      else if (value == "finite_differences")
+        o.transition_derivative = optimize::TransitionDerivative::FiniteDifferences;
+      else
+        r_.fail(node["transition_derivative"], key + ".transition_derivative", "must be exact or finite_differences, got '" + value + "'");
+    }
     if (r_.has(node, "eks")) {
       const YAML::Node n = node["eks"];
       const std::string k = key + ".eks";
-      r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "relinearization_tolerance"});
+      r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "relinearization_tolerance",
+                          "threads"});
       r_.setEnclosing(n);
       if (r_.has(n, "max_sweeps")) {
         o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
@@ -462,6 +472,10 @@ class Builder {
         o.eks.relative_decrease_tolerance = r_.positive(n["relative_decrease_tolerance"], k + ".relative_decrease_tolerance");
       if (r_.has(n, "relinearization_tolerance"))
         o.eks.relinearization_tolerance = r_.nonNegative(n["relinearization_tolerance"], k + ".relinearization_tolerance");
+      if (r_.has(n, "threads")) {
+        o.eks.threads = r_.integer(n["threads"], k + ".threads");
+        if (o.eks.threads < 0) r_.fail(n["threads"], k + ".threads", "must be 0 (one per core) or positive");
+      }
     }
   }
 
@@ -711,11 +725,16 @@ Scenario loadScenario(const std::string& path) {
   return scenario;
 }
 
-std::unique_ptr<problem::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior, bool hard) {
+std::unique_ptr<optimize::HorizonProblem> makeHorizonProblem(const Scenario& scenario, bool hard) {
   const OptimizerSettings& o = scenario.optimizer;
-  return std::make_unique<problem::HorizonProblem>(*scenario.simulator, prior, o.similarity,
-                                                   hard ? o.precision.withoutCosts() : o.precision,
-                                                   scenario.rmrc->collisionParams(), o.joint_limits);
+  return std::make_unique<optimize::HorizonProblem>(*scenario.simulator, o.similarity, hard ? o.precision.withoutCosts() : o.precision,
+                                                    scenario.rmrc->collisionParams(), o.joint_limits, o.transition_derivative);
+}
+
+std::unique_ptr<optimize::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior, bool hard) {
+  std::unique_ptr<optimize::HorizonProblem> problem = makeHorizonProblem(scenario, hard);
+  problem->setPrior(prior);
+  return problem;
 }
 
 }  // namespace rhomp::scenario

@@ -18,10 +18,10 @@
 #include "eks/extended_kalman_smoother.hpp"
 #include "horizon/receding_horizon_settings.hpp"
 #include "motion/hierarchy.hpp"
+#include "optimize/horizon_problem.hpp"
 #include "ode/integrator.hpp"
 #include "plant/plant.hpp"
 #include "predict/kinematic_simulator.hpp"
-#include "problem/horizon_problem.hpp"
 #include "risk/disturbance.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
@@ -55,9 +55,11 @@ struct PlaceTarget {
 
 /// The optimizer of the horizon problem (eq. 11, section `optimizer`).
 struct OptimizerSettings {
-  problem::PrecisionSchedule precision;
+  optimize::PrecisionSchedule precision;
   /// Default: the hands of the graspables at their grasp points, and their grasp joints.
-  problem::SimilarityTasks similarity;
+  optimize::SimilarityTasks similarity;
+  /// optimizer.transition_derivative: exact (default) or finite_differences (for checking).
+  optimize::TransitionDerivative transition_derivative = optimize::TransitionDerivative::Exact;
   robot::JointLimitCostParams joint_limits;  ///< the problem's joint-limit cost: parameters.joint_limits
   eks::EksSettings eks;
 };
@@ -102,7 +104,10 @@ Scenario loadScenario(const std::string& path);
 /// The horizon problem of eq. 11 around `prior` with the scenario's optimizer settings and
 /// collision cost; `hard`: the hard-constraint form (collision and joint-limit costs off, see
 /// PrecisionSchedule::withoutCosts). The scenario and `prior` must outlive it.
-std::unique_ptr<problem::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior,
-                                                            bool hard = false);
+std::unique_ptr<optimize::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior,
+                                                             bool hard = false);
+/// The same without a prior yet (HorizonProblem::setPrior before a solve): one problem for all
+/// the blocks of a receding horizon.
+std::unique_ptr<optimize::HorizonProblem> makeHorizonProblem(const Scenario& scenario, bool hard = false);
 
 }  // namespace rhomp::scenario

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "common/pose.hpp"
+#include "eks/extended_kalman_smoother.hpp"
 #include "robot/collision_model.hpp"
 #include "robot/joint_limit_cost.hpp"
 #include "scenario/scenario.hpp"
@@ -159,3 +160,71 @@ TEST_P(CandyControlStep, AllocatesNothingButFclGjkObjects) {
 INSTANTIATE_TEST_SUITE_P(Integrators, CandyControlStep,
                          ::testing::Values(rhomp::ode::Method::Rk4, rhomp::ode::Method::CvodeBdf, rhomp::ode::Method::CvodeAdams),
                          [](const auto& info) { return std::string(rhomp::ode::toString(info.param)); });
+
+namespace {
+
+/// The candy scenario with every collision pair that goes through FCL's GJK (box-box, and a
+/// cylinder against anything) left out, so that nothing but rhomp allocates: the model, RMRC and
+/// simulator rebuilt on it.
+struct CandyWithoutGjkPairs {
+  rhomp::scenario::Scenario s = rhomp::scenario::loadScenario(rhomp::test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  std::unique_ptr<CollisionModel> collision;
+  std::unique_ptr<rhomp::control::Rmrc> rmrc;
+
+  CandyWithoutGjkPairs() {
+    const CollisionModel& original = *s.collision;
+    CollisionPairOptions options;
+    options.carriable_objects = {"cup"};
+    options.home = s.initial_q;
+    const std::vector<CollisionShape>& shapes = original.shapes();
+    auto ownerName = [&](const CollisionShape& c) {
+      return c.link >= 0 ? s.robot->description().links[c.link].name : original.environment()[c.object].name;
+    };
+    auto boxOrCylinder = [](const CollisionShape& c) { return c.shape.kind == Shape::Kind::Box || c.shape.kind == Shape::Kind::Cylinder; };
+    for (std::size_t i = 0; i < shapes.size(); ++i)
+      for (std::size_t j = i + 1; j < shapes.size(); ++j) {
+        const bool cylinder = shapes[i].shape.kind == Shape::Kind::Cylinder || shapes[j].shape.kind == Shape::Kind::Cylinder;
+        if ((boxOrCylinder(shapes[i]) && boxOrCylinder(shapes[j])) || cylinder)
+          options.excluded.emplace_back(ownerName(shapes[i]), ownerName(shapes[j]));
+      }
+    std::vector<EnvironmentObject> environment = original.environment();
+    collision = std::make_unique<CollisionModel>(*s.robot, environment, options);
+    rmrc = std::make_unique<rhomp::control::Rmrc>(*s.robot, *collision, s.rmrc->params(), s.rmrc->collisionParams(),
+                                                  s.optimizer.joint_limits);
+    s.simulator = std::make_unique<rhomp::predict::KinematicSimulator>(*s.robot, *collision, *s.motion, *rmrc, s.integrator,
+                                                                       s.simulator->graspables(), s.dt);
+  }
+};
+
+}  // namespace
+
+TEST(NoAllocation, EksSweepsAfterTheFirst) {
+  // The EKS on a 20-step candy horizon (exact derivatives, both threads): a solve of 4 sweeps
+  // allocates exactly what a solve of 1 sweep does (its result), so the sweeps after the first
+  // allocate nothing, on either thread.
+  CandyWithoutGjkPairs candy;
+  const rhomp::scenario::Scenario& s = candy.s;
+  rhomp::predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  rhomp::predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  for (int k = 0; k < 150; ++k) s.simulator->step(state, 0.0, ws);
+  const rhomp::predict::Prediction prior = s.simulator->predict(state, 20, 0.0, ws);
+  const std::unique_ptr<rhomp::optimize::HorizonProblem> problem = rhomp::scenario::makeHorizonProblem(s, prior);
+  const Eigen::MatrixXd start = problem->priorStates();
+  auto allocationsOfASolve = [&](int sweeps) {
+    rhomp::eks::EksSettings settings = s.optimizer.eks;
+    settings.max_sweeps = sweeps;
+    settings.threads = 2;
+    settings.step_tolerance = settings.relative_decrease_tolerance = 0.0;  // every sweep runs
+    rhomp::eks::ExtendedKalmanSmoother smoother(settings);
+    smoother.solve(*problem, start);  // sizes the workspace
+    allocations = 0;
+    counting = true;
+    const rhomp::eks::EksResult result = smoother.solve(*problem, start);
+    counting = false;
+    EXPECT_EQ(result.sweeps, sweeps);
+    return allocations.load();
+  };
+  const long one = allocationsOfASolve(1), four = allocationsOfASolve(4);
+  std::cout << "mallocs of an EKS solve: " << one << " with 1 sweep, " << four << " with 4\n";
+  EXPECT_EQ(four, one) << "the sweeps after the first allocate";
+}

@@ -3,6 +3,7 @@
 /// A linear-quadratic ChainProblem with random data for the solver tests (EKS, Ipopt): its
 /// minimizer is known from the dense normal equations.
 
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -14,11 +15,54 @@
 
 namespace rhomp::test {
 
+/// A ChainProblem from two functions of the state: a residual r_t(x) of m rows over all n
+/// variables (one dense cost term) and a transition f_t(x) with its full Jacobian.
+class DenseChain : public problem::ChainProblem {
+ public:
+  DenseChain(int steps, int n, int m) : T_(steps), n_(n), m_(m) {
+    setCostTerms({{"residual", m, 0, n, problem::TermShape::Dense, 0}});
+  }
+  int steps() const override { return T_; }
+  int stateDimension() const override { return n_; }
+  std::unique_ptr<problem::ChainData> createData() const override {
+    auto data = std::make_unique<problem::ChainData>();
+    initData(*data);
+    return data;
+  }
+  void calcCost(problem::ChainData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    residual(t, x, d.residual, nullptr);
+  }
+  void calcCostDiff(problem::ChainData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    residual(t, x, d.residual, &d.term_jacobian[0]);
+  }
+  void calcTransition(problem::ChainData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    transition(t, x, d.next, nullptr);
+  }
+  void calcTransitionDiff(problem::ChainData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    transition(t, x, d.next, &d.transition_jacobian);
+  }
+  const Eigen::VectorXd& transitionSqrtPrecision(int t) const override { return L[t]; }
+  /// J(states) with a data object of its own.
+  double objective(const Eigen::Ref<const Eigen::MatrixXd>& states) const { return calcObjective(*createData(), states); }
+
+  /// r_t(x), and dr/dx into `jacobian` unless it is null.
+  virtual void residual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
+                        Eigen::MatrixXd* jacobian) const = 0;
+  /// f_t(x), and df/dx into `jacobian` unless it is null.
+  virtual void transition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
+                          Eigen::MatrixXd* jacobian) const = 0;
+
+  std::vector<Eigen::VectorXd> L;  ///< transition square-root precisions, per t
+
+ protected:
+  int T_, n_, m_;
+};
+
 /// r_t = C_t x - d_t, f_t(x) = A_t x + b_t with random data; for the hard form x_t[0] >= floor
 /// (as the constraint c_t = x_t[0] - floor) and x_t[1] <= ceiling (as a bound), t > 0.
-class LinearChain : public problem::ChainProblem {
+class LinearChain : public DenseChain {
  public:
-  LinearChain(int steps, int n, int m, unsigned seed) : T_(steps), n_(n), m_(m) {
+  LinearChain(int steps, int n, int m, unsigned seed) : DenseChain(steps, n, m) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> N(0.0, 1.0);
     auto random = [&](int rows, int cols) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(rows, cols, [&] { return N(rng); })); };
@@ -30,26 +74,22 @@ class LinearChain : public problem::ChainProblem {
       L.push_back((random(n, 1).array().abs() + 0.5).matrix().col(0));
     }
   }
-  int steps() const override { return T_; }
-  int stateDimension() const override { return n_; }
-  int residualDimension(int) const override { return m_; }
-  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
-                    Eigen::Ref<Eigen::MatrixXd> J) const override {
+  void residual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
+                Eigen::MatrixXd* J) const override {
     r = C[t] * x - d[t];
-    J = C[t];
+    if (J) *J = C[t];
   }
-  void calcTransition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
-                      Eigen::Ref<Eigen::MatrixXd> J) const override {
+  void transition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
+                  Eigen::MatrixXd* J) const override {
     next = A[t] * x + b[t];
-    J = A[t];
+    if (J) *J = A[t];
   }
-  Eigen::VectorXd transitionSqrtPrecision(int t) const override { return L[t]; }
   void stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const override {
     ChainProblem::stateBounds(t, lower, upper);
     if (t > 0) upper[1] = ceiling;
   }
   int constraintDimension(int t) const override { return t > 0 ? 1 : 0; }
-  void calcConstraints(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> values,
+  void calcConstraints(problem::ChainData&, int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> values,
                        Eigen::Ref<Eigen::MatrixXd> jacobian) const override {
     values[0] = x[0] - floor;
     jacobian.setZero();
@@ -103,11 +143,8 @@ class LinearChain : public problem::ChainProblem {
   }
 
   std::vector<Eigen::MatrixXd> C, A;
-  std::vector<Eigen::VectorXd> d, b, L;
+  std::vector<Eigen::VectorXd> d, b;
   double floor = 0.0, ceiling = 0.0;
-
- private:
-  int T_, n_, m_;
 };
 
 }  // namespace rhomp::test

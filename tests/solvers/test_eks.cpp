@@ -14,31 +14,27 @@ using test::LinearChain;
 namespace {
 
 /// A pendulum driven to the upright with a soft end goal: nonlinear transition and residuals.
-class Pendulum : public problem::ChainProblem {
+class Pendulum : public test::DenseChain {
  public:
-  mutable int residual_calls = 0;
+  Pendulum() : DenseChain(40, 3, 3) { L.assign(40, Eigen::Vector3d(100.0, 100.0, 1.0)); }  // angle, velocity, torque
+  mutable std::atomic<int> residual_calls{0};
   std::atomic<bool>* interrupt_after = nullptr;
   int interrupt_calls = 0;
-  int steps() const override { return 40; }
-  int stateDimension() const override { return 3; }  // angle, velocity, torque
-  int residualDimension(int) const override { return 3; }
-  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
-                    Eigen::Ref<Eigen::MatrixXd> J) const override {
+  void residual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r, Eigen::MatrixXd* J) const override {
     if (interrupt_after && ++residual_calls > interrupt_calls) interrupt_after->store(true);
     const double w = t == steps() - 1 ? 30.0 : 0.1;  // goal at the end: angle pi, at rest
     r << w * (x[0] - M_PI), w * x[1], 0.3 * x[2];
-    J.setZero();
-    J(0, 0) = w;
-    J(1, 1) = w;
-    J(2, 2) = 0.3;
+    if (!J) return;
+    J->setZero();
+    (*J)(0, 0) = w;
+    (*J)(1, 1) = w;
+    (*J)(2, 2) = 0.3;
   }
-  void calcTransition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
-                      Eigen::Ref<Eigen::MatrixXd> J) const override {
+  void transition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next, Eigen::MatrixXd* J) const override {
     const double dt = 0.05;
     next << x[0] + dt * x[1], x[1] + dt * (-9.81 * std::sin(x[0]) + x[2]), x[2];
-    J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
+    if (J) *J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
   }
-  Eigen::VectorXd transitionSqrtPrecision(int) const override { return Eigen::Vector3d(100.0, 100.0, 1.0); }
 };
 
 }  // namespace
@@ -46,7 +42,7 @@ class Pendulum : public problem::ChainProblem {
 TEST(Eks, OneSweepSolvesALinearQuadraticProblemExactly) {
   const LinearChain chain(8, 3, 2, 5);
   const Eigen::MatrixXd start = Eigen::MatrixXd::Random(3, 8);
-  const Eigen::MatrixXd delta = eks::ExtendedKalmanSmoother::calcStep(chain, start, 0.0);
+  const Eigen::MatrixXd delta = eks::ExtendedKalmanSmoother().calcStep(chain, start, 0.0);
   const Eigen::MatrixXd exact = chain.denseSolution();
   EXPECT_LT((start + delta - exact).cwiseAbs().maxCoeff(), 1e-9);
   // And the solver stops there: a second sweep does not move.
@@ -68,7 +64,7 @@ TEST(Eks, ObjectiveNeverIncreasesOverAcceptedSweeps) {
   for (std::size_t i = 1; i < result.objective_history.size(); ++i)
     EXPECT_LE(result.objective_history[i], result.objective_history[i - 1]);
   EXPECT_LT(result.objective, 0.1 * result.initial_objective);
-  EXPECT_NEAR(result.objective, pendulum.calcObjective(result.states), 1e-12);
+  EXPECT_NEAR(result.objective, pendulum.objective(result.states), 1e-12);
 }
 
 TEST(Eks, InterruptionReturnsTheBestSoFar) {
@@ -82,7 +78,7 @@ TEST(Eks, InterruptionReturnsTheBestSoFar) {
   // Interrupted during the third sweep's linearization: two sweeps' result comes back, valid.
   interrupt = false;
   pendulum.interrupt_after = &interrupt;
-  pendulum.interrupt_calls = 2 * 40 + 3 * 40 + 5;  // objective + linearization calls per sweep
+  pendulum.interrupt_calls = 40 + 2 * 80 + 5;  // the first linearization, then a candidate and a linearization per sweep
   eks::EksSettings settings;
   settings.max_sweeps = 60;
   const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start, &interrupt);
@@ -91,7 +87,7 @@ TEST(Eks, InterruptionReturnsTheBestSoFar) {
   EXPECT_LT(result.sweeps, 60);
   EXPECT_TRUE(result.states.allFinite());
   EXPECT_LE(result.objective, result.initial_objective);
-  EXPECT_NEAR(result.objective, pendulum.calcObjective(result.states), 1e-9);
+  EXPECT_NEAR(result.objective, pendulum.objective(result.states), 1e-9);
 }
 
 TEST(Eks, WarmStartShift) {

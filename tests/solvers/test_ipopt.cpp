@@ -15,7 +15,7 @@
 #include "eks/extended_kalman_smoother.hpp"
 #include "ipopt/chain_evaluation.hpp"
 #include "ipopt/ipopt_solver.hpp"
-#include "problem/horizon_problem.hpp"
+#include "optimize/horizon_problem.hpp"
 #include "scenario/scenario.hpp"
 #include "test_support.hpp"
 #include "solvers/linear_chain.hpp"
@@ -27,29 +27,25 @@ namespace {
 
 
 /// A pendulum swung up, with a nonlinear transition and a nonlinear residual.
-class Pendulum : public problem::ChainProblem {
+class Pendulum : public test::DenseChain {
  public:
-  int steps() const override { return 6; }
-  int stateDimension() const override { return 3; }  // angle, velocity, torque
-  int residualDimension(int) const override { return 4; }
-  void calcResidual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r,
-                    Eigen::Ref<Eigen::MatrixXd> J) const override {
+  Pendulum() : DenseChain(6, 3, 4) { L.assign(6, Eigen::Vector3d(10.0, 5.0, 1.0)); }  // angle, velocity, torque
+  void residual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r, Eigen::MatrixXd* J) const override {
     const double w = t == steps() - 1 ? 30.0 : 0.1, target = t == 0 ? 0.0 : M_PI;  // from hanging to upright
     r << w * (x[0] - target), w * x[1], 0.3 * x[2], std::sin(x[0]) * x[1];
-    J.setZero();
-    J(0, 0) = w;
-    J(1, 1) = w;
-    J(2, 2) = 0.3;
-    J(3, 0) = std::cos(x[0]) * x[1];
-    J(3, 1) = std::sin(x[0]);
+    if (!J) return;
+    J->setZero();
+    (*J)(0, 0) = w;
+    (*J)(1, 1) = w;
+    (*J)(2, 2) = 0.3;
+    (*J)(3, 0) = std::cos(x[0]) * x[1];
+    (*J)(3, 1) = std::sin(x[0]);
   }
-  void calcTransition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next,
-                      Eigen::Ref<Eigen::MatrixXd> J) const override {
+  void transition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next, Eigen::MatrixXd* J) const override {
     const double dt = 0.05;
     next << x[0] + dt * x[1], x[1] + dt * (-9.81 * std::sin(x[0]) + x[2]), x[2];
-    J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
+    if (J) *J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
   }
-  Eigen::VectorXd transitionSqrtPrecision(int) const override { return Eigen::Vector3d(10.0, 5.0, 1.0); }
 };
 
 Eigen::MatrixXd stackedGradient(ipopt::ChainEvaluation& evaluation, const Eigen::MatrixXd& states) {
@@ -69,7 +65,7 @@ TEST(Ipopt, SolvesALinearQuadraticChainToTheNormalEquations) {
   EXPECT_TRUE(result.success) << result.status;
   EXPECT_EQ(result.status, "solved");
   EXPECT_LT((result.states - exact).cwiseAbs().maxCoeff(), 1e-8);
-  EXPECT_NEAR(result.objective, chain.calcObjective(exact), 1e-10 * chain.calcObjective(exact));
+  EXPECT_NEAR(result.objective, chain.objective(exact), 1e-10 * chain.objective(exact));
   EXPECT_LE(result.iterations, 3) << "the Gauss-Newton Hessian is exact here";
   EXPECT_EQ(result.max_constraint_violation, 0.0);
 
@@ -87,7 +83,7 @@ TEST(Ipopt, GradientMatchesFiniteDifferences) {
   std::normal_distribution<double> N(0.0, 1.0);
   const Eigen::MatrixXd x = Eigen::MatrixXd::NullaryExpr(3, 6, [&] { return N(rng); });
   const Eigen::MatrixXd gradient = stackedGradient(evaluation, x);
-  EXPECT_DOUBLE_EQ(evaluation.objective(), pendulum.calcObjective(x));
+  EXPECT_DOUBLE_EQ(evaluation.objective(), pendulum.objective(x));
   const double h = test::kFiniteDifferenceStep;
   double worst = 0.0;
   for (int t = 0; t < 6; ++t)
@@ -95,7 +91,7 @@ TEST(Ipopt, GradientMatchesFiniteDifferences) {
       Eigen::MatrixXd xp = x, xm = x;
       xp(i, t) += h;
       xm(i, t) -= h;
-      const double derivative = (pendulum.calcObjective(xp) - pendulum.calcObjective(xm)) / (2 * h);
+      const double derivative = (pendulum.objective(xp) - pendulum.objective(xm)) / (2 * h);
       worst = std::max(worst, std::abs(derivative - gradient(i, t)) / (1.0 + std::abs(derivative)));
     }
   EXPECT_LT(worst, 1e-7);
@@ -138,7 +134,7 @@ TEST(Ipopt, HardFormulationIsTheKktSolutionOfItsActiveSet) {
   const ipopt::IpoptResult result = ipopt::IpoptSolver(settings).solve(chain, Eigen::MatrixXd::Zero(3, 6));
   ASSERT_TRUE(result.success) << result.status;
   EXPECT_LT(result.max_constraint_violation, 1e-8);
-  EXPECT_GT(result.objective, chain.calcObjective(free));
+  EXPECT_GT(result.objective, chain.objective(free));
   // Active set of Ipopt's solution, then the dense equality-constrained optimum on it.
   std::vector<int> fixed;
   std::vector<double> values, signs;
@@ -176,7 +172,7 @@ namespace {
 struct CandyHorizon {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
   predict::Prediction prior;
-  std::unique_ptr<problem::HorizonProblem> soft, hard;
+  std::unique_ptr<optimize::HorizonProblem> soft, hard;
 
   CandyHorizon(int start_step, int steps, const Eigen::Vector3d& obstacle_shift = Eigen::Vector3d::Zero()) {
     predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
@@ -191,10 +187,11 @@ struct CandyHorizon {
   /// min over t > 0 and pairs of the signed distance along a trajectory.
   double minDistance(const Eigen::MatrixXd& states) const {
     double lowest = INFINITY;
+    const std::unique_ptr<problem::ChainData> data = hard->createData();
     for (int t = 1; t < hard->steps(); ++t) {
       Eigen::VectorXd d(hard->constraintDimension(t));
       Eigen::MatrixXd unused(d.size(), hard->stateDimension());
-      hard->calcConstraints(t, states.col(t), d, unused);
+      hard->calcConstraints(*data, t, states.col(t), d, unused);
       lowest = std::min(lowest, d.minCoeff());
     }
     return lowest;
@@ -205,7 +202,8 @@ struct CandyHorizon {
 
 TEST(IpoptHorizon, HardConstraintHooks) {
   CandyHorizon h(150, 6);
-  const problem::HorizonProblem& p = *h.hard;
+  const optimize::HorizonProblem& p = *h.hard;
+  const std::unique_ptr<problem::ChainData> data = p.createData();
   const int n = p.stateDimension(), dof = h.s.robot->dof();
   Eigen::VectorXd lower(n), upper(n);
   p.stateBounds(0, lower, upper);
@@ -223,7 +221,7 @@ TEST(IpoptHorizon, HardConstraintHooks) {
   const int m = p.constraintDimension(3);
   Eigen::VectorXd x = p.priorStates().col(3), d(m), dp(m), dm(m);
   Eigen::MatrixXd J(m, n), unused(m, n);
-  p.calcConstraints(3, x, d, J);
+  p.calcConstraints(*data, 3, x, d, J);
   EXPECT_EQ(J.rightCols(n - dof), Eigen::MatrixXd::Zero(m, n - dof));
   int checked = 0;
   double worst = 0.0;
@@ -231,10 +229,10 @@ TEST(IpoptHorizon, HardConstraintHooks) {
     Eigen::VectorXd xp = x, xm = x;
     xp[i] += test::kFiniteDifferenceStep;
     xm[i] -= test::kFiniteDifferenceStep;
-    p.calcConstraints(3, xp, dp, unused);
-    p.calcConstraints(3, xm, dm, unused);
+    p.calcConstraints(*data, 3, xp, dp, unused);
+    p.calcConstraints(*data, 3, xm, dm, unused);
     for (int k = 0; k < m; ++k) {
-      if (d[k] > 0.8 * problem::HorizonProblem::kDistanceCutoff) continue;  // lower bounds only beyond the cutoff
+      if (d[k] > 0.8 * optimize::HorizonProblem::kDistanceCutoff) continue;  // lower bounds only beyond the cutoff
       worst = std::max(worst, std::abs((dp[k] - dm[k]) / (2 * test::kFiniteDifferenceStep) - J(k, i)));
       checked += i == 0;
     }
@@ -242,7 +240,7 @@ TEST(IpoptHorizon, HardConstraintHooks) {
   EXPECT_GT(checked, 3);
   EXPECT_LT(worst, 1e-5);
   // The hard form has no collision or joint-limit cost: its objective is the soft one's minus them.
-  EXPECT_LE(h.hard->calcObjective(p.priorStates()), h.soft->calcObjective(p.priorStates()));
+  EXPECT_LE(h.hard->calcObjective(*data, p.priorStates()), h.soft->calcObjective(*h.soft->createData(), p.priorStates()));
 }
 
 TEST(Ipopt, AgreesWithTheEksOnASmoothChain) {
@@ -259,11 +257,12 @@ TEST(Ipopt, AgreesWithTheEksOnASmoothChain) {
 }
 
 TEST(IpoptHorizon, ObjectiveGradientMatchesFiniteDifferences) {
-  // dJ/dx of eq. 11 as both solvers assemble it (residual and transition Jacobians; df/dq by
-  // forward differences, df/da semi-analytic) against central differences of J, off the prior
+  // dJ/dx of eq. 11 as both solvers assemble it (cost and transition Jacobians, exact) against
+  // central differences of J, off the prior
   // (activations inside (0, 1)) and with the cup carried, so that every term is active.
   CandyHorizon h(230, 4);
-  const problem::HorizonProblem& problem = *h.soft;
+  const optimize::HorizonProblem& problem = *h.soft;
+  const std::unique_ptr<problem::ChainData> data = problem.createData();
   const int n = problem.stateDimension(), dof = h.s.robot->dof();
   std::mt19937 rng(6);
   std::normal_distribution<double> noise(0.0, 0.02);
@@ -282,7 +281,7 @@ TEST(IpoptHorizon, ObjectiveGradientMatchesFiniteDifferences) {
       Eigen::MatrixXd xp = x, xm = x;
       xp(i, t) += h_step;
       xm(i, t) -= h_step;
-      const double derivative = (problem.calcObjective(xp) - problem.calcObjective(xm)) / (2 * h_step);
+      const double derivative = (problem.calcObjective(*data, xp) - problem.calcObjective(*data, xm)) / (2 * h_step);
       worst = std::max(worst, std::abs(derivative - gradient(i, t)));
     }
   std::cout << "max |dJ/dx - central difference| " << worst << " (largest |dJ/dx| " << scale << ")\n";

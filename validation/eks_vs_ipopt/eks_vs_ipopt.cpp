@@ -16,7 +16,7 @@
 #include "common/input_error.hpp"
 #include "eks/extended_kalman_smoother.hpp"
 #include "ipopt/ipopt_solver.hpp"
-#include "problem/horizon_problem.hpp"
+#include "optimize/horizon_problem.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
@@ -36,13 +36,14 @@ double percentile(std::vector<double> values, double p) {
 
 /// min over t >= 1 and all pairs of the signed distance (pairs beyond the constraint cutoff
 /// count with their lower bound).
-double minDistance(const problem::HorizonProblem& problem, const Eigen::MatrixXd& states) {
+double minDistance(const optimize::HorizonProblem& problem, const Eigen::MatrixXd& states) {
   double lowest = std::numeric_limits<double>::infinity();
   const int m = problem.constraintDimension(1);
   Eigen::VectorXd distance(m);
   Eigen::MatrixXd unused(m, problem.stateDimension());
+  const std::unique_ptr<problem::ChainData> data = problem.createData();
   for (int t = 1; t < problem.steps() && m > 0; ++t) {
-    problem.calcConstraints(t, states.col(t), distance, unused);
+    problem.calcConstraints(*data, t, states.col(t), distance, unused);
     lowest = std::min(lowest, distance.minCoeff());
   }
   return lowest;
@@ -146,7 +147,7 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   const std::string out = options.out.empty() ? "results/" + s.name + "/eks-ipopt" : options.out;
   std::filesystem::create_directories(out);
 
-  const eks::ExtendedKalmanSmoother smoother(s.optimizer.eks);
+  eks::ExtendedKalmanSmoother smoother(s.optimizer.eks);
   ipopt::IpoptSettings truth_settings;  // soft form, tolerance 1e-8
   truth_settings.max_iterations = options.ipopt_max_iterations;
   const ipopt::IpoptSolver reference(truth_settings);
@@ -176,8 +177,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
     start.world.object_pose[object].translation() += offset;
     const predict::Prediction prior = s.simulator->predict(start, T, 0.0, ws);
-    const std::unique_ptr<problem::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
-    const problem::HorizonProblem& soft = *soft_problem;
+    const std::unique_ptr<optimize::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
+    const optimize::HorizonProblem& soft = *soft_problem;
     const Eigen::MatrixXd initial = soft.priorStates();
 
     auto started = std::chrono::steady_clock::now();
@@ -188,8 +189,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     c.time_ipopt_ms = millisecondsSince(started);
 
     // The hard form: its constraints also measure distances of every trajectory.
-    const std::unique_ptr<problem::HorizonProblem> hard_problem = scenario::makeHorizonProblem(s, prior, true);
-    const problem::HorizonProblem& hard = *hard_problem;
+    const std::unique_ptr<optimize::HorizonProblem> hard_problem = scenario::makeHorizonProblem(s, prior, true);
+    const optimize::HorizonProblem& hard = *hard_problem;
     c.objective_prior = eks.initial_objective;
     c.objective_eks = eks.objective;
     c.objective_ipopt = truth.objective;

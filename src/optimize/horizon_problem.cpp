@@ -1,0 +1,228 @@
+#include "optimize/horizon_problem.hpp"
+
+#include <cmath>
+
+#include "common/input_error.hpp"
+#include "motion/task_map.hpp"
+
+namespace rhomp::optimize {
+
+double PrecisionSchedule::at(double start, double end, int t, int steps) {
+  return steps <= 1 || start == end ? start : start * std::pow(end / start, static_cast<double>(t) / (steps - 1));
+}
+
+PrecisionSchedule PrecisionSchedule::withoutCosts() const {
+  PrecisionSchedule schedule = *this;
+  schedule.collision = 0.0;
+  schedule.joint_limit = 0.0;
+  return schedule;
+}
+
+HorizonData::HorizonData(const HorizonProblem& problem)
+    : kinematics(problem.transition().simulator().robot().createData()),
+      collision(problem.transition().simulator().collision().createData()),
+      frame_jacobian(6, problem.dof()),
+      limit_residual(problem.dof()),
+      limit_derivative(problem.dof()),
+      transition(problem.transition().createData()) {}
+
+HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, SimilarityTasks tasks, const PrecisionSchedule& schedule,
+                               const robot::CollisionCostParams& collision, const robot::JointLimitCostParams& joint_limits,
+                               TransitionDerivative derivative)
+    : simulator_(simulator), tasks_(std::move(tasks)), schedule_(schedule), collision_params_(collision),
+      joint_limits_(simulator.robot(), joint_limits), transition_(simulator, derivative), dof_(simulator.robot().dof()),
+      mps_(static_cast<int>(simulator.motion().mps().size())), pairs_(static_cast<int>(simulator.collision().pairs().size())) {
+  collision_params_.validate();
+  const robot::RobotModel& robot = simulator.robot();
+  using Kind = HorizonTerm::Kind;
+  std::vector<problem::CostTerm> costs;
+  auto add = [&](HorizonTerm term, std::string name, int dimension, int first, int variables, problem::TermShape shape) {
+    terms_.push_back(term);
+    costs.push_back({std::move(name), dimension, first, variables, shape, 0});
+  };
+  const PrecisionSchedule& s = schedule_;
+  for (std::size_t f = 0; f < tasks_.frames.size(); ++f)
+    add({Kind::FramePose, static_cast<int>(f), s.task_start, s.task_end},
+        "similarity " + robot.description().links[tasks_.frames[f].first].name, 6, 0, dof_, problem::TermShape::Dense);
+  for (const int j : tasks_.joints)
+    add({Kind::Joint, j, s.task_start, s.task_end}, "similarity " + robot.jointNames()[j], 1, j, 1, problem::TermShape::Diagonal);
+  add({Kind::PriorQ, -1, s.prior_start, s.prior_end}, "prior q", dof_, 0, dof_, problem::TermShape::Diagonal);
+  add({Kind::PriorA, -1, s.prior_start, s.prior_end}, "prior a", mps_, dof_, mps_, problem::TermShape::Diagonal);
+  if (s.joint_limit > 0.0)
+    add({Kind::JointLimit, -1, s.joint_limit, s.joint_limit}, "joint limit", dof_, 0, dof_, problem::TermShape::Diagonal);
+  if (s.collision > 0.0 && pairs_ > 0)
+    add({Kind::Collision, -1, s.collision, s.collision}, "collision", pairs_, 0, dof_, problem::TermShape::Dense);
+  setCostTerms(std::move(costs));
+  transition_precision_.resize(dof_ + mps_);
+  transition_precision_.head(dof_).setConstant(s.transition_q);
+  transition_precision_.tail(mps_).setConstant(s.transition_a);
+}
+
+HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, const predict::Prediction& prior, SimilarityTasks tasks,
+                               const PrecisionSchedule& schedule, const robot::CollisionCostParams& collision,
+                               const robot::JointLimitCostParams& joint_limits, TransitionDerivative derivative)
+    : HorizonProblem(simulator, std::move(tasks), schedule, collision, joint_limits, derivative) {
+  setPrior(prior);
+}
+
+void HorizonProblem::setPrior(const predict::Prediction& prior) {
+  const int T = static_cast<int>(prior.q.cols());
+  if (T < 2 || prior.q.rows() != dof_ || prior.activation.rows() != mps_ || prior.activation.cols() != T ||
+      prior.states.size() != static_cast<std::size_t>(T) || prior.commands.size() != prior.states.size())
+    throw InputError("horizon problem: the prior needs at least 2 steps with their states, commands and activations");
+  prior_ = &prior;
+  const robot::RobotModel& robot = simulator_.robot();
+  robot::KinematicsData kinematics = robot.createData();
+  prior_frames_.resize(T);
+  for (int t = 0; t < T; ++t) {
+    robot.calcKinematics(kinematics, prior.q.col(t));
+    prior_frames_[t].clear();
+    for (const auto& [link, point] : tasks_.frames) {
+      Eigen::Isometry3d pose = kinematics.link_pose[link];
+      pose.translation() = pose * point;
+      prior_frames_[t].push_back(pose);
+    }
+  }
+}
+
+Eigen::MatrixXd HorizonProblem::priorStates() const {
+  Eigen::MatrixXd states(stateDimension(), steps());
+  states.topRows(dof_) = prior_->q;
+  states.bottomRows(mps_) = prior_->activation;
+  return states;
+}
+
+std::unique_ptr<problem::ChainData> HorizonProblem::createData() const {
+  auto data = std::make_unique<HorizonData>(*this);
+  initData(*data);
+  return data;
+}
+
+void HorizonProblem::placeRobotAndObjects(HorizonData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  simulator_.robot().calcKinematics(d.kinematics, q);
+  const predict::SimulationState& held = prior_->states[t];
+  for (std::size_t o = 0; o < held.world.object_pose.size(); ++o) {
+    d.collision.object_pose[o] = held.world.object_pose[o];
+    d.collision.object_carrier[o] = held.world.carried_by[o];
+  }
+  Transition::placeCarriedObjects(d.kinematics, held, d.collision.object_pose);
+}
+
+void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x, bool derivatives) const {
+  const robot::RobotModel& robot = simulator_.robot();
+  const robot::CollisionModel& collision = simulator_.collision();
+  const auto q = x.head(dof_);
+  const auto a = x.tail(mps_);
+  placeRobotAndObjects(d, t, q);
+  const int T = steps();
+  for (std::size_t k = 0; k < terms_.size(); ++k) {
+    const HorizonTerm& term = terms_[k];
+    const problem::CostTerm& layout = costTerms()[k];
+    auto r = d.residual.segment(layout.offset, layout.dimension);
+    Eigen::MatrixXd& J = d.term_jacobian[k];
+    const bool prior_term = term.kind == HorizonTerm::Kind::PriorQ || term.kind == HorizonTerm::Kind::PriorA;
+    const double w = prior_term && t == 0 ? schedule_.start_clamp : PrecisionSchedule::at(term.start, term.end, t, T);
+    switch (term.kind) {
+      case HorizonTerm::Kind::FramePose: {  // position, then the rotation log against the prior's
+        const auto& [link, point] = tasks_.frames[term.index];
+        const Eigen::Isometry3d& target = prior_frames_[t][term.index];
+        const Eigen::Vector3d p = robot.pointPosition(d.kinematics, link, point);
+        const Eigen::Vector3d phi = motion::rotationLog(target.linear().transpose() * d.kinematics.link_pose[link].linear());
+        r.head<3>() = w * (p - target.translation());
+        r.tail<3>() = w * phi;
+        if (!derivatives) break;
+        robot.calcFrameJacobian(d.kinematics, link, p, d.frame_jacobian);
+        J.topRows<3>() = w * d.frame_jacobian.topRows<3>();
+        J.bottomRows<3>().noalias() = (w * motion::inverseLeftJacobian(phi) * target.linear().transpose()) * d.frame_jacobian.bottomRows<3>();
+        break;
+      }
+      case HorizonTerm::Kind::Joint:
+        r[0] = w * (q[term.index] - prior_->q(term.index, t));
+        J(0, 0) = w;
+        break;
+      case HorizonTerm::Kind::PriorQ:
+        r = w * (q - prior_->q.col(t));
+        J.col(0).setConstant(w);
+        break;
+      case HorizonTerm::Kind::PriorA:
+        r = w * (a - prior_->activation.col(t));
+        J.col(0).setConstant(w);
+        break;
+      case HorizonTerm::Kind::JointLimit:
+        joint_limits_.calcResiduals(q, d.limit_residual, d.limit_derivative);
+        r = w * d.limit_residual;
+        J.col(0) = w * d.limit_derivative;
+        break;
+      case HorizonTerm::Kind::Collision:
+        if (derivatives) {
+          collision.calcResiduals(d.kinematics, d.collision, collision_params_, r, J);
+          r *= w;
+          J *= w;
+          break;
+        }
+        collision.calcDistances(d.kinematics, d.collision, collision_params_.margin);
+        for (int p = 0; p < pairs_; ++p) {
+          const robot::PairDistance& pair = d.collision.pair[p];
+          r[p] = pair.exact ? w * robot::CollisionModel::pairResidual(pair.distance, collision_params_) : 0.0;
+        }
+        break;
+    }
+  }
+}
+
+void HorizonProblem::calcCost(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  evaluateCost(static_cast<HorizonData&>(data), t, x, false);
+}
+
+void HorizonProblem::calcCostDiff(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  evaluateCost(static_cast<HorizonData&>(data), t, x, true);
+}
+
+void HorizonProblem::calcTransition(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  HorizonData& d = static_cast<HorizonData&>(data);
+  transition_.calc(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_));
+  d.next.tail(mps_) = x.tail(mps_);
+}
+
+void HorizonProblem::calcTransitionDiff(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  HorizonData& d = static_cast<HorizonData&>(data);
+  transition_.calcDiff(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_),
+                       d.transition_jacobian.leftCols(dof_), d.transition_jacobian.rightCols(mps_));
+  d.next.tail(mps_) = x.tail(mps_);
+}
+
+void HorizonProblem::addTransitionCurvature(problem::ChainData& data, int, const Eigen::Ref<const Eigen::VectorXd>& v,
+                                            Eigen::Ref<Eigen::MatrixXd> hessian) const {
+  transition_.addActivationCurvature(static_cast<HorizonData&>(data).transition, v, hessian.bottomRightCorner(mps_, mps_));
+}
+
+// ---- the domain and the hard-constraint form -----------------------------------------------------
+
+void HorizonProblem::stateDomain(int, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const {
+  ChainProblem::stateDomain(0, lower, upper);
+  lower.tail(mps_).setZero();
+  upper.tail(mps_).setOnes();
+}
+
+void HorizonProblem::stateBounds(int t, Eigen::Ref<Eigen::VectorXd> lower, Eigen::Ref<Eigen::VectorXd> upper) const {
+  if (t == 0) {
+    lower.head(dof_) = upper.head(dof_) = prior_->q.col(0);
+    lower.tail(mps_) = upper.tail(mps_) = prior_->activation.col(0);
+    return;
+  }
+  lower.head(dof_) = simulator_.robot().lowerLimits();
+  upper.head(dof_) = simulator_.robot().upperLimits();
+  lower.tail(mps_).setZero();
+  upper.tail(mps_).setOnes();
+}
+
+void HorizonProblem::calcConstraints(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                     Eigen::Ref<Eigen::VectorXd> values, Eigen::Ref<Eigen::MatrixXd> jacobian) const {
+  if (t == 0) return;
+  HorizonData& d = static_cast<HorizonData&>(data);
+  placeRobotAndObjects(d, t, x.head(dof_));
+  jacobian.rightCols(mps_).setZero();
+  simulator_.collision().calcDistancesAndJacobian(d.kinematics, d.collision, kDistanceCutoff, values, jacobian.leftCols(dof_));
+}
+
+}  // namespace rhomp::optimize
