@@ -167,7 +167,7 @@ void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double 
   D[t].setZero();
   g[t].setZero();
   p.addCostGaussNewton(d, g[t], D[t]);
-  step_objective[t] = 0.5 * d.residual.squaredNorm();
+  step_objective[t] = p.costValue(d);
   if (t + 1 == T) {
     scaling[t] = D[t].diagonal();
     return;
@@ -271,16 +271,36 @@ void ExtendedKalmanSmoother::Workspace::factorizeStep(int t) {
     z[t][i] = 0.0;
   }
   if (t > 0) {
-    X = B[t - 1];
+    // X = L_{t-1}^-1 B_{t-1}; S -= X^T X, z -= X^T L^-1 z_{t-1}. B's carried columns are diagonal
+    // in its carried rows ([0; -W_c]), so their part of X is [0; L_cc^-1 (-W_c)]: solved and
+    // multiplied as a c x c block (about a third less work than the dense n x n products).
+    const int nq = n - carried, c = carried;
+    auto Xq = X.leftCols(nq);
+    Xq = B[t - 1].leftCols(nq);
+    auto Xc = X.bottomRightCorner(c, c);  // the carried columns' non-zero block
+    Xc.setZero();
+    Xc.diagonal() = B[t - 1].bottomRightCorner(c, c).diagonal();
     for (int i = 0; i < n; ++i) {
-      if (constraint[t - 1][i] != kFree) X.row(i).setZero();
-      if (constraint[t][i] != kFree) X.col(i).setZero();
+      if (constraint[t - 1][i] != kFree) {
+        Xq.row(i).setZero();
+        if (i >= nq) Xc.row(i - nq).setZero();
+      }
+      if (constraint[t][i] == kFree) continue;
+      if (i < nq)
+        Xq.col(i).setZero();
+      else
+        Xc.col(i - nq).setZero();
     }
-    S[t - 1].matrixL().solveInPlace(X);  // L^-1 B
-    S_work.selfadjointView<Eigen::Lower>().rankUpdate(X.transpose(), -1.0);
+    const auto L = S[t - 1].matrixL();
+    L.solveInPlace(Xq);
+    S[t - 1].matrixLLT().bottomRightCorner(c, c).triangularView<Eigen::Lower>().solveInPlace(Xc);
+    S_work.topLeftCorner(nq, nq).selfadjointView<Eigen::Lower>().rankUpdate(Xq.transpose(), -1.0);
+    S_work.bottomLeftCorner(c, nq).noalias() -= Xc.transpose() * Xq.bottomRows(c);
+    S_work.bottomRightCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(Xc.transpose(), -1.0);
     y = z[t - 1];
-    S[t - 1].matrixL().solveInPlace(y);
-    z[t].noalias() -= X.transpose() * y;
+    L.solveInPlace(y);
+    z[t].head(nq).noalias() -= Xq.transpose() * y;
+    z[t].tail(c).noalias() -= Xc.transpose() * y.tail(c);
   }
   S[t].compute(S_work);
   if (S[t].info() != Eigen::Success) factorization_ok = false;
@@ -394,7 +414,7 @@ double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool&
     problem::ChainData& d = *data[worker];
     const auto x = candidate.col(t);
     p.calcCost(d, t, x);
-    double value = 0.5 * d.residual.squaredNorm();
+    double value = p.costValue(d);
     if (t + 1 < T) {
       p.calcTransition(d, t, x);
       const auto error = candidate.col(t + 1) - d.next;
@@ -462,7 +482,9 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       // again (an active-set step on the model): clipping it instead would break the model's
       // balance of the other variables (a clipped activation, q's transition no longer matched).
       ws.backward();
+      ++result.forward_passes;
       for (int pass = 1; pass < kBoundPasses && ws.factorization_ok && ws.fixLeavingVariables() > 0; ++pass) {
+        ++result.forward_passes;
         ws.refactorize(damping);
         ws.backward();
       }

@@ -46,9 +46,11 @@ struct EksSettings {
   double relative_decrease_tolerance = 1e-10;  ///< stop when an accepted sweep lowers J by less, relative
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
   int threads = 0;  ///< threads in all, the caller's included (0: one per core)
-  /// Add the problem's exact transition curvature (ChainProblem::addTransitionCurvature) to the
-  /// Gauss-Newton model; false: plain Gauss-Newton.
-  bool transition_curvature = true;
+  /// Add the positive part of the problem's exact transition curvature
+  /// (ChainProblem::addTransitionCurvature) to the Gauss-Newton model. Off by default: on the candy
+  /// blocks it changed the sweeps to converge by -35 % .. +45 % (no gain on the whole) at about a
+  /// third more time per linearization (measured with the scenario's optimizer settings).
+  bool transition_curvature = false;
   /// Throws InputError for a negative sweep limit, damping or tolerance.
   void validate() const;
 };
@@ -67,6 +69,7 @@ struct EksResult {
   std::vector<double> objective_history;  ///< J after each accepted sweep, starting with J(initial)
   int sweeps = 0;                  ///< Gauss-Newton steps solved (linearized or refactorized)
   int linearizations = 0;          ///< of them, at a new trajectory
+  int forward_passes = 0;          ///< factorizations: one per sweep, and the re-solves with variables fixed on the domain's faces
   double final_damping = 0.0;      ///< mu after the last sweep
   int accepted = 0;
   int transition_linearizations = 0;  ///< df_t/dx_t evaluated (at most linearizations * (T - 1))

@@ -45,7 +45,7 @@ void ChainEvaluation::evaluateSteps(const Eigen::Ref<const Eigen::MatrixXd>& sta
     } else {
       problem_.calcCost(d, t, x);
     }
-    cost_[t] = 0.5 * d.residual.squaredNorm();
+    cost_[t] = problem_.costValue(d);
     if (t + 1 == T_) return;
     if (derivatives) {
       problem_.calcTransitionDiff(d, t, x);

@@ -28,13 +28,21 @@ enum class TermShape {
   Diagonal,  ///< dimension == variables and r_i depends on x[first + i] only: one column, dr_i/dx_{first+i}
 };
 
-/// One named item of the state cost: a whitened residual of `dimension` rows that depends on the
-/// variables [first, first + variables) of x_t.
+/// How a term's residual r becomes its cost (Crocoddyl's activation models).
+enum class TermActivation {
+  Quadratic,    ///< l = 1/2 |r|^2 (r whitened): Gauss-Newton Hessian J^T J
+  Elementwise,  ///< l = sum_i a_i(r_i), the problem gives a_i, a_i' and a_i'' (ChainData::activation*):
+                ///< gradient J^T a', Hessian J^T diag(a'') J, exact but for the residual's own curvature
+};
+
+/// One named item of the state cost: a residual of `dimension` rows that depends on the variables
+/// [first, first + variables) of x_t, and its activation.
 struct CostTerm {
   std::string name;
   int dimension = 0;
   int first = 0, variables = 0;
   TermShape shape = TermShape::Dense;
+  TermActivation activation = TermActivation::Quadratic;
   int offset = 0;  ///< its first row in ChainData::residual (set by ChainProblem::setCostTerms)
 };
 
@@ -43,12 +51,14 @@ struct ChainData {
   virtual ~ChainData() = default;
   Eigen::VectorXd residual;                    ///< r_t, the terms stacked in costTerms() order
   std::vector<Eigen::MatrixXd> term_jacobian;  ///< per term (TermShape), from calcCostDiff
+  /// Per elementwise term: a_i(r_i) (calcCost, calcCostDiff), a_i' and a_i'' (calcCostDiff); empty
+  /// for quadratic terms.
+  std::vector<Eigen::VectorXd> activation, activation_gradient, activation_hessian;
   Eigen::VectorXd next;                        ///< f_t(x_t)
   /// d f_t / d x_t without the carried rows (ChainProblem::carriedDimension): (n - c) x n
   Eigen::MatrixXd transition_jacobian;
-  /// Scratch of the Gauss-Newton accumulation (addGaussNewton): the non-zero rows of a dense term.
+  /// Scratch of the Gauss-Newton accumulation (addCostGaussNewton): the non-zero rows of a dense term.
   Eigen::MatrixXd compact_jacobian;
-  Eigen::VectorXd compact_residual;
 };
 
 class ChainProblem {
@@ -108,8 +118,13 @@ class ChainProblem {
   std::vector<std::string> objectiveTermNames() const;
   /// The full df_t/dx_t (n x n) from data after calcTransitionDiff: the carried rows added.
   void fullTransitionJacobian(const ChainData& data, Eigen::Ref<Eigen::MatrixXd> jacobian) const;
-  /// After calcCostDiff: gradient += J_t^T r_t and the lower triangle of hessian += J_t^T J_t
-  /// (the Gauss-Newton Hessian of l_t), term by term over the rows that depend on x_t.
+  /// l_t from data after calcCost or calcCostDiff (every term's cost, summed in order).
+  double costValue(const ChainData& data) const;
+  /// The cost of term k from data.
+  double termCost(const ChainData& data, std::size_t k) const;
+  /// After calcCostDiff: gradient += dl_t/dx_t and the lower triangle of hessian += the
+  /// Gauss-Newton Hessian of l_t (J^T J, or J^T diag(a'') J for elementwise terms), term by term
+  /// over the rows that depend on x_t.
   void addCostGaussNewton(ChainData& data, Eigen::Ref<Eigen::VectorXd> gradient, Eigen::Ref<Eigen::MatrixXd> hessian) const;
 
  protected:

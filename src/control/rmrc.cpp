@@ -101,19 +101,32 @@ void Rmrc::calcConfigurationJacobian(const motion::MotionModel& motion, const mo
   M.diagonal().array() += params_.lambda;
   for (std::size_t i = 0; i < motion.mps().size(); ++i) {
     const double a = signals.mp_activation[i];
-    if (a <= 0.0) continue;
+    const motion::TaskMap& task = *motion.mps()[i].task;
+    if (a <= 0.0 || task.hasConstantJacobian()) continue;
     const Eigen::MatrixXd& J = signals.jacobian[i];
     const int m = motion.mpDimension(static_cast<int>(i));
     auto r = data.task_error.head(m);
     r = motion_state.segment(motion.mpStateOffset(static_cast<int>(i)), m) - signals.offset[i];
     r.noalias() -= J * data.raw_step;
     auto K = data.task_derivative.topRows(m);
-    motion.mps()[i].task->calcSecondOrder(context, const_cast<motion::TaskScratch&>(signals.scratch), r, data.raw_step,
-                                          data.task_hessian, K);
+    task.calcSecondOrder(context, const_cast<motion::TaskScratch&>(signals.scratch), r, data.raw_step, data.task_hessian, K);
     M += a * data.task_hessian;
-    M.noalias() -= a * (J.transpose() * K);
+    // M -= a J^T K over the columns where J and K are not zero (the joints that move the task).
+    int rows = 0, columns = 0;
+    for (int c = 0; c < dof; ++c) {
+      if (!J.col(c).isZero(0.0)) data.task_columns[rows++] = c;
+      if (!K.col(c).isZero(0.0)) data.derivative_columns[columns++] = c;
+    }
+    for (int y = 0; y < columns; ++y) {
+      const int k = data.derivative_columns[y];
+      for (int x = 0; x < rows; ++x) {
+        const int j = data.task_columns[x];
+        M(j, k) -= a * J.col(j).dot(K.col(k));
+      }
+    }
   }
-  collision_.calcCostGradientAndHessian(kinematics, collision_data, collision_params_, data.cost_gradient, data.cost_hessian);
+  collision_.calcCostGradientAndHessianAtDistances(kinematics, collision_data, collision_params_, data.cost_gradient,
+                                                   data.cost_hessian);
   joint_limits_.calcWithGradientAndHessian(kinematics.q, data.limit_gradient, data.limit_hessian);
   const double nullspace = params_.alpha * params_.lambda;
   M -= (nullspace * params_.collision_weight) * data.cost_hessian;
@@ -154,19 +167,20 @@ void Rmrc::calcActivationJacobian(const motion::MotionModel& motion, const motio
     data.mp_first.resize(mps);
     data.mp_second.resize(mps);
   }
-  for (int i = 0; i < mps; ++i) {
-    auto column = jacobian.col(i);
+  Eigen::MatrixXd& D = data.raw_activation_derivative;
+  for (int i = 0; i < mps; ++i) {  // d raw / d a_i = N^-1 J_i^T r_i, all columns in one solve
     const Eigen::MatrixXd& J = signals.jacobian[i];
     const int m = motion.mpDimension(i);
     auto residual = data.task_error.head(m);
     residual = motion_state.segment(motion.mpStateOffset(i), m) - signals.offset[i];
     residual.noalias() -= J * data.raw_step;
-    column.noalias() = J.transpose() * residual;
-    data.solver.solveInPlace(column);  // d raw / d a_i
-    data.raw_activation_derivative.col(i) = column;
-    column = s * column + data.raw_step * data.scale_gradient.dot(column);
-    for (Eigen::Index j = 0; j < column.size(); ++j) column[j] *= positionLimitSlope(data, j);
+    D.col(i).noalias() = J.transpose() * residual;
   }
+  data.solver.solveInPlace(D);
+  jacobian = s * D;
+  data.mp_first.noalias() = D.transpose() * data.scale_gradient;  // (ds/draw)^T d raw/da
+  jacobian.noalias() += data.raw_step * data.mp_first.transpose();
+  for (Eigen::Index j = 0; j < jacobian.rows(); ++j) jacobian.row(j) *= positionLimitSlope(data, j);
 }
 
 void Rmrc::calcActivationSecondOrder(const motion::MotionModel& motion, const motion::MotionData& signals, double dt, RmrcData& data,

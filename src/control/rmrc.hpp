@@ -38,7 +38,7 @@ struct RmrcParams {
 struct RmrcData {
   explicit RmrcData(int dof)
       : normal_matrix(dof, dof), rhs(dof), raw_step(dof), step(dof), room(dof), cost_gradient(dof), limit_gradient(dof),
-        task_error(dof), task_columns(dof), solver(dof), raw_derivative(dof, dof), task_hessian(dof, dof), task_derivative(dof, dof),
+        task_error(dof), task_columns(dof), derivative_columns(dof), solver(dof), raw_derivative(dof, dof), task_hessian(dof, dof), task_derivative(dof, dof),
         cost_hessian(dof, dof), limit_hessian(dof), scale_gradient(dof), limited_v(dof), solved_v(dof) {}
   Eigen::MatrixXd normal_matrix;  ///< J^T W J + diag(lambda), lower triangle
   Eigen::VectorXd rhs;
@@ -48,6 +48,7 @@ struct RmrcData {
   Eigen::VectorXd cost_gradient, limit_gradient;
   Eigen::VectorXd task_error;  ///< scratch: de_i of one MP (its dimension is at most dof)
   Eigen::VectorXi task_columns;  ///< scratch: the joints one MP's Jacobian depends on
+  Eigen::VectorXi derivative_columns;  ///< scratch: the non-zero columns of d(J raw)/dq of one MP
   Eigen::LLT<Eigen::MatrixXd> solver;
   double collision_cost = 0.0, joint_limit_cost = 0.0;
   double velocity_scale = 1.0;  ///< s of the velocity limit

@@ -173,6 +173,19 @@ void PositionTaskMap::calcJacobianDerivative(const TaskContext& c, TaskScratch& 
 void PositionTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scratch, const Eigen::Ref<const Eigen::VectorXd>& v,
                                       const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
                                       Eigen::Ref<Eigen::MatrixXd> jacobian_w) const {
+  const int moving = c.movingLink(reference_);
+  if (moving == link_) {  // the point is fixed in its reference frame (e.g. a hand and the cup it carries): J = 0
+    hessian_v.setZero();
+    jacobian_w.setZero();
+    return;
+  }
+  if (moving < 0) {  // a static reference: J = R^T J_p, the point Hessian's contractions directly
+    const Eigen::Matrix3d R = c.framePose(reference_).linear();
+    const Eigen::Vector3d p = c.robot.pointPosition(c.kinematics, link_, point_);
+    c.robot.calcPointSecondOrder(c.kinematics, link_, p, R * Eigen::Vector3d(v), w, hessian_v, scratch.work);
+    jacobian_w.noalias() = R.transpose() * scratch.work;
+    return;
+  }
   const Linearization lin = linearize(c, scratch);
   contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
 }
@@ -253,6 +266,24 @@ void OrientationTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scra
                                          const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
                                          Eigen::Ref<Eigen::MatrixXd> jacobian_w) const {
   const Linearization lin = linearize(c, scratch);
+  if (lin.moving < 0) {
+    // A static reference: J = Jinv(phi) B, B = W^T J_w. With E_l = dJinv[e_l] (linear in its argument):
+    //   d(J^T v)/dq = d(J_w^T v'')/dq|_{v''} + B^T F J,  v'' = W Jinv^T v,  F = [E_0^T v, E_1^T v, E_2^T v];
+    //   d(J w)/dq   = Jinv W^T d(J_w w)/dq + G J,        G = [E_0 B w, E_1 B w, E_2 B w].
+    const Eigen::Vector3d v3 = v, v2 = lin.W * (lin.inverse.transpose() * v3), bw = scratch.difference * w;
+    Eigen::Matrix3d F, G;
+    for (int l = 0; l < 3; ++l) {
+      const Eigen::Matrix3d E = inverseLeftJacobianDerivative(lin.phi, Eigen::Vector3d::Unit(l));
+      F.col(l) = E.transpose() * v3;
+      G.col(l) = E * bw;
+    }
+    c.robot.calcAngularSecondOrder(c.kinematics, link_, v2, w, hessian_v, scratch.work);
+    scratch.point.noalias() = F * scratch.jacobian;  // F J (3 x dof)
+    hessian_v.noalias() += scratch.difference.transpose() * scratch.point;
+    jacobian_w.noalias() = lin.right * scratch.work;
+    jacobian_w.noalias() += G * scratch.jacobian;
+    return;
+  }
   contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
 }
 

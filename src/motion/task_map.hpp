@@ -61,6 +61,8 @@ class TaskMap {
  public:
   virtual ~TaskMap() = default;
   virtual int dimension() const = 0;
+  /// True where J does not depend on q (its second-order terms are zero).
+  virtual bool hasConstantJacobian() const { return false; }
   /// Offset from the goal and its Jacobian (dimension x dof); `jacobian` is overwritten.
   virtual void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
                     Eigen::Ref<Eigen::MatrixXd> jacobian) const = 0;
@@ -133,6 +135,7 @@ class JointTaskMap final : public TaskMap {
  public:
   JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal);
   int dimension() const override { return static_cast<int>(joints_.size()); }
+  bool hasConstantJacobian() const override { return true; }
   void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
             Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
   void calcJacobianDerivative(const TaskContext& context, TaskScratch& scratch, int k,

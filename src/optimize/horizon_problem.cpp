@@ -36,9 +36,10 @@ HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, Sim
   const robot::RobotModel& robot = simulator.robot();
   using Kind = HorizonTerm::Kind;
   std::vector<problem::CostTerm> costs;
-  auto add = [&](HorizonTerm term, std::string name, int dimension, int first, int variables, problem::TermShape shape) {
+  auto add = [&](HorizonTerm term, std::string name, int dimension, int first, int variables, problem::TermShape shape,
+                 problem::TermActivation activation = problem::TermActivation::Quadratic) {
     terms_.push_back(term);
-    costs.push_back({std::move(name), dimension, first, variables, shape, 0});
+    costs.push_back({std::move(name), dimension, first, variables, shape, activation, 0});
   };
   const PrecisionSchedule& s = schedule_;
   for (std::size_t f = 0; f < tasks_.frames.size(); ++f)
@@ -48,10 +49,14 @@ HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, Sim
     add({Kind::Joint, j, s.task_start, s.task_end}, "similarity " + robot.jointNames()[j], 1, j, 1, problem::TermShape::Diagonal);
   add({Kind::PriorQ, -1, s.prior_start, s.prior_end}, "prior q", dof_, 0, dof_, problem::TermShape::Diagonal);
   add({Kind::PriorA, -1, s.prior_start, s.prior_end}, "prior a", mps_, dof_, mps_, problem::TermShape::Diagonal);
+  // The costs as activations of q and of the pair distances (their own curvature, not Gauss-Newton
+  // of sqrt(2 c): that overstates it near contact and in penetration, where c is linear).
   if (s.joint_limit > 0.0)
-    add({Kind::JointLimit, -1, s.joint_limit, s.joint_limit}, "joint limit", dof_, 0, dof_, problem::TermShape::Diagonal);
+    add({Kind::JointLimit, -1, s.joint_limit, s.joint_limit}, "joint limit", dof_, 0, dof_, problem::TermShape::Diagonal,
+        problem::TermActivation::Elementwise);
   if (s.collision > 0.0 && pairs_ > 0)
-    add({Kind::Collision, -1, s.collision, s.collision}, "collision", pairs_, 0, dof_, problem::TermShape::Dense);
+    add({Kind::Collision, -1, s.collision, s.collision}, "collision", pairs_, 0, dof_, problem::TermShape::Dense,
+        problem::TermActivation::Elementwise);
   setCostTerms(std::move(costs));
   transition_precision_.resize(dof_ + mps_);
   transition_precision_.head(dof_).setConstant(s.transition_q);
@@ -148,24 +153,34 @@ void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const 
         r = w * (a - prior_->activation.col(t));
         J.col(0).setConstant(w);
         break;
-      case HorizonTerm::Kind::JointLimit:
-        joint_limits_.calcResiduals(q, d.limit_residual, d.limit_derivative);
-        r = w * d.limit_residual;
-        J.col(0) = w * d.limit_derivative;
+      case HorizonTerm::Kind::JointLimit: {  // r = q, a_i = w^2 c_i(q_i)
+        joint_limits_.calcResiduals(q, d.limit_residual, d.limit_derivative);  // c_i = rho_i^2 / 2
+        r = q;
+        d.activation[k] = (0.5 * w * w) * d.limit_residual.cwiseAbs2();
+        if (!derivatives) break;
+        J.col(0).setOnes();
+        joint_limits_.calcWithGradientAndHessian(q, d.activation_gradient[k], d.activation_hessian[k]);
+        d.activation_gradient[k] *= w * w;
+        d.activation_hessian[k] *= w * w;
         break;
-      case HorizonTerm::Kind::Collision:
-        if (derivatives) {
-          collision.calcResiduals(d.kinematics, d.collision, collision_params_, r, J);
-          r *= w;
-          J *= w;
-          break;
-        }
-        collision.calcDistances(d.kinematics, d.collision, collision_params_.margin);
+      }
+      case HorizonTerm::Kind::Collision: {  // r_p = d_p, a_p = w^2 c(d_p) within the margin
+        if (derivatives)
+          collision.calcDistancesAndJacobian(d.kinematics, d.collision, collision_params_.margin, r, J);
+        else
+          collision.calcDistances(d.kinematics, d.collision, collision_params_.margin);
         for (int p = 0; p < pairs_; ++p) {
           const robot::PairDistance& pair = d.collision.pair[p];
-          r[p] = pair.exact ? w * robot::CollisionModel::pairResidual(pair.distance, collision_params_) : 0.0;
+          const bool costs = pair.exact && pair.distance <= collision_params_.margin;
+          r[p] = costs ? pair.distance : 0.0;  // the pairs beyond the margin: no residual, no row
+          d.activation[k][p] = costs ? w * w * robot::CollisionModel::pairCost(pair.distance, collision_params_) : 0.0;
+          if (!derivatives) continue;
+          if (!costs && pair.exact) J.row(p).setZero();
+          d.activation_gradient[k][p] = costs ? w * w * robot::CollisionModel::pairCostDerivative(pair.distance, collision_params_) : 0.0;
+          d.activation_hessian[k][p] = costs ? w * w * robot::CollisionModel::pairCostSecondDerivative(pair.distance, collision_params_) : 0.0;
         }
         break;
+      }
     }
   }
 }

@@ -712,8 +712,12 @@ void CollisionModel::calcDistances(const KinematicsData& kinematics, CollisionDa
     const CollisionShape& b = shapes_[ib];
     const Eigen::Vector3d center_a = data.shape_pose[ia] * a.bound_center;
     const Eigen::Vector3d center_b = data.shape_pose[ib] * b.bound_center;
-    const double lower_bound = std::max(distanceToBoundingBox(center_a, data.shape_pose[ib], b) - a.bound_radius,
-                                        distanceToBoundingBox(center_b, data.shape_pose[ia], a) - b.bound_radius);
+    // The bounding spheres first (the cheap bound; most pairs are far), then sphere against box.
+    const double sphere_bound = (center_a - center_b).norm() - a.bound_radius - b.bound_radius;
+    const double lower_bound = sphere_bound > cutoff
+                                   ? sphere_bound
+                                   : std::max(distanceToBoundingBox(center_a, data.shape_pose[ib], b) - a.bound_radius,
+                                              distanceToBoundingBox(center_b, data.shape_pose[ia], a) - b.bound_radius);
     if (lower_bound > cutoff) {
       data.pair[p].distance = lower_bound;
       data.pair[p].exact = false;
@@ -941,6 +945,12 @@ double CollisionModel::calcCostGradientAndHessian(const KinematicsData& kinemati
                                                   const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
                                                   Eigen::Ref<Eigen::MatrixXd> hessian) const {
   calcDistances(kinematics, data, params.margin);
+  return calcCostGradientAndHessianAtDistances(kinematics, data, params, gradient, hessian);
+}
+
+double CollisionModel::calcCostGradientAndHessianAtDistances(const KinematicsData& kinematics, CollisionData& data,
+                                                             const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
+                                                             Eigen::Ref<Eigen::MatrixXd> hessian) const {
   gradient.setZero();
   hessian.setZero();
   data.approximate_hessians = 0;

@@ -157,8 +157,9 @@ class CollisionModel {
   /// World poses of all shapes from the kinematics and the object poses in `data`.
   void calcShapePoses(const KinematicsData& kinematics, CollisionData& data) const;
   /// Signed distance and nearest points of every pair whose bounding volumes are closer than
-  /// `cutoff`; the others get exact = false and a lower bound (the larger of the distances from
-  /// each bounding sphere to the other shape's bounding box). Calls calcShapePoses.
+  /// `cutoff`; the others get exact = false and a lower bound: the distance of the bounding
+  /// spheres where it is beyond the cutoff, else the larger of the distances from each bounding
+  /// sphere to the other shape's bounding box. Calls calcShapePoses.
   void calcDistances(const KinematicsData& kinematics, CollisionData& data,
                      double cutoff = std::numeric_limits<double>::infinity()) const;
   /// Sum of the pair costs (header comment). Calls calcDistances with cutoff = margin, which is
@@ -175,6 +176,11 @@ class CollisionModel {
   double calcCostGradientAndHessian(const KinematicsData& kinematics, CollisionData& data,
                                     const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
                                     Eigen::Ref<Eigen::MatrixXd> hessian) const;
+  /// The same from the distances in `data` (a calcDistances with a cutoff of at least the margin,
+  /// or a calcCostAndGradient, at the same kinematics and object poses): no distance query again.
+  double calcCostGradientAndHessianAtDistances(const KinematicsData& kinematics, CollisionData& data,
+                                               const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
+                                               Eigen::Ref<Eigen::MatrixXd> hessian) const;
 
   /// grad d and Hess d (size dof, dof x dof; overwritten) of pair `pair` of the last calcDistances,
   /// which must have computed it (PairDistance::exact). With the frame Jacobians J^v, J^w of the

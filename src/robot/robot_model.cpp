@@ -215,6 +215,68 @@ void RobotModel::calcFrameJacobianDerivative(const KinematicsData& data, int lin
   }
 }
 
+void RobotModel::calcPointSecondOrder(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                                      const Eigen::Vector3d& v, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                      Eigen::Ref<Eigen::MatrixXd> hessian_v, Eigen::Ref<Eigen::Matrix3Xd> jacobian_w) const {
+  hessian_v.setZero();
+  jacobian_w.setZero();
+  const std::vector<int>& chain = impl_->supporting[link];  // root first
+  const int s = static_cast<int>(chain.size());
+  // Per movable of the chain: axis a, point velocity u = a x (p - o) (revolute) or a, and w' = multiplier w_owner.
+  for (int i = 0; i < s; ++i) {
+    const Impl::Movable& m = impl_->movable[chain[i]];
+    const Eigen::Vector3d& a = data.joint_axis_world[chain[i]];
+    if (m.prismatic) continue;
+    // hessian_v(owner_i, owner_j) += mult_i mult_j v . (a_i x u_j) for j >= i, mirrored
+    for (int j = i; j < s; ++j) {
+      const Impl::Movable& n = impl_->movable[chain[j]];
+      const Eigen::Vector3d& b = data.joint_axis_world[chain[j]];
+      const Eigen::Vector3d u = n.prismatic ? b : Eigen::Vector3d(b.cross(point_world - data.joint_origin_world[chain[j]]));
+      const double value = m.multiplier * n.multiplier * v.dot(a.cross(u));
+      hessian_v(m.owner, n.owner) += value;
+      if (j != i) hessian_v(n.owner, m.owner) += value;
+    }
+  }
+  // d(J w)/dtheta_m = a_m x sum_{j >= m} w'_j u_j (m revolute) + (sum_{j < m, revolute} w'_j a_j) x u_m.
+  Eigen::Vector3d suffix = Eigen::Vector3d::Zero(), prefix = Eigen::Vector3d::Zero();
+  for (int i = s - 1; i >= 0; --i) {  // suffix sums first: jacobian_w gets the first term
+    const Impl::Movable& m = impl_->movable[chain[i]];
+    const Eigen::Vector3d& a = data.joint_axis_world[chain[i]];
+    const Eigen::Vector3d u = m.prismatic ? a : Eigen::Vector3d(a.cross(point_world - data.joint_origin_world[chain[i]]));
+    suffix += m.multiplier * w[m.owner] * u;
+    if (!m.prismatic) jacobian_w.col(m.owner) += m.multiplier * a.cross(suffix);
+  }
+  for (int i = 0; i < s; ++i) {
+    const Impl::Movable& m = impl_->movable[chain[i]];
+    const Eigen::Vector3d& a = data.joint_axis_world[chain[i]];
+    const Eigen::Vector3d u = m.prismatic ? a : Eigen::Vector3d(a.cross(point_world - data.joint_origin_world[chain[i]]));
+    jacobian_w.col(m.owner) += m.multiplier * prefix.cross(u);
+    if (!m.prismatic) prefix += m.multiplier * w[m.owner] * a;
+  }
+}
+
+void RobotModel::calcAngularSecondOrder(const KinematicsData& data, int link, const Eigen::Vector3d& v,
+                                        const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                                        Eigen::Ref<Eigen::Matrix3Xd> jacobian_w) const {
+  hessian_v.setZero();
+  jacobian_w.setZero();
+  const std::vector<int>& chain = impl_->supporting[link];
+  const int s = static_cast<int>(chain.size());
+  Eigen::Vector3d suffix = Eigen::Vector3d::Zero();  // sum over the revolute j distal to m of w'_j a_j
+  for (int i = s - 1; i >= 0; --i) {
+    const Impl::Movable& m = impl_->movable[chain[i]];
+    if (m.prismatic) continue;
+    const Eigen::Vector3d& a = data.joint_axis_world[chain[i]];
+    jacobian_w.col(m.owner) += m.multiplier * a.cross(suffix);
+    for (int j = i + 1; j < s; ++j) {  // (d omega_j / dtheta_m) . v into hessian_v(owner_j, owner_m)
+      const Impl::Movable& n = impl_->movable[chain[j]];
+      if (n.prismatic) continue;
+      hessian_v(n.owner, m.owner) += m.multiplier * n.multiplier * v.dot(a.cross(data.joint_axis_world[chain[j]]));
+    }
+    suffix += m.multiplier * w[m.owner] * a;
+  }
+}
+
 void RobotModel::calcPointJacobian(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
                                    Eigen::Ref<Eigen::Matrix3Xd> jacobian) const {
   assert(jacobian.cols() == dof());

@@ -98,6 +98,22 @@ class RobotModel {
   /// enter with their multipliers on both sides.
   void calcFrameJacobianDerivative(const KinematicsData& data, int link, const Eigen::Vector3d& point_world, int q_index,
                                    Eigen::Ref<Jacobian6> derivative) const;
+  /// The two contractions of the point Hessian d^2 p / dq^2 of a point p fixed to `link` that
+  /// resolved motion rate control needs, in O(chain^2) and O(chain) without forming slices: with
+  /// J_p = dp/dq, fixed v (3) and w (dof),
+  ///   hessian_v = d(J_p^T v)/dq = sum_i v_i d^2 p_i / dq^2  (dof x dof, overwritten), and
+  ///   jacobian_w = d(J_p w)/dq                             (3 x dof, overwritten).
+  /// For movable joints m proximal to or equal j: d^2 p / dtheta_m dtheta_j = a_m x v_j (m revolute),
+  /// 0 (m prismatic), v_j the point velocity of joint j; mimic joints with their multipliers.
+  void calcPointSecondOrder(const KinematicsData& data, int link, const Eigen::Vector3d& point_world,
+                            const Eigen::Vector3d& v, const Eigen::Ref<const Eigen::VectorXd>& w,
+                            Eigen::Ref<Eigen::MatrixXd> hessian_v, Eigen::Ref<Eigen::Matrix3Xd> jacobian_w) const;
+  /// The same for the angular Jacobian J_w of `link` (not a gradient: hessian_v is not symmetric):
+  ///   hessian_v = d(J_w^T v)/dq (column k = (dJ_w/dq_k)^T v), jacobian_w = d(J_w w)/dq, with
+  ///   d omega_j / dtheta_m = a_m x a_j for a revolute m strictly proximal to a revolute j, else 0.
+  void calcAngularSecondOrder(const KinematicsData& data, int link, const Eigen::Vector3d& v,
+                              const Eigen::Ref<const Eigen::VectorXd>& w, Eigen::Ref<Eigen::MatrixXd> hessian_v,
+                              Eigen::Ref<Eigen::Matrix3Xd> jacobian_w) const;
   /// The coordinates q_k that move `link` (sorted): outside them its Jacobians and their
   /// derivatives are zero.
   const std::vector<int>& supportingCoordinates(int link) const;

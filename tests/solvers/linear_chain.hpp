@@ -20,10 +20,11 @@ namespace rhomp::test {
 class DenseChain : public problem::ChainProblem {
  public:
   DenseChain(int steps, int n, int m) : T_(steps), n_(n), m_(m) {
-    setCostTerms({{"residual", m, 0, n, problem::TermShape::Dense, 0}});
+    setCostTerms({{"residual", m, 0, n, problem::TermShape::Dense, problem::TermActivation::Quadratic, 0}});
   }
   int steps() const override { return T_; }
   int stateDimension() const override { return n_; }
+  int carriedDimension() const override { return carried_; }
   std::unique_ptr<problem::ChainData> createData() const override {
     auto data = std::make_unique<problem::ChainData>();
     initData(*data);
@@ -39,7 +40,9 @@ class DenseChain : public problem::ChainProblem {
     transition(t, x, d.next, nullptr);
   }
   void calcTransitionDiff(problem::ChainData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override {
-    transition(t, x, d.next, &d.transition_jacobian);
+    Eigen::MatrixXd full(n_, n_);
+    transition(t, x, d.next, &full);
+    d.transition_jacobian = full.topRows(n_ - carried_);  // the carried rows are the identity's
   }
   const Eigen::VectorXd& transitionSqrtPrecision(int t) const override { return L[t]; }
   /// J(states) with a data object of its own.
@@ -56,13 +59,16 @@ class DenseChain : public problem::ChainProblem {
 
  protected:
   int T_, n_, m_;
+  int carried_ = 0;  ///< the last carried_ states are carried unchanged by the transition
 };
 
 /// r_t = C_t x - d_t, f_t(x) = A_t x + b_t with random data; for the hard form x_t[0] >= floor
-/// (as the constraint c_t = x_t[0] - floor) and x_t[1] <= ceiling (as a bound), t > 0.
+/// (as the constraint c_t = x_t[0] - floor) and x_t[1] <= ceiling (as a bound), t > 0. With
+/// `carried` > 0 the last states are carried: their rows of A_t are the identity's, of b_t zero.
 class LinearChain : public DenseChain {
  public:
-  LinearChain(int steps, int n, int m, unsigned seed) : DenseChain(steps, n, m) {
+  LinearChain(int steps, int n, int m, unsigned seed, int carried = 0) : DenseChain(steps, n, m) {
+    carried_ = carried;
     std::mt19937 rng(seed);
     std::normal_distribution<double> N(0.0, 1.0);
     auto random = [&](int rows, int cols) { return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(rows, cols, [&] { return N(rng); })); };
@@ -71,6 +77,9 @@ class LinearChain : public DenseChain {
       d.push_back(random(m, 1).col(0));
       A.push_back(Eigen::MatrixXd::Identity(n, n) + 0.3 * random(n, n));
       b.push_back(random(n, 1).col(0));
+      A.back().bottomRows(carried).setZero();
+      A.back().bottomRightCorner(carried, carried).setIdentity();
+      b.back().tail(carried).setZero();
       L.push_back((random(n, 1).array().abs() + 0.5).matrix().col(0));
     }
   }

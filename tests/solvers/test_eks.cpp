@@ -39,6 +39,14 @@ class Pendulum : public test::DenseChain {
 
 }  // namespace
 
+TEST(Eks, OneSweepSolvesALinearQuadraticProblemWithCarriedStatesExactly) {
+  // The forward pass's block algebra for carried states (a_{t+1} = a_t): the same exact solution.
+  const LinearChain chain(9, 5, 3, 7, /*carried=*/2);
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Random(5, 9);
+  const Eigen::MatrixXd delta = eks::ExtendedKalmanSmoother().calcStep(chain, start, 0.0);
+  EXPECT_LT((start + delta - chain.denseSolution()).cwiseAbs().maxCoeff(), 1e-9);
+}
+
 TEST(Eks, OneSweepSolvesALinearQuadraticProblemExactly) {
   const LinearChain chain(8, 3, 2, 5);
   const Eigen::MatrixXd start = Eigen::MatrixXd::Random(3, 8);
