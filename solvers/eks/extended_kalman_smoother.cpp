@@ -56,10 +56,17 @@ struct ExtendedKalmanSmoother::Workspace {
   std::vector<Eigen::MatrixXd> cached_F;
   std::vector<Eigen::VectorXd> cached_at;
   std::vector<char> cached;
-  // The factorization S_t = L_t L_t^T and the forward vectors z_t.
+  // The twisted factorization: forward from t = 0 (S_t = L_t L_t^T, z_t) for t < m, backward from
+  // t = T - 1 (the same storage: R_t, w_t) for t > m, the two meeting at m.
   std::vector<Eigen::LLT<Eigen::MatrixXd>> S;
   std::vector<Eigen::VectorXd> z;
-  Eigen::MatrixXd S_work, X;             ///< scratch of the factorization (one thread at a time)
+  int m = 0;
+  /// Scratch of one side of the factorization (they run at the same time): 0 forward, 1 backward.
+  struct SideScratch {
+    Eigen::MatrixXd M, X;
+    Eigen::VectorXd r, y;
+  };
+  SideScratch side[2];
   std::vector<Eigen::MatrixXd> FtW_thread;  ///< per thread: F^T W_q
   std::vector<Eigen::VectorXd> weighted_error;  ///< per thread: -W_q e_q
   std::vector<Eigen::MatrixXd> curvature_thread;  ///< per thread: the transition's curvature
@@ -68,13 +75,14 @@ struct ExtendedKalmanSmoother::Workspace {
   using CurvatureBlock = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 48, 48>;
   std::vector<Eigen::SelfAdjointEigenSolver<CurvatureBlock>> eigen_thread;
   std::vector<Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>> large_eigen_thread;
-  Eigen::VectorXd y, rhs, product;
+  Eigen::VectorXd rhs, product;
   Eigen::MatrixXd delta, candidate;
   std::vector<double> candidate_objective;
-  // The pipeline of one linearization.
+  // The pipeline of one linearization: the forward side takes the steps 0, 1, ... as they are
+  // linearized, the backward side T - 1, T - 2, ... (each one thread at a time: its token).
   std::unique_ptr<std::atomic<bool>[]> ready;
-  std::atomic<bool> factor_token{false};
-  std::atomic<int> next_factor{0};
+  std::atomic<bool> forward_token{false}, backward_token{false};
+  std::atomic<int> next_forward{0}, next_backward{0};
   double damping = 0.0;
   bool factorization_ok = true;
   std::atomic<int> linearized_transitions{0};
@@ -82,12 +90,23 @@ struct ExtendedKalmanSmoother::Workspace {
   void prepare(const problem::ChainProblem& p, int threads);
   void linearizeStep(int worker, int t, double tolerance, bool curvature);
   void completeStep(int t);
-  void factorizeStep(int t);
-  void advanceFactorization();
+  /// side.M (lower) = D_t + mu diag and side.r = -g_t, the held and fixed variables removed
+  /// (identity rows, their known delta moved to the right-hand side).
+  void reducedStep(int t, SideScratch& side) const;
+  /// Forward: S_t = M - X^T X, X = L_{t-1}^-1 B_{t-1}; z_t = r - X^T L_{t-1}^-1 z_{t-1}.
+  void subtractForward(int t, SideScratch& side) const;
+  /// Backward: R_t = M - Y^T Y, Y = L_{t+1}^-1 B_t^T; w_t = r - Y^T L_{t+1}^-1 w_{t+1}.
+  void subtractBackward(int t, SideScratch& side) const;
+  void factorizeForward(int t);
+  void factorizeBackward(int t);
+  /// The meeting step m: both sides' Schur complements, then delta_m.
+  void solveMiddle();
+  void advanceForward();
+  void advanceBackward();
   /// Linearizes every step of `states` in parallel, the forward pass with damping mu behind it.
   void linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature);
-  /// The forward pass again (another damping, or more fixed variables).
-  void refactorize(double mu);
+  /// The factorization again (another damping, or more fixed variables), both sides at once.
+  void refactorize(problem::ThreadPool& pool, double mu);
   /// Backward pass: delta, with the held and fixed variables at their values.
   void backward();
   /// Fixes the free variables that delta takes out of the domain onto its faces; returns how many.
@@ -142,14 +161,19 @@ void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, 
   cached.assign(std::max(T - 1, 0), 0);
   S.assign(T, Eigen::LLT<Eigen::MatrixXd>(n));
   z.assign(T, Eigen::VectorXd(n));
-  S_work.resize(n, n);
-  X.resize(n, n);
+  for (SideScratch& scratch : side) {
+    scratch.M.resize(n, n);
+    scratch.X.resize(n, n);
+    scratch.r.resize(n);
+    scratch.y.resize(n);
+  }
+  // The backward side's steps cost about 1.5 times the forward side's (no carried structure).
+  m = std::clamp(static_cast<int>(std::lround(0.6 * (T - 1))), 0, T - 1);
   FtW_thread.assign(threads, Eigen::MatrixXd(n, nq));
   weighted_error.assign(threads, Eigen::VectorXd(nq));
   curvature_thread.assign(threads, Eigen::MatrixXd(n, n));
   eigen_thread.assign(threads, Eigen::SelfAdjointEigenSolver<CurvatureBlock>());
   large_eigen_thread.assign(threads, Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>());
-  y.resize(n);
   rhs.resize(n);
   product.resize(n);
   delta.resize(n, T);
@@ -253,85 +277,153 @@ void ExtendedKalmanSmoother::Workspace::completeStep(int t) {
   scaling[t] = scaling[t].cwiseMax(1e-12);
 }
 
-/// Forward pass (block Cholesky) of the system without the held and fixed variables (their
-/// rows and columns removed, the fixed ones' known delta moved to the right-hand side):
-/// S_t = D_t + mu diag - B_{t-1}^T S_{t-1}^-1 B_{t-1}, z_t = -g_t - B_{t-1}^T S_{t-1}^-1 z_{t-1}.
-void ExtendedKalmanSmoother::Workspace::factorizeStep(int t) {
-  z[t] = -g[t];
-  if (has_fixed[t]) z[t].noalias() -= D[t].selfadjointView<Eigen::Lower>() * target[t];
-  if (t > 0 && has_fixed[t - 1]) z[t].noalias() -= B[t - 1].transpose() * target[t - 1];
-  if (t + 1 < T && has_fixed[t + 1]) z[t].noalias() -= B[t] * target[t + 1];
-  S_work.triangularView<Eigen::Lower>() = D[t];
-  S_work.diagonal() += damping * scaling[t];
+/// The system without the held and fixed variables is factorized from both ends (a twisted block
+/// Cholesky factorization): forward S_t = D_t + mu diag - B_{t-1}^T S_{t-1}^-1 B_{t-1} for t < m,
+/// backward R_t = D_t + mu diag - B_t R_{t+1}^-1 B_t^T for t > m, and at m both complements are
+/// subtracted; the back substitutions run outwards from m. The two sides run on two threads.
+void ExtendedKalmanSmoother::Workspace::reducedStep(int t, SideScratch& sc) const {
+  sc.r = -g[t];
+  if (has_fixed[t]) sc.r.noalias() -= D[t].selfadjointView<Eigen::Lower>() * target[t];
+  if (t > 0 && has_fixed[t - 1]) sc.r.noalias() -= B[t - 1].transpose() * target[t - 1];
+  if (t + 1 < T && has_fixed[t + 1]) sc.r.noalias() -= B[t] * target[t + 1];
+  sc.M.triangularView<Eigen::Lower>() = D[t];
+  sc.M.diagonal() += damping * scaling[t];
   for (int i = 0; i < n; ++i) {
     if (constraint[t][i] == kFree) continue;
-    S_work.row(i).head(i).setZero();
-    S_work.col(i).tail(n - i).setZero();
-    S_work(i, i) = 1.0;
-    z[t][i] = 0.0;
+    sc.M.row(i).head(i).setZero();
+    sc.M.col(i).tail(n - i).setZero();
+    sc.M(i, i) = 1.0;
+    sc.r[i] = 0.0;
   }
-  if (t > 0) {
-    // X = L_{t-1}^-1 B_{t-1}; S -= X^T X, z -= X^T L^-1 z_{t-1}. B's carried columns are diagonal
-    // in its carried rows ([0; -W_c]), so their part of X is [0; L_cc^-1 (-W_c)]: solved and
-    // multiplied as a c x c block (about a third less work than the dense n x n products).
-    const int nq = n - carried, c = carried;
-    auto Xq = X.leftCols(nq);
-    Xq = B[t - 1].leftCols(nq);
-    auto Xc = X.bottomRightCorner(c, c);  // the carried columns' non-zero block
-    Xc.setZero();
-    Xc.diagonal() = B[t - 1].bottomRightCorner(c, c).diagonal();
-    for (int i = 0; i < n; ++i) {
-      if (constraint[t - 1][i] != kFree) {
-        Xq.row(i).setZero();
-        if (i >= nq) Xc.row(i - nq).setZero();
-      }
-      if (constraint[t][i] == kFree) continue;
-      if (i < nq)
-        Xq.col(i).setZero();
-      else
-        Xc.col(i - nq).setZero();
+}
+
+void ExtendedKalmanSmoother::Workspace::subtractForward(int t, SideScratch& sc) const {
+  // B's carried columns are diagonal in its carried rows ([0; -W_c]), so their part of X is
+  // [0; L_cc^-1 (-W_c)]: solved and multiplied as a c x c block (a third less work).
+  const int nq = n - carried, c = carried;
+  auto Xq = sc.X.leftCols(nq);
+  Xq = B[t - 1].leftCols(nq);
+  auto Xc = sc.X.bottomRightCorner(c, c);  // the carried columns' non-zero block
+  Xc.setZero();
+  Xc.diagonal() = B[t - 1].bottomRightCorner(c, c).diagonal();
+  for (int i = 0; i < n; ++i) {
+    if (constraint[t - 1][i] != kFree) {
+      Xq.row(i).setZero();
+      if (i >= nq) Xc.row(i - nq).setZero();
     }
-    const auto L = S[t - 1].matrixL();
-    L.solveInPlace(Xq);
-    S[t - 1].matrixLLT().bottomRightCorner(c, c).triangularView<Eigen::Lower>().solveInPlace(Xc);
-    S_work.topLeftCorner(nq, nq).selfadjointView<Eigen::Lower>().rankUpdate(Xq.transpose(), -1.0);
-    S_work.bottomLeftCorner(c, nq).noalias() -= Xc.transpose() * Xq.bottomRows(c);
-    S_work.bottomRightCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(Xc.transpose(), -1.0);
-    y = z[t - 1];
-    L.solveInPlace(y);
-    z[t].head(nq).noalias() -= Xq.transpose() * y;
-    z[t].tail(c).noalias() -= Xc.transpose() * y.tail(c);
+    if (constraint[t][i] == kFree) continue;
+    if (i < nq)
+      Xq.col(i).setZero();
+    else
+      Xc.col(i - nq).setZero();
   }
-  S[t].compute(S_work);
+  const auto L = S[t - 1].matrixL();
+  L.solveInPlace(Xq);
+  S[t - 1].matrixLLT().bottomRightCorner(c, c).triangularView<Eigen::Lower>().solveInPlace(Xc);
+  sc.M.topLeftCorner(nq, nq).selfadjointView<Eigen::Lower>().rankUpdate(Xq.transpose(), -1.0);
+  sc.M.bottomLeftCorner(c, nq).noalias() -= Xc.transpose() * Xq.bottomRows(c);
+  sc.M.bottomRightCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(Xc.transpose(), -1.0);
+  sc.y = z[t - 1];
+  L.solveInPlace(sc.y);
+  sc.r.head(nq).noalias() -= Xq.transpose() * sc.y;
+  sc.r.tail(c).noalias() -= Xc.transpose() * sc.y.tail(c);
+}
+
+void ExtendedKalmanSmoother::Workspace::subtractBackward(int t, SideScratch& sc) const {
+  sc.X = B[t].transpose();  // rows: x_{t+1}, columns: x_t
+  for (int i = 0; i < n; ++i) {
+    if (constraint[t + 1][i] != kFree) sc.X.row(i).setZero();
+    if (constraint[t][i] != kFree) sc.X.col(i).setZero();
+  }
+  const auto L = S[t + 1].matrixL();
+  L.solveInPlace(sc.X);
+  sc.M.selfadjointView<Eigen::Lower>().rankUpdate(sc.X.transpose(), -1.0);
+  sc.y = z[t + 1];
+  L.solveInPlace(sc.y);
+  sc.r.noalias() -= sc.X.transpose() * sc.y;
+}
+
+void ExtendedKalmanSmoother::Workspace::factorizeForward(int t) {
+  SideScratch& sc = side[0];
+  reducedStep(t, sc);
+  if (t > 0) subtractForward(t, sc);
+  S[t].compute(sc.M);
+  z[t] = sc.r;
   if (S[t].info() != Eigen::Success) factorization_ok = false;
 }
 
-/// Factorizes the steps that are linearized, in order; one thread at a time (the token).
-void ExtendedKalmanSmoother::Workspace::advanceFactorization() {
+void ExtendedKalmanSmoother::Workspace::factorizeBackward(int t) {
+  SideScratch& sc = side[1];
+  reducedStep(t, sc);
+  if (t + 1 < T) subtractBackward(t, sc);
+  S[t].compute(sc.M);
+  z[t] = sc.r;
+  if (S[t].info() != Eigen::Success) factorization_ok = false;
+}
+
+void ExtendedKalmanSmoother::Workspace::solveMiddle() {
+  SideScratch& sc = side[0];
+  reducedStep(m, sc);
+  if (m > 0) subtractForward(m, sc);
+  if (m + 1 < T) subtractBackward(m, sc);
+  S[m].compute(sc.M);
+  if (S[m].info() != Eigen::Success) factorization_ok = false;
+  z[m] = sc.r;
+}
+
+/// Each side factorizes the steps that are linearized, in its order, one thread at a time (its
+/// token). A backward step t also needs t - 1 linearized (completeStep adds its transition).
+void ExtendedKalmanSmoother::Workspace::advanceForward() {
   for (;;) {
-    if (factor_token.exchange(true)) return;  // another thread factorizes
-    int t = next_factor.load();
-    while (t < T && ready[t].load()) {
+    if (forward_token.exchange(true)) return;  // another thread has this side
+    int t = next_forward.load();
+    while (t < m && ready[t].load()) {
       completeStep(t);
-      factorizeStep(t);
-      next_factor.store(++t);
+      factorizeForward(t);
+      next_forward.store(++t);
     }
-    factor_token.store(false);
+    forward_token.store(false);
     // A step may have become ready after the last check and before the token was released.
-    if (!(t < T && ready[t].load())) return;
+    if (!(t < m && ready[t].load())) return;
   }
 }
 
-/// delta_t = S_t^-1 (z_t - B_t delta_{t+1}) over the free variables (the held and fixed are
-/// decoupled in S_t: zero in the recursion, then set).
+void ExtendedKalmanSmoother::Workspace::advanceBackward() {
+  auto readyAt = [&](int t) { return t > m && ready[t].load() && ready[t - 1].load(); };
+  for (;;) {
+    if (backward_token.exchange(true)) return;
+    int t = next_backward.load();
+    while (readyAt(t)) {
+      completeStep(t);
+      factorizeBackward(t);
+      next_backward.store(--t);
+    }
+    backward_token.store(false);
+    if (!readyAt(t)) return;
+  }
+}
+
+/// delta over the free variables (the held and fixed are decoupled in S_t: zero in the
+/// recursions, then set): delta_m = S_m^-1 z_m, then outwards: delta_t = S_t^-1 (z_t - B_t
+/// delta_{t+1}) below m, delta_t = R_t^-1 (w_t - B_{t-1}^T delta_{t-1}) above.
 void ExtendedKalmanSmoother::Workspace::backward() {
-  for (int t = T - 1; t >= 0; --t) {
-    rhs = z[t];
-    if (t + 1 < T) rhs.noalias() -= B[t] * delta.col(t + 1);
+  auto solve = [&](int t) {
     S[t].solveInPlace(rhs);
     for (int i = 0; i < n; ++i)
       if (constraint[t][i] != kFree) rhs[i] = 0.0;
     delta.col(t) = rhs;
+  };
+  rhs = z[m];
+  solve(m);
+  for (int t = m - 1; t >= 0; --t) {
+    rhs = z[t];
+    rhs.noalias() -= B[t] * delta.col(t + 1);
+    solve(t);
+  }
+  for (int t = m + 1; t < T; ++t) {
+    rhs = z[t];
+    rhs.noalias() -= B[t - 1].transpose() * delta.col(t - 1);
+    solve(t);
   }
   for (int t = 0; t < T; ++t)
     if (has_fixed[t]) delta.col(t) += target[t];
@@ -388,24 +480,38 @@ ExtendedKalmanSmoother::ExtendedKalmanSmoother(ExtendedKalmanSmoother&&) noexcep
 int ExtendedKalmanSmoother::threads() const { return pool_->threads(); }
 
 void ExtendedKalmanSmoother::Workspace::linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature) {
-  releaseFixed();  // the forward pass reads step t + 1's fixed variables before t + 1 completes
+  releaseFixed();  // the factorization reads the neighbours' fixed variables before they complete
   damping = mu;
   factorization_ok = true;
-  next_factor.store(0);
-  factor_token.store(false);
+  next_forward.store(0);
+  next_backward.store(T - 1);
+  forward_token.store(false);
+  backward_token.store(false);
   for (int t = 0; t < T; ++t) ready[t].store(false);
-  pool.run(T, [&](int worker, int t) {
+  // The steps in the order both sides need them: 0, T - 1, 1, T - 2, ...
+  pool.run(T, [&](int worker, int i) {
+    const int t = i % 2 == 0 ? i / 2 : T - 1 - i / 2;
     linearizeStep(worker, t, tolerance, curvature);
     ready[t].store(true);
-    advanceFactorization();
+    advanceForward();
+    advanceBackward();
   });
-  if (next_factor.load() != T) throw std::logic_error("eks: the forward pass did not reach the end");
+  if (next_forward.load() != m || next_backward.load() != m)
+    throw std::logic_error("eks: the factorization did not reach the meeting step");
+  completeStep(m);
+  solveMiddle();
 }
 
-void ExtendedKalmanSmoother::Workspace::refactorize(double mu) {
+void ExtendedKalmanSmoother::Workspace::refactorize(problem::ThreadPool& pool, double mu) {
   damping = mu;
   factorization_ok = true;
-  for (int t = 0; t < T; ++t) factorizeStep(t);
+  pool.run(2, [&](int, int which) {
+    if (which == 0)
+      for (int t = 0; t < m; ++t) factorizeForward(t);
+    else
+      for (int t = T - 1; t > m; --t) factorizeBackward(t);
+  });
+  solveMiddle();
 }
 
 double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool& pool) {
@@ -472,7 +578,7 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       started = std::chrono::steady_clock::now();
     } else if (sweep > 0) {
       ws.releaseFixed();
-      ws.refactorize(damping);
+      ws.refactorize(*pool_, damping);
     }
     ++result.sweeps;
     bool rejected = !ws.factorization_ok;
@@ -485,7 +591,7 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       ++result.forward_passes;
       for (int pass = 1; pass < kBoundPasses && ws.factorization_ok && ws.fixLeavingVariables() > 0; ++pass) {
         ++result.forward_passes;
-        ws.refactorize(damping);
+        ws.refactorize(*pool_, damping);
         ws.backward();
       }
       rejected = !ws.factorization_ok;
@@ -494,6 +600,10 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
         ws.candidate.col(t) = (ws.states.col(t) + ws.delta.col(t)).cwiseMax(ws.lower[t]).cwiseMin(ws.upper[t]);
     }
     result.times.factorize += millisecondsSince(started);
+    if (!rejected && ws.delta.cwiseAbs().maxCoeff() < settings_.step_tolerance) {  // at a stationary point of the model
+      result.converged = true;
+      break;
+    }
     double decrease = -1.0, objective = 0.0;
     if (!rejected) {
       started = std::chrono::steady_clock::now();

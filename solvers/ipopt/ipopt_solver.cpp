@@ -59,7 +59,7 @@ class ChainNlp final : public Ipopt::TNLP {
   ChainNlp(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial, Formulation formulation,
            int threads)
       : problem_(problem), evaluation_(problem, threads), hard_(formulation == Formulation::Hard), n_(problem.stateDimension()),
-        T_(problem.steps()), initial_(initial), states_(initial), solution_(initial), block_(n_, n_) {}
+        nq_(problem.stateDimension() - problem.carriedDimension()), T_(problem.steps()), initial_(initial), states_(initial), solution_(initial), block_(n_, n_) {}
 
   const Eigen::MatrixXd& solution() const { return solution_; }
   /// The feasible point (constraints within kFeasibilityTolerance) of lowest J among those at
@@ -72,7 +72,8 @@ class ChainNlp final : public Ipopt::TNLP {
     n = n_ * T_;
     m = hard_ ? evaluation_.constraintCount() : 0;
     nnz_jac_g = m * n_;  // each constraint depends on its own state block only
-    nnz_h_lag = T_ * n_ * (n_ + 1) / 2 + (T_ - 1) * n_ * n_;
+    // H_{t+1,t} = -W_t A_t: the carried rows of A_t are the identity's (problem.carriedDimension()).
+    nnz_h_lag = T_ * n_ * (n_ + 1) / 2 + (T_ - 1) * (nq_ * n_ + (n_ - nq_));
     index_style = C_STYLE;
     return true;
   }
@@ -151,7 +152,8 @@ class ChainNlp final : public Ipopt::TNLP {
   }
 
   /// obj_factor times the Gauss-Newton Hessian, lower triangle: per t the diagonal block's lower
-  /// triangle, then the full block H_{t+1,t}. The constraints' curvature is left out.
+  /// triangle, then the block H_{t+1,t} (its carried rows only on the diagonal: the sparsity of the
+  /// problem's structure). The constraints' curvature is left out.
   bool eval_h(Index, const Number* x, bool new_x, Number obj_factor, Index, const Number*, bool, Index, Index* iRow,
               Index* jCol, Number* values) override {
     return guarded([&] {
@@ -162,7 +164,8 @@ class ChainNlp final : public Ipopt::TNLP {
             for (int i = j; i < n_; ++i, ++k) iRow[k] = t * n_ + i, jCol[k] = t * n_ + j;
           if (t + 1 < T_)
             for (int j = 0; j < n_; ++j)
-              for (int i = 0; i < n_; ++i, ++k) iRow[k] = (t + 1) * n_ + i, jCol[k] = t * n_ + j;
+              for (int i = 0; i < n_; ++i)
+                if (i < nq_ || i == j) iRow[k] = (t + 1) * n_ + i, jCol[k] = t * n_ + j, ++k;
         }
         return;
       }
@@ -174,7 +177,8 @@ class ChainNlp final : public Ipopt::TNLP {
         if (t + 1 == T_) continue;
         evaluation_.hessianSubdiagonalBlock(t, block_);
         for (int j = 0; j < n_; ++j)
-          for (int i = 0; i < n_; ++i) values[k++] = obj_factor * block_(i, j);
+          for (int i = 0; i < n_; ++i)
+            if (i < nq_ || i == j) values[k++] = obj_factor * block_(i, j);
       }
     });
   }
@@ -238,7 +242,7 @@ class ChainNlp final : public Ipopt::TNLP {
   const problem::ChainProblem& problem_;
   ChainEvaluation evaluation_;
   bool hard_;
-  int n_, T_;
+  int n_, nq_, T_;  ///< nq_: the states that are not carried
   Eigen::MatrixXd initial_, states_, solution_, block_;
   bool objective_current_ = false, derivatives_current_ = false, constraints_current_ = false;
   Eigen::MatrixXd best_feasible_;

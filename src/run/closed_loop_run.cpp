@@ -77,6 +77,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
   plant->reset(state.q);
   robot::CollisionData distances = collision.createData();
+  Eigen::VectorXd pair_gradient(robot.dof());
+  Eigen::MatrixXd pair_hessian(robot.dof(), robot.dof());
   scenario::HandSensor hand(sc);
   risk::DisturbanceDetector detector(sc.disturbance);
 
@@ -196,12 +198,21 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     optimized_steps += optimized;
     if (!detector.active()) ++quiet_steps, quiet_optimized_steps += optimized;
 
-    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) distances.object_pose[o] = state.world.object_pose[o];
+    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
+      distances.object_pose[o] = state.world.object_pose[o];
+      distances.object_carrier[o] = state.world.carried_by[o];
+    }
     collision.calcDistances(workspace.kinematics, distances, 0.2);
     double min_distance = std::numeric_limits<double>::infinity();
     int closest_pair = -1;
-    for (std::size_t p = 0; p < distances.pair.size(); ++p)
-      if (distances.pair[p].distance < min_distance) min_distance = distances.pair[p].distance, closest_pair = static_cast<int>(p);
+    for (std::size_t p = 0; p < distances.pair.size(); ++p) {
+      const robot::PairDistance& pair = distances.pair[p];
+      if (pair.distance < min_distance) min_distance = pair.distance, closest_pair = static_cast<int>(p);
+      if (!pair.exact || pair.distance > sc.rmrc->collisionParams().margin) continue;
+      ++summary.margin_pair_steps;
+      collision.calcDistanceHessian(workspace.kinematics, distances, static_cast<int>(p), pair_gradient, pair_hessian);
+      summary.nondifferentiable_pair_steps += !distances.pair[p].hessian_exact;
+    }
     summary.min_distance_m = std::min(summary.min_distance_m, min_distance);
     summary.penetration_steps += min_distance < 0.0;
     summary.min_joint_limit_margin_rad = std::min(summary.min_joint_limit_margin_rad, jointLimitMargin(robot, state.q));
@@ -314,6 +325,8 @@ std::string summaryJson(const RunSummary& s) {
   out["min_distance_m"] = s.min_distance_m;
   out["min_joint_limit_margin_rad"] = s.min_joint_limit_margin_rad;
   out["penetration_steps"] = s.penetration_steps;
+  out["margin_pair_steps"] = s.margin_pair_steps;
+  out["nondifferentiable_pair_steps"] = s.nondifferentiable_pair_steps;
   out["step_time_us"] = {{"median", s.step_time_median_us}, {"p99", s.step_time_p99_us}};
   if (s.realtime) out["realtime"] = {{"overruns", s.realtime_overruns}, {"max_lateness_ms", s.realtime_max_lateness_ms}};
   out["grasp_time_s"] = optional(s.grasp_time_s);
