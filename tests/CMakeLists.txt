@@ -34,6 +34,7 @@ rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS r
 rhomp_add_test(test_closed_loop_run SOURCES run/test_closed_loop_run.cpp LIBS rhomp_run)
 rhomp_add_test(test_receding_horizon SOURCES horizon/test_receding_horizon.cpp LIBS rhomp_horizon)
 rhomp_add_test(test_eks SOURCES solvers/test_eks.cpp LIBS rhomp_eks)
+rhomp_add_test(test_thread_pool SOURCES solvers/test_thread_pool.cpp LIBS rhomp_problem)
 rhomp_add_test(test_transition SOURCES optimize/test_transition.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_horizon_problem SOURCES optimize/test_horizon_problem.cpp LIBS rhomp_optimize rhomp_eks rhomp_scenario)
 rhomp_add_test(test_ipopt SOURCES solvers/test_ipopt.cpp LIBS rhomp_ipopt rhomp_eks rhomp_optimize rhomp_scenario)

@@ -1,6 +1,7 @@
 #include "problem/thread_pool.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 namespace rhomp::problem {
 
@@ -18,8 +19,23 @@ ThreadPool::~ThreadPool() {
   for (std::thread& worker : workers_) worker.join();
 }
 
+namespace {
+/// A run whose end waits for a worker longer than this fraction of it and than a scheduler's
+/// time slice is about marks the team contended (a balanced run waits about one index), and the
+/// next kSoloRuns runs are the caller's alone.
+constexpr double kContendedWait = 0.3;
+constexpr std::chrono::microseconds kContendedWaitAtLeast{500};
+constexpr int kSoloRuns = 8;
+}  // namespace
+
 void ThreadPool::runTask(int count, Task& task) {
   if (count <= 0) return;
+  if (solo_runs_left_ > 0 || workers_.empty()) {  // the calling thread alone
+    if (solo_runs_left_ > 0) --solo_runs_left_, ++serial_runs_;
+    for (int i = 0; i < count; ++i) task.call(0, i);
+    return;
+  }
+  const auto started = std::chrono::steady_clock::now();
   {
     std::lock_guard<std::mutex> lock(mutex_);
     task_ = &task;
@@ -29,11 +45,15 @@ void ThreadPool::runTask(int count, Task& task) {
     busy_ = static_cast<int>(workers_.size());
     ++generation_;
   }
-  if (!workers_.empty()) wake_.notify_all();
+  wake_.notify_all();
   work(0);
+  const auto caller_done = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   finished_.wait(lock, [&] { return busy_ == 0; });
   task_ = nullptr;
+  const auto finished = std::chrono::steady_clock::now();
+  const auto waited = finished - caller_done;
+  if (waited > kContendedWaitAtLeast && waited > kContendedWait * (finished - started)) solo_runs_left_ = kSoloRuns;
   if (error_) std::rethrow_exception(error_);
 }
 

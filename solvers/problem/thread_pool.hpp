@@ -6,6 +6,10 @@
 /// variable and a run ends with a blocking wait: nothing spins, so when other processes share
 /// the cores a run costs about the CPU time its work needs (OpenMP's default barriers spin: with
 /// one busy process beside it an 80-step EKS solve on 2 threads took 2.9x the single-thread time).
+/// When a run has to wait long at its end for a worker (a worker preempted by another process
+/// while it holds an index: the caller cannot take that index over), the following runs use the
+/// calling thread alone for a while and then try the team again: a contended machine gets about
+/// the single-thread time instead of paying a worker's time slice at every run.
 /// run() allocates nothing.
 
 #include <atomic>
@@ -26,6 +30,8 @@ class ThreadPool {
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
+  /// Runs done by the calling thread alone because the team was found contended.
+  long serialRuns() const { return serial_runs_; }
 
   /// Calls body(worker, i) for every i in [0, count), worker in [0, threads()) naming the calling
   /// thread's slot (0 is the caller); returns when all calls are done. The first exception a
@@ -61,6 +67,8 @@ class ThreadPool {
   int count_ = 0;
   std::atomic<int> next_{0};
   std::exception_ptr error_;  ///< guarded by mutex_
+  int solo_runs_left_ = 0;    ///< the caller's: runs to do alone before trying the team again
+  long serial_runs_ = 0;
 };
 
 }  // namespace rhomp::problem
