@@ -38,7 +38,7 @@ rhomp_add_test(test_thread_pool SOURCES solvers/test_thread_pool.cpp LIBS rhomp_
 rhomp_add_test(test_transition SOURCES optimize/test_transition.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_horizon_problem SOURCES optimize/test_horizon_problem.cpp LIBS rhomp_optimize rhomp_eks rhomp_scenario)
 rhomp_add_test(test_ipopt SOURCES solvers/test_ipopt.cpp LIBS rhomp_ipopt rhomp_eks rhomp_optimize rhomp_scenario)
-rhomp_add_test(test_eks_vs_ipopt SOURCES validation/test_eks_vs_ipopt.cpp LIBS rhomp_validation_eks_ipopt nlohmann_json::nlohmann_json)
+rhomp_add_test(test_eks_vs_ipopt SOURCES validation/test_eks_vs_ipopt.cpp LIBS rhomp_validation_eks_ipopt rhomp_eks nlohmann_json::nlohmann_json)
 target_compile_definitions(test_eks_vs_ipopt PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_eks_vs_ipopt rhomp)
 rhomp_add_test(test_reaction_validation SOURCES validation/test_reaction.cpp LIBS rhomp_validation_reaction nlohmann_json::nlohmann_json)

@@ -1,6 +1,7 @@
 #include "ipopt/chain_evaluation.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/input_error.hpp"
 
@@ -34,6 +35,7 @@ ChainEvaluation::ChainEvaluation(const problem::ChainProblem& problem, int threa
 }
 
 void ChainEvaluation::evaluateSteps(const Eigen::Ref<const Eigen::MatrixXd>& states, bool derivatives) {
+  has_curvature_ = false;
   pool_.run(T_, [&](int worker, int t) {
     problem::ChainData& d = *data_[worker];
     const auto x = states.col(t);
@@ -59,6 +61,52 @@ void ChainEvaluation::evaluateSteps(const Eigen::Ref<const Eigen::MatrixXd>& sta
 
 void ChainEvaluation::evaluateValues(const Eigen::Ref<const Eigen::MatrixXd>& states) { evaluateSteps(states, false); }
 void ChainEvaluation::evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states) { evaluateSteps(states, true); }
+
+void ChainEvaluation::stepGradient(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                   const Eigen::VectorXd& v, Eigen::Ref<Eigen::VectorXd> gradient, Eigen::MatrixXd& hessian,
+                                   Eigen::MatrixXd& jacobian) const {
+  problem_.calcCostDiff(data, t, x);
+  gradient.setZero();
+  hessian.setZero();
+  problem_.addCostGaussNewton(data, gradient, hessian);
+  if (t + 1 == T_) return;
+  problem_.calcTransitionDiff(data, t, x);
+  problem_.fullTransitionJacobian(data, jacobian);
+  gradient.noalias() -= jacobian.transpose() * v;
+}
+
+void ChainEvaluation::evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>& states) {
+  if (curvature_.empty()) {
+    curvature_.assign(T_, Eigen::MatrixXd(n_, n_));
+    curvature_scratch_.resize(pool_.threads());
+    for (CurvatureScratch& s : curvature_scratch_) {
+      for (Eigen::VectorXd* vector : {&s.x, &s.v, &s.base, &s.lower, &s.upper}) vector->resize(n_);
+      s.hessian.resize(n_, n_);
+      s.jacobian.resize(n_, n_);
+      s.columns.resize(n_, n_);
+    }
+  }
+  pool_.run(T_, [&](int worker, int t) {
+    CurvatureScratch& s = curvature_scratch_[worker];
+    problem::ChainData& d = *data_[worker];
+    s.x = states.col(t);
+    if (t + 1 < T_) s.v = weight_[t].cwiseProduct(transition_error_[t]);
+    else s.v.setZero();
+    problem_.stateDomain(t, s.lower, s.upper);
+    stepGradient(d, t, s.x, s.v, s.base, s.hessian, s.jacobian);
+    for (int j = 0; j < n_; ++j) {
+      const double x_j = s.x[j];
+      double h = 1e-7 * std::max(1.0, std::abs(x_j));  // ~ sqrt(machine epsilon): forward differences
+      if (x_j + h > s.upper[j]) h = -h;                // stay in the domain (f is flat beyond it)
+      s.x[j] = x_j + h;
+      stepGradient(d, t, s.x, s.v, s.columns.col(j), s.hessian, s.jacobian);
+      s.columns.col(j) = (s.columns.col(j) - s.base) / h;
+      s.x[j] = x_j;
+    }
+    curvature_[t] = 0.5 * (s.columns + s.columns.transpose());
+  });
+  has_curvature_ = true;
+}
 
 void ChainEvaluation::evaluateConstraints(const Eigen::Ref<const Eigen::MatrixXd>& states) {
   pool_.run(T_, [&](int worker, int t) {
@@ -88,7 +136,8 @@ void ChainEvaluation::gradient(Eigen::Ref<Eigen::MatrixXd> gradient) const {
 }
 
 void ChainEvaluation::hessianDiagonalBlock(int t, Eigen::Ref<Eigen::MatrixXd> block) const {
-  block = cost_hessian_[t].selfadjointView<Eigen::Lower>();
+  if (has_curvature_) block = curvature_[t];
+  else block = cost_hessian_[t].selfadjointView<Eigen::Lower>();
   if (t + 1 < T_) block.noalias() += transition_jacobian_[t].transpose() * weight_[t].asDiagonal() * transition_jacobian_[t];
   if (t > 0) block.diagonal() += weight_[t - 1];
 }

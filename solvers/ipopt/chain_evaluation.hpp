@@ -8,8 +8,14 @@
 ///   g_t   = J_t^T r_t - A_t^T W_t e_t + W_{t-1} e_{t-1}                       (dJ/dx_t)
 ///   H_tt  = J_t^T J_t + A_t^T W_t A_t + W_{t-1},  H_{t+1,t} = -W_t A_t       (Gauss-Newton)
 /// The Gauss-Newton Hessian is block tridiagonal; it is exact where residuals and transitions
-/// are linear. evaluateValues() computes what J needs only (Ipopt's eval_f and line search);
-/// evaluate() also the derivatives. The hard-constraint form's inequalities c_t(x_t) >= 0 are
+/// are linear. The exact Hessian has in H_tt, instead of the cost's J_t^T J_t,
+///   D_t = d/dx_t [ dl_t/dx_t - A_t(x_t)^T v_t ],  v_t = W_t e_t held fixed
+///       = d^2 l_t/dx_t^2 - sum_k (v_t)_k d^2 f_k/dx_t^2
+/// (H_{t+1,t} = -W_t A_t is exact: e_t is linear in x_{t+1}); evaluateCurvature() gets D_t by
+/// forward differences of the exact first derivatives (n linearizations of step t, a step that
+/// would leave the state domain taken backwards), symmetrized.
+/// evaluateValues() computes what J needs only (Ipopt's eval_f and line search); evaluate()
+/// also the derivatives. The hard-constraint form's inequalities c_t(x_t) >= 0 are
 /// evaluated separately.
 
 #include <memory>
@@ -32,13 +38,15 @@ class ChainEvaluation {
   void evaluateValues(const Eigen::Ref<const Eigen::MatrixXd>& states);
   /// The same with their derivatives: objective(), gradient() and the Hessian blocks.
   void evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states);
+  /// After evaluate(states): D_t, used by hessianDiagonalBlock until the next evaluation.
+  void evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>& states);
   /// c_t and dc_t/dx_t at `states`, stacked over t (constraintCount() rows).
   void evaluateConstraints(const Eigen::Ref<const Eigen::MatrixXd>& states);
 
   double objective() const;
   /// dJ/dx as n x T (column t = g_t).
   void gradient(Eigen::Ref<Eigen::MatrixXd> gradient) const;
-  /// H_tt and H_{t+1,t} of the Gauss-Newton Hessian (n x n each).
+  /// H_tt and H_{t+1,t} of the Gauss-Newton Hessian, with D_t after evaluateCurvature (n x n each).
   void hessianDiagonalBlock(int t, Eigen::Ref<Eigen::MatrixXd> block) const;
   void hessianSubdiagonalBlock(int t, Eigen::Ref<Eigen::MatrixXd> block) const;
 
@@ -58,6 +66,15 @@ class ChainEvaluation {
 
  private:
   void evaluateSteps(const Eigen::Ref<const Eigen::MatrixXd>& states, bool derivatives);
+  /// dl_t/dx_t - A_t^T v at x (`hessian`, `jacobian`: scratch).
+  void stepGradient(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::VectorXd& v,
+                    Eigen::Ref<Eigen::VectorXd> gradient, Eigen::MatrixXd& hessian, Eigen::MatrixXd& jacobian) const;
+
+  /// Per thread: the scratch of evaluateCurvature.
+  struct CurvatureScratch {
+    Eigen::VectorXd x, v, base, lower, upper;
+    Eigen::MatrixXd hessian, jacobian, columns;
+  };
 
   const problem::ChainProblem& problem_;
   int n_, T_;
@@ -66,6 +83,9 @@ class ChainEvaluation {
   std::vector<double> cost_;                                ///< l_t
   std::vector<Eigen::VectorXd> cost_gradient_, transition_error_, weight_;
   std::vector<Eigen::MatrixXd> cost_hessian_, transition_jacobian_;  ///< J_t^T J_t (lower), full A_t
+  std::vector<Eigen::MatrixXd> curvature_;  ///< D_t (full); used while has_curvature_
+  bool has_curvature_ = false;
+  std::vector<CurvatureScratch> curvature_scratch_;  ///< per thread, sized on first use
   std::vector<int> constraint_offset_;
   Eigen::VectorXd constraint_values_, lower_, upper_;
   std::vector<Eigen::MatrixXd> constraint_jacobian_;

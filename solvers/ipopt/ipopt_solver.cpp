@@ -57,8 +57,8 @@ std::string statusText(Ipopt::ApplicationReturnStatus status) {
 class ChainNlp final : public Ipopt::TNLP {
  public:
   ChainNlp(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial, Formulation formulation,
-           int threads)
-      : problem_(problem), evaluation_(problem, threads), hard_(formulation == Formulation::Hard), n_(problem.stateDimension()),
+           HessianMode hessian, int threads)
+      : problem_(problem), evaluation_(problem, threads), hard_(formulation == Formulation::Hard), exact_hessian_(hessian == HessianMode::Exact), n_(problem.stateDimension()),
         nq_(problem.stateDimension() - problem.carriedDimension()), T_(problem.steps()), initial_(initial), states_(initial), solution_(initial), block_(n_, n_) {}
 
   const Eigen::MatrixXd& solution() const { return solution_; }
@@ -170,6 +170,7 @@ class ChainNlp final : public Ipopt::TNLP {
         return;
       }
       ensureDerivatives(x, new_x);
+      if (exact_hessian_ && !curvature_current_) evaluation_.evaluateCurvature(states_), curvature_current_ = true;
       for (int t = 0; t < T_; ++t) {
         evaluation_.hessianDiagonalBlock(t, block_);
         for (int j = 0; j < n_; ++j)
@@ -205,7 +206,7 @@ class ChainNlp final : public Ipopt::TNLP {
   void takeX(const Number* x, bool new_x) {
     if (!new_x) return;
     states_ = Eigen::Map<const Eigen::MatrixXd>(x, n_, T_);
-    objective_current_ = derivatives_current_ = constraints_current_ = false;
+    objective_current_ = derivatives_current_ = constraints_current_ = curvature_current_ = false;
   }
   /// Values only (eval_f, the line search's trial points).
   void ensureValues(const Number* x, bool new_x) {
@@ -241,10 +242,10 @@ class ChainNlp final : public Ipopt::TNLP {
 
   const problem::ChainProblem& problem_;
   ChainEvaluation evaluation_;
-  bool hard_;
+  bool hard_, exact_hessian_;
   int n_, nq_, T_;  ///< nq_: the states that are not carried
   Eigen::MatrixXd initial_, states_, solution_, block_;
-  bool objective_current_ = false, derivatives_current_ = false, constraints_current_ = false;
+  bool objective_current_ = false, derivatives_current_ = false, constraints_current_ = false, curvature_current_ = false;
   Eigen::MatrixXd best_feasible_;
   double best_objective_ = std::numeric_limits<double>::infinity();
   std::string callback_error_;
@@ -275,7 +276,7 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
   IpoptResult result;
   const std::unique_ptr<problem::ChainData> data = problem.createData();
   result.initial_objective = problem.calcObjective(*data, initial);
-  Ipopt::SmartPtr<ChainNlp> nlp = new ChainNlp(problem, initial, settings_.formulation, settings_.threads);
+  Ipopt::SmartPtr<ChainNlp> nlp = new ChainNlp(problem, initial, settings_.formulation, settings_.hessian, settings_.threads);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   Ipopt::OptionsList& options = *app->Options();
   const bool options_ok = options.SetStringValue("sb", "yes") && options.SetIntegerValue("print_level", settings_.print_level) &&
@@ -284,7 +285,7 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
                           options.SetIntegerValue("max_iter", settings_.max_iterations) &&
                           options.SetNumericValue("max_cpu_time", settings_.max_cpu_seconds) &&
                           options.SetStringValue("hessian_approximation",
-                                                 settings_.hessian == HessianMode::GaussNewton ? "exact" : "limited-memory") &&
+                                                 settings_.hessian == HessianMode::LimitedMemory ? "limited-memory" : "exact") &&
                           options.SetStringValue("fixed_variable_treatment", "make_parameter") &&  // x_0 = prior is a fixed block
                           // No relaxed bounds: the domain's faces are kinks of J (clipped
                           // activations), iterates must not cross them.
@@ -297,7 +298,14 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
   result.success = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
   result.status = statusText(status);
   if (!result.success && !nlp->callbackError().empty()) result.status += " (an evaluation failed: " + nlp->callbackError() + ")";
-  if (Ipopt::IsValid(app->Statistics())) result.iterations = app->Statistics()->IterationCount();
+  result.kkt_error = result.dual_infeasibility = std::numeric_limits<double>::quiet_NaN();
+  if (Ipopt::IsValid(app->Statistics())) {
+    result.iterations = app->Statistics()->IterationCount();
+    Number dual, constraint, complementarity, kkt;
+    app->Statistics()->ScaledInfeasibilities(dual, constraint, complementarity, kkt);
+    result.kkt_error = kkt;
+    result.dual_infeasibility = dual;
+  }
   result.states = nlp->solution();
   result.objective = problem.calcObjective(*data, result.states);
   // A failed solve (nonsmooth J or c, e.g. nearest features switching) returns the best
@@ -313,6 +321,13 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
 }
 
 std::string toString(Formulation formulation) { return formulation == Formulation::Soft ? "soft" : "hard"; }
-std::string toString(HessianMode mode) { return mode == HessianMode::GaussNewton ? "gauss-newton" : "limited-memory"; }
+std::string toString(HessianMode mode) {
+  switch (mode) {
+    case HessianMode::GaussNewton: return "gauss-newton";
+    case HessianMode::Exact: return "exact";
+    case HessianMode::LimitedMemory: return "limited-memory";
+  }
+  return "unknown";
+}
 
 }  // namespace rhomp::ipopt

@@ -7,8 +7,11 @@
 ///    flat; this changes no minimum): the problem the EKS solves, the ground truth for both.
 ///  - Formulation::Hard: min J(x) s.t. lower_t <= x_t <= upper_t (stateBounds, within the
 ///    domain) and c_t(x_t) >= 0 (calcConstraints; constraint Jacobian dense per state block).
-/// Hessian: the exact sparse Gauss-Newton matrix (block tridiagonal J^T J; in the hard form the
-/// constraints' curvature sum_i lambda_i c_i'' is left out) or Ipopt's limited-memory BFGS.
+/// Hessian (HessianMode): the sparse Gauss-Newton matrix (block tridiagonal J^T J), the exact
+/// Hessian of J (Gauss-Newton plus the residuals' and transitions' second-order terms, from
+/// forward differences of the exact first derivatives: ChainEvaluation::evaluateCurvature), or
+/// Ipopt's limited-memory BFGS. In the hard form the constraints' curvature sum_i lambda_i c_i''
+/// is left out.
 /// Ipopt's headers stay in the .cpp.
 
 #include <string>
@@ -20,7 +23,7 @@
 namespace rhomp::ipopt {
 
 enum class Formulation { Soft, Hard };
-enum class HessianMode { GaussNewton, LimitedMemory };
+enum class HessianMode { GaussNewton, Exact, LimitedMemory };
 
 struct IpoptSettings {
   Formulation formulation = Formulation::Soft;
@@ -45,7 +48,10 @@ struct IpoptResult {
   /// After a failure: `states` is the feasible point of lowest J that Ipopt evaluated (lower
   /// than its last iterate's), not the last iterate.
   bool returned_best_feasible = false;
-  double solve_seconds = 0.0;    ///< wall time of the Ipopt call
+  double solve_seconds = 0.0;    ///< wall time of the Ipopt call (OptimizeTNLP: no set-up)
+  /// Ipopt's scaled KKT error and dual infeasibility at its last iterate (its `tol` applies to
+  /// them); NaN if it never iterated.
+  double kkt_error = 0.0, dual_infeasibility = 0.0;
   /// Hard formulation: max violation of the bounds, the domain and c_t >= 0 (Soft: 0).
   double max_constraint_violation = 0.0;
 };

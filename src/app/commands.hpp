@@ -44,8 +44,12 @@ struct ValidateEksIpoptOptions {
   std::string object = "obstacle";
   double perturbation = 0.02;  ///< [m] per axis
   int horizon_steps = 0;       ///< 0: the scenario's
-  int ipopt_max_iterations = 500;
-  int hard_max_iterations = 200;
+  int ipopt_max_iterations = 3000;  ///< Ipopt's default
+  int hard_max_iterations = 3000;
+  std::string ipopt_hessian = "exact";  ///< exact, gauss-newton or limited-memory
+  bool no_polish = false;
+  int threads = 0;  ///< of both solvers (0: one per core)
+  int eks_max_sweeps = 0;  ///< 0: the scenario's
 };
 
 /// `rhomp validate reaction` (validation/reaction).

@@ -62,6 +62,14 @@ int main(int argc, char** argv) {
   eks_ipopt_command->add_option("--hard-max-iterations", eks_ipopt.hard_max_iterations,
                                 "Ipopt iteration limit of the hard-constraint form (0: skip it)")
       ->capture_default_str();
+  eks_ipopt_command->add_option("--ipopt-hessian", eks_ipopt.ipopt_hessian, "Hessian of the soft Ipopt solves")
+      ->check(CLI::IsMember({"exact", "gauss-newton", "limited-memory"}))
+      ->capture_default_str();
+  eks_ipopt_command->add_flag("--no-polish", eks_ipopt.no_polish, "Do not start Ipopt from the EKS's solution as well");
+  eks_ipopt_command->add_option("--eks-max-sweeps", eks_ipopt.eks_max_sweeps, "EKS sweep budget (0: the scenario's)")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--threads", eks_ipopt.threads, "Threads of both solvers, the caller's included (0: one per core)")
+      ->capture_default_str();
 
   rhomp::app::ValidateReactionOptions reaction;
   CLI::App* reaction_command = validate_command->add_subcommand(

@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// A linear-quadratic ChainProblem with random data for the solver tests (EKS, Ipopt): its
-/// minimizer is known from the dense normal equations.
+/// ChainProblems for the solver tests (EKS, Ipopt): a linear-quadratic one with random data, its
+/// minimizer known from the dense normal equations, and a small nonlinear one (a pendulum).
 
+#include <cmath>
 #include <memory>
 #include <random>
 #include <vector>
@@ -154,6 +155,28 @@ class LinearChain : public DenseChain {
   std::vector<Eigen::MatrixXd> C, A;
   std::vector<Eigen::VectorXd> d, b;
   double floor = 0.0, ceiling = 0.0;
+};
+
+/// A pendulum swung up, with a nonlinear transition and a nonlinear residual.
+class Pendulum : public DenseChain {
+ public:
+  Pendulum() : DenseChain(6, 3, 4) { L.assign(6, Eigen::Vector3d(10.0, 5.0, 1.0)); }  // angle, velocity, torque
+  void residual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r, Eigen::MatrixXd* J) const override {
+    const double w = t == steps() - 1 ? 30.0 : 0.1, target = t == 0 ? 0.0 : M_PI;  // from hanging to upright
+    r << w * (x[0] - target), w * x[1], 0.3 * x[2], std::sin(x[0]) * x[1];
+    if (!J) return;
+    J->setZero();
+    (*J)(0, 0) = w;
+    (*J)(1, 1) = w;
+    (*J)(2, 2) = 0.3;
+    (*J)(3, 0) = std::cos(x[0]) * x[1];
+    (*J)(3, 1) = std::sin(x[0]);
+  }
+  void transition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next, Eigen::MatrixXd* J) const override {
+    const double dt = 0.05;
+    next << x[0] + dt * x[1], x[1] + dt * (-9.81 * std::sin(x[0]) + x[2]), x[2];
+    if (J) *J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
+  }
 };
 
 }  // namespace rhomp::test

@@ -22,31 +22,10 @@
 
 using namespace rhomp;
 using test::LinearChain;
+using test::Pendulum;
 
 namespace {
 
-
-/// A pendulum swung up, with a nonlinear transition and a nonlinear residual.
-class Pendulum : public test::DenseChain {
- public:
-  Pendulum() : DenseChain(6, 3, 4) { L.assign(6, Eigen::Vector3d(10.0, 5.0, 1.0)); }  // angle, velocity, torque
-  void residual(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> r, Eigen::MatrixXd* J) const override {
-    const double w = t == steps() - 1 ? 30.0 : 0.1, target = t == 0 ? 0.0 : M_PI;  // from hanging to upright
-    r << w * (x[0] - target), w * x[1], 0.3 * x[2], std::sin(x[0]) * x[1];
-    if (!J) return;
-    J->setZero();
-    (*J)(0, 0) = w;
-    (*J)(1, 1) = w;
-    (*J)(2, 2) = 0.3;
-    (*J)(3, 0) = std::cos(x[0]) * x[1];
-    (*J)(3, 1) = std::sin(x[0]);
-  }
-  void transition(int, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next, Eigen::MatrixXd* J) const override {
-    const double dt = 0.05;
-    next << x[0] + dt * x[1], x[1] + dt * (-9.81 * std::sin(x[0]) + x[2]), x[2];
-    if (J) *J << 1, dt, 0, -dt * 9.81 * std::cos(x[0]), 1, dt, 0, 0, 1;
-  }
-};
 
 Eigen::MatrixXd stackedGradient(ipopt::ChainEvaluation& evaluation, const Eigen::MatrixXd& states) {
   evaluation.evaluate(states);
@@ -121,6 +100,56 @@ TEST(Ipopt, GaussNewtonHessianIsTheExactHessianOfALinearChain) {
     fd.col(k) = Eigen::Map<const Eigen::VectorXd>(difference.data(), 12);
   }
   EXPECT_LT((H - fd).cwiseAbs().maxCoeff(), 1e-8 * (1.0 + H.cwiseAbs().maxCoeff()));
+}
+
+/// The stacked Hessian (nT x nT) from the evaluation's blocks.
+Eigen::MatrixXd stackedHessian(const ipopt::ChainEvaluation& evaluation, int n, int T) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n * T, n * T), block(n, n);
+  for (int t = 0; t < T; ++t) {
+    evaluation.hessianDiagonalBlock(t, block);
+    H.block(n * t, n * t, n, n) = block;
+    if (t + 1 == T) continue;
+    evaluation.hessianSubdiagonalBlock(t, block);
+    H.block(n * (t + 1), n * t, n, n) = block;
+    H.block(n * t, n * (t + 1), n, n) = block.transpose();
+  }
+  return H;
+}
+
+TEST(Ipopt, ExactHessianIsTheDerivativeOfTheGradient) {
+  // Nonlinear residuals and transition, at a point with large residuals: the Gauss-Newton
+  // Hessian is off there, the exact one is d(gradient)/dx.
+  const Pendulum pendulum;
+  ipopt::ChainEvaluation evaluation(pendulum, 2);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> N(0.0, 1.0);
+  const Eigen::MatrixXd x = Eigen::MatrixXd::NullaryExpr(3, 6, [&] { return 2.0 * N(rng); });
+  evaluation.evaluate(x);
+  const Eigen::MatrixXd gauss_newton = stackedHessian(evaluation, 3, 6);
+  evaluation.evaluateCurvature(x);
+  const Eigen::MatrixXd exact = stackedHessian(evaluation, 3, 6);
+  Eigen::MatrixXd fd(18, 18);
+  for (int k = 0; k < 18; ++k) {
+    Eigen::MatrixXd xp = x, xm = x;
+    xp(k % 3, k / 3) += 1e-5;
+    xm(k % 3, k / 3) -= 1e-5;
+    const Eigen::MatrixXd difference = (stackedGradient(evaluation, xp) - stackedGradient(evaluation, xm)) / 2e-5;
+    fd.col(k) = Eigen::Map<const Eigen::VectorXd>(difference.data(), 18);
+  }
+  const double scale = 1.0 + fd.cwiseAbs().maxCoeff();
+  EXPECT_LT((exact - fd).cwiseAbs().maxCoeff(), 1e-5 * scale);
+  EXPECT_GT((gauss_newton - fd).cwiseAbs().maxCoeff(), 1e-2 * scale) << "the point must test the second-order terms";
+  evaluation.evaluate(x);  // a new evaluation drops the curvature
+  EXPECT_EQ(stackedHessian(evaluation, 3, 6), gauss_newton);
+
+  // Ipopt with it: the same optimum as with Gauss-Newton.
+  ipopt::IpoptSettings settings;
+  settings.hessian = ipopt::HessianMode::Exact;
+  const ipopt::IpoptResult newton = ipopt::IpoptSolver(settings).solve(pendulum, x);
+  const ipopt::IpoptResult gn = ipopt::IpoptSolver().solve(pendulum, x);
+  ASSERT_TRUE(newton.success) << newton.status;
+  ASSERT_TRUE(gn.success) << gn.status;
+  EXPECT_NEAR(newton.objective, gn.objective, 1e-8 * (1.0 + gn.objective));
 }
 
 TEST(Ipopt, HardFormulationIsTheKktSolutionOfItsActiveSet) {

@@ -2,7 +2,9 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,20 +15,116 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "eks/extended_kalman_smoother.hpp"
 #include "eks_vs_ipopt/eks_vs_ipopt.hpp"
+#include "solvers/linear_chain.hpp"
 #include "test_support.hpp"
 
 using namespace rhomp;
 
-TEST(EksIpoptValidation, WritesCasesAndSummary) {
-  const test::TempFile folder("unused", "");
+namespace {
+
+validation::EksIpoptOptions shortCandyStudy(const std::string& out) {
   validation::EksIpoptOptions options;
   options.scenario = test::sourcePath("models/scenarios/candy-undisturbed.yaml");
+  options.cases = 3;
+  options.horizon_steps = 10;
+  options.hard_max_iterations = 0;
+  options.out = out;
+  return options;
+}
+
+}  // namespace
+
+// The EKS reaches the converged Ipopt optimum on short candy horizons; stopped after one sweep
+// it does not, and the same check fails.
+TEST(EksIpoptValidation, EksReachesTheConvergedReference) {
+  const test::TempFile folder("unused", "");
+  validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/full");
+  std::ostringstream progress;
+  const validation::EksIpoptSummary full = validation::runEksIpoptValidation(options, progress);
+  ASSERT_EQ(full.cases.size(), 3u);
+  EXPECT_EQ(full.reference_converged, 3) << progress.str();
+  for (const validation::EksIpoptCase& c : full.cases) {
+    EXPECT_TRUE(c.reference_converged) << c.ipopt_status;
+    EXPECT_LE(std::abs(c.gap), 1e-3) << "case " << c.index;
+    EXPECT_LE(c.polish_gap, 1e-3) << "case " << c.index;
+    EXPECT_LE(c.objective_ipopt, std::min(c.from_prior.objective, c.from_eks.objective));
+    EXPECT_LT(c.optimality_ipopt, 1e-4);
+  }
+
+  options = shortCandyStudy(folder.dir() + "/one-sweep");
+  options.eks_max_sweeps = 1;
+  const validation::EksIpoptSummary stopped = validation::runEksIpoptValidation(options, progress);
+  ASSERT_EQ(stopped.reference_converged, 3);
+  EXPECT_GT(stopped.max_gap, 1e-3) << "one sweep must leave a gap the check above sees";
+  EXPECT_GT(stopped.max_polish_gap, 1e-4);
+  EXPECT_GT(stopped.eks_not_local_optimum, 0);
+  EXPECT_GT(stopped.median_optimality_eks, full.median_optimality_eks);
+}
+
+TEST(EksIpoptValidation, PolishGapCertifiesAnOptimum) {
+  const ipopt::IpoptSolver ipopt;
+  // Linear-quadratic: the EKS's solution is the optimum, Ipopt finds nothing below it.
+  const test::LinearChain chain(8, 3, 2, 5);
+  eks::ExtendedKalmanSmoother smoother;
+  const eks::EksResult exact = smoother.solve(chain, Eigen::MatrixXd::Zero(3, 8));
+  const validation::IpoptSolve at_optimum = validation::solveFrom(ipopt, chain, exact.states);
+  ASSERT_TRUE(at_optimum.converged) << at_optimum.status;
+  EXPECT_LT(std::abs(validation::relativeGap(exact.objective, at_optimum.objective)), 1e-9);
+  // Nonlinear, the EKS stopped after one sweep: Ipopt descends further from there.
+  const test::Pendulum pendulum;
+  eks::EksSettings one_sweep;
+  one_sweep.max_sweeps = 1;
+  const eks::EksResult stopped = eks::ExtendedKalmanSmoother(one_sweep).solve(pendulum, Eigen::MatrixXd::Zero(3, 6));
+  const validation::IpoptSolve polish = validation::solveFrom(ipopt, pendulum, stopped.states);
+  ASSERT_TRUE(polish.converged) << polish.status;
+  EXPECT_GT(validation::relativeGap(stopped.objective, polish.objective), 1e-4);
+  bool absolute = false;
+  EXPECT_DOUBLE_EQ(validation::relativeGap(1e-7, 2e-8, &absolute), 8e-8);
+  EXPECT_TRUE(absolute) << "a tiny reference gives an absolute, marked gap";
+}
+
+TEST(EksIpoptValidation, StatisticsExcludeFailedReferences) {
+  validation::EksIpoptSummary summary;
+  auto converged = [](int index, double gap) {
+    validation::EksIpoptCase c;
+    c.index = index;
+    c.time_eks_ms = 10.0;
+    c.from_prior = {true, true, "solved", 100.0, 30, 1e-9, 1000.0};
+    c.reference_converged = true;
+    c.reference_start = "prior";
+    c.gap = gap;
+    return c;
+  };
+  summary.cases = {converged(0, 1e-4), converged(1, 3e-4)};
+  validation::EksIpoptCase failed = converged(2, -0.5);  // the best point of a failed solve lies above J_EKS
+  failed.from_prior = {true, false, "maximum iterations exceeded", 120.0, 3000, 1e-2, 9e4};
+  failed.reference_converged = false;
+  summary.cases.push_back(failed);
+  validation::computeStatistics(summary);
+  EXPECT_EQ(summary.reference_converged, 2);
+  EXPECT_EQ(summary.ipopt_failures, 1);
+  EXPECT_DOUBLE_EQ(summary.median_gap, 2e-4);
+  EXPECT_DOUBLE_EQ(summary.min_gap, 1e-4);
+  EXPECT_DOUBLE_EQ(summary.max_gap, 3e-4);
+  EXPECT_DOUBLE_EQ(summary.median_time_ipopt_ms, 1000.0) << "the failed solve's time is not a solve time";
+  EXPECT_DOUBLE_EQ(summary.median_speedup, 100.0);
+  ASSERT_EQ(summary.failures.size(), 1u);
+  EXPECT_EQ(summary.failures[0].index, 2);
+  EXPECT_EQ(summary.failures[0].status, "maximum iterations exceeded");
+  EXPECT_TRUE(std::isnan(summary.median_polish_gap)) << "no polish ran";
+  const nlohmann::json json = nlohmann::json::parse(validation::summaryJson(summary, validation::EksIpoptOptions{}));
+  EXPECT_TRUE(json["median_polish_gap"].is_null());
+  EXPECT_EQ(json["failures"].size(), 1u);
+}
+
+TEST(EksIpoptValidation, WritesCasesAndSummary) {
+  const test::TempFile folder("unused", "");
+  validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/out");
   options.cases = 2;
   options.horizon_steps = 8;
-  options.ipopt_max_iterations = 60;
-  options.hard_max_iterations = 30;
-  options.out = folder.dir() + "/out";
+  options.hard_max_iterations = 200;
   std::ostringstream progress;
   const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(options, progress);
   ASSERT_EQ(summary.cases.size(), 2u);
@@ -34,23 +132,26 @@ TEST(EksIpoptValidation, WritesCasesAndSummary) {
   EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 2) << "a progress line per case";
 
   const nlohmann::json json = nlohmann::json::parse(test::readFile(options.out + "/summary.json"));
-  for (const char* key : {"cases", "median_gap", "p90_gap", "max_gap", "median_time_eks_ms", "median_time_ipopt_ms", "median_speedup",
-                          "eks_infeasible_where_ipopt_feasible"})
+  for (const char* key : {"cases", "reference_converged", "ipopt_failures", "median_gap", "p90_gap", "max_gap", "min_gap",
+                          "median_polish_gap", "p90_polish_gap", "median_time_eks_ms", "median_time_ipopt_ms", "median_speedup",
+                          "eks_infeasible_where_ipopt_feasible", "threads", "failures", "hard_converged"})
     EXPECT_TRUE(json.contains(key)) << key;
   EXPECT_EQ(json["cases"], 2);
-  EXPECT_LE(json["median_gap"].get<double>(), json["p90_gap"].get<double>());
-  EXPECT_LE(json["p90_gap"].get<double>(), json["max_gap"].get<double>());
+  EXPECT_EQ(json["threads"], summary.threads);
   for (const validation::EksIpoptCase& c : summary.cases) {
-    EXPECT_DOUBLE_EQ(c.gap, (c.objective_eks - c.objective_ipopt) / std::abs(c.objective_ipopt));
     EXPECT_LE(c.objective_eks, c.objective_prior);
     EXPECT_GT(c.time_eks_ms, 0.0);
     EXPECT_TRUE(c.hard_solved);
+    EXPECT_TRUE(c.hard_success) << c.hard_status;
     EXPECT_GE(c.min_distance_hard, -1e-6) << c.hard_status;
+    EXPECT_GE(c.objective_hard_soft, c.objective_ipopt * (1 - 1e-6)) << "the soft optimum is the soft problem's lowest";
   }
   const std::string csv = test::readFile(options.out + "/cases.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << "header and two cases";
-  EXPECT_EQ(csv.rfind("case,start_step,", 0), 0u);
-  EXPECT_NE(test::readFile(options.out + "/summary.md").find("| median gap |"), std::string::npos);
+  EXPECT_EQ(csv.rfind("case,source,start_step,", 0), 0u);
+  const std::string md = test::readFile(options.out + "/summary.md");
+  EXPECT_NE(md.find("| median gap |"), std::string::npos);
+  EXPECT_NE(md.find("## Failures"), std::string::npos);
 }
 
 TEST(EksIpoptValidation, BadInputIsAClearError) {

@@ -15,6 +15,7 @@
 
 #include "common/input_error.hpp"
 #include "eks/extended_kalman_smoother.hpp"
+#include "ipopt/chain_evaluation.hpp"
 #include "ipopt/ipopt_solver.hpp"
 #include "optimize/horizon_problem.hpp"
 #include "scenario/scenario.hpp"
@@ -67,25 +68,84 @@ std::string csvField(const std::string& text) {
   return quoted + "\"";
 }
 
+/// Ipopt's gradient scaling of the prior times |x - P(x - g)|_inf (EksIpoptCase::optimality_eks).
+class Optimality {
+ public:
+  Optimality(const problem::ChainProblem& problem, const Eigen::MatrixXd& prior, int threads)
+      : problem_(problem), evaluation_(problem, threads), lower_(problem.stateDimension()), upper_(problem.stateDimension()) {
+    scale_ = 1.0;
+    const double prior_norm = projectedGradientNorm(prior);
+    if (prior_norm > 100.0) scale_ = 100.0 / prior_norm;
+  }
+  double operator()(const Eigen::MatrixXd& states) { return scale_ * projectedGradientNorm(states); }
+
+ private:
+  double projectedGradientNorm(const Eigen::MatrixXd& states) {
+    evaluation_.evaluate(states);
+    Eigen::MatrixXd gradient(states.rows(), states.cols());
+    evaluation_.gradient(gradient);
+    double worst = 0.0;
+    for (int t = 0; t < states.cols(); ++t) {
+      problem_.stateDomain(t, lower_, upper_);
+      const Eigen::VectorXd moved = (states.col(t) - gradient.col(t)).cwiseMax(lower_).cwiseMin(upper_);
+      worst = std::max(worst, (states.col(t) - moved).cwiseAbs().maxCoeff());
+    }
+    return worst;
+  }
+  const problem::ChainProblem& problem_;
+  ipopt::ChainEvaluation evaluation_;
+  Eigen::VectorXd lower_, upper_;
+  double scale_;
+};
+
+constexpr double kTinyObjective = 1e-6;  ///< of |J_ref|: below it the gap is absolute
+constexpr double kLocalOptimumTolerance = 1e-4;  ///< of the polish gap
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// The reference of a case from its Ipopt solves (EksIpoptCase::objective_ipopt).
+void setReference(EksIpoptCase& c) {
+  c.reference_converged = false;
+  c.reference_start = "none";
+  c.objective_ipopt = c.gap = c.polish_gap = kNaN;
+  for (const auto& [start, solve] : {std::pair<const char*, const IpoptSolve*>{"prior", &c.from_prior}, {"eks", &c.from_eks}})
+    if (solve->ran && solve->converged && !(solve->objective >= c.objective_ipopt)) {
+      c.objective_ipopt = solve->objective;
+      c.reference_start = start;
+      c.reference_converged = true;
+    }
+  if (c.reference_converged) c.gap = relativeGap(c.objective_eks, c.objective_ipopt, &c.gap_absolute);
+  if (c.from_eks.ran && c.from_eks.converged) c.polish_gap = relativeGap(c.objective_eks, c.from_eks.objective);
+}
+
 void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
   std::ofstream out(path);
   if (!out) throw InputError("cannot write '" + path + "'");
   out << std::setprecision(10);
-  out << "case,start_step,start_time_s,offset_x_m,offset_y_m,offset_z_m,objective_prior,objective_eks,objective_ipopt,gap,"
+  out << "case,source,start_step,start_time_s,offset_x_m,offset_y_m,offset_z_m,objective_prior,objective_eks,objective_ipopt,"
+         "reference_converged,reference_start,gap,gap_absolute,polish_gap,optimality_eks,optimality_ipopt,"
          "min_distance_prior_m,min_distance_eks_m,min_distance_ipopt_m,limit_violation_eks_rad,limit_violation_ipopt_rad,"
-         "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,"
-         "objective_hard,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,hard_status,time_hard_ms\n";
+         "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
+         "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
+         "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
+         "hard_status,time_hard_ms\n";
   for (const EksIpoptCase& c : cases) {
-    out << c.index << ',' << c.start_step << ',' << c.start_time << ',' << c.offset[0] << ',' << c.offset[1] << ',' << c.offset[2]
-        << ',' << c.objective_prior << ',' << c.objective_eks << ',' << c.objective_ipopt << ',' << c.gap << ','
-        << c.min_distance_prior << ',' << c.min_distance_eks << ',' << c.min_distance_ipopt << ',' << c.limit_violation_eks << ','
-        << c.limit_violation_ipopt << ',' << c.eks_sweeps << ',' << c.eks_converged << ',' << c.ipopt_iterations << ','
-        << c.ipopt_success << ',' << csvField(c.ipopt_status) << ',' << c.time_eks_ms << ',' << c.time_ipopt_ms << ',';
-    if (c.hard_solved)
-      out << c.objective_hard << ',' << c.min_distance_hard << ',' << c.limit_violation_hard << ',' << c.hard_iterations << ','
-          << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms << '\n';
+    out << c.index << ',' << c.source << ',' << c.start_step << ',' << c.start_time << ',' << c.offset[0] << ',' << c.offset[1]
+        << ',' << c.offset[2] << ',' << c.objective_prior << ',' << c.objective_eks << ',' << c.objective_ipopt << ','
+        << c.reference_converged << ',' << c.reference_start << ',' << c.gap << ',' << c.gap_absolute << ',' << c.polish_gap
+        << ',' << c.optimality_eks << ',' << c.optimality_ipopt << ',' << c.min_distance_prior << ',' << c.min_distance_eks
+        << ',' << c.min_distance_ipopt << ',' << c.limit_violation_eks << ',' << c.limit_violation_ipopt << ',' << c.eks_sweeps
+        << ',' << c.eks_converged << ',' << c.ipopt_iterations << ',' << c.ipopt_success << ',' << csvField(c.ipopt_status)
+        << ',' << c.time_eks_ms << ',' << c.time_ipopt_ms << ',' << c.from_prior.kkt_error << ',';
+    if (c.from_eks.ran)
+      out << c.from_eks.objective << ',' << c.from_eks.iterations << ',' << c.from_eks.converged << ','
+          << csvField(c.from_eks.status) << ',' << c.from_eks.time_ms << ',';
     else
-      out << ",,,,,,\n";
+      out << ",,,,,";
+    if (c.hard_solved)
+      out << c.objective_hard << ',' << c.objective_hard_soft << ',' << c.min_distance_hard << ',' << c.limit_violation_hard
+          << ',' << c.hard_iterations << ',' << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms << '\n';
+    else
+      out << ",,,,,,,\n";
   }
 }
 
@@ -98,33 +158,82 @@ std::string number(double value, int precision = 3) {
 void writeMarkdown(const std::string& path, const EksIpoptSummary& s, const EksIpoptOptions& options) {
   std::ofstream out(path);
   if (!out) throw InputError("cannot write '" + path + "'");
+  const int n = static_cast<int>(s.cases.size());
   out << "# EKS vs Ipopt: " << s.scenario << "\n\n"
-      << s.cases.size() << " horizon problems (seed " << options.seed << ", '" << options.object << "' moved by N(0, "
-      << options.perturbation << " m) per axis), each solved from the prior. gap = (J_EKS - J_Ipopt) / |J_Ipopt|, Ipopt "
-      << "(tolerance 1e-8) on the same problem as ground truth; \"hard\" is Ipopt with distances >= 0 and joint limits as "
-      << "constraints instead of costs.\n\n"
+      << n << " horizon problems of T_h = " << s.horizon_steps << " steps (seed " << options.seed << ", '" << options.object
+      << "' moved by N(0, " << options.perturbation << " m) per axis), each solved by the EKS from the prior and by Ipopt "
+      << "(tolerance 1e-8, " << s.hessian << " Hessian, at most " << options.ipopt_max_iterations << " iterations) on the same "
+      << "problem from the prior" << (options.polish ? " and from the EKS's solution (the polish)" : "") << ". The reference "
+      << "of a case is the lowest J of its converged Ipopt solves; gap = (J_EKS - J_ref) / |J_ref|. A negative gap means the "
+      << "EKS found a lower J than every converged Ipopt start: another local optimum, not an error of the reference. A "
+      << "polish gap above " << kLocalOptimumTolerance << " means Ipopt still descended from the EKS's solution: the EKS did "
+      << "not stop at a local optimum. Statistics are over the " << s.reference_converged << " cases with a converged "
+      << "reference; failures are listed below, never averaged in. Both solvers ran on " << s.threads << " thread(s); times "
+      << "are of their solve calls alone. \"hard\" is Ipopt with distances >= 0 and joint limits as constraints instead of "
+      << "costs.\n\n"
       << "| quantity | value |\n|---|---|\n"
-      << "| cases | " << s.cases.size() << " |\n"
+      << "| cases | " << n << " |\n"
+      << "| reference converged | " << s.reference_converged << " of " << n << " |\n"
+      << "| Ipopt from the prior not converged | " << s.ipopt_failures << " |\n"
       << "| median gap | " << number(s.median_gap) << " |\n"
       << "| 90th percentile gap | " << number(s.p90_gap) << " |\n"
       << "| max gap | " << number(s.max_gap) << " |\n"
       << "| min gap | " << number(s.min_gap) << " |\n"
+      << "| median polish gap | " << number(s.median_polish_gap) << " |\n"
+      << "| 90th percentile polish gap | " << number(s.p90_polish_gap) << " |\n"
+      << "| EKS not at a local optimum (polish gap > " << kLocalOptimumTolerance << ") | " << s.eks_not_local_optimum << " |\n"
+      << "| median first-order optimality EKS / Ipopt | " << number(s.median_optimality_eks) << " / "
+      << number(s.median_optimality_ipopt) << " |\n"
       << "| median EKS time [ms] | " << number(s.median_time_eks_ms, 4) << " |\n"
-      << "| median Ipopt time [ms] | " << number(s.median_time_ipopt_ms, 4) << " |\n"
-      << "| median speed-up (Ipopt / EKS time) | " << number(s.median_speedup) << " |\n"
-      << "| Ipopt (soft) not converged | " << s.ipopt_failures << " |\n"
-      << "| hard form not converged | " << s.hard_failures << " |\n"
-      << "| EKS infeasible where hard Ipopt is feasible | " << s.eks_infeasible_where_ipopt_feasible << " |\n\n"
-      << "| case | t [s] | J prior | J EKS | J Ipopt | gap | d_min EKS [m] | d_min Ipopt [m] | d_min hard [m] | EKS [ms] | Ipopt [ms] | Ipopt status |\n"
-      << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      << "| median Ipopt time [ms] (converged solves) | " << number(s.median_time_ipopt_ms, 4) << " |\n"
+      << "| median Ipopt iterations | " << number(s.median_ipopt_iterations, 4) << " |\n"
+      << "| median speed-up (Ipopt / EKS solve time) | " << number(s.median_speedup) << " |\n"
+      << "| threads (both solvers) | " << s.threads << " |\n"
+      << "| hard form converged | " << s.hard_converged << " of " << n << " |\n"
+      << "| EKS infeasible where hard Ipopt is feasible | " << s.eks_infeasible_where_ipopt_feasible << " |\n"
+      << "| study wall time [s] | " << number(s.wall_seconds, 4) << " |\n\n";
+  if (s.tiny_references > 0)
+    out << s.tiny_references << " case(s) have |J_ref| < " << kTinyObjective << ": their gap is absolute (gap_absolute in cases.csv).\n\n";
+  out << "## Failures\n\n";
+  if (s.failures.empty()) out << "None.\n";
+  for (const EksIpoptFailure& f : s.failures)
+    out << "- case " << f.index << ", " << f.solve << ": " << f.status << " after " << f.iterations << " iterations\n";
+  out << "\n## Cases\n\n"
+      << "| case | source | t [s] | J prior | J EKS | J ref (start) | gap | polish gap | J hard (soft J) | d_min EKS / ref / hard [m] | "
+         "EKS [ms] | Ipopt [ms] (iterations) | Ipopt status |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EksIpoptCase& c : s.cases)
-    out << "| " << c.index << " | " << number(c.start_time) << " | " << number(c.objective_prior, 6) << " | " << number(c.objective_eks, 6)
-        << " | " << number(c.objective_ipopt, 6) << " | " << number(c.gap) << " | " << number(c.min_distance_eks) << " | "
-        << number(c.min_distance_ipopt) << " | " << (c.hard_solved ? number(c.min_distance_hard) : std::string("-")) << " | "
-        << number(c.time_eks_ms, 4) << " | " << number(c.time_ipopt_ms, 4) << " | " << c.ipopt_status << " |\n";
+    out << "| " << c.index << " | " << c.source << " | " << number(c.start_time) << " | " << number(c.objective_prior, 6) << " | "
+        << number(c.objective_eks, 6) << " | " << number(c.objective_ipopt, 6) << " (" << c.reference_start << ") | "
+        << number(c.gap) << (c.gap_absolute ? " (abs.)" : "") << " | " << number(c.polish_gap) << " | "
+        << (c.hard_solved ? number(c.objective_hard, 4) + " (" + number(c.objective_hard_soft, 6) + ")" : std::string("-"))
+        << " | " << number(c.min_distance_eks) << " / " << number(c.min_distance_ipopt) << " / "
+        << (c.hard_solved ? number(c.min_distance_hard) : std::string("-")) << " | " << number(c.time_eks_ms, 4) << " | "
+        << number(c.time_ipopt_ms, 4) << " (" << c.ipopt_iterations << ") | " << c.ipopt_status << " |\n";
 }
 
 }  // namespace
+
+IpoptSolve solveFrom(const ipopt::IpoptSolver& solver, const problem::ChainProblem& problem, const Eigen::MatrixXd& states,
+                     Eigen::MatrixXd* solution) {
+  const ipopt::IpoptResult result = solver.solve(problem, states);
+  IpoptSolve solve;
+  solve.ran = true;
+  solve.converged = result.success;
+  solve.status = result.status;
+  solve.objective = result.objective;
+  solve.iterations = result.iterations;
+  solve.kkt_error = result.kkt_error;
+  solve.time_ms = 1e3 * result.solve_seconds;
+  if (solution) *solution = result.states;
+  return solve;
+}
+
+double relativeGap(double value, double reference, bool* absolute) {
+  const bool tiny = std::abs(reference) < kTinyObjective;
+  if (absolute) *absolute = tiny;
+  return tiny ? value - reference : (value - reference) / std::abs(reference);
+}
 
 void EksIpoptOptions::validate() const {
   if (cases <= 0) throw InputError("--cases must be positive (got " + std::to_string(cases) + ")");
@@ -136,10 +245,13 @@ void EksIpoptOptions::validate() const {
     throw InputError("--ipopt-max-iterations must be positive (got " + std::to_string(ipopt_max_iterations) + ")");
   if (hard_max_iterations < 0)
     throw InputError("--hard-max-iterations must not be negative (got " + std::to_string(hard_max_iterations) + ")");
+  if (threads < 0) throw InputError("--threads must not be negative (got " + std::to_string(threads) + ")");
+  if (eks_max_sweeps < 0) throw InputError("--eks-max-sweeps must not be negative (got " + std::to_string(eks_max_sweeps) + ")");
 }
 
 EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostream& progress) {
   options.validate();
+  const auto study_started = std::chrono::steady_clock::now();
   const scenario::Scenario s = scenario::loadScenario(options.scenario);
   const int object = s.collision->objectIndex(options.object);
   const int T = options.horizon_steps > 0 ? options.horizon_steps : s.horizon_steps;
@@ -147,20 +259,27 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   const std::string out = options.out.empty() ? "results/" + s.name + "/eks-ipopt" : options.out;
   std::filesystem::create_directories(out);
 
-  eks::ExtendedKalmanSmoother smoother(s.optimizer.eks);
+  eks::EksSettings eks_settings = s.optimizer.eks;
+  eks_settings.threads = options.threads;
+  if (options.eks_max_sweeps > 0) eks_settings.max_sweeps = options.eks_max_sweeps;
+  eks::ExtendedKalmanSmoother smoother(eks_settings);
   ipopt::IpoptSettings truth_settings;  // soft form, tolerance 1e-8
   truth_settings.max_iterations = options.ipopt_max_iterations;
+  truth_settings.hessian = options.hessian;
+  truth_settings.threads = smoother.threads();
   const ipopt::IpoptSolver reference(truth_settings);
   ipopt::IpoptSettings hard_settings;
   hard_settings.formulation = ipopt::Formulation::Hard;
   hard_settings.max_iterations = std::max(options.hard_max_iterations, 1);
+  hard_settings.threads = smoother.threads();
   const ipopt::IpoptSolver hard_solver(hard_settings);
 
   EksIpoptSummary summary;
-
   summary.out = out;
   summary.scenario = s.name;
   summary.horizon_steps = T;
+  summary.threads = smoother.threads();
+  summary.hessian = ipopt::toString(options.hessian);
   std::mt19937 rng(options.seed);
   std::normal_distribution<double> offset_noise(0.0, 1.0);
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
@@ -184,72 +303,60 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     auto started = std::chrono::steady_clock::now();
     const eks::EksResult eks = smoother.solve(soft, initial);
     c.time_eks_ms = millisecondsSince(started);
-    started = std::chrono::steady_clock::now();
-    const ipopt::IpoptResult truth = reference.solve(soft, initial);
-    c.time_ipopt_ms = millisecondsSince(started);
+    Eigen::MatrixXd from_prior, from_eks;
+    c.from_prior = solveFrom(reference, soft, initial, &from_prior);
+    if (options.polish) c.from_eks = solveFrom(reference, soft, eks.states, &from_eks);
+    c.objective_prior = eks.initial_objective;
+    c.objective_eks = eks.objective;
+    setReference(c);
+    const Eigen::MatrixXd& best = c.reference_start == "eks" ? from_eks : from_prior;
 
     // The hard form: its constraints also measure distances of every trajectory.
     const std::unique_ptr<optimize::HorizonProblem> hard_problem = scenario::makeHorizonProblem(s, prior, true);
     const optimize::HorizonProblem& hard = *hard_problem;
-    c.objective_prior = eks.initial_objective;
-    c.objective_eks = eks.objective;
-    c.objective_ipopt = truth.objective;
-    c.gap = (eks.objective - truth.objective) / std::abs(truth.objective);
     c.min_distance_prior = minDistance(hard, initial);
     c.min_distance_eks = minDistance(hard, eks.states);
-    c.min_distance_ipopt = minDistance(hard, truth.states);
+    c.min_distance_ipopt = minDistance(hard, best);
     c.limit_violation_eks = limitViolation(*s.robot, eks.states);
-    c.limit_violation_ipopt = limitViolation(*s.robot, truth.states);
+    c.limit_violation_ipopt = limitViolation(*s.robot, best);
+    Optimality optimality(soft, initial, summary.threads);
+    c.optimality_eks = optimality(eks.states);
+    c.optimality_ipopt = optimality(best);
     c.eks_sweeps = eks.sweeps;
     c.eks_converged = eks.converged;
-    c.ipopt_iterations = truth.iterations;
-    c.ipopt_success = truth.success;
-    c.ipopt_status = truth.status;
-    summary.ipopt_failures += !truth.success;
+    c.ipopt_iterations = c.from_prior.iterations;
+    c.ipopt_success = c.from_prior.converged;
+    c.ipopt_status = c.from_prior.status;
+    c.time_ipopt_ms = c.from_prior.time_ms;
 
     if (options.hard_max_iterations > 0) {
-      started = std::chrono::steady_clock::now();
       const ipopt::IpoptResult constrained = hard_solver.solve(hard, hard.priorStates());
-      c.time_hard_ms = millisecondsSince(started);
+      c.time_hard_ms = 1e3 * constrained.solve_seconds;
       c.hard_solved = true;
       c.objective_hard = constrained.objective;
+      c.objective_hard_soft = soft.calcObjective(*soft.createData(), constrained.states);
       c.min_distance_hard = minDistance(hard, constrained.states);
       c.limit_violation_hard = limitViolation(*s.robot, constrained.states);
       c.hard_iterations = constrained.iterations;
       c.hard_success = constrained.success;
       c.hard_status = constrained.status;
-      summary.hard_failures += !constrained.success;
-      const bool eks_feasible = c.min_distance_eks >= -kFeasibilityTolerance && c.limit_violation_eks <= kFeasibilityTolerance;
-      const bool hard_feasible = c.min_distance_hard >= -kFeasibilityTolerance && c.limit_violation_hard <= kFeasibilityTolerance;
-      summary.eks_infeasible_where_ipopt_feasible += !eks_feasible && hard_feasible;
     }
     progress << "eks-ipopt: case " << i + 1 << "/" << options.cases << " (t = " << number(c.start_time) << " s): J prior "
              << number(c.objective_prior, 6) << ", EKS " << number(c.objective_eks, 6) << " (" << c.eks_sweeps << " sweeps, "
-             << number(c.time_eks_ms, 4) << " ms), Ipopt " << number(c.objective_ipopt, 6) << " (" << c.ipopt_iterations
-             << " iterations, " << number(c.time_ipopt_ms, 4) << " ms, " << c.ipopt_status << "), gap " << number(c.gap);
+             << number(c.time_eks_ms, 4) << " ms), Ipopt " << number(c.from_prior.objective, 6) << " (" << c.ipopt_iterations
+             << " iterations, " << number(c.time_ipopt_ms, 4) << " ms, " << c.ipopt_status << ")";
+    if (c.from_eks.ran)
+      progress << ", polish " << number(c.from_eks.objective, 6) << " (" << c.from_eks.iterations << " iterations, "
+               << number(c.from_eks.time_ms, 4) << " ms, " << c.from_eks.status << ")";
+    progress << ", gap " << number(c.gap) << " (reference from " << c.reference_start << ")";
     if (c.hard_solved)
       progress << "; hard J " << number(c.objective_hard, 6) << ", d_min " << number(c.min_distance_hard) << " m ("
                << c.hard_iterations << " iterations, " << number(c.time_hard_ms, 4) << " ms, " << c.hard_status << ")";
     progress << std::endl;
     summary.cases.push_back(c);
   }
-
-  std::vector<double> gaps, eks_ms, ipopt_ms, hard_ms, speedups;
-  for (const EksIpoptCase& c : summary.cases) {
-    gaps.push_back(c.gap);
-    eks_ms.push_back(c.time_eks_ms);
-    ipopt_ms.push_back(c.time_ipopt_ms);
-    speedups.push_back(c.time_ipopt_ms / c.time_eks_ms);
-    if (c.hard_solved) hard_ms.push_back(c.time_hard_ms);
-  }
-  summary.median_gap = percentile(gaps, 0.5);
-  summary.p90_gap = percentile(gaps, 0.9);
-  summary.max_gap = *std::max_element(gaps.begin(), gaps.end());
-  summary.min_gap = *std::min_element(gaps.begin(), gaps.end());
-  summary.median_time_eks_ms = percentile(eks_ms, 0.5);
-  summary.median_time_ipopt_ms = percentile(ipopt_ms, 0.5);
-  summary.median_time_hard_ms = hard_ms.empty() ? 0.0 : percentile(hard_ms, 0.5);
-  summary.median_speedup = percentile(speedups, 0.5);
+  computeStatistics(summary);
+  summary.wall_seconds = millisecondsSince(study_started) / 1e3;
 
   writeCsv(out + "/cases.csv", summary.cases);
   std::ofstream(out + "/summary.json") << summaryJson(summary, options) << "\n";
@@ -257,27 +364,104 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   return summary;
 }
 
+void computeStatistics(EksIpoptSummary& summary) {
+  std::vector<double> gaps, polish_gaps, eks_ms, ipopt_ms, hard_ms, speedups, iterations, optimality_eks, optimality_ipopt;
+  summary.reference_converged = summary.tiny_references = summary.eks_not_local_optimum = 0;
+  summary.ipopt_failures = summary.polish_failures = summary.hard_failures = summary.hard_converged = 0;
+  summary.eks_infeasible_where_ipopt_feasible = 0;
+  summary.failures.clear();
+  for (const EksIpoptCase& c : summary.cases) {
+    eks_ms.push_back(c.time_eks_ms);
+    auto fail = [&](const char* solve, const std::string& status, int count) { summary.failures.push_back({c.index, solve, status, count}); };
+    if (c.from_prior.ran && !c.from_prior.converged) ++summary.ipopt_failures, fail("ipopt from prior", c.from_prior.status, c.from_prior.iterations);
+    if (c.from_eks.ran && !c.from_eks.converged) ++summary.polish_failures, fail("ipopt from eks", c.from_eks.status, c.from_eks.iterations);
+    if (c.from_prior.converged) {
+      ipopt_ms.push_back(c.from_prior.time_ms);
+      iterations.push_back(c.from_prior.iterations);
+      speedups.push_back(c.from_prior.time_ms / c.time_eks_ms);
+    }
+    if (c.reference_converged) {
+      ++summary.reference_converged;
+      summary.tiny_references += c.gap_absolute;
+      gaps.push_back(c.gap);
+      optimality_eks.push_back(c.optimality_eks);
+      optimality_ipopt.push_back(c.optimality_ipopt);
+    }
+    if (c.from_eks.converged) {
+      polish_gaps.push_back(c.polish_gap);
+      summary.eks_not_local_optimum += c.polish_gap > kLocalOptimumTolerance;
+    }
+    if (!c.hard_solved) continue;
+    if (!c.hard_success) {
+      ++summary.hard_failures;
+      fail("hard", c.hard_status, c.hard_iterations);
+      continue;
+    }
+    ++summary.hard_converged;
+    hard_ms.push_back(c.time_hard_ms);
+    const bool eks_feasible = c.min_distance_eks >= -kFeasibilityTolerance && c.limit_violation_eks <= kFeasibilityTolerance;
+    const bool hard_feasible = c.min_distance_hard >= -kFeasibilityTolerance && c.limit_violation_hard <= kFeasibilityTolerance;
+    summary.eks_infeasible_where_ipopt_feasible += !eks_feasible && hard_feasible;
+  }
+  auto highest = [](const std::vector<double>& v) { return v.empty() ? kNaN : *std::max_element(v.begin(), v.end()); };
+  auto lowest = [](const std::vector<double>& v) { return v.empty() ? kNaN : *std::min_element(v.begin(), v.end()); };
+  summary.median_gap = percentile(gaps, 0.5);
+  summary.p90_gap = percentile(gaps, 0.9);
+  summary.max_gap = highest(gaps);
+  summary.min_gap = lowest(gaps);
+  summary.median_polish_gap = percentile(polish_gaps, 0.5);
+  summary.p90_polish_gap = percentile(polish_gaps, 0.9);
+  summary.max_polish_gap = highest(polish_gaps);
+  summary.median_optimality_eks = percentile(optimality_eks, 0.5);
+  summary.median_optimality_ipopt = percentile(optimality_ipopt, 0.5);
+  summary.median_time_eks_ms = percentile(eks_ms, 0.5);
+  summary.median_time_ipopt_ms = percentile(ipopt_ms, 0.5);
+  summary.median_time_hard_ms = percentile(hard_ms, 0.5);
+  summary.median_speedup = percentile(speedups, 0.5);
+  summary.median_ipopt_iterations = percentile(iterations, 0.5);
+}
+
 std::string summaryJson(const EksIpoptSummary& s, const EksIpoptOptions& options) {
+  // NaN (a statistic over no case) is written as null.
+  auto value = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr); };
   nlohmann::ordered_json j;
   j["cases"] = s.cases.size();
-  j["median_gap"] = s.median_gap;
-  j["p90_gap"] = s.p90_gap;
-  j["max_gap"] = s.max_gap;
-  j["median_time_eks_ms"] = s.median_time_eks_ms;
-  j["median_time_ipopt_ms"] = s.median_time_ipopt_ms;
-  j["median_speedup"] = s.median_speedup;
+  j["reference_converged"] = s.reference_converged;
+  j["ipopt_failures"] = s.ipopt_failures;
+  j["median_gap"] = value(s.median_gap);
+  j["p90_gap"] = value(s.p90_gap);
+  j["max_gap"] = value(s.max_gap);
+  j["min_gap"] = value(s.min_gap);
+  j["median_polish_gap"] = value(s.median_polish_gap);
+  j["p90_polish_gap"] = value(s.p90_polish_gap);
+  j["max_polish_gap"] = value(s.max_polish_gap);
+  j["eks_not_local_optimum"] = s.eks_not_local_optimum;
+  j["median_optimality_eks"] = value(s.median_optimality_eks);
+  j["median_optimality_ipopt"] = value(s.median_optimality_ipopt);
+  j["median_time_eks_ms"] = value(s.median_time_eks_ms);
+  j["median_time_ipopt_ms"] = value(s.median_time_ipopt_ms);
+  j["median_speedup"] = value(s.median_speedup);
+  j["median_ipopt_iterations"] = value(s.median_ipopt_iterations);
   j["eks_infeasible_where_ipopt_feasible"] = s.eks_infeasible_where_ipopt_feasible;
+  j["threads"] = s.threads;
+  j["ipopt_hessian"] = s.hessian;
+  j["tiny_references"] = s.tiny_references;
+  j["polish_failures"] = s.polish_failures;
+  j["hard_converged"] = s.hard_converged;
+  j["hard_failures"] = s.hard_failures;
+  j["median_time_hard_ms"] = value(s.median_time_hard_ms);
+  nlohmann::ordered_json failures = nlohmann::ordered_json::array();
+  for (const EksIpoptFailure& f : s.failures)
+    failures.push_back({{"case", f.index}, {"solve", f.solve}, {"status", f.status}, {"iterations", f.iterations}});
+  j["failures"] = failures;
   j["scenario"] = s.scenario;
   j["seed"] = options.seed;
   j["horizon_steps"] = s.horizon_steps;
   j["object"] = options.object;
   j["perturbation_m"] = options.perturbation;
-  j["min_gap"] = s.min_gap;
-  j["ipopt_failures"] = s.ipopt_failures;
-  j["hard_failures"] = s.hard_failures;
-  j["median_time_hard_ms"] = s.median_time_hard_ms;
   j["ipopt_max_iterations"] = options.ipopt_max_iterations;
   j["hard_max_iterations"] = options.hard_max_iterations;
+  j["wall_seconds"] = s.wall_seconds;
   return j.dump(2);
 }
 

@@ -2,18 +2,29 @@
 /// @file
 /// EKS against Ipopt on sampled horizon problems of a scenario (`rhomp validate eks-ipopt`).
 /// Case i starts at step floor((i + 1/2) K / N) of the scenario's kinematic run (K steps over its
-/// duration, risk 0), with one environment object moved by a seeded Gaussian offset (sigma per
-/// axis); the prior is the kinematic prediction of T_h steps from there. Each case is solved from
-/// the prior by
-///  - the EKS with the scenario's optimizer settings,
-///  - Ipopt on the same (soft) problem, tolerance 1e-8: the ground truth, gap = (J_EKS - J_Ipopt) / |J_Ipopt|,
-///  - Ipopt on the hard-constraint form (distances >= 0, joint limits, x_0 fixed; no cost terms),
-///    reported beside.
+/// duration, risk 0; its source "kinematic"), with one environment object moved by a seeded
+/// Gaussian offset (sigma per axis); the prior is the kinematic prediction of T_h steps from
+/// there. Each case is solved
+///  - by the EKS from the prior, with the scenario's optimizer settings;
+///  - by Ipopt on the same (soft) problem, tolerance 1e-8, from the prior and, to certify the
+///    EKS, from the EKS's solution (the polish). A solve is converged if Ipopt reports
+///    Solve_Succeeded or Solved_To_Acceptable_Level (kept apart with its KKT error). The
+///    reference J of a case is the lowest converged J over the two starts (the case records
+///    which won); gap = (J_EKS - J_ref) / |J_ref| (absolute, and marked, where |J_ref| < 1e-6).
+///    polish gap = (J_EKS - J_polish) / |J_polish|: above 1e-4 the EKS did not stop at a local
+///    optimum. A negative gap: the EKS found a lower J than any converged Ipopt start (another
+///    local optimum);
+///  - by Ipopt on the hard-constraint form (distances >= 0, joint limits, x_0 fixed; no cost
+///    terms for them) from the prior, reported beside.
+/// Statistics are over the cases with a converged reference only; the others are listed with
+/// their status. Both solvers run on the same threads, timed by their solve calls alone.
 /// Outputs in `out`: cases.csv (one row per case), summary.json, summary.md.
 
 #include <ostream>
 #include <string>
 #include <vector>
+
+#include "ipopt/ipopt_solver.hpp"
 
 namespace rhomp::validation {
 
@@ -25,51 +36,123 @@ struct EksIpoptOptions {
   std::string object = "obstacle";  ///< the environment object that is moved
   double perturbation = 0.02;    ///< [m] standard deviation per axis of its offset
   int horizon_steps = 0;         ///< 0: the scenario's T_h
-  int ipopt_max_iterations = 500;  ///< of the soft (ground-truth) solve
-  int hard_max_iterations = 200; ///< 0: no hard-constraint solve
-  /// Throws InputError for cases <= 0, a negative perturbation, horizon_steps == 1 or < 0, or
-  /// iteration limits below 1 (soft) or 0 (hard).
+  int ipopt_max_iterations = 3000;  ///< of the soft solves (Ipopt's default)
+  int hard_max_iterations = 3000;   ///< 0: no hard-constraint solve
+  /// Of the soft solves: the exact Hessian (the study's choice: validation/eks_vs_ipopt/README.md),
+  /// Gauss-Newton or limited-memory BFGS.
+  ipopt::HessianMode hessian = ipopt::HessianMode::Exact;
+  bool polish = true;            ///< also start Ipopt from the EKS's solution
+  int threads = 0;               ///< of both solvers, the caller's included (0: one per core)
+  int eks_max_sweeps = 0;        ///< 0: the scenario's sweep budget
+  /// Throws InputError for cases <= 0, a negative perturbation, horizon_steps == 1 or < 0,
+  /// iteration limits below 1 (soft) or 0 (hard), or negative threads or sweeps.
   void validate() const;
+};
+
+/// One Ipopt solve of a case.
+struct IpoptSolve {
+  bool ran = false;
+  bool converged = false;        ///< solved, or solved to the acceptable level
+  std::string status;
+  double objective = 0.0;
+  int iterations = 0;
+  double kkt_error = 0.0;        ///< Ipopt's scaled KKT error at its last iterate
+  double time_ms = 0.0;          ///< IpoptResult::solve_seconds
 };
 
 struct EksIpoptCase {
   int index = 0;
+  std::string source = "kinematic";  ///< the run the start state was taken from
   int start_step = 0;
   double start_time = 0.0;       ///< [s]
   double offset[3] = {0, 0, 0};  ///< [m] of the moved object
-  double objective_prior = 0, objective_eks = 0, objective_ipopt = 0, gap = 0;
+  double objective_prior = 0, objective_eks = 0;
+  /// The reference J (NaN without a converged reference) and where it came from: "prior",
+  /// "eks" (the polish) or "none".
+  double objective_ipopt = 0;
+  std::string reference_start = "none";
+  bool reference_converged = false;
+  double gap = 0;                ///< NaN without a converged reference
+  bool gap_absolute = false;     ///< |J_ref| < 1e-6: gap is J_EKS - J_ref
+  double polish_gap = 0;         ///< NaN unless the polish converged
+  /// First-order optimality on one measure for both: Ipopt's gradient scaling of the prior
+  /// (min(1, 100 / |g(prior)|_inf)) times |x - P(x - g(x))|_inf, P the projection on the
+  /// state domain (the activations' bounds honoured; x_0 is fixed).
+  double optimality_eks = 0, optimality_ipopt = 0;
   double min_distance_prior = 0, min_distance_eks = 0, min_distance_ipopt = 0;  ///< [m], t >= 1
   double limit_violation_eks = 0, limit_violation_ipopt = 0;  ///< [rad] max joint-limit excess
-  int eks_sweeps = 0, ipopt_iterations = 0;
-  bool eks_converged = false, ipopt_success = false;
+  int eks_sweeps = 0;
+  bool eks_converged = false;
+  double time_eks_ms = 0;
+  IpoptSolve from_prior, from_eks;  ///< Ipopt on the soft problem from the two starts
+  // The fields of earlier versions, from the prior start: kept with these meanings.
+  int ipopt_iterations = 0;
+  bool ipopt_success = false;
   std::string ipopt_status;
-  double time_eks_ms = 0, time_ipopt_ms = 0;
+  double time_ipopt_ms = 0;
   bool hard_solved = false;      ///< false: skipped (hard_max_iterations = 0)
-  double objective_hard = 0, min_distance_hard = 0, limit_violation_hard = 0, time_hard_ms = 0;
+  /// objective_hard: J of the hard form (no collision and joint-limit costs); objective_hard_soft:
+  /// the soft J of that trajectory.
+  double objective_hard = 0, objective_hard_soft = 0, min_distance_hard = 0, limit_violation_hard = 0, time_hard_ms = 0;
   int hard_iterations = 0;
   bool hard_success = false;
   std::string hard_status;
 };
 
+/// A solve that did not converge, for the failure list.
+struct EksIpoptFailure {
+  int index = 0;
+  std::string solve;   ///< "ipopt from prior", "ipopt from eks", "hard"
+  std::string status;
+  int iterations = 0;
+};
+
 struct EksIpoptSummary {
   std::string scenario;
   int horizon_steps = 0;
-  std::string out;  ///< the folder the outputs are in
+  int threads = 0;
+  std::string hessian;  ///< of the soft solves
+  std::string out;      ///< the folder the outputs are in
   std::vector<EksIpoptCase> cases;
+  int reference_converged = 0;   ///< cases with a converged reference
+  int tiny_references = 0;       ///< of them, |J_ref| < 1e-6 (absolute gap)
+  /// Over the cases with a converged reference (NaN if none):
   double median_gap = 0, p90_gap = 0, max_gap = 0, min_gap = 0;
+  /// Over the cases whose polish converged; eks_not_local_optimum counts polish gaps > 1e-4.
+  double median_polish_gap = 0, p90_polish_gap = 0, max_polish_gap = 0;
+  int eks_not_local_optimum = 0;
+  double median_optimality_eks = 0, median_optimality_ipopt = 0;
+  /// Solve times: the EKS over all cases, Ipopt from the prior over its converged solves; the
+  /// speed-up is the median over those of time_ipopt / time_eks.
   double median_time_eks_ms = 0, median_time_ipopt_ms = 0, median_time_hard_ms = 0;
-  double median_speedup = 0;     ///< median over cases of time_ipopt / time_eks
+  double median_speedup = 0;
+  double median_ipopt_iterations = 0;
   /// EKS trajectory penetrating (d < -1e-6 m) or beyond a joint limit (> 1e-6 rad) where the
-  /// hard Ipopt trajectory is neither.
+  /// hard Ipopt trajectory is neither (over cases whose hard solve converged).
   int eks_infeasible_where_ipopt_feasible = 0;
-  int ipopt_failures = 0, hard_failures = 0;
+  int ipopt_failures = 0;        ///< Ipopt from the prior not converged
+  int polish_failures = 0, hard_failures = 0, hard_converged = 0;
+  std::vector<EksIpoptFailure> failures;
+  double wall_seconds = 0;       ///< of the study
 };
+
+/// Ipopt on `problem` from `states`; its last states into `solution` if given.
+IpoptSolve solveFrom(const ipopt::IpoptSolver& solver, const problem::ChainProblem& problem, const Eigen::MatrixXd& states,
+                     Eigen::MatrixXd* solution = nullptr);
+/// (value - reference) / |reference|, or value - reference where |reference| < 1e-6 (then
+/// `absolute` is set true).
+double relativeGap(double value, double reference, bool* absolute = nullptr);
 
 /// Runs the cases (a progress line per case on `progress`) and writes the outputs.
 EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostream& progress);
 
-/// The summary as JSON text (keys: cases, median_gap, p90_gap, max_gap, median_time_eks_ms,
-/// median_time_ipopt_ms, median_speedup, eks_infeasible_where_ipopt_feasible, and more).
+/// The statistics and the failure list of `summary` from its cases.
+void computeStatistics(EksIpoptSummary& summary);
+
+/// The summary as JSON text (keys: cases, reference_converged, ipopt_failures, median_gap,
+/// p90_gap, max_gap, min_gap, median_polish_gap, p90_polish_gap, median_time_eks_ms,
+/// median_time_ipopt_ms, median_speedup, eks_infeasible_where_ipopt_feasible, threads, failures,
+/// and more).
 std::string summaryJson(const EksIpoptSummary& summary, const EksIpoptOptions& options);
 
 }  // namespace rhomp::validation

@@ -19,6 +19,12 @@ int runValidateEksIpopt(const ValidateEksIpoptOptions& options) {
   settings.horizon_steps = options.horizon_steps;
   settings.ipopt_max_iterations = options.ipopt_max_iterations;
   settings.hard_max_iterations = options.hard_max_iterations;
+  settings.hessian = options.ipopt_hessian == "gauss-newton"     ? ipopt::HessianMode::GaussNewton
+                     : options.ipopt_hessian == "limited-memory" ? ipopt::HessianMode::LimitedMemory
+                                                                 : ipopt::HessianMode::Exact;
+  settings.polish = !options.no_polish;
+  settings.threads = options.threads;
+  settings.eks_max_sweeps = options.eks_max_sweeps;
   const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(settings, std::cerr);
   std::cout << validation::summaryJson(summary, settings) << "\n";
   std::cerr << "rhomp: results are in " << summary.out << "/ (cases.csv, summary.json, summary.md)\n";
