@@ -160,6 +160,9 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
   options.cases = 0;
   EXPECT_THROW(validation::runEksIpoptValidation(options, std::cerr), InputError);
   options.cases = 1;
+  options.threads = -1;
+  EXPECT_THROW(validation::runEksIpoptValidation(options, std::cerr), InputError);
+  options.threads = 0;
   options.object = "no_such_object";
   std::ostringstream progress;
   EXPECT_THROW(validation::runEksIpoptValidation(options, progress), InputError);

@@ -38,8 +38,11 @@ struct EksIpoptOptions {
   int horizon_steps = 0;         ///< 0: the scenario's T_h
   int ipopt_max_iterations = 3000;  ///< of the soft solves (Ipopt's default)
   int hard_max_iterations = 3000;   ///< 0: no hard-constraint solve
-  /// Of the soft solves: the exact Hessian (the study's choice: validation/eks_vs_ipopt/README.md),
-  /// Gauss-Newton or limited-memory BFGS.
+  /// Of the soft solves. The exact Hessian by default: a reference must converge, and
+  /// Gauss-Newton creeps where residuals stay large at the optimum (3 of 3 short candy horizons
+  /// of the tests converged with it, 2 of 3 with Gauss-Newton in 3000 iterations); it costs n
+  /// linearizations per step and Hessian (~7x a Gauss-Newton iteration at T_h = 80), and where
+  /// both converge Gauss-Newton can need fewer iterations (case 0 of seed 1: 59 against 145).
   ipopt::HessianMode hessian = ipopt::HessianMode::Exact;
   bool polish = true;            ///< also start Ipopt from the EKS's solution
   int threads = 0;               ///< of both solvers, the caller's included (0: one per core)
