@@ -20,10 +20,10 @@ ThreadPool::~ThreadPool() {
 }
 
 namespace {
-/// A run whose end waits for a worker longer than this fraction of it and than a scheduler's
-/// time slice is about marks the team contended (a balanced run waits about one index), and the
+/// A run whose end waits for a worker longer than the caller worked in it and than about a
+/// scheduler's time slice marks the team contended (a balanced run waits about one index, an
+/// unbalanced split such as the EKS's 60/40 factorization less than the caller's share), and the
 /// next kSoloRuns runs are the caller's alone.
-constexpr double kContendedWait = 0.3;
 constexpr std::chrono::microseconds kContendedWaitAtLeast{500};
 constexpr int kSoloRuns = 8;
 }  // namespace
@@ -53,7 +53,7 @@ void ThreadPool::runTask(int count, Task& task) {
   task_ = nullptr;
   const auto finished = std::chrono::steady_clock::now();
   const auto waited = finished - caller_done;
-  if (waited > kContendedWaitAtLeast && waited > kContendedWait * (finished - started)) solo_runs_left_ = kSoloRuns;
+  if (waited > kContendedWaitAtLeast && waited > caller_done - started) solo_runs_left_ = kSoloRuns;
   if (error_) std::rethrow_exception(error_);
 }
 

@@ -6,8 +6,9 @@
 /// variable and a run ends with a blocking wait: nothing spins, so when other processes share
 /// the cores a run costs about the CPU time its work needs (OpenMP's default barriers spin: with
 /// one busy process beside it an 80-step EKS solve on 2 threads took 2.9x the single-thread time).
-/// When a run has to wait long at its end for a worker (a worker preempted by another process
-/// while it holds an index: the caller cannot take that index over), the following runs use the
+/// When a run has to wait at its end for a worker longer than the caller worked in it (a worker
+/// preempted by another process while it holds an index: the caller cannot take that index
+/// over), the following runs use the
 /// calling thread alone for a while and then try the team again: a contended machine gets about
 /// the single-thread time instead of paying a worker's time slice at every run.
 /// run() allocates nothing.
