@@ -1,12 +1,42 @@
 #!/usr/bin/env bash
-# The EKS benchmarks beside a competing busy process (one core's worth of a shell loop), as on a
-# robot computer where other processes share the cores. Usage:
-#   validation/benchmarks/contention.sh [BENCH_OPTIMIZER] [extra benchmark arguments]
-# Default filter: the T_h = 80 solves on 1 and 2 threads. Compare with the same run without it.
+# The EKS T_h = 80 solve (cold and warm) on 1 and 2 threads, run in turn (1 2 1 2 ...) so that the
+# 2-thread / 1-thread ratio is taken pair by pair, beside a competitor as on a robot computer
+# where other processes share the cores. Usage:
+#   validation/benchmarks/contention.sh [busy|rho|none] [RUNS]      (default: busy 5)
+# busy: one core's worth of a shell loop; rho: `rhomp run models/scenarios/candy.yaml --mode rho`
+# over and over (itself multi-threaded); none: the quiet machine for comparison.
+# Environment: BENCH_OPTIMIZER (default build/validation/benchmarks/bench_optimizer), RHOMP_BIN.
 set -euo pipefail
-bench=${1:-build/validation/benchmarks/bench_optimizer}
-shift || true
-(while :; do :; done) &
-busy=$!
-trap 'kill $busy 2>/dev/null' EXIT
-"$bench" --benchmark_filter='BM_Eks/T80' "$@"
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+bench=${BENCH_OPTIMIZER:-$root/build/validation/benchmarks/bench_optimizer}
+rhomp=${RHOMP_BIN:-$root/build/src/rhomp}
+competitor=${1:-busy}
+runs=${2:-5}
+case "$competitor" in
+  busy) (while :; do :; done) & ;;
+  rho) (while :; do "$rhomp" run "$root/models/scenarios/candy.yaml" --mode rho --out "$(mktemp -d)" >/dev/null 2>&1; done) & ;;
+  none) ;;
+  *) echo "contention.sh: competitor must be busy, rho or none (got '$competitor')" >&2; exit 2 ;;
+esac
+if [[ "$competitor" != none ]]; then
+  competitor_pid=$!
+  trap 'pkill -P $competitor_pid 2>/dev/null; kill $competitor_pid 2>/dev/null' EXIT
+  sleep 2
+fi
+# real_time [ms] of one benchmark
+solve_ms() { "$bench" --benchmark_filter="$1" --benchmark_format=csv 2>/dev/null | tail -1 | cut -d, -f3; }
+for ((k = 0; k < runs; ++k)); do
+  for start in warm cold; do
+    echo "$start $(solve_ms "BM_Eks/T80_$start/threads:1") $(solve_ms "BM_Eks/T80_$start/threads:2")"
+  done
+done | python3 -c "
+import statistics as st, sys
+pairs = {}
+for line in sys.stdin:
+    start, one, two = line.split()
+    pairs.setdefault(start, []).append((float(one), float(two)))
+for start, v in pairs.items():
+    ratios = [b / a for a, b in v]
+    print(f'T80 {start} beside {sys.argv[1]}: 1 thread median {st.median(a for a, _ in v):.0f} ms, 2 threads median '
+          f'{st.median(b for _, b in v):.0f} ms, 2/1 pairwise median {st.median(ratios):.2f} ({min(ratios):.2f} .. {max(ratios):.2f}, {len(v)} pairs)')
+" "$competitor"

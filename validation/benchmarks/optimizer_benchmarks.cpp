@@ -5,8 +5,8 @@
 /// "warm solve / control step"); Ipopt on the same problems. The problems are the blocks of the
 /// optimized candy run at 2, 6, 10 and 14 s (reaching, grasping, carrying, placing); each
 /// benchmark cycles through them.
-/// Run: build/validation/benchmarks/bench_optimizer; beside a busy process:
-/// validation/benchmarks/contention.sh build/validation/benchmarks/bench_optimizer
+/// Run: build/validation/benchmarks/bench_optimizer; 1 against 2 threads beside a busy process or
+/// a running `rhomp run --mode rho`: validation/benchmarks/contention.sh [busy|rho|none]
 
 #include <memory>
 
