@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/percentile.hpp"
 #include "eks/extended_kalman_smoother.hpp"
 #include "ipopt/chain_evaluation.hpp"
 #include "ipopt/ipopt_solver.hpp"
@@ -24,16 +25,6 @@ namespace rhomp::validation {
 namespace {
 
 constexpr double kFeasibilityTolerance = 1e-6;  ///< [m] and [rad]
-
-/// Percentile p in [0, 1] with linear interpolation between order statistics.
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const double position = p * static_cast<double>(values.size() - 1);
-  const std::size_t below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, values.size() - 1);
-  return values[below] + (position - static_cast<double>(below)) * (values[above] - values[below]);
-}
 
 /// min over t >= 1 and all pairs of the signed distance (pairs beyond the constraint cutoff
 /// count with their lower bound).

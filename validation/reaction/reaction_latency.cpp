@@ -13,21 +13,12 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/percentile.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
 namespace {
-
-/// Percentile p in [0, 1] with linear interpolation between order statistics (NaN if empty).
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const double position = p * static_cast<double>(values.size() - 1);
-  const std::size_t below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, values.size() - 1);
-  return values[below] + (position - static_cast<double>(below)) * (values[above] - values[below]);
-}
 
 std::string number(double value, int precision = 3) {
   std::ostringstream text;

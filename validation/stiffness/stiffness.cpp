@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/percentile.hpp"
 #include "motion/neuron_stability.hpp"
 #include "scenario/scenario.hpp"
 #include "stiffness/replay.hpp"
@@ -84,15 +85,6 @@ std::vector<double> geometric(double first, double ratio, int count) {
   std::vector<double> values;
   for (int i = 0; i < count; ++i) values.push_back(first * std::pow(ratio, i));
   return values;
-}
-
-double percentile(std::vector<double> values, double p) {
-  if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
-  const double position = p * static_cast<double>(values.size() - 1);
-  const std::size_t below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, values.size() - 1);
-  return values[below] + (position - static_cast<double>(below)) * (values[above] - values[below]);
 }
 
 // ---- the single neuron ----------------------------------------------------------------------------
