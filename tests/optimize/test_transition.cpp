@@ -12,12 +12,21 @@
 
 using namespace rhomp;
 
-TEST(Transition, ReproducesThePredictionStepByStep) {
-  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+namespace {
+
+/// The kinematic prediction of `horizon` steps from step `start` of the scenario's run (risk 0).
+predict::Prediction predictFrom(const scenario::Scenario& s, int start, int horizon) {
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  for (int k = 0; k < 160; ++k) s.simulator->step(state, 0.0, ws);  // through the grasp, with a carried cup later
-  const predict::Prediction prior = s.simulator->predict(state, 80, 0.0, ws);
+  for (int k = 0; k < start; ++k) s.simulator->step(state, 0.0, ws);
+  return s.simulator->predict(state, horizon, 0.0, ws);
+}
+
+}  // namespace
+
+TEST(Transition, ReproducesThePredictionStepByStep) {
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
+  const predict::Prediction prior = predictFrom(s, 160, 80);  // through the grasp, with a carried cup later
   const optimize::Transition f(*s.simulator);
   optimize::TransitionData data = f.createData();
   Eigen::VectorXd next(s.robot->dof());
@@ -34,10 +43,7 @@ TEST(Transition, ActivationsAreUsedAsGivenWithoutAKinkAtOne) {
   // The paper clips a to [0, 1]; here the horizon problem's domain keeps it there and f has no
   // kink at the face a_i = 1: the exact df/da there is the central difference across it.
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
-  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  for (int k = 0; k < 20; ++k) s.simulator->step(state, 0.0, ws);
-  const predict::Prediction prior = s.simulator->predict(state, 2, 0.0, ws);
+  const predict::Prediction prior = predictFrom(s, 20, 2);
   const optimize::Transition f(*s.simulator);
   optimize::TransitionData data = f.createData();
   const int dof = s.robot->dof(), mps = static_cast<int>(s.motion->mps().size());
@@ -97,11 +103,8 @@ TEST(Transition, ExactJacobianMatchesCentralDifferences) {
   // At candy states where every part of f is active: the cup carried (its pairs move with the
   // hand), a joint inside its limit margin, and a capsule pair in penetration.
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
-  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  for (int k = 0; k < 230; ++k) s.simulator->step(state, 0.0, ws);
-  ASSERT_TRUE(state.world.grasped[s.collision->objectIndex("cup")]);
-  const predict::Prediction prior = s.simulator->predict(state, 3, 0.0, ws);
+  const predict::Prediction prior = predictFrom(s, 230, 3);
+  ASSERT_TRUE(prior.states[0].world.grasped[s.collision->objectIndex("cup")]);
   const optimize::Transition f(*s.simulator);
   optimize::TransitionData data = f.createData();
   const int dof = s.robot->dof(), mps = static_cast<int>(s.motion->mps().size());
@@ -169,10 +172,7 @@ TEST(Transition, ExactJacobianMatchesCentralDifferences) {
 TEST(Transition, ActivationCurvatureMatchesFiniteDifferences) {
   // sum_k v_k d^2 f_k / da^2 against central differences of v^T df/da, the cup carried.
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-undisturbed.yaml"));
-  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  for (int k = 0; k < 230; ++k) s.simulator->step(state, 0.0, ws);
-  const predict::Prediction prior = s.simulator->predict(state, 3, 0.0, ws);
+  const predict::Prediction prior = predictFrom(s, 230, 3);
   const optimize::Transition f(*s.simulator);
   optimize::TransitionData data = f.createData();
   const int dof = s.robot->dof(), mps = static_cast<int>(s.motion->mps().size());
