@@ -298,13 +298,12 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
   result.success = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
   result.status = statusText(status);
   if (!result.success && !nlp->callbackError().empty()) result.status += " (an evaluation failed: " + nlp->callbackError() + ")";
-  result.kkt_error = result.dual_infeasibility = std::numeric_limits<double>::quiet_NaN();
+  result.kkt_error = std::numeric_limits<double>::quiet_NaN();
   if (Ipopt::IsValid(app->Statistics())) {
     result.iterations = app->Statistics()->IterationCount();
     Number dual, constraint, complementarity, kkt;
     app->Statistics()->ScaledInfeasibilities(dual, constraint, complementarity, kkt);
     result.kkt_error = kkt;
-    result.dual_infeasibility = dual;
   }
   result.states = nlp->solution();
   result.objective = problem.calcObjective(*data, result.states);

@@ -49,9 +49,8 @@ struct IpoptResult {
   /// than its last iterate's), not the last iterate.
   bool returned_best_feasible = false;
   double solve_seconds = 0.0;    ///< wall time of the Ipopt call (OptimizeTNLP: no set-up)
-  /// Ipopt's scaled KKT error and dual infeasibility at its last iterate (its `tol` applies to
-  /// them); NaN if it never iterated.
-  double kkt_error = 0.0, dual_infeasibility = 0.0;
+  /// Ipopt's scaled KKT error at its last iterate (its `tol` applies to it); NaN if it never iterated.
+  double kkt_error = 0.0;
   /// Hard formulation: max violation of the bounds, the domain and c_t >= 0 (Soft: 0).
   double max_constraint_violation = 0.0;
 };

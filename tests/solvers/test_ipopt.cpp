@@ -26,12 +26,26 @@ using test::Pendulum;
 
 namespace {
 
-
+/// dJ/dx (n x T) at `states`.
 Eigen::MatrixXd stackedGradient(ipopt::ChainEvaluation& evaluation, const Eigen::MatrixXd& states) {
   evaluation.evaluate(states);
   Eigen::MatrixXd gradient(states.rows(), states.cols());
   evaluation.gradient(gradient);
   return gradient;
+}
+
+/// The stacked Hessian (nT x nT) from the evaluation's blocks.
+Eigen::MatrixXd stackedHessian(const ipopt::ChainEvaluation& evaluation, int n, int T) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n * T, n * T), block(n, n);
+  for (int t = 0; t < T; ++t) {
+    evaluation.hessianDiagonalBlock(t, block);
+    H.block(n * t, n * t, n, n) = block;
+    if (t + 1 == T) continue;
+    evaluation.hessianSubdiagonalBlock(t, block);
+    H.block(n * (t + 1), n * t, n, n) = block;
+    H.block(n * t, n * (t + 1), n, n) = block.transpose();
+  }
+  return H;
 }
 
 }  // namespace
@@ -82,15 +96,7 @@ TEST(Ipopt, GaussNewtonHessianIsTheExactHessianOfALinearChain) {
   ipopt::ChainEvaluation evaluation(chain);
   const Eigen::MatrixXd x = Eigen::MatrixXd::Random(3, 4);
   evaluation.evaluate(x);
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(12, 12), block(3, 3);
-  for (int t = 0; t < 4; ++t) {
-    evaluation.hessianDiagonalBlock(t, block);
-    H.block(3 * t, 3 * t, 3, 3) = block;
-    if (t == 3) continue;
-    evaluation.hessianSubdiagonalBlock(t, block);
-    H.block(3 * (t + 1), 3 * t, 3, 3) = block;
-    H.block(3 * t, 3 * (t + 1), 3, 3) = block.transpose();
-  }
+  const Eigen::MatrixXd H = stackedHessian(evaluation, 3, 4);
   Eigen::MatrixXd fd(12, 12);
   for (int k = 0; k < 12; ++k) {
     Eigen::MatrixXd xp = x, xm = x;
@@ -100,20 +106,6 @@ TEST(Ipopt, GaussNewtonHessianIsTheExactHessianOfALinearChain) {
     fd.col(k) = Eigen::Map<const Eigen::VectorXd>(difference.data(), 12);
   }
   EXPECT_LT((H - fd).cwiseAbs().maxCoeff(), 1e-8 * (1.0 + H.cwiseAbs().maxCoeff()));
-}
-
-/// The stacked Hessian (nT x nT) from the evaluation's blocks.
-Eigen::MatrixXd stackedHessian(const ipopt::ChainEvaluation& evaluation, int n, int T) {
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n * T, n * T), block(n, n);
-  for (int t = 0; t < T; ++t) {
-    evaluation.hessianDiagonalBlock(t, block);
-    H.block(n * t, n * t, n, n) = block;
-    if (t + 1 == T) continue;
-    evaluation.hessianSubdiagonalBlock(t, block);
-    H.block(n * (t + 1), n * t, n, n) = block;
-    H.block(n * t, n * (t + 1), n, n) = block.transpose();
-  }
-  return H;
 }
 
 TEST(Ipopt, ExactHessianIsTheDerivativeOfTheGradient) {
