@@ -23,7 +23,7 @@ set_source_files_properties(robot/simbody_system.cpp PROPERTIES COMPILE_OPTIONS 
 
 # The robot that executes: kinematic or Simbody forward dynamics under computed torque. Its
 # sources are compiled without NDEBUG (rhomp_simbody, for dynamic_plant.cpp); plant.hpp includes no Simbody.
-add_library(rhomp_plant plant/plant.cpp plant/kinematic_plant.cpp plant/dynamic_plant.cpp)
+add_library(rhomp_plant plant/plant.cpp plant/kinematic_plant.cpp plant/dynamic_plant.cpp plant/divergence.cpp)
 target_link_libraries(rhomp_plant PUBLIC rhomp_robot PRIVATE rhomp_simbody)
 rhomp_set_warnings(rhomp_plant)
 

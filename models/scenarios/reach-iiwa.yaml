@@ -8,8 +8,8 @@ robot:
 objects:
   - {name: target_a, shape: sphere, radius: 0.02, position: [0.55, 0.25, 0.45]}
   - {name: target_b, shape: sphere, radius: 0.02, position: [0.45, -0.30, 0.65]}
-collision:
-  exclude: [[iiwa_link_ee, target_a], [iiwa_link_ee, target_b], [iiwa_link_7, target_a], [iiwa_link_7, target_b]]
+# This iiwa model has no collision shapes: the reach runs without collision avoidance.
+collision: {enabled: false}
 parameters:
   dt: 0.025
   duration: 8.0

@@ -6,13 +6,24 @@
 #include <string>
 #include <vector>
 
+namespace rhomp::robot {
+struct RobotDescription;
+}
+
 namespace rhomp::app {
+
+/// Exit codes besides 0: 2 bad input, 3 internal error, 4 an integration failed, 5 the plant diverged.
+constexpr int kExitPlantDiverged = 5;
+
+/// The URDF reader's notes and warnings, on stderr ("rhomp: note: ...", "rhomp: warning: ...").
+void printMessages(const robot::RobotDescription& description);
 
 struct InspectOptions {
   std::string urdf;
   std::string scene;  ///< optional: adds robot-environment pairs
   bool json = false;
   bool pairs = false;  ///< list every pair with its distance at the home configuration
+  std::vector<std::string> package_paths;  ///< roots for package:// meshes (--package-path)
 };
 
 struct FkOptions {
@@ -20,6 +31,7 @@ struct FkOptions {
   std::string q;      ///< comma-separated joint values, in `inspect` order
   std::string link;
   std::string point;  ///< optional "x,y,z" in the link frame
+  std::vector<std::string> package_paths;
 };
 
 struct RunOptions {
@@ -28,6 +40,7 @@ struct RunOptions {
   std::string plant = "dynamic";
   bool realtime = false;
   std::string out;  ///< default results/<scenario name>
+  std::vector<std::string> package_paths;
 };
 
 /// `rhomp view DIR` (view/replay_page.hpp).

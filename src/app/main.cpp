@@ -9,6 +9,12 @@
 #include "common/input_error.hpp"
 #include "ode/integrator.hpp"
 
+namespace {
+constexpr const char* kPackagePathHelp =
+    "Folder searched first for package://NAME/... meshes: it holds NAME/ or is NAME (repeatable; then "
+    "ROS_PACKAGE_PATH, AMENT_PREFIX_PATH/share, the URDF's folder and its parents)";
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"rhomp: receding-horizon optimized movement primitives"};
   app.require_subcommand(1);
@@ -19,6 +25,7 @@ int main(int argc, char** argv) {
   inspect_command->add_option("--scene", inspect.scene, "Scene file whose objects add robot-environment pairs");
   inspect_command->add_flag("--json", inspect.json, "Print JSON instead of a table");
   inspect_command->add_flag("--pairs", inspect.pairs, "List the collision pairs with their distance at the home pose");
+  inspect_command->add_option("--package-path", inspect.package_paths, kPackagePathHelp);
 
   rhomp::app::FkOptions fk;
   CLI::App* fk_command = app.add_subcommand("fk", "World pose and 6D Jacobian of a link (base at the origin)");
@@ -26,6 +33,7 @@ int main(int argc, char** argv) {
   fk_command->add_option("--q", fk.q, "Joint values v1,v2,... in the order `inspect` lists the movable joints")->required();
   fk_command->add_option("--link", fk.link, "Link name")->required();
   fk_command->add_option("--point", fk.point, "Point x,y,z in the link frame (default: its origin)");
+  fk_command->add_option("--package-path", fk.package_paths, kPackagePathHelp);
 
   rhomp::app::RunOptions run;
   CLI::App* run_command = app.add_subcommand("run", "Run a scenario closed loop and write run.csv and summary.json");
@@ -37,6 +45,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   run_command->add_flag("--realtime", run.realtime, "Pace the loop at dt on the wall clock (default: a simulated clock, runs repeat bit for bit)");
   run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
+  run_command->add_option("--package-path", run.package_paths, kPackagePathHelp);
 
   rhomp::app::ViewOptions view;
   CLI::App* view_command = app.add_subcommand("view", "(Re)write DIR/view.html, the run's 3D replay page (one self-contained file)");

@@ -20,8 +20,12 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-void printWarnings(const robot::RobotDescription& description) {
-  for (const std::string& warning : description.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
+robot::RobotModel readRobot(const std::string& urdf, const std::vector<std::string>& package_paths) {
+  robot::UrdfReadOptions options;
+  options.package_paths = package_paths;
+  robot::RobotModel robot = robot::RobotModel::fromUrdfFile(urdf, Eigen::Isometry3d::Identity(), options);
+  printMessages(robot.description());
+  return robot;
 }
 
 /// Parses "v1,v2,..." into finite numbers; `what` names the option in messages.
@@ -59,9 +63,13 @@ json rows(const Eigen::Ref<const Eigen::MatrixXd>& matrix) {
 
 }  // namespace
 
+void printMessages(const robot::RobotDescription& description) {
+  for (const std::string& note : description.notes) std::cerr << "rhomp: note: " << note << "\n";
+  for (const std::string& warning : description.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
+}
+
 int runInspect(const InspectOptions& options) {
-  const robot::RobotModel robot = robot::RobotModel::fromUrdfFile(options.urdf);
-  printWarnings(robot.description());
+  const robot::RobotModel robot = readRobot(options.urdf, options.package_paths);
   std::vector<robot::EnvironmentObject> environment;
   if (!options.scene.empty()) environment = scenario::readSceneFile(options.scene);
   const robot::CollisionModel collision(robot, environment);
@@ -129,8 +137,7 @@ int runInspect(const InspectOptions& options) {
 }
 
 int runFk(const FkOptions& options) {
-  const robot::RobotModel robot = robot::RobotModel::fromUrdfFile(options.urdf);
-  printWarnings(robot.description());
+  const robot::RobotModel robot = readRobot(options.urdf, options.package_paths);
   const Eigen::VectorXd q = parseList(options.q, "--q");
   if (q.size() != robot.dof())
     throw InputError("--q: expected " + std::to_string(robot.dof()) + " values (the movable joints of " + options.urdf +

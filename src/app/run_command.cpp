@@ -15,12 +15,18 @@ int runScenario(const RunOptions& options) {
   run_options.mode = run::parseRunMode(options.mode);
   run_options.plant = plant::parsePlantKind(options.plant);
   run_options.realtime = options.realtime;
-  const scenario::Scenario scenario = scenario::loadScenario(options.scenario);
-  for (const std::string& warning : scenario.robot->description().warnings) std::cerr << "rhomp: warning: " << warning << "\n";
+  const scenario::Scenario scenario = scenario::loadScenario(options.scenario, {options.package_paths});
+  printMessages(scenario.robot->description());
   for (const std::string& warning : scenario.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   const std::string out = options.out.empty() ? "results/" + scenario.name : options.out;
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
   std::cout << run::summaryJson(summary) << "\n";
+  for (const std::string& warning : summary.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
+  if (summary.plant_diverged) {
+    std::cerr << "rhomp: error: " << summary.plant_divergence << "; the run stopped, its results so far are in " << out
+              << "/ (summary.json: plant_diverged)\n";
+    return kExitPlantDiverged;
+  }
   std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json, view.html)\n";
   return 0;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <stdexcept>
 
 namespace rhomp::motion {
 
@@ -287,13 +288,19 @@ void OrientationTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scra
   contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
 }
 
-JointTaskMap::JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal) : joints_(std::move(joints)), goal_(goal) {}
+JointTaskMap::JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal, std::vector<bool> wrapped)
+    : joints_(std::move(joints)), goal_(goal), wrapped_(std::move(wrapped)) {
+  if (wrapped_.empty()) wrapped_.assign(joints_.size(), false);
+  if (wrapped_.size() != joints_.size() || goal_.size() != static_cast<Eigen::Index>(joints_.size()))
+    throw std::invalid_argument("JointTaskMap: joints, goal and wrapped flags differ in size");
+}
 
 void JointTaskMap::calc(const TaskContext& c, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
                            Eigen::Ref<Eigen::MatrixXd> jacobian) const {
   jacobian.setZero();
   for (std::size_t i = 0; i < joints_.size(); ++i) {
-    offset[i] = c.kinematics.q[joints_[i]] - goal_[i];
+    const double difference = c.kinematics.q[joints_[i]] - goal_[i];
+    offset[i] = wrapped_[i] ? std::remainder(difference, 2.0 * M_PI) : difference;
     jacobian(i, joints_[i]) = 1.0;
   }
 }

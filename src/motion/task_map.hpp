@@ -6,7 +6,7 @@
 ///
 ///  - position:    e = R_ref^T (p - o_ref) - goal               (point on a link, in a reference frame)
 ///  - orientation: e = log(W^T R_link), W = R_ref G             (rotation vector in the goal frame)
-///  - joints:      e = q_S - goal                               (a selection of joints, e.g. the grasp)
+///  - joints:      e = q_S - goal, wrapped to [-pi, pi] for continuous joints (a selection of joints, e.g. the grasp)
 ///  - gaze:        e = a - d, a the link's gaze axis, d the unit vector from the link to the target
 /// Reference frames and targets may be links, objects or the world; an object carried by a link
 /// (a grasped cup) moves with that link's Jacobian.
@@ -130,10 +130,12 @@ class OrientationTaskMap final : public TaskMap {
   void calcSlice(const TaskContext& context, TaskScratch& scratch, const Linearization& lin, int k) const;
 };
 
-/// e = q_S - goal: J is constant, dJ/dq_k = 0.
+/// e = q_S - goal: J is constant, dJ/dq_k = 0. For a continuous joint (`wrapped`) e_i is taken
+/// modulo 2 pi into [-pi, pi]: the MP drives the joint to the nearest turn of its goal.
 class JointTaskMap final : public TaskMap {
  public:
-  JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal);
+  /// `wrapped` is empty (no joint wraps) or one flag per joint.
+  JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal, std::vector<bool> wrapped = {});
   int dimension() const override { return static_cast<int>(joints_.size()); }
   bool hasConstantJacobian() const override { return true; }
   void calc(const TaskContext& context, TaskScratch& scratch, Eigen::Ref<Eigen::VectorXd> offset,
@@ -147,6 +149,7 @@ class JointTaskMap final : public TaskMap {
  private:
   std::vector<int> joints_;
   Eigen::VectorXd goal_;
+  std::vector<bool> wrapped_;
 };
 
 /// e = a - d, a = R_L a_0, d = (t - p) / rho, rho = |t - p| (p the link origin, t the target);

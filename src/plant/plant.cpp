@@ -47,6 +47,7 @@ void PlantSettings::validate() const {
     message << "plant.integrator_accuracy: must be < 1 (got " << integrator_accuracy << ")";
     throw InputError(message.str());
   }
+  divergence.validate();
 }
 
 std::unique_ptr<Plant> makePlant(PlantKind kind, const robot::RobotModel& robot, const PlantSettings& settings) {

@@ -48,6 +48,20 @@ enum class PlantKind { Kinematic, Dynamic };
 PlantKind parsePlantKind(const std::string& name);
 const char* toString(PlantKind kind);
 
+/// When a plant has diverged (DivergenceMonitor, plant/divergence.hpp): at the end of a control
+/// step a joint lies outside its position limits by more than `limit_violation`, or lags its
+/// command by more than `tracking_error`, or a torque of more than `effort_ratio` times the URDF
+/// effort was requested (before saturation), or q is not finite. A joint whose torque stays
+/// saturated for `saturation_warning_steps` consecutive control steps gets a warning.
+struct DivergenceLimits {
+  double limit_violation = 0.2;  ///< [rad or m] beyond the URDF limits
+  double tracking_error = 1.0;   ///< [rad or m]
+  double effort_ratio = 1000.0;  ///< requested |tau_i| / effort_i
+  int saturation_warning_steps = 8;
+  /// Throws InputError naming the field unless all are positive and finite.
+  void validate() const;
+};
+
 struct PlantSettings {
   /// Computed-torque update rate [Hz]; each control step of length dt is split into
   /// ceil(dt * servo_rate_hz) equal servo intervals with the torque held constant over each.
@@ -61,6 +75,7 @@ struct PlantSettings {
   double integrator_accuracy = 1e-6;
   /// false: no servo, zero joint torques (the passive robot falls under gravity; energy tests).
   bool control = true;
+  DivergenceLimits divergence;
 
   /// Throws InputError naming the field, e.g. "plant.servo_rate_hz: must be > 0 (got -1)".
   void validate() const;

@@ -505,6 +505,7 @@ void CollisionModel::buildPairs(const CollisionPairOptions& options) {
   for (const std::string& name : options.objects_without_pairs)
     if (std::none_of(environment_.begin(), environment_.end(), [&](const auto& o) { return o.name == name; }))
       throw InputError("collision pairs: object '" + name + "' (listed without pairs) does not exist");
+  if (!options.enabled) return;
   auto excludedByName = [&](const CollisionShape& a, const CollisionShape& b) {
     if (b.object >= 0 && std::count(options.objects_without_pairs.begin(), options.objects_without_pairs.end(), nameOf(b)))
       return true;

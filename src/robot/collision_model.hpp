@@ -48,6 +48,8 @@ struct EnvironmentObject {
 
 /// Which pairs the model checks.
 struct CollisionPairOptions {
+  /// false: no pairs at all (the shapes are still placed, e.g. for drawing): no collision avoidance.
+  bool enabled = true;
   /// Never checked: shapes on one link, or on links joined by fixed joints (their distance is constant).
   /// Optionally excluded: links joined by one movable joint.
   bool exclude_adjacent = true;

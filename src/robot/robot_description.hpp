@@ -63,6 +63,7 @@ struct RobotDescription {
   std::vector<LinkDescription> links;
   std::vector<JointDescription> joints;
   std::vector<std::string> warnings;      ///< each to be shown once (e.g. unresolved mesh paths)
+  std::vector<std::string> notes;         ///< conventions applied (e.g. an undeclared 'world' parent)
 
   int findLink(const std::string& name) const;   ///< -1 if absent
   int findJoint(const std::string& name) const;  ///< -1 if absent
@@ -70,7 +71,9 @@ struct RobotDescription {
 
 /// Options for reading a URDF.
 struct UrdfReadOptions {
-  /// Extra roots searched for package://NAME/... (besides ROS_PACKAGE_PATH and the URDF's ancestors).
+  /// Roots searched first for package://NAME/...: each holds NAME/ or is NAME itself. Then
+  /// ROS_PACKAGE_PATH's entries, AMENT_PREFIX_PATH's entries /share, and the URDF's folder and
+  /// its parents (the <NAME>/urdf/x.urdf + <NAME>/meshes layout, or packages side by side).
   std::vector<std::string> package_paths;
 };
 
@@ -80,7 +83,8 @@ struct UrdfReadOptions {
 /// urdfdom rejects, floating or planar joints, mimic joints that refer to an unknown or fixed
 /// joint or form a cycle, a collision mesh that exists but cannot be read.
 /// Visual meshes are never loaded; collision meshes whose path cannot be resolved leave the link
-/// without that shape and produce one warning.
+/// without that shape and produce one warning (and one per link left without any geometry).
+/// A joint whose parent is an undeclared link 'world' is attached to the world frame (a note).
 RobotDescription readUrdfFile(const std::string& path, const UrdfReadOptions& options = {});
 
 /// The same from a string; `source_name` names it in messages, `base_directory` resolves

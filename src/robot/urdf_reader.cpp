@@ -87,6 +87,7 @@ struct PrePass {
   std::map<std::string, std::map<int, Shape>> capsules;
   std::map<std::string, int> joint_order;
   std::string xml_for_urdfdom;
+  bool world_link_added = false;  ///< joints named an undeclared parent 'world'
 };
 
 double parsePositiveAttribute(const tinyxml2::XMLElement* element, const char* attribute,
@@ -112,8 +113,20 @@ PrePass prePass(const std::string& xml, const std::string& source) {
 
   PrePass result;
   int joint_index = 0;
+  bool world_is_parent = false, world_is_declared = false;
   for (auto* joint = robot->FirstChildElement("joint"); joint; joint = joint->NextSiblingElement("joint")) {
     if (const char* name = joint->Attribute("name")) result.joint_order.emplace(name, joint_index++);
+    const auto* parent = joint->FirstChildElement("parent");
+    const char* parent_link = parent ? parent->Attribute("link") : nullptr;
+    if (parent_link && std::string(parent_link) == "world") world_is_parent = true;
+  }
+  for (auto* link = robot->FirstChildElement("link"); link; link = link->NextSiblingElement("link"))
+    if (const char* name = link->Attribute("name"); name && std::string(name) == "world") world_is_declared = true;
+  if (world_is_parent && !world_is_declared) {  // Drake, Gazebo and Simbody read it as the world frame
+    tinyxml2::XMLElement* world = document.NewElement("link");
+    world->SetAttribute("name", "world");
+    robot->InsertFirstChild(world);
+    result.world_link_added = true;
   }
   for (auto* link = robot->FirstChildElement("link"); link; link = link->NextSiblingElement("link")) {
     const char* link_name = link->Attribute("name");
@@ -160,23 +173,28 @@ std::string resolveMeshPath(const std::string& uri, const fs::path& base_directo
     if (slash == std::string::npos) return {};
     const std::string package = rest.substr(0, slash);
     const std::string inside = rest.substr(slash + 1);
+    // Roots hold packages as ROOT/<package>, or are the package itself (named like it).
     std::vector<fs::path> roots(package_paths.begin(), package_paths.end());
-    if (const char* ros_package_path = std::getenv("ROS_PACKAGE_PATH")) {
-      std::stringstream stream(ros_package_path);
+    auto addSearchPath = [&roots](const char* variable, const char* below) {
+      const char* value = std::getenv(variable);
+      if (!value) return;
+      std::stringstream stream(value);
       for (std::string item; std::getline(stream, item, ':');)
-        if (!item.empty()) roots.emplace_back(item);
+        if (!item.empty()) roots.push_back(fs::path(item) / below);
+    };
+    addSearchPath("ROS_PACKAGE_PATH", "");
+    addSearchPath("AMENT_PREFIX_PATH", "share");  // ROS 2: <prefix>/share/<package>
+    // The URDF's folder and its parents: <package>/urdf/x.urdf, or packages side by side.
+    std::error_code ec;
+    for (fs::path ancestor = fs::absolute(base_directory.empty() ? fs::path(".") : base_directory, ec).lexically_normal();
+         !ancestor.empty(); ancestor = ancestor.parent_path()) {
+      roots.push_back(ancestor);
+      if (ancestor == ancestor.parent_path()) break;
     }
     for (const fs::path& root : roots) {
-      if (auto found = existing(root / package / inside); !found.empty()) return found;
       if (root.filename() == package)
         if (auto found = existing(root / inside); !found.empty()) return found;
-    }
-    std::error_code ec;
-    for (fs::path ancestor = fs::absolute(base_directory.empty() ? fs::path(".") : base_directory, ec); !ancestor.empty();
-         ancestor = ancestor.parent_path()) {
-      if (ancestor.filename() == package)
-        if (auto found = existing(ancestor / inside); !found.empty()) return found;
-      if (ancestor == ancestor.parent_path()) break;
+      if (auto found = existing(root / package / inside); !found.empty()) return found;
     }
     return {};
   }
@@ -200,6 +218,9 @@ class DescriptionBuilder {
     addTree(*root);
     resolveMimics();
     reportMissingMeshes();
+    if (pre_pass_.world_link_added)
+      description_.notes.push_back(description_.source +
+                                   ": parent link 'world' is not declared; it is taken as the world frame");
     return std::move(description_);
   }
 
@@ -334,6 +355,7 @@ class DescriptionBuilder {
       }
       result.collisions.push_back(std::move(element));
     }
+    if (!link.collision_array.empty() && result.collisions.empty()) links_without_geometry_.push_back(link.name);
     for (const urdf::VisualSharedPtr& visual : link.visual_array) {
       if (visual && visual->geometry && visual->geometry->type == urdf::Geometry::MESH) {
         const auto& mesh = static_cast<const urdf::Mesh&>(*visual->geometry);
@@ -396,8 +418,13 @@ class DescriptionBuilder {
             << first_missing_mesh_ << "); visual meshes are not used";
     if (missing_collision_meshes_ > 0)
       message << ", and the " << missing_collision_meshes_
-              << " collision mesh(es) among them are left out (add the package root with ROS_PACKAGE_PATH)";
+              << " collision mesh(es) among them are left out (add the package root with ROS_PACKAGE_PATH, "
+                 "robot.package_paths or --package-path)";
     description_.warnings.push_back(message.str());
+    for (const std::string& link : links_without_geometry_)
+      description_.warnings.push_back(description_.source + ": link '" + link +
+                                      "' has no collision geometry left (its meshes were not found): nothing "
+                                      "keeps it from colliding");
   }
 
   /// Mimic joints must follow a movable, non-circular chain of masters.
@@ -425,6 +452,7 @@ class DescriptionBuilder {
   int missing_meshes_ = 0;
   int missing_collision_meshes_ = 0;
   std::string first_missing_mesh_;
+  std::vector<std::string> links_without_geometry_;
 };
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "common/input_error.hpp"
 #include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
+#include "plant/divergence.hpp"
 #include "risk/disturbance.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "view/replay_page.hpp"
@@ -76,6 +77,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   predict::SimulationState state = simulator.initialState(sc.initial_q, workspace);
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
   plant->reset(state.q);
+  plant::DivergenceMonitor divergence(robot, sc.plant.divergence);
   robot::CollisionData distances = collision.createData();
   Eigen::VectorXd pair_gradient(robot.dof());
   Eigen::MatrixXd pair_hessian(robot.dof(), robot.dof());
@@ -114,12 +116,13 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   int block_start = 0;
   summary.min_distance_m = std::numeric_limits<double>::infinity();
   summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
-  const int steps = static_cast<int>(std::lround(sc.duration / sc.dt));
+  const int planned_steps = static_cast<int>(std::lround(sc.duration / sc.dt));
+  int steps = planned_steps;  // fewer if the plant diverges
   // Grasp and release times are those of the target's object (else the first graspable's).
   const int tracked_object = sc.target ? sc.target->object
                                        : (simulator.graspables().empty() ? -1 : simulator.graspables().front().object);
   std::vector<double> step_times;
-  step_times.reserve(static_cast<std::size_t>(steps));
+  step_times.reserve(static_cast<std::size_t>(planned_steps));
   std::vector<int> reaction_step;  // per reaction: the control step it was detected at
   Eigen::VectorXd command = state.q, previous_command = state.q, velocity = Eigen::VectorXd::Zero(robot.dof()),
                   new_velocity = velocity, prior_command_column = velocity;
@@ -128,7 +131,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   // The first block is planned before the clock starts, with no disturbance known yet.
   if (scheduler) scheduler->start(state, 0.0);
   const auto wall_start = std::chrono::steady_clock::now();
-  for (int k = 0; k < steps; ++k) {
+  for (int k = 0; k < planned_steps; ++k) {
     const double t = k * sc.dt;
     const double rho = hand.sense(t, state.world);  // the human hand, the tracker, eq. 12
     const bool onset = detector.update(t, rho);
@@ -177,7 +180,18 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     // The plant executes the command; the MP layer goes on from what it measures.
     previous_command.swap(command);
     command = state.q;
-    plant->advance(command, sc.dt);
+    try {
+      plant->advance(command, sc.dt);
+      summary.plant_diverged = !divergence.check(state.t, command, *plant);
+      if (summary.plant_diverged) summary.plant_divergence = divergence.message();
+    } catch (const std::runtime_error& error) {  // Simbody's integrator gave up
+      summary.plant_diverged = true;
+      summary.plant_divergence = "the plant's integration failed at t = " + std::to_string(state.t) + " s: " + error.what();
+    }
+    if (summary.plant_diverged && !plant->q().allFinite()) {  // nothing left to evaluate
+      steps = k;
+      break;
+    }
     if (options.plant != plant::PlantKind::Kinematic) simulator.setJointPositions(state, plant->q(), workspace);
 
     // Evaluation (not timed): smoothness, tracking, exact distances below 0.2 m, limits, grasp
@@ -261,7 +275,12 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       }
       std::this_thread::sleep_until(deadline);
     }
+    if (summary.plant_diverged) {  // the rows so far stay, the run stops
+      steps = k + 1;
+      break;
+    }
   }
+  summary.warnings = divergence.warnings();
   summary.steps = steps;
   summary.duration_s = steps * sc.dt;
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
@@ -322,6 +341,9 @@ std::string summaryJson(const RunSummary& s) {
   out["tracking_error_rms_rad"] = s.tracking_error_rms_rad;
   out["peak_effort_ratio"] = s.peak_effort_ratio;
   out["max_limit_violation_rad"] = s.max_limit_violation_rad;
+  out["plant_diverged"] = s.plant_diverged;
+  out["plant_divergence"] = s.plant_diverged ? Json(s.plant_divergence) : Json(nullptr);
+  out["warnings"] = s.warnings;
   out["min_distance_m"] = s.min_distance_m;
   out["min_joint_limit_margin_rad"] = s.min_joint_limit_margin_rad;
   out["penetration_steps"] = s.penetration_steps;

@@ -95,6 +95,11 @@ struct RunSummary {
   double tracking_error_rad = 0.0, tracking_error_rms_rad = 0.0;  ///< commanded - measured q, max and RMS over steps
   double peak_effort_ratio = 0.0;   ///< max |tau_i| / effort_i (dynamic plant; > 1: saturated)
   double max_limit_violation_rad = 0.0;  ///< how far the plant's q left its limits
+  /// The plant diverged (plant::DivergenceMonitor): the run stopped after `steps` control steps;
+  /// `plant_divergence` says where and why.
+  bool plant_diverged = false;
+  std::string plant_divergence;
+  std::vector<std::string> warnings;  ///< e.g. a joint saturated at its effort limit for a while
   int realtime_overruns = 0;        ///< wall clock: control steps that ended after their deadline
   double realtime_max_lateness_ms = 0.0;  ///< wall clock: the latest a step ended after its deadline
 };

@@ -43,9 +43,10 @@ using motion::NodeRef;
 
 class Builder {
  public:
-  Builder(YamlReader& reader, Scenario& scenario) : r_(reader), s_(scenario) {}
+  Builder(YamlReader& reader, const LoadOptions& options, Scenario& scenario) : r_(reader), options_(options), s_(scenario) {}
 
   void build() {
+    s_.warnings = r_.warnings();
     const YAML::Node& root = r_.root();
     r_.expectMap(root, "", {"name", "include", "robot", "scene", "objects", "human_hand", "collision", "graspables",
                             "target", "parameters", "mps", "skills", "root", "reactions", "optimizer"});
@@ -67,12 +68,19 @@ class Builder {
  private:
   // ---- robot ----------------------------------------------------------------------------------
   void readRobot(const YAML::Node& node) {
-    r_.expectMap(node, "robot", {"urdf", "base", "initial"});
+    r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths"});
     r_.setEnclosing(node);
     const std::string urdf = r_.relativePath(r_.string(node["urdf"], "robot.urdf"));
     Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
     if (r_.has(node, "base")) base = pose(node["base"], "robot.base");
-    s_.robot = std::make_unique<robot::RobotModel>(robot::readUrdfFile(urdf), base);
+    robot::UrdfReadOptions urdf_options;
+    urdf_options.package_paths = options_.package_paths;
+    if (r_.has(node, "package_paths"))
+      for (const std::string& root : r_.strings(node["package_paths"], "robot.package_paths"))
+        urdf_options.package_paths.push_back(r_.relativePath(root));
+    s_.robot = std::make_unique<robot::RobotModel>(withKey(node["urdf"], "robot.urdf",
+                                                           [&] { return robot::readUrdfFile(urdf, urdf_options); }),
+                                                   base);
     s_.initial_q = s_.robot->homeConfiguration();
     if (r_.has(node, "initial")) {
       r_.expectMap(node["initial"], "robot.initial", jointNames());
@@ -84,6 +92,16 @@ class Builder {
           r_.fail(entry.second, "robot.initial." + joint, "outside the joint limits");
         s_.initial_q[i] = value;
       }
+    }
+  }
+
+  /// Runs `read` (which reads a file named at `node`); its InputError gets this file, line and key.
+  template <class Read>
+  auto withKey(const YAML::Node& node, const std::string& key, Read read) -> decltype(read()) {
+    try {
+      return read();
+    } catch (const InputError& error) {
+      r_.fail(node, key, error.what());
     }
   }
 
@@ -101,7 +119,8 @@ class Builder {
 
   // ---- objects and the human hand ------------------------------------------------------------
   void readObjects(const YAML::Node& root) {
-    if (r_.has(root, "scene")) objects_ = readSceneFile(r_.relativePath(r_.string(root["scene"], "scene")));
+    if (r_.has(root, "scene"))
+      objects_ = withKey(root["scene"], "scene", [&] { return readSceneFile(r_.relativePath(r_.string(root["scene"], "scene"))); });
     const YAML::Node inline_objects = r_.sequence(root["objects"], "objects", true);
     for (std::size_t i = 0; i < inline_objects.size(); ++i) {
       const std::string key = "objects[" + std::to_string(i) + "]";
@@ -142,7 +161,7 @@ class Builder {
         if (i > 0 && !(hand.times[i] > hand.times[i - 1])) r_.fail(waypoints[i]["t"], item + ".t", "times must increase");
       }
     } else {
-      readHandCsv(r_.relativePath(r_.string(node["csv"], key + ".csv")));
+      withKey(node["csv"], key + ".csv", [&] { readHandCsv(r_.relativePath(r_.string(node["csv"], key + ".csv"))); });
     }
     if (hand.times.empty()) r_.fail(node, key, "the hand needs at least one waypoint or sample");
     const YAML::Node dropouts = r_.sequence(node["dropouts"], key + ".dropouts", true);
@@ -161,7 +180,7 @@ class Builder {
 
   void readHandCsv(const std::string& path) {
     std::ifstream stream(path);
-    if (!stream) throw InputError(path + ": cannot read the human-hand CSV (referenced by " + r_.file() + ")");
+    if (!stream) throw InputError(path + ": cannot read the human-hand CSV");
     std::string line;
     int number = 0;
     while (std::getline(stream, line)) {
@@ -197,8 +216,9 @@ class Builder {
   void readCollision(const YAML::Node& node, const YAML::Node& graspables) {
     robot::CollisionPairOptions options;
     if (r_.has(r_.root(), "collision")) {
-      r_.expectMap(node, "collision", {"margin", "slope", "weight", "exclude", "touching_distance"});
+      r_.expectMap(node, "collision", {"enabled", "margin", "slope", "weight", "exclude", "touching_distance"});
       r_.setEnclosing(node);
+      if (r_.has(node, "enabled")) options.enabled = r_.boolean(node["enabled"], "collision.enabled");
       if (r_.has(node, "margin")) collision_cost_.margin = r_.positive(node["margin"], "collision.margin");
       if (r_.has(node, "slope")) collision_cost_.slope = r_.nonNegative(node["slope"], "collision.slope");
       if (r_.has(node, "weight")) collision_cost_.weight = r_.nonNegative(node["weight"], "collision.weight");
@@ -219,6 +239,13 @@ class Builder {
     readGraspables(graspables, options);
     options.home = s_.initial_q;
     s_.collision = std::make_unique<robot::CollisionModel>(*s_.robot, objects_, options);
+    const bool robot_has_shapes = std::any_of(s_.collision->shapes().begin(), s_.collision->shapes().end(),
+                                              [](const robot::CollisionShape& shape) { return shape.link >= 0; });
+    if (options.enabled && !robot_has_shapes)
+      r_.fail(node, "collision",
+              "robot '" + s_.robot->description().name + "' (" + s_.robot->description().source +
+                  ") has no collision geometry, so nothing would keep it from colliding; give its links <collision> "
+                  "shapes (resolve its meshes), or say collision: {enabled: false} to run without collision avoidance");
   }
 
   /// Also excludes the pairs between a graspable object and its hand and finger links, and pairs
@@ -269,6 +296,9 @@ class Builder {
     r_.setEnclosing(node);
     if (r_.has(node, "dt")) s_.dt = r_.positive(node["dt"], key + ".dt");
     if (r_.has(node, "duration")) s_.duration = r_.positive(node["duration"], key + ".duration");
+    if (s_.duration < s_.dt)
+      r_.fail(node, key + ".duration",
+              "shorter than one control step (dt = " + std::to_string(s_.dt) + " s): the run would be empty");
     constexpr double kMaxSteps = 1e7;
     if (s_.duration / s_.dt > kMaxSteps)
       r_.fail(node, key + ".duration", "more than 1e7 control steps of dt (duration / dt = " + std::to_string(s_.duration / s_.dt) + ")");
@@ -360,9 +390,24 @@ class Builder {
     if (r_.has(node, "plant")) {
       const YAML::Node n = node["plant"];
       const std::string k = key + ".plant";
-      r_.expectMap(n, k, {"servo_rate_hz", "natural_frequency_hz", "damping_ratio", "integrator_accuracy"});
+      r_.expectMap(n, k, {"servo_rate_hz", "natural_frequency_hz", "damping_ratio", "integrator_accuracy", "divergence"});
       r_.setEnclosing(n);
       plant::PlantSettings& p = s_.plant;
+      if (r_.has(n, "divergence")) {
+        const YAML::Node d = n["divergence"];
+        const std::string dk = k + ".divergence";
+        r_.expectMap(d, dk, {"limit_violation", "tracking_error", "effort_ratio", "saturation_warning_steps"});
+        r_.setEnclosing(d);
+        plant::DivergenceLimits& limits = p.divergence;
+        if (r_.has(d, "limit_violation")) limits.limit_violation = r_.positive(d["limit_violation"], dk + ".limit_violation");
+        if (r_.has(d, "tracking_error")) limits.tracking_error = r_.positive(d["tracking_error"], dk + ".tracking_error");
+        if (r_.has(d, "effort_ratio")) limits.effort_ratio = r_.positive(d["effort_ratio"], dk + ".effort_ratio");
+        if (r_.has(d, "saturation_warning_steps")) {
+          limits.saturation_warning_steps = r_.integer(d["saturation_warning_steps"], dk + ".saturation_warning_steps");
+          if (limits.saturation_warning_steps <= 0)
+            r_.fail(d["saturation_warning_steps"], dk + ".saturation_warning_steps", "must be a positive number of steps");
+        }
+      }
       if (r_.has(n, "servo_rate_hz")) p.servo_rate_hz = r_.positive(n["servo_rate_hz"], k + ".servo_rate_hz");
       if (r_.has(n, "natural_frequency_hz")) p.natural_frequency_hz = r_.positive(n["natural_frequency_hz"], k + ".natural_frequency_hz");
       if (r_.has(n, "damping_ratio")) p.damping_ratio = r_.nonNegative(n["damping_ratio"], k + ".damping_ratio");
@@ -520,14 +565,17 @@ class Builder {
     if (type == "joints") {
       r_.expectMap(t, k, {"type", "joints"});
       std::vector<int> joints;
+      std::vector<bool> wrapped;  // continuous joints: the error is taken modulo 2 pi
       for (const std::string& joint : r_.strings(t["joints"], k + ".joints")) {
         if (!jointNames().count(joint)) r_.fail(t["joints"], k + ".joints", "unknown joint '" + joint + "'");
         joints.push_back(s_.robot->jointIndex(joint));
+        wrapped.push_back(!std::isfinite(s_.robot->lowerLimits()[joints.back()]) &&
+                          !std::isfinite(s_.robot->upperLimits()[joints.back()]));
       }
       const Eigen::VectorXd goal = r_.vector(mp["goal"], key + ".goal");
       if (goal.size() != static_cast<Eigen::Index>(joints.size()))
         r_.fail(mp["goal"], key + ".goal", "expected " + std::to_string(joints.size()) + " values, one per joint");
-      return std::make_shared<motion::JointTaskMap>(std::move(joints), goal);
+      return std::make_shared<motion::JointTaskMap>(std::move(joints), goal, std::move(wrapped));
     }
     if (type == "gaze") {
       r_.expectMap(t, k, {"type", "link", "axis", "target"});
@@ -705,6 +753,7 @@ class Builder {
   }
 
   YamlReader& r_;
+  const LoadOptions& options_;
   Scenario& s_;
   std::set<std::string> joint_names_;
   std::vector<robot::EnvironmentObject> objects_;
@@ -717,11 +766,11 @@ class Builder {
 
 }  // namespace
 
-Scenario loadScenario(const std::string& path) {
+Scenario loadScenario(const std::string& path, const LoadOptions& options) {
   YamlReader reader(path);
   Scenario scenario;
   scenario.file = path;
-  Builder(reader, scenario).build();
+  Builder(reader, options, scenario).build();
   return scenario;
 }
 

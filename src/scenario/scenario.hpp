@@ -98,8 +98,13 @@ struct Scenario {
   std::vector<std::string> warnings;
 };
 
+struct LoadOptions {
+  /// Searched before robot.package_paths for the URDF's package:// meshes (robot_description.hpp).
+  std::vector<std::string> package_paths;
+};
+
 /// Throws InputError naming the file, key path and value for anything wrong.
-Scenario loadScenario(const std::string& path);
+Scenario loadScenario(const std::string& path, const LoadOptions& options = {});
 
 /// The horizon problem of eq. 11 around `prior` with the scenario's optimizer settings and
 /// collision cost; `hard`: the hard-constraint form (collision and joint-limit costs off, see

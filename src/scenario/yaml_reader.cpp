@@ -21,6 +21,30 @@ YAML::Node mergeMaps(const YAML::Node& base, const YAML::Node& over) {
   return merged;
 }
 
+/// The scalar nodes of `root` that hold file paths: robot.urdf, robot.package_paths[i], scene,
+/// human_hand.csv, objects[i].file.
+std::vector<YAML::Node> pathNodes(const YAML::Node& root) {
+  std::vector<YAML::Node> nodes;
+  // A const lookup of a missing key gives an invalid node: IsDefined() is the one safe question.
+  auto is = [](const YAML::Node& node, YAML::NodeType::value type) { return node.IsDefined() && node.Type() == type; };
+  auto add = [&](const YAML::Node& node) {
+    if (is(node, YAML::NodeType::Scalar)) nodes.push_back(node);
+  };
+  if (!is(root, YAML::NodeType::Map)) return nodes;
+  const YAML::Node robot = root["robot"], hand = root["human_hand"], objects = root["objects"];
+  if (is(robot, YAML::NodeType::Map)) {
+    add(robot["urdf"]);
+    if (is(robot["package_paths"], YAML::NodeType::Sequence))
+      for (const YAML::Node& item : robot["package_paths"]) add(item);
+  }
+  add(root["scene"]);
+  if (is(hand, YAML::NodeType::Map)) add(hand["csv"]);
+  if (is(objects, YAML::NodeType::Sequence))
+    for (const YAML::Node& object : objects)
+      if (is(object, YAML::NodeType::Map)) add(object["file"]);
+  return nodes;
+}
+
 }  // namespace
 
 YamlReader::YamlReader(const std::string& path, int include_depth)
@@ -49,6 +73,22 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
       }
     }();
     if (!other.root_.IsMap()) fail(root_["include"], "include", "'" + included + "' is not a map of keys");
+    // Paths in the included file are relative to that file. Earlier versions resolved them against the
+    // including file: a path found only that way still works, with a deprecation note.
+    for (YAML::Node node : pathNodes(other.root_)) {
+      // Absolute, so that this file's relativePath leaves them as they are.
+      const std::string written = node.Scalar(), own = std::filesystem::absolute(other.relativePath(written), ec).string(),
+                        old = std::filesystem::absolute(relativePath(written), ec).string();
+      if (!std::filesystem::exists(own, ec) && own != old && std::filesystem::exists(old, ec)) {
+        node = old;
+        warnings_.push_back(included + ": '" + written + "' is resolved relative to " + path +
+                            " (the including file); paths in an included file are relative to that file, this "
+                            "fallback is deprecated");
+      } else {
+        node = own;
+      }
+    }
+    warnings_.insert(warnings_.end(), other.warnings_.begin(), other.warnings_.end());
     root_ = mergeMaps(other.root_, root_);
     root_.remove("include");
     file_ = path + " (including " + included + ")";

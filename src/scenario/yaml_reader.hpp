@@ -20,12 +20,14 @@ class YamlReader {
  public:
   /// Loads the file; throws InputError for a missing, unreadable or malformed file. A top-level
   /// `include: FILE` lays this file over FILE: maps merge key by key (so `parameters:
-  /// {duration: 30}` changes one parameter), anything else replaces. Paths in both files are
-  /// relative to this file's folder; keep them in one folder.
+  /// {duration: 30}` changes one parameter), anything else replaces. FILE is relative to this
+  /// file, and the paths inside FILE (pathNodes in yaml_reader.cpp) to FILE.
   explicit YamlReader(const std::string& path) : YamlReader(path, 0) {}
 
   const YAML::Node& root() const { return root_; }
   const std::string& file() const { return file_; }
+  /// Deprecated forms met while reading (e.g. a path found only relative to the including file).
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
   [[noreturn]] void fail(const YAML::Node& node, const std::string& key, const std::string& problem) const;
   static std::string text(const YAML::Node& node);
@@ -59,6 +61,7 @@ class YamlReader {
   std::string directory_;
   YAML::Node root_;
   YAML::Mark enclosing_;
+  std::vector<std::string> warnings_;
 };
 
 /// The shape keys of an object map (shape, size, radius, length, file, scale); scene_file.cpp.

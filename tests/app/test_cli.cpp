@@ -99,7 +99,7 @@ TEST(Cli, BadInputGivesOneLineAndExitCode2) {
   expectOneLineError(runRhomp("inspect " + floating.path()), "joint 'free': type 'floating' is not supported");
 }
 
-TEST(Cli, MissingMeshesWarnOnceAndCarryOn) {
+TEST(Cli, MissingMeshesWarnOnceNameTheBareLinkAndCarryOn) {
   const rhomp::test::TempFile urdf(
       "meshes.urdf",
       "<robot name='m'><link name='a'><visual><geometry><mesh filename='package://absent/a.dae'/></geometry></visual>"
@@ -109,6 +109,39 @@ TEST(Cli, MissingMeshesWarnOnceAndCarryOn) {
       "velocity='1'/></joint></robot>");
   const CommandResult run = runRhomp("fk " + urdf.path() + " --q 0.5 --link b");
   EXPECT_EQ(run.exit_code, 0) << run.err;
-  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 2) << run.err;  // the meshes, link 'a'
   EXPECT_NE(run.err.find("rhomp: warning: "), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("link 'a' has no collision geometry left"), std::string::npos) << run.err;
+}
+
+// A run whose dynamic plant cannot follow (a 1 N m motor under a 4.9 N m arm: it falls past its
+// limit of 1 rad; the MP layer, going on from the measured q, never commands so far) stops with exit 5,
+// one error line, and keeps what it has: run.csv up to the divergence, summary.json saying so.
+TEST(Cli, ADivergingPlantStopsTheRunWithExitFive) {
+  const rhomp::test::TempFile urdf(
+      "weak.urdf",
+      "<robot name='weak'><link name='base'><collision><geometry><box size='0.1 0.1 0.1'/></geometry></collision></link>"
+      "<link name='arm'><inertial><origin xyz='0.5 0 0'/><mass value='1'/><inertia ixx='1e-3' iyy='1e-3' izz='1e-3' "
+      "ixy='0' ixz='0' iyz='0'/></inertial><collision><origin xyz='0.5 0 0'/><geometry><sphere radius='0.05'/></geometry>"
+      "</collision></link><joint name='swing' type='revolute'><parent link='base'/><child link='arm'/><axis xyz='0 1 0'/>"
+      "<limit lower='-1' upper='1' effort='1' velocity='5'/></joint></robot>");
+  std::ofstream(std::filesystem::path(urdf.dir()) / "weak.yaml")
+      << "robot: {urdf: weak.urdf}\nparameters: {duration: 2.0}\n"
+         "mps:\n  - {name: level, task: {type: joints, joints: [swing]}, goal: [0.0], gain: 2.0}\n"
+         "skills:\n  - {name: main, children: [{node: level, excitation: 2.5}]}\n";
+  const std::string out = urdf.dir() + "/out";
+  const CommandResult run = runRhomp("run " + urdf.dir() + "/weak.yaml --plant dynamic --out " + out);
+  EXPECT_EQ(run.exit_code, 5) << run.err;
+  EXPECT_NE(run.err.find("rhomp: error: the plant diverged at t = "), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("joint 'swing'"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("rhomp: warning: joint 'swing' saturated"), std::string::npos) << run.err;
+  const std::string summary = rhomp::test::readFile(out + "/summary.json");
+  EXPECT_NE(summary.find("\"plant_diverged\": true"), std::string::npos) << summary;
+  const std::string csv = rhomp::test::readFile(out + "/run.csv");
+  const auto rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+  EXPECT_GT(rows, 0);
+  EXPECT_LT(rows, 80);  // 2 s of 25 ms steps had the run gone on
+  EXPECT_NE(summary.find("\"steps\": " + std::to_string(rows)), std::string::npos) << summary;
+  // The same run on the kinematic plant follows its commands: exit 0.
+  EXPECT_EQ(runRhomp("run " + urdf.dir() + "/weak.yaml --plant kinematic --out " + out).exit_code, 0);
 }

@@ -48,7 +48,7 @@ double deviationAfter(const NeuronParams& p, double s, double u_star, ode::Metho
 std::string iiwaScenario(const std::string& parameters) {
   return std::string("robot:\n  urdf: ") + RHOMP_SOURCE_DIR + "/models/robots/third_party/iiwa14_no_collision.urdf\n" +
          "objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n"
-         "parameters:\n  dt: 0.025\n" + parameters +
+         "collision: {enabled: false}\nparameters:\n  dt: 0.025\n" + parameters +
          "mps:\n  - name: reach\n    task: {type: position, link: iiwa_link_ee, reference: target}\n"
          "    goal: [0, 0, 0]\n"
          "skills:\n  - name: main\n    children:\n      - {node: reach, excitation: 2.5}\n";

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
+#include "plant/divergence.hpp"
 #include "plant/plant.hpp"
 #include "robot/simbody_access.hpp"
 #include "test_support.hpp"
@@ -243,6 +244,54 @@ TEST(DynamicPlant, TracksAndHoldsWithMimicJoint) {
   }
   std::cout << "[ mimic ] hold error " << hold_error << ", tracking error " << track_error << "\n";
   EXPECT_LT(track_error, 1e-3);
+}
+
+// A pendulum whose motor (1 N m) cannot hold its 1 kg, 0.5 m arm (4.9 N m) level: the torque
+// saturates (a warning after 8 steps), the arm falls, and the monitor stops it when it lags its
+// command by more than the tolerance, naming the joint; a strong motor trips nothing.
+TEST(DivergenceMonitor, FiresWhenAPlantIsDrivenPastItsEfforts) {
+  auto pendulum = [](double effort) {
+    return std::string(R"(<robot name="pendulum"><link name="base"/>
+  <link name="arm"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="swing" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort=")") + std::to_string(effort) + R"(" velocity="5"/></joint></robot>)";
+  };
+  for (const double effort : {1.0, 50.0}) {
+    const robot::RobotModel robot(robot::readUrdfString(pendulum(effort), "pendulum.urdf"));
+    auto plant = makePlant(PlantKind::Dynamic, robot);
+    DivergenceLimits limits;
+    limits.tracking_error = 0.5;
+    DivergenceMonitor monitor(robot, limits);
+    const Eigen::VectorXd level = Eigen::VectorXd::Zero(1);
+    plant->reset(level);
+    int steps = 0;
+    bool healthy = true;
+    while (healthy && steps < 80) {
+      plant->advance(level, kControlStep);
+      ++steps;
+      healthy = monitor.check(steps * kControlStep, level, *plant);
+    }
+    if (effort > 10.0) {
+      EXPECT_TRUE(healthy);
+      EXPECT_TRUE(monitor.warnings().empty());
+      continue;
+    }
+    ASSERT_FALSE(healthy);
+    std::cout << "[ divergence ] after " << steps << " steps: " << monitor.message() << "\n";
+    EXPECT_NE(monitor.message().find("the plant diverged at t = "), std::string::npos);
+    EXPECT_NE(monitor.message().find("joint 'swing' lags its command by"), std::string::npos) << monitor.message();
+    ASSERT_EQ(monitor.warnings().size(), 1u);
+    EXPECT_NE(monitor.warnings()[0].find("joint 'swing' saturated at its effort limit 1 for 8 control steps"),
+              std::string::npos) << monitor.warnings()[0];
+  }
+  DivergenceLimits bad;
+  bad.effort_ratio = -1.0;
+  try {
+    bad.validate();
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("plant.divergence.effort_ratio: must be finite and > 0 (got -1)"), std::string::npos);
+  }
 }
 
 // 5. Kinematic plant: measured = commanded, exactly.

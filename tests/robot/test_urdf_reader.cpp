@@ -117,16 +117,17 @@ TEST(UrdfReader, CapsuleExtensionAndItsErrors) {
   EXPECT_NE(bad.find("'radius' must be a positive number, got '-1'"), std::string::npos) << bad;
 }
 
-TEST(UrdfReader, UnresolvedMeshesWarnOnceAndLeaveCollisionMeshesOut) {
+TEST(UrdfReader, UnresolvedMeshesWarnOnceAndNameTheLinksLeftWithoutGeometry) {
   const std::string mesh = "<geometry><mesh filename=\"package://nowhere/meshes/part.stl\"/></geometry>";
   const RobotDescription d = readUrdfString(
       robotXml(linkXml("a", "<visual>" + mesh + "</visual><collision>" + mesh + "</collision>") +
             linkXml("b", "<visual>" + mesh + "</visual><collision><geometry><box size=\"1 1 1\"/></geometry></collision>") +
             jointXml("j", "fixed", "a", "b", "")),
       "test.urdf");
-  ASSERT_EQ(d.warnings.size(), 1u);
+  ASSERT_EQ(d.warnings.size(), 2u);
   EXPECT_NE(d.warnings[0].find("3 mesh file(s) not found"), std::string::npos) << d.warnings[0];
   EXPECT_NE(d.warnings[0].find("package://nowhere/meshes/part.stl"), std::string::npos);
+  EXPECT_NE(d.warnings[1].find("link 'a' has no collision geometry left"), std::string::npos) << d.warnings[1];
   EXPECT_TRUE(d.links[0].collisions.empty());
   EXPECT_EQ(d.links[1].collisions.size(), 1u);
 }
@@ -146,6 +147,61 @@ TEST(UrdfReader, ResolvesPackagePathsFromTheUrdfLocation) {
   EXPECT_EQ(d.links[0].collisions[0].shape.kind, Shape::Kind::Mesh);
   EXPECT_EQ(d.links[0].collisions[0].shape.mesh_file, (package / "meshes" / "m.stl").string());
   EXPECT_TRUE(d.warnings.empty());
+}
+
+TEST(UrdfReader, ResolvesPackagesSideBySideThroughAmentAndThroughGivenRoots) {
+  const rhomp::test::TempFile root("x", "");
+  const std::filesystem::path dir(root.dir());
+  auto writeMesh = [](const std::filesystem::path& file) {
+    std::filesystem::create_directories(file.parent_path());
+    std::ofstream(file) << "solid m\nendsolid m\n";
+  };
+  auto meshOf = [](const std::string& package, const std::string& urdf_dir, const UrdfReadOptions& options = {}) {
+    const std::string xml = robotXml(linkXml(
+        "a", "<collision><geometry><mesh filename=\"package://" + package + "/meshes/m.stl\"/></geometry></collision>"));
+    const RobotDescription d = readUrdfString(xml, "r.urdf", urdf_dir, options);
+    return d.links[0].collisions.empty() ? std::string() : d.links[0].collisions[0].shape.mesh_file;
+  };
+  // <ws>/robot_bringup/urdf/r.urdf refers to package://robot_meshes: a sibling package.
+  writeMesh(dir / "ws" / "robot_meshes" / "meshes" / "m.stl");
+  std::filesystem::create_directories(dir / "ws" / "robot_bringup" / "urdf");
+  EXPECT_EQ(meshOf("robot_meshes", (dir / "ws" / "robot_bringup" / "urdf").string()),
+            (dir / "ws" / "robot_meshes" / "meshes" / "m.stl").string());
+  // ROS 2 install space: <prefix>/share/<package>.
+  writeMesh(dir / "install" / "share" / "ament_pkg" / "meshes" / "m.stl");
+  ::setenv("AMENT_PREFIX_PATH", ("/nonexistent:" + (dir / "install").string()).c_str(), 1);
+  EXPECT_EQ(meshOf("ament_pkg", "/"), (dir / "install" / "share" / "ament_pkg" / "meshes" / "m.stl").string());
+  ::unsetenv("AMENT_PREFIX_PATH");
+  EXPECT_EQ(meshOf("ament_pkg", "/"), "");
+  // A given root that holds the package, or is the package.
+  writeMesh(dir / "elsewhere" / "given_pkg" / "meshes" / "m.stl");
+  UrdfReadOptions options;
+  options.package_paths = {(dir / "elsewhere").string()};
+  EXPECT_EQ(meshOf("given_pkg", "/", options), (dir / "elsewhere" / "given_pkg" / "meshes" / "m.stl").string());
+  options.package_paths = {(dir / "elsewhere" / "given_pkg").string()};
+  EXPECT_EQ(meshOf("given_pkg", "/", options), (dir / "elsewhere" / "given_pkg" / "meshes" / "m.stl").string());
+}
+
+TEST(UrdfReader, AnUndeclaredWorldParentIsTheWorldFrame) {
+  // As in Simbody's Atlas example: a fixed joint from 'world' places the root link.
+  const RobotDescription d = readUrdfString(
+      robotXml(linkXml("pelvis") + linkXml("arm") + jointXml("arm_joint", "revolute", "pelvis", "arm") +
+               "<joint name=\"attach\" type=\"fixed\"><origin xyz=\"0 0 0.5\"/><parent link=\"world\"/>"
+               "<child link=\"pelvis\"/></joint>"),
+      "atlas.urdf");
+  ASSERT_EQ(d.notes.size(), 1u);
+  EXPECT_NE(d.notes[0].find("atlas.urdf: parent link 'world' is not declared; it is taken as the world frame"),
+            std::string::npos);
+  ASSERT_EQ(d.links.size(), 3u);
+  EXPECT_EQ(d.links[0].name, "world");
+  const rhomp::robot::RobotModel robot(d);
+  ASSERT_EQ(robot.dof(), 1);
+  rhomp::robot::KinematicsData data = robot.createData();
+  robot.calcKinematics(data, Eigen::VectorXd::Zero(1));
+  EXPECT_NEAR(robot.linkPose(data, robot.linkIndex("pelvis")).translation().z(), 0.5, 1e-12);
+  // A declared 'world' link stays an ordinary link, without a note.
+  EXPECT_TRUE(readUrdfString(robotXml(linkXml("world") + linkXml("b") + jointXml("j", "fixed", "world", "b", "")), "w.urdf")
+                  .notes.empty());
 }
 
 TEST(UrdfReader, LinksWithoutInertialHaveZeroMass) {

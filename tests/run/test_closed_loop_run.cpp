@@ -1,6 +1,9 @@
 /// The candy scenarios and the reaching scenario, run with the MP layer alone and optimized.
 
+#include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -79,6 +82,76 @@ TEST(ReactiveRun, ReachingOnAnotherArmConverges) {
   for (int k = 0; k < static_cast<int>(s.duration / s.dt); ++k) s.simulator->step(state, 0.0, ws);
   const Eigen::Vector3d flange = ws.kinematics.link_pose[s.robot->linkIndex("iiwa_link_ee")].translation();
   EXPECT_LT((flange - state.world.object_pose[s.collision->objectIndex("target_b")].translation()).norm(), 0.005);
+}
+
+namespace {
+
+/// A turntable (continuous joint, no <limit> element, as Atlas' hokuyo_joint) carrying an arm
+/// (revolute), with capsules and a box nearby; the joint MP turns the table from -3.0 to 3.0 rad.
+constexpr const char* kTurntableUrdf = R"(<robot name="turntable">
+  <link name="base"><collision><geometry><box size="0.3 0.3 0.1"/></geometry></collision></link>
+  <link name="table"><inertial><mass value="2"/><inertia ixx="0.02" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0 0 0.1"/><geometry><capsule radius="0.04" length="0.1"/></geometry></collision></link>
+  <link name="arm"><inertial><origin xyz="0.2 0 0"/><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0.2 0 0" rpy="0 1.5708 0"/><geometry><capsule radius="0.03" length="0.3"/></geometry></collision></link>
+  <joint name="turn" type="continuous"><parent link="base"/><child link="table"/><origin xyz="0 0 0.05"/><axis xyz="0 0 1"/></joint>
+  <joint name="lift" type="revolute"><parent link="table"/><child link="arm"/><origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="50" velocity="3"/></joint>
+</robot>)";
+
+constexpr const char* kTurntableScenario = R"(name: turntable
+robot:
+  urdf: turntable.urdf
+  initial: {turn: -3.0, lift: 0.3}
+objects:
+  - {name: post, shape: box, size: [0.1, 0.1, 0.6], position: [0.0, 0.6, 0.3]}
+parameters:
+  duration: 3.0
+mps:
+  - name: turn_to
+    task: {type: joints, joints: [turn]}
+    goal: [3.0]
+    gain: 2.0
+skills:
+  - name: main
+    children:
+      - {node: turn_to, excitation: 2.5}
+)";
+
+/// The last row's value of `column` in run.csv.
+double lastValue(const std::string& run_csv, const std::string& column) {
+  std::ifstream stream(run_csv);
+  std::string header, line, last;
+  std::getline(stream, header);
+  while (std::getline(stream, line))
+    if (!line.empty()) last = line;
+  std::stringstream names(header), values(last);
+  for (std::string name, value; std::getline(names, name, ',') && std::getline(values, value, ',');)
+    if (name == column) return std::stod(value);
+  ADD_FAILURE() << column << " not in " << run_csv;
+  return std::nan("");
+}
+
+}  // namespace
+
+TEST(ContinuousJoint, TurnsTheShortWayThroughPiInEveryModeAndPlant) {
+  const test::TempFile urdf("turntable.urdf", kTurntableUrdf);
+  std::ofstream(std::filesystem::path(urdf.dir()) / "turntable.yaml") << kTurntableScenario;
+  const scenario::Scenario s = scenario::loadScenario(urdf.dir() + "/turntable.yaml");
+  ASSERT_TRUE(std::isinf(s.robot->upperLimits()[s.robot->jointIndex("turn")]));
+  ASSERT_FALSE(s.collision->pairs().empty());
+  for (const run::RunMode mode : {run::RunMode::Reactive, run::RunMode::Optimized, run::RunMode::Rho})
+    for (const plant::PlantKind plant : {plant::PlantKind::Kinematic, plant::PlantKind::Dynamic}) {
+      const std::string where = std::string(run::toString(mode)) + "/" + plant::toString(plant);
+      const test::TempFile out("keep", "");
+      const run::RunSummary summary = run::runClosedLoop(s, {mode, plant, false}, out.dir());
+      EXPECT_EQ(summary.steps, 120) << where;
+      // 3.0 - 2 pi = -3.283: 0.283 rad past -pi, not 6 rad the long way round.
+      const double turn = lastValue(out.dir() + "/run.csv", "q_turn");
+      EXPECT_NEAR(turn, 3.0 - 2.0 * M_PI, 0.02) << where;
+      EXPECT_TRUE(std::isfinite(lastValue(out.dir() + "/run.csv", "q_lift"))) << where;
+      EXPECT_EQ(summary.penetration_steps, 0) << where;
+    }
 }
 
 TEST(KinematicPrediction, LeavesTheCallersStateAndCarriesTheObject) {

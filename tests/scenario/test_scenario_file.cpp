@@ -17,6 +17,7 @@ namespace {
 std::string scenarioText(const std::string& from = "", const std::string& to = "") {
   std::string text = std::string("robot:\n  urdf: ") + RHOMP_SOURCE_DIR + "/models/robots/third_party/iiwa14_no_collision.urdf\n" +
                      "objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n"
+                     "collision: {enabled: false}\n"
                      "parameters:\n  dt: 0.025\n  integrator: {method: rk4}\n"
                      "mps:\n  - name: reach\n    task: {type: position, link: iiwa_link_ee, reference: target}\n"
                      "    goal: [0, 0, 0]\n"
@@ -74,8 +75,9 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
 }
 
 TEST(ScenarioFile, MissingFilesAreNamed) {
-  EXPECT_NE(loadError(scenarioText("iiwa14_no_collision.urdf", "nothing.urdf")).find("nothing.urdf: URDF file not found"),
-            std::string::npos);
+  const std::string missing_urdf = loadError(scenarioText("iiwa14_no_collision.urdf", "nothing.urdf"));
+  EXPECT_NE(missing_urdf.find("scenario.yaml:2: robot.urdf: "), std::string::npos) << missing_urdf;
+  EXPECT_NE(missing_urdf.find("nothing.urdf: URDF file not found"), std::string::npos) << missing_urdf;
   try {
     loadScenario("/nonexistent/scenario.yaml");
     FAIL();
@@ -131,6 +133,48 @@ TEST(ScenarioFile, IncludeMergesMapsAndNamesWhereItFailed) {
   const std::string message = loadErrorOfFile((std::filesystem::path(base.dir()) / "missing.yaml").string());
   EXPECT_NE(message.find("missing.yaml:1: include:"), std::string::npos) << message;
   EXPECT_NE(message.find("nothere.yaml: file not found"), std::string::npos) << message;
+}
+
+TEST(ScenarioFile, ARobotWithoutCollisionGeometryNeedsCollisionDisabled) {
+  const std::string message = loadError(scenarioText("collision: {enabled: false}\n", ""));
+  EXPECT_NE(message.find("collision: robot 'iiwa14'"), std::string::npos) << message;
+  EXPECT_NE(message.find("has no collision geometry"), std::string::npos) << message;
+  EXPECT_NE(message.find("collision: {enabled: false}"), std::string::npos) << message;
+  // Disabled on a robot with shapes: the shapes stay (drawn), no pair is checked.
+  std::string panda = scenarioText("iiwa14_no_collision.urdf", "panda.urdf");
+  panda.replace(panda.find("iiwa_link_ee"), 12, "panda_hand");
+  const rhomp::test::TempFile file("scenario.yaml", panda);
+  const rhomp::scenario::Scenario s = loadScenario(file.path());
+  EXPECT_FALSE(s.collision->shapes().empty());
+  EXPECT_TRUE(s.collision->pairs().empty());
+}
+
+TEST(ScenarioFile, ADurationShorterThanOneStepIsAnError) {
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  duration: 0.01\n", "parameters.duration: shorter than one control step");
+}
+
+TEST(ScenarioFile, PathsInAnIncludedFileAreRelativeToIt) {
+  // <dir>/robots/robot.yaml names its scene beside it; <dir>/task.yaml includes it.
+  const rhomp::test::TempFile task("task.yaml", "include: robots/robot.yaml\n");
+  const std::filesystem::path robots = std::filesystem::path(task.dir()) / "robots";
+  std::filesystem::create_directories(robots);
+  std::ofstream(robots / "robot.yaml") << scenarioText("objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n",
+                                                       "scene: scene.yaml\n");
+  std::ofstream(robots / "scene.yaml") << "objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n";
+  const rhomp::scenario::Scenario s = loadScenario(task.path());
+  EXPECT_EQ(s.collision->environment().size(), 1u);
+  EXPECT_TRUE(s.warnings.empty());
+  // The earlier rule (relative to the including file) still finds a file, with a deprecation note.
+  std::filesystem::rename(robots / "scene.yaml", std::filesystem::path(task.dir()) / "scene.yaml");
+  const rhomp::scenario::Scenario old = loadScenario(task.path());
+  EXPECT_EQ(old.collision->environment().size(), 1u);
+  ASSERT_EQ(old.warnings.size(), 1u);
+  EXPECT_NE(old.warnings[0].find("'scene.yaml' is resolved relative to"), std::string::npos) << old.warnings[0];
+  EXPECT_NE(old.warnings[0].find("deprecated"), std::string::npos) << old.warnings[0];
+  // Found neither way: the error names the included file's folder.
+  std::filesystem::remove(std::filesystem::path(task.dir()) / "scene.yaml");
+  const std::string message = loadErrorOfFile(task.path());
+  EXPECT_NE(message.find((robots / "scene.yaml").string()), std::string::npos) << message;
 }
 
 TEST(ScenarioFile, GraspablesAreChecked) {
