@@ -9,6 +9,7 @@ find_package(urdfdom REQUIRED)                           # urdfdom::urdfdom_mode
 find_package(console_bridge REQUIRED)                    # urdfdom reports parse errors through it
 find_package(tinyxml2 REQUIRED)                          # XML pre-pass of URDF files (line numbers, <capsule>)
 find_package(assimp REQUIRED)                            # collision meshes (STL, OBJ, DAE, ...)
+find_package(Qhull REQUIRED)                             # Qhull::qhull_r: convex hulls of collision meshes
 find_package(yaml-cpp REQUIRED)                          # scene and scenario files
 find_package(nlohmann_json 3 REQUIRED)                   # JSON outputs
 find_package(CLI11 REQUIRED)                             # the rhomp command line

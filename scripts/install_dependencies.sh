@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   cmake g++ make pkg-config ccache
   libeigen3-dev libsimbody-dev libsundials-dev coinor-libipopt-dev liburdfdom-dev libfcl-dev
-  libtinyxml2-dev libassimp-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  libtinyxml2-dev libassimp-dev libqhull-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
   # The replay page (three.js from the npm registry, pinned in src/view/web/package-lock.json) and its
   # test in headless Chromium; the notebooks (Debian's python3, /usr/bin/python3).

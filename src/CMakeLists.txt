@@ -12,11 +12,12 @@ add_library(rhomp_robot
   robot/robot_model.cpp
   robot/simbody_system.cpp
   robot/mesh_loader.cpp
+  robot/convex_hull.cpp
   robot/collision_model.cpp
   robot/joint_limit_cost.cpp)
 target_link_libraries(rhomp_robot
   PUBLIC rhomp_common Eigen3::Eigen
-  PRIVATE SimTKsimbody SimTKmath SimTKcommon fcl urdfdom::urdfdom_model console_bridge::console_bridge tinyxml2::tinyxml2 assimp::assimp)
+  PRIVATE SimTKsimbody SimTKmath SimTKcommon fcl urdfdom::urdfdom_model console_bridge::console_bridge tinyxml2::tinyxml2 assimp::assimp Qhull::qhull_r)
 rhomp_set_warnings(rhomp_robot)
 # The one file that includes Simbody headers is compiled as Debian compiled Simbody (no NDEBUG).
 set_source_files_properties(robot/simbody_system.cpp PROPERTIES COMPILE_OPTIONS -UNDEBUG)

@@ -9,6 +9,7 @@
 
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/convex.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
@@ -21,6 +22,7 @@
 #include <Eigen/LU>
 
 #include "common/input_error.hpp"
+#include "robot/convex_hull.hpp"
 #include "robot/mesh_loader.hpp"
 
 namespace rhomp::robot {
@@ -43,7 +45,7 @@ struct CollisionModel::Geometry {
 namespace {
 
 /// FCL geometry and the bounding volumes of a shape (see CollisionShape).
-std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, CollisionShape& bounds) {
+std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCollision meshes, CollisionShape& bounds) {
   bounds.bound_center.setZero();
   switch (shape.kind) {
     case Shape::Kind::Sphere:
@@ -63,7 +65,8 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Collis
       bounds.bound_radius = shape.radius + 0.5 * shape.length;
       return std::make_shared<fcl::Capsuled>(shape.radius, shape.length);
     case Shape::Kind::Mesh: {
-      const TriangleMesh mesh = loadTriangleMesh(shape.mesh_file, shape.mesh_scale);
+      TriangleMesh mesh = loadTriangleMesh(shape.mesh_file, shape.mesh_scale);
+      if (meshes == MeshCollision::ConvexHull) mesh = convexHull(mesh, shape.mesh_file);
       Eigen::Vector3d lower = mesh.vertices.front(), upper = mesh.vertices.front();
       for (const Eigen::Vector3d& v : mesh.vertices) {
         lower = lower.cwiseMin(v);
@@ -74,6 +77,15 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, Collis
       bounds.bound_radius = 0.0;
       for (const Eigen::Vector3d& v : mesh.vertices)
         bounds.bound_radius = std::max(bounds.bound_radius, (v - bounds.bound_center).norm());
+      if (meshes == MeshCollision::ConvexHull) {  // GJK on the hull's support function
+        auto faces = std::make_shared<std::vector<int>>();
+        faces->reserve(4 * mesh.triangles.size());
+        for (const Eigen::Vector3i& t : mesh.triangles) faces->insert(faces->end(), {3, t[0], t[1], t[2]});
+        auto convex = std::make_shared<fcl::Convexd>(std::make_shared<const std::vector<Eigen::Vector3d>>(std::move(mesh.vertices)),
+                                                     static_cast<int>(mesh.triangles.size()), faces);
+        convex->computeLocalAABB();
+        return convex;
+      }
       std::vector<fcl::Triangle> triangles;
       triangles.reserve(mesh.triangles.size());
       for (const Eigen::Vector3i& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
@@ -451,9 +463,9 @@ CollisionModel::CollisionModel(const RobotModel& robot, std::vector<EnvironmentO
                                const CollisionPairOptions& options)
     : robot_(&robot), environment_(std::move(environment)), geometry_(std::make_unique<Geometry>()) {
   const RobotDescription& description = robot.description();
-  auto addShape = [this](CollisionShape shape, const std::string& owner) {
+  auto addShape = [this, &options](CollisionShape shape, const std::string& owner) {
     try {
-      geometry_->per_shape.push_back(makeGeometry(shape.shape, shape));
+      geometry_->per_shape.push_back(makeGeometry(shape.shape, options.meshes, shape));
       const Shape& s = shape.shape;
       geometry_->as_capsule.push_back(
           s.kind == Shape::Kind::Sphere    ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, 0.0))

@@ -46,8 +46,14 @@ struct EnvironmentObject {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
 };
 
-/// Which pairs the model checks.
+/// How a mesh's distance is computed: GJK on its convex hull (fast, and the distance of convex
+/// shapes; concave parts are filled in) or exactly on its triangles (a BVH; slower by about the
+/// triangle count's logarithm and not C1 across triangle edges).
+enum class MeshCollision { ConvexHull, Exact };
+
+/// Which pairs the model checks, and how.
 struct CollisionPairOptions {
+  MeshCollision meshes = MeshCollision::ConvexHull;
   /// false: no pairs at all (the shapes are still placed, e.g. for drawing): no collision avoidance.
   bool enabled = true;
   /// Never checked: shapes on one link, or on links joined by fixed joints (their distance is constant).

@@ -421,10 +421,13 @@ class DescriptionBuilder {
               << " collision mesh(es) among them are left out (add the package root with ROS_PACKAGE_PATH, "
                  "robot.package_paths or --package-path)";
     description_.warnings.push_back(message.str());
-    for (const std::string& link : links_without_geometry_)
-      description_.warnings.push_back(description_.source + ": link '" + link +
-                                      "' has no collision geometry left (its meshes were not found): nothing "
-                                      "keeps it from colliding");
+    if (links_without_geometry_.empty()) return;
+    std::ostringstream links;
+    links << description_.source << ": link" << (links_without_geometry_.size() > 1 ? "s " : " ");
+    for (std::size_t i = 0; i < links_without_geometry_.size(); ++i) links << (i ? ", '" : "'") << links_without_geometry_[i] << "'";
+    links << (links_without_geometry_.size() > 1 ? " have" : " has")
+          << " no collision geometry left (their meshes were not found): nothing keeps them from colliding";
+    description_.warnings.push_back(links.str());
   }
 
   /// Mimic joints must follow a movable, non-circular chain of masters.

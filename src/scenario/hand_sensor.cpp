@@ -28,10 +28,14 @@ double HandSensor::sense(double t, motion::WorldState& world) {
   if (!tracker_.initialized()) return 0.0;
   tracker_.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future_);
   double rho = 0.0;
-  for (const predict::Graspable& g : sc.simulator->graspables()) {
-    std::fill(object_future_.begin(), object_future_.end(), world.object_pose[g.object].translation());
+  auto riskTo = [&](int object) {
+    std::fill(object_future_.begin(), object_future_.end(), world.object_pose[object].translation());
     rho = std::max(rho, risk::calcRisk(object_future_, hand_future_, sc.risk));
-  }
+  };
+  if (sc.hand.risk_objects.empty())
+    for (const predict::Graspable& g : sc.simulator->graspables()) riskTo(g.object);
+  else
+    for (const int object : sc.hand.risk_objects) riskTo(object);
   return rho;
 }
 

@@ -3,7 +3,8 @@
 /// The human hand of a scenario as the closed loop senses it, step by step: its true path (or
 /// the tracked samples of a CSV) moves the hand object in the world, the Kalman filter gets a
 /// noisy or missing sample, and the risk of eq. 12 compares the filter's predicted hand
-/// trajectory over T_rho with each graspable held where it is. One run's sensor; the same noise
+/// trajectory over T_rho with each protected object (human_hand.risk_objects, default the
+/// graspables) held where it is. One run's sensor; the same noise
 /// sequence (the scenario's seed) in every run.
 
 #include <random>

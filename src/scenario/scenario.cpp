@@ -140,7 +140,7 @@ class Builder {
 
   void readHand(const YAML::Node& node) {
     const std::string key = "human_hand";
-    r_.expectMap(node, key, {"name", "radius", "waypoints", "csv", "noise", "dropouts", "seed"});
+    r_.expectMap(node, key, {"name", "radius", "waypoints", "csv", "noise", "dropouts", "seed", "risk_objects"});
     r_.setEnclosing(node);
     HandDisturbance& hand = s_.hand;
     hand.present = true;
@@ -172,6 +172,12 @@ class Builder {
       if (!(b > a)) r_.fail(dropouts[i], item, "the end must come after the start");
       hand.dropouts.emplace_back(a, b);
     }
+    if (r_.has(node, "risk_objects"))
+      for (const std::string& object : r_.strings(node["risk_objects"], key + ".risk_objects")) {
+        const int index = objectIndex(object);
+        if (index < 0) r_.fail(node["risk_objects"], key + ".risk_objects", "unknown object '" + object + "'");
+        hand.risk_objects.push_back(index);
+      }
     s_.hand_object = static_cast<int>(objects_.size());
     Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
     start.translation() = hand.positions.front().allFinite() ? hand.positions.front() : Eigen::Vector3d(10, 0, 0);
@@ -216,9 +222,15 @@ class Builder {
   void readCollision(const YAML::Node& node, const YAML::Node& graspables) {
     robot::CollisionPairOptions options;
     if (r_.has(r_.root(), "collision")) {
-      r_.expectMap(node, "collision", {"enabled", "margin", "slope", "weight", "exclude", "touching_distance"});
+      r_.expectMap(node, "collision", {"enabled", "meshes", "margin", "slope", "weight", "exclude", "touching_distance"});
       r_.setEnclosing(node);
       if (r_.has(node, "enabled")) options.enabled = r_.boolean(node["enabled"], "collision.enabled");
+      if (r_.has(node, "meshes")) {
+        const std::string meshes = r_.string(node["meshes"], "collision.meshes");
+        if (meshes != "convex_hull" && meshes != "exact")
+          r_.fail(node["meshes"], "collision.meshes", "expected convex_hull or exact, got '" + meshes + "'");
+        options.meshes = meshes == "exact" ? robot::MeshCollision::Exact : robot::MeshCollision::ConvexHull;
+      }
       if (r_.has(node, "margin")) collision_cost_.margin = r_.positive(node["margin"], "collision.margin");
       if (r_.has(node, "slope")) collision_cost_.slope = r_.nonNegative(node["slope"], "collision.slope");
       if (r_.has(node, "weight")) collision_cost_.weight = r_.nonNegative(node["weight"], "collision.weight");

@@ -39,6 +39,9 @@ struct HandDisturbance {
   double noise = 0.0;                        ///< [m] tracking noise added to the true path
   std::vector<std::pair<double, double>> dropouts;  ///< intervals [s] without samples
   unsigned seed = 1;
+  /// Environment objects the risk of eq. 12 protects (the largest risk counts); empty: every
+  /// graspable object.
+  std::vector<int> risk_objects;
 
   /// The true position at t (linear between waypoints, held outside them).
   Eigen::Vector3d positionAt(double t) const;

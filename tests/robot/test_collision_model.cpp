@@ -425,9 +425,11 @@ TEST(CollisionModel, PenetrationGradientMatchesFiniteDifferences) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(gradient[i], numeric[i], 1e-6) << i;
 }
 
-TEST(CollisionModel, CollisionMeshLoadsAsBvh) {
-  // A unit cube as ASCII STL, centred at the origin.
-  std::string stl = "solid cube\n";
+namespace {
+
+/// ASCII STL facets of the unit cube centred at `center`.
+std::string cubeFacets(const Eigen::Vector3d& center) {
+  std::string stl;
   const int faces[12][3][3] = {
       {{0, 0, 0}, {1, 1, 0}, {1, 0, 0}}, {{0, 0, 0}, {0, 1, 0}, {1, 1, 0}}, {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}},
       {{0, 0, 1}, {1, 1, 1}, {0, 1, 1}}, {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}}, {{0, 0, 0}, {1, 0, 1}, {0, 0, 1}},
@@ -436,18 +438,36 @@ TEST(CollisionModel, CollisionMeshLoadsAsBvh) {
   for (const auto& face : faces) {
     stl += "facet normal 0 0 0\nouter loop\n";
     for (const auto& v : face)
-      stl += "vertex " + std::to_string(v[0] - 0.5) + " " + std::to_string(v[1] - 0.5) + " " + std::to_string(v[2] - 0.5) + "\n";
+      stl += "vertex " + std::to_string(v[0] - 0.5 + center.x()) + " " + std::to_string(v[1] - 0.5 + center.y()) + " " +
+             std::to_string(v[2] - 0.5 + center.z()) + "\n";
     stl += "endloop\nendfacet\n";
   }
-  stl += "endsolid cube\n";
-  const rhomp::test::TempFile mesh("cube.stl", stl);
+  return stl;
+}
+
+/// Distances of the probe's mesh (at q = 0) to a ball at each position, with the given mesh model.
+std::vector<double> meshDistances(const std::string& mesh_file, MeshCollision meshes, const std::vector<Eigen::Vector3d>& balls) {
+  const RobotModel robot = probe("<mesh filename=\"" + mesh_file + "\" scale=\"0.2 0.2 0.2\"/>");
+  CollisionPairOptions options;
+  options.meshes = meshes;
+  std::vector<double> distances;
+  for (const Eigen::Vector3d& ball : balls) {
+    const CollisionModel model(robot, {object("ball", Shape::sphere(0.05), ball)}, options);
+    KinematicsData kinematics = robot.createData();
+    CollisionData data = model.createData();
+    model.calcDistances(kinematics, data);
+    distances.push_back(data.pair[0].distance);
+  }
+  return distances;
+}
+
+}  // namespace
+
+TEST(CollisionModel, CollisionMeshLoadsAsHullOrBvh) {
+  const rhomp::test::TempFile mesh("cube.stl", "solid cube\n" + cubeFacets(Eigen::Vector3d::Zero()) + "endsolid cube\n");
+  for (const MeshCollision meshes : {MeshCollision::ConvexHull, MeshCollision::Exact})
+    EXPECT_NEAR(meshDistances(mesh.path(), meshes, {Eigen::Vector3d(0.5, 0, 0)})[0], 0.5 - 0.1 - 0.05, 1e-6);  // half-size 0.1
   const RobotModel robot = probe("<mesh filename=\"" + mesh.path() + "\" scale=\"0.2 0.2 0.2\"/>");
-  ASSERT_EQ(robot.description().links.back().collisions.size(), 1u);
-  const CollisionModel model(robot, {object("ball", Shape::sphere(0.05), Eigen::Vector3d(0.5, 0, 0))});
-  KinematicsData kinematics = robot.createData();
-  CollisionData data = model.createData();
-  model.calcDistances(kinematics, data);
-  EXPECT_NEAR(data.pair[0].distance, 0.5 - 0.1 - 0.05, 1e-6);  // cube half-size 0.1
 
   const rhomp::test::TempFile broken("broken.stl", "this is not a mesh");
   const RobotModel bad = probe("<mesh filename=\"" + broken.path() + "\"/>");
@@ -457,6 +477,31 @@ TEST(CollisionModel, CollisionMeshLoadsAsBvh) {
   } catch (const rhomp::InputError& error) {
     EXPECT_NE(std::string(error.what()).find(broken.path()), std::string::npos) << error.what();
   }
+}
+
+TEST(CollisionModel, ConvexHullFillsConcavitiesAndNeverLiesBeyondTheMesh) {
+  // Two cubes (unit cubes at x = -2 and 2, scaled by 0.2: half-size 0.1 at x = -0.4 and 0.4).
+  const rhomp::test::TempFile mesh("two_cubes.stl", "solid two\n" + cubeFacets(Eigen::Vector3d(-2, 0, 0)) +
+                                                         cubeFacets(Eigen::Vector3d(2, 0, 0)) + "endsolid two\n");
+  const std::vector<Eigen::Vector3d> balls{{0, 0, 0}, {0, 0.3, 0}, {0.8, 0, 0}, {0.4, 0, 0.5}};
+  const std::vector<double> hull = meshDistances(mesh.path(), MeshCollision::ConvexHull, balls);
+  const std::vector<double> exact = meshDistances(mesh.path(), MeshCollision::Exact, balls);
+  EXPECT_NEAR(exact[0], 0.3 - 0.05, 1e-6);  // in the gap between the cubes
+  EXPECT_LT(hull[0], 0.0);                  // inside the hull: penetrating
+  EXPECT_NEAR(hull[1], 0.3 - 0.1 - 0.05, 1e-6);  // beside the gap: to the hull's flat side
+  for (std::size_t i = 0; i < balls.size(); ++i) EXPECT_LE(hull[i], exact[i] + 1e-9) << i;
+  EXPECT_NEAR(hull[2], exact[2], 1e-6);  // beyond a cube's outer face both agree
+  EXPECT_NEAR(hull[3], exact[3], 1e-6);
+
+  const rhomp::test::TempFile flat("flat.stl", "solid f\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                                               "vertex 0 1 0\nendloop\nendfacet\nendsolid f\n");
+  try {
+    meshDistances(flat.path(), MeshCollision::ConvexHull, {Eigen::Vector3d(1, 1, 1)});
+    FAIL() << "no error for a flat mesh";
+  } catch (const rhomp::InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("flat.stl: no convex hull of its 3 vertices"), std::string::npos) << error.what();
+  }
+  EXPECT_EQ(meshDistances(flat.path(), MeshCollision::Exact, {Eigen::Vector3d(0, 0, 1)}).size(), 1u);  // exact still works
 }
 
 TEST(CollisionModel, CalcOverwritesNanFilledData) {

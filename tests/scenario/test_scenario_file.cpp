@@ -92,6 +92,10 @@ TEST(ScenarioFile, HandDisturbanceIsChecked) {
   EXPECT_NE(loadError(base + "human_hand:\n  waypoints: [{t: 1, position: [0, 0, 0]}, {t: 0.5, position: [0, 0, 0]}]\n")
                 .find("human_hand.waypoints[1].t: times must increase"),
             std::string::npos);
+  const std::string hand = "human_hand:\n  waypoints: [{t: 0, position: [1, 0, 1]}]\n  risk_objects: [";
+  EXPECT_NE(loadError(base + hand + "moon]\n").find("human_hand.risk_objects: unknown object 'moon'"), std::string::npos);
+  const rhomp::test::TempFile file("scenario.yaml", base + hand + "target]\n");
+  EXPECT_EQ(loadScenario(file.path()).hand.risk_objects, std::vector<int>{0});
 }
 
 TEST(ScenarioFile, HandFromCsvWithDropouts) {
