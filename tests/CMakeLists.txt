@@ -59,6 +59,12 @@ add_test(NAME test_replay_page_browser
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/view/test_replay_page.py --rhomp $<TARGET_FILE:rhomp>
                  --out ${CMAKE_CURRENT_BINARY_DIR}/view/replay_page_browser)
 set_tests_properties(test_replay_page_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# A third-party robot drawn from its meshes (the UR10's convex hulls).
+add_test(NAME test_replay_page_browser_meshes
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/view/test_replay_page.py --rhomp $<TARGET_FILE:rhomp>
+                 --scenario ${PROJECT_SOURCE_DIR}/models/scenarios/reach-avoid-ur10.yaml --duration 2
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/view/replay_page_browser_meshes)
+set_tests_properties(test_replay_page_browser_meshes PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The notebooks of notebooks_export/: committed without outputs, and every one executed by
 # scripts/export_notebooks.sh on small outputs the test produces (a 3 s candy run, eks-ipopt, stiffness).

@@ -32,7 +32,10 @@ void ThreadPool::runTask(int count, Task& task) {
   if (count <= 0) return;
   if (solo_runs_left_ > 0 || workers_.empty()) {  // the calling thread alone
     if (solo_runs_left_ > 0) --solo_runs_left_, ++serial_runs_;
-    for (int i = 0; i < count; ++i) task.call(0, i);
+    // Playing every slot in turn keeps each slot's data in use (sized), as a team run would: a
+    // solo stretch leaves no first use, and no allocation, for the team's next run.
+    const int slots = threads();
+    for (int i = 0; i < count; ++i) task.call(i % slots, i);
     return;
   }
   const auto started = std::chrono::steady_clock::now();

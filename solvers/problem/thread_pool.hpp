@@ -35,7 +35,8 @@ class ThreadPool {
   long serialRuns() const { return serial_runs_; }
 
   /// Calls body(worker, i) for every i in [0, count), worker in [0, threads()) naming the calling
-  /// thread's slot (0 is the caller); returns when all calls are done. The first exception a
+  /// thread's slot (0 is the caller; a solo run's caller plays every slot in turn, one call at a
+  /// time); returns when all calls are done. The first exception a
   /// call throws is rethrown here (the indices not yet handed out are skipped). Not reentrant.
   template <class Body>
   void run(int count, Body&& body) {

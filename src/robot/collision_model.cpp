@@ -67,6 +67,7 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCo
     case Shape::Kind::Mesh: {
       TriangleMesh mesh = loadTriangleMesh(shape.mesh_file, shape.mesh_scale);
       if (meshes == MeshCollision::ConvexHull) mesh = convexHull(mesh, shape.mesh_file);
+      bounds.triangles = std::make_shared<const TriangleMesh>(mesh);
       Eigen::Vector3d lower = mesh.vertices.front(), upper = mesh.vertices.front();
       for (const Eigen::Vector3d& v : mesh.vertices) {
         lower = lower.cwiseMin(v);

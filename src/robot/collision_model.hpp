@@ -34,6 +34,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "robot/mesh_loader.hpp"
 #include "robot/robot_model.hpp"
 #include "robot/shape.hpp"
 
@@ -95,6 +96,9 @@ struct CollisionShape {
   Eigen::Vector3d bound_center = Eigen::Vector3d::Zero();
   double bound_radius = 0.0;
   Eigen::Vector3d bound_half_extents = Eigen::Vector3d::Zero();
+  /// A mesh shape's triangles as collision uses them (its convex hull, or the mesh itself), in
+  /// the shape frame, for drawing; empty for primitives.
+  std::shared_ptr<const TriangleMesh> triangles;
 };
 
 /// A pair of shape indices: `a` a robot shape and `b` a robot or object shape, or `a` a carriable

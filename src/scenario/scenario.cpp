@@ -68,7 +68,7 @@ class Builder {
  private:
   // ---- robot ----------------------------------------------------------------------------------
   void readRobot(const YAML::Node& node) {
-    r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths"});
+    r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths", "frames", "joint_groups"});
     r_.setEnclosing(node);
     const std::string urdf = r_.relativePath(r_.string(node["urdf"], "robot.urdf"));
     Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
@@ -81,6 +81,7 @@ class Builder {
     s_.robot = std::make_unique<robot::RobotModel>(withKey(node["urdf"], "robot.urdf",
                                                            [&] { return robot::readUrdfFile(urdf, urdf_options); }),
                                                    base);
+    readNames(node);
     s_.initial_q = s_.robot->homeConfiguration();
     if (r_.has(node, "initial")) {
       r_.expectMap(node["initial"], "robot.initial", jointNames());
@@ -93,6 +94,54 @@ class Builder {
         s_.initial_q[i] = value;
       }
     }
+  }
+
+  /// robot.frames (name -> link) and robot.joint_groups (name -> joints): the names a behaviour
+  /// file uses, bound to this robot's links and joints, so that one behaviour serves several robots.
+  void readNames(const YAML::Node& robot) {
+    if (r_.has(robot, "frames")) {
+      const YAML::Node frames = robot["frames"];
+      if (!frames.IsMap()) r_.fail(frames, "robot.frames", "expected a map of name: link, got " + YamlReader::text(frames));
+      for (const auto& entry : frames) {
+        const std::string name = entry.first.Scalar(), key = "robot.frames." + name;
+        const std::string link = r_.string(entry.second, key);
+        if (s_.robot->description().findLink(link) < 0) r_.fail(entry.second, key, "unknown link '" + link + "'");
+        if (s_.robot->description().findLink(name) >= 0 && name != link)
+          r_.fail(entry.first, key, "'" + name + "' is already a link of the robot; a frame name must not hide it");
+        frame_links_[name] = link;
+      }
+    }
+    if (r_.has(robot, "joint_groups")) {
+      const YAML::Node groups = robot["joint_groups"];
+      if (!groups.IsMap()) r_.fail(groups, "robot.joint_groups", "expected a map of name: [joints], got " + YamlReader::text(groups));
+      for (const auto& entry : groups) {
+        const std::string name = entry.first.Scalar(), key = "robot.joint_groups." + name;
+        if (jointNames().count(name)) r_.fail(entry.first, key, "'" + name + "' is already a joint of the robot");
+        std::vector<std::string> joints = r_.strings(entry.second, key);
+        for (const std::string& joint : joints)
+          if (!jointNames().count(joint)) r_.fail(entry.second, key, "unknown joint '" + joint + "'");
+        joint_groups_[name] = std::move(joints);
+      }
+    }
+  }
+
+  /// A link name, or the link a robot.frames name stands for.
+  std::string linkName(const std::string& name) const {
+    const auto it = frame_links_.find(name);
+    return it == frame_links_.end() ? name : it->second;
+  }
+
+  /// A list of joint names (robot.joint_groups names expanded), each checked; their q indices.
+  std::vector<int> jointList(const YAML::Node& node, const std::string& key) {
+    std::vector<int> joints;
+    for (const std::string& name : r_.strings(node, key)) {
+      const auto group = joint_groups_.find(name);
+      for (const std::string& joint : group == joint_groups_.end() ? std::vector<std::string>{name} : group->second) {
+        if (!jointNames().count(joint)) r_.fail(node, key, "unknown joint '" + joint + "'");
+        joints.push_back(s_.robot->jointIndex(joint));
+      }
+    }
+    return joints;
   }
 
   /// Runs `read` (which reads a file named at `node`); its InputError gets this file, line and key.
@@ -239,8 +288,9 @@ class Builder {
       const YAML::Node exclude = r_.sequence(node["exclude"], "collision.exclude", true);
       for (std::size_t i = 0; i < exclude.size(); ++i) {
         const std::string item = "collision.exclude[" + std::to_string(i) + "]";
-        const std::vector<std::string> names = r_.strings(exclude[i], item);
+        std::vector<std::string> names = r_.strings(exclude[i], item);
         if (names.size() != 2) r_.fail(exclude[i], item, "expected a pair [link or object, link or object]");
+        for (std::string& name : names) name = linkName(name);
         for (const std::string& name : names)
           if (s_.robot->description().findLink(name) < 0 && objectIndex(name) < 0)
             r_.fail(exclude[i], item, "'" + name + "' is neither a link nor an object");
@@ -274,15 +324,13 @@ class Builder {
       const std::string object = r_.string(g["object"], key + ".object");
       graspable.object = objectIndex(object);
       if (graspable.object < 0) r_.fail(g["object"], key + ".object", "unknown object '" + object + "'");
-      const std::string hand = r_.string(g["hand"], key + ".hand");
+      const std::string hand = linkName(r_.string(g["hand"], key + ".hand"));
       graspable.hand_link = s_.robot->description().findLink(hand);
       if (graspable.hand_link < 0) r_.fail(g["hand"], key + ".hand", "unknown link '" + hand + "'");
       if (r_.has(g, "grasp_point")) graspable.grasp_point = r_.vector3(g["grasp_point"], key + ".grasp_point");
       if (r_.has(g, "object_point")) graspable.object_point = r_.vector3(g["object_point"], key + ".object_point");
-      const std::vector<std::string> joints = r_.strings(g["joints"], key + ".joints");
-      for (const std::string& joint : joints) {
-        if (!jointNames().count(joint)) r_.fail(g["joints"], key + ".joints", "unknown joint '" + joint + "'");
-        graspable.grasp_joints.push_back(s_.robot->jointIndex(joint));
+      for (const int joint : jointList(g["joints"], key + ".joints")) {
+        graspable.grasp_joints.push_back(joint);
         const int child = s_.robot->description().joints[s_.robot->jointDescriptionIndex(graspable.grasp_joints.back())].child_link;
         options.excluded.emplace_back(s_.robot->description().links[child].name, object);
       }
@@ -485,17 +533,13 @@ class Builder {
       for (std::size_t i = 0; i < frames.size(); ++i) {
         const std::string fk = k + ".frames[" + std::to_string(i) + "]";
         r_.expectMap(frames[i], fk, {"link", "point"});
-        const std::string link = r_.string(frames[i]["link"], fk + ".link");
+        const std::string link = linkName(r_.string(frames[i]["link"], fk + ".link"));
         const int index = s_.robot->description().findLink(link);
         if (index < 0) r_.fail(frames[i]["link"], fk + ".link", "unknown link '" + link + "'");
         const Eigen::Vector3d point = r_.has(frames[i], "point") ? r_.vector3(frames[i]["point"], fk + ".point") : Eigen::Vector3d::Zero();
         o.similarity.frames.emplace_back(index, point);
       }
-      if (r_.has(n, "joints"))
-        for (const std::string& joint : r_.strings(n["joints"], k + ".joints")) {
-          if (!jointNames().count(joint)) r_.fail(n["joints"], k + ".joints", "unknown joint '" + joint + "'");
-          o.similarity.joints.push_back(s_.robot->jointIndex(joint));
-        }
+      if (r_.has(n, "joints")) o.similarity.joints = jointList(n["joints"], k + ".joints");
     } else {
       for (const predict::Graspable& g : graspables_) {
         o.similarity.frames.emplace_back(g.hand_link, g.grasp_point);
@@ -538,7 +582,7 @@ class Builder {
 
   // ---- MPs and skills -------------------------------------------------------------------------
   FrameRef frame(const YAML::Node& node, const std::string& key) {
-    const std::string name = r_.string(node, key);
+    const std::string name = linkName(r_.string(node, key));
     if (name == "world") return {FrameRef::Kind::World, -1};
     if (const int o = objectIndex(name); o >= 0) return {FrameRef::Kind::Object, o};
     if (const int l = s_.robot->description().findLink(name); l >= 0) return {FrameRef::Kind::Link, l};
@@ -546,7 +590,7 @@ class Builder {
   }
 
   int link(const YAML::Node& node, const std::string& key) {
-    const std::string name = r_.string(node, key);
+    const std::string name = linkName(r_.string(node, key));
     const int l = s_.robot->description().findLink(name);
     if (l < 0) r_.fail(node, key, "unknown link '" + name + "'");
     return l;
@@ -576,14 +620,10 @@ class Builder {
     }
     if (type == "joints") {
       r_.expectMap(t, k, {"type", "joints"});
-      std::vector<int> joints;
+      std::vector<int> joints = jointList(t["joints"], k + ".joints");
       std::vector<bool> wrapped;  // continuous joints: the error is taken modulo 2 pi
-      for (const std::string& joint : r_.strings(t["joints"], k + ".joints")) {
-        if (!jointNames().count(joint)) r_.fail(t["joints"], k + ".joints", "unknown joint '" + joint + "'");
-        joints.push_back(s_.robot->jointIndex(joint));
-        wrapped.push_back(!std::isfinite(s_.robot->lowerLimits()[joints.back()]) &&
-                          !std::isfinite(s_.robot->upperLimits()[joints.back()]));
-      }
+      for (const int joint : joints)
+        wrapped.push_back(!std::isfinite(s_.robot->lowerLimits()[joint]) && !std::isfinite(s_.robot->upperLimits()[joint]));
       const Eigen::VectorXd goal = r_.vector(mp["goal"], key + ".goal");
       if (goal.size() != static_cast<Eigen::Index>(joints.size()))
         r_.fail(mp["goal"], key + ".goal", "expected " + std::to_string(joints.size()) + " values, one per joint");
@@ -768,6 +808,8 @@ class Builder {
   const LoadOptions& options_;
   Scenario& s_;
   std::set<std::string> joint_names_;
+  std::map<std::string, std::string> frame_links_;                     ///< robot.frames
+  std::map<std::string, std::vector<std::string>> joint_groups_;       ///< robot.joint_groups
   std::vector<robot::EnvironmentObject> objects_;
   std::vector<predict::Graspable> graspables_;
   robot::CollisionCostParams collision_cost_;

@@ -89,7 +89,15 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
       }
     }
     warnings_.insert(warnings_.end(), other.warnings_.begin(), other.warnings_.end());
-    root_ = mergeMaps(other.root_, root_);
+    // A robot section with another URDF is another robot: the included one's initial pose, frames
+    // and joint groups name that robot's joints and links, so it is replaced, not merged.
+    YAML::Node included_root = other.root_;
+    const YAML::Node robot = root_["robot"], included_robot = included_root["robot"];
+    if (robot.IsMap() && robot["urdf"].IsScalar() && included_robot.IsMap() && included_robot["urdf"].IsScalar() &&
+        std::filesystem::absolute(relativePath(robot["urdf"].Scalar()), ec).lexically_normal() !=
+            std::filesystem::path(included_robot["urdf"].Scalar()).lexically_normal())
+      included_root.remove("robot");
+    root_ = mergeMaps(included_root, root_);
     root_.remove("include");
     file_ = path + " (including " + included + ")";
   }

@@ -20,8 +20,9 @@ class YamlReader {
  public:
   /// Loads the file; throws InputError for a missing, unreadable or malformed file. A top-level
   /// `include: FILE` lays this file over FILE: maps merge key by key (so `parameters:
-  /// {duration: 30}` changes one parameter), anything else replaces. FILE is relative to this
-  /// file, and the paths inside FILE (pathNodes in yaml_reader.cpp) to FILE.
+  /// {duration: 30}` changes one parameter), anything else replaces; a `robot` map whose `urdf`
+  /// is another file than FILE's replaces FILE's robot map whole (another robot). FILE is relative to this file, and
+  /// the paths inside FILE (pathNodes in yaml_reader.cpp) to FILE.
   explicit YamlReader(const std::string& path) : YamlReader(path, 0) {}
 
   const YAML::Node& root() const { return root_; }

@@ -63,12 +63,14 @@ Json shapeJson(const robot::CollisionShape& s) {
       part["radius"] = s.shape.radius;
       part["length"] = s.shape.length;
       break;
-    case robot::Shape::Kind::Mesh: {  // its bounding box
-      part["kind"] = "box";
-      part["mesh"] = true;
-      const Eigen::Vector3d size = 2.0 * s.bound_half_extents;
-      part["size"] = {size.x(), size.y(), size.z()};
-      origin = origin * Eigen::Translation3d(s.bound_center);
+    case robot::Shape::Kind::Mesh: {  // the triangles collision uses (the hull or the mesh), 0.1 mm
+      part["kind"] = "mesh";
+      part["vertices"] = Json::array();
+      part["triangles"] = Json::array();
+      for (const Eigen::Vector3d& v : s.triangles->vertices)
+        for (int i = 0; i < 3; ++i) part["vertices"].push_back(round4(v[i]));
+      for (const Eigen::Vector3i& t : s.triangles->triangles)
+        for (int i = 0; i < 3; ++i) part["triangles"].push_back(t[i]);
       break;
     }
   }

@@ -47,8 +47,8 @@ def main():
 
     tmp = Path(tempfile.mkdtemp(prefix="rhomp-notebooks-"))
     try:
-        # The candy scenario, shortened; the included file's relative paths would resolve against this
-        # file, so the robot and the scene are given absolutely.
+        # The candy scenario, shortened; the notebooks read robot.urdf and scene from the file they
+        # are given (not from its include), so both are given here, absolutely.
         scenarios = source / "models" / "scenarios"
         scenario = tmp / "candy-short.yaml"
         scenario.write_text(

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -179,6 +180,52 @@ TEST(ScenarioFile, PathsInAnIncludedFileAreRelativeToIt) {
   std::filesystem::remove(std::filesystem::path(task.dir()) / "scene.yaml");
   const std::string message = loadErrorOfFile(task.path());
   EXPECT_NE(message.find((robots / "scene.yaml").string()), std::string::npos) << message;
+}
+
+TEST(ScenarioFile, OneBehaviourServesTwoRobotsThroughNamedFramesAndJointGroups) {
+  // behaviour.yaml names `tool` and `wrist`; each robot file binds them and lays itself over it.
+  const rhomp::test::TempFile behaviour(
+      "behaviour.yaml",
+      "objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n"
+      "collision: {enabled: false}\n"
+      "mps:\n  - {name: reach, task: {type: position, link: tool, reference: target}, goal: [0, 0, 0]}\n"
+      "  - {name: bend, task: {type: joints, joints: [wrist]}, goal: [0.1, 0.2]}\n"
+      "skills:\n  - name: main\n    children:\n      - {node: reach, excitation: 2.5}\n      - {node: bend, excitation: 2.5}\n");
+  const std::filesystem::path dir(behaviour.dir());
+  const std::string robots = std::string(RHOMP_SOURCE_DIR) + "/models/robots/third_party/";
+  std::ofstream(dir / "iiwa.yaml") << "include: behaviour.yaml\nrobot:\n  urdf: " << robots << "iiwa14_no_collision.urdf\n"
+                                   << "  initial: {iiwa_joint_2: 0.5}\n  frames: {tool: iiwa_link_ee}\n"
+                                   << "  joint_groups: {wrist: [iiwa_joint_6, iiwa_joint_7]}\n";
+  std::ofstream(dir / "panda.yaml") << "include: behaviour.yaml\nrobot:\n  urdf: " << robots << "panda.urdf\n"
+                                    << "  frames: {tool: panda_hand}\n  joint_groups: {wrist: [panda_joint6, panda_joint7]}\n";
+  for (const auto& [file, tool, joint] : {std::tuple<const char*, const char*, const char*>{"iiwa.yaml", "iiwa_link_ee", "iiwa_joint_7"},
+                                          {"panda.yaml", "panda_hand", "panda_joint7"}}) {
+    const rhomp::scenario::Scenario s = loadScenario((dir / file).string());
+    rhomp::robot::KinematicsData kinematics = s.robot->createData();
+    Eigen::VectorXd q = s.initial_q;
+    q[s.robot->jointIndex(joint)] += 0.3;
+    s.robot->calcKinematics(kinematics, q);
+    const rhomp::motion::TaskMap& reach = *s.motion->mps()[0].task;
+    const rhomp::motion::TaskMap& bend = *s.motion->mps()[1].task;
+    ASSERT_EQ(bend.dimension(), 2) << file;
+    rhomp::motion::TaskScratch scratch(s.robot->dof());
+    std::vector<Eigen::Isometry3d> object_pose;
+    for (const rhomp::robot::EnvironmentObject& object : s.collision->environment()) object_pose.push_back(object.pose);
+    const std::vector<int> carried_by(object_pose.size(), -1);
+    const rhomp::motion::TaskContext context{*s.robot, kinematics, object_pose, carried_by};
+    Eigen::VectorXd offset(3);
+    Eigen::MatrixXd jacobian(3, s.robot->dof());
+    reach.calc(context, scratch, offset, jacobian);
+    const Eigen::Vector3d tool_position = s.robot->linkPose(kinematics, s.robot->linkIndex(tool)).translation();
+    EXPECT_NEAR((offset - (tool_position - Eigen::Vector3d(0.5, 0.2, 0.5))).norm(), 0.0, 1e-12) << file;
+  }
+  // The iiwa file's initial pose does not leak into a file that lays the panda over it.
+  std::ofstream(dir / "over.yaml") << "include: iiwa.yaml\nrobot:\n  urdf: " << robots << "panda.urdf\n"
+                                   << "  frames: {tool: panda_hand}\n  joint_groups: {wrist: [panda_joint6, panda_joint7]}\n";
+  EXPECT_EQ(loadErrorOfFile((dir / "over.yaml").string()), "");
+  std::ofstream(dir / "bad.yaml") << "include: behaviour.yaml\nrobot:\n  urdf: " << robots << "panda.urdf\n"
+                                  << "  frames: {tool: panda_claw}\n";
+  EXPECT_NE(loadErrorOfFile((dir / "bad.yaml").string()).find("robot.frames.tool: unknown link 'panda_claw'"), std::string::npos);
 }
 
 TEST(ScenarioFile, GraspablesAreChecked) {

@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """Browser test of the replay page (src/view/replay_page.hpp): a short rho run of the candy
-scenario writes view.html; headless Chromium opens it and checks that the 3D scene rendered, that
-it has one robot part per embedded collision shape, that the timeline is drawn and that moving the
-scrubber moves the robot; it saves a screenshot.
+scenario (or of --scenario) writes view.html; headless Chromium opens it and checks that the 3D
+scene rendered, that it has one robot part per embedded collision shape, that mesh parts fill
+pixels of their own, that the timeline is drawn and that moving the scrubber moves the robot; it
+saves a screenshot.
 
-  /usr/bin/python3 tests/view/test_replay_page.py --rhomp build/src/rhomp --out DIR [--screenshot PNG]
+  /usr/bin/python3 tests/view/test_replay_page.py --rhomp build/src/rhomp --out DIR [--scenario YAML] [--screenshot PNG]
 
 Exit 0 on success, 1 on a failed check, 77 (ctest SKIP_RETURN_CODE) when Chromium, chromedriver
 or python3-selenium is not installed (scripts/install_dependencies.sh installs them).
@@ -29,16 +30,13 @@ def fail(message):
     sys.exit(1)
 
 
-def small_run(rhomp, out, duration):
-    """A short rho run of candy.yaml (paths made absolute: the copy lives outside models/)."""
+def small_run(rhomp, out, source, duration):
+    """A short rho run of the scenario `source` (included: its paths stay relative to it)."""
     os.makedirs(out, exist_ok=True)
-    scenario = os.path.join(out, 'candy-short.yaml')
-    models = os.path.join(SOURCE, 'models')
+    scenario = os.path.join(out, 'short.yaml')
     with open(scenario, 'w') as f:
-        f.write('include: %s\n' % os.path.join(models, 'scenarios', 'candy.yaml'))
-        f.write('name: candy-short\n')
-        f.write('robot:\n  urdf: %s\n' % os.path.join(models, 'robots', 'humanoid', 'humanoid.urdf'))
-        f.write('scene: %s\n' % os.path.join(models, 'scenes', 'candy_table.yaml'))
+        f.write('include: %s\n' % os.path.abspath(source))
+        f.write('name: short\n')
         f.write('parameters:\n  duration: %g\n' % duration)
     run_dir = os.path.join(out, 'run')
     shutil.rmtree(run_dir, ignore_errors=True)
@@ -80,6 +78,8 @@ def main():
     parser.add_argument('--rhomp', required=True, help='the rhomp executable')
     parser.add_argument('--out', required=True, help='folder for the run and the screenshot')
     parser.add_argument('--page', help='test this view.html instead of making a short run')
+    parser.add_argument('--scenario', default=os.path.join(SOURCE, 'models', 'scenarios', 'candy.yaml'),
+                        help='scenario of the short run (default: the candy)')
     parser.add_argument('--duration', type=float, default=4.0, help='[s] of the short run')
     parser.add_argument('--screenshot', help='also save the page at --size here (e.g. for the README)')
     parser.add_argument('--size', default='800x500', help='screenshot size WxH')
@@ -97,7 +97,7 @@ def main():
         return SKIP
 
     started = time.time()
-    page = os.path.abspath(args.page) if args.page else small_run(os.path.abspath(args.rhomp), os.path.abspath(args.out), args.duration)
+    page = os.path.abspath(args.page) if args.page else small_run(os.path.abspath(args.rhomp), os.path.abspath(args.out), args.scenario, args.duration)
     data = embedded_data(page)
     parts = len(data['robot']['parts'])
     frames = len(data['frames']['t'])
@@ -127,6 +127,14 @@ def main():
         if data['frames']['prior'] is not None:
             prior = driver.execute_script(replay + 'priorPartCount')
             check(prior == parts, 'prior (red wireframe) parts: %d' % prior)
+        meshes = sum(1 for part in data['robot']['parts'] if part['kind'] == 'mesh')
+        check(driver.execute_script(replay + 'robotMeshCount') == meshes, 'robot mesh parts drawn: %d' % meshes)
+        if meshes:  # the pixels only the meshes fill: hidden, the scene has fewer non-white ones
+            shown = driver.execute_script(replay + 'sceneStats()')['nonWhite']
+            driver.execute_script(replay + 'setMeshesVisible(false)')
+            hidden = driver.execute_script(replay + 'sceneStats()')['nonWhite']
+            driver.execute_script(replay + 'setMeshesVisible(true)')
+            check(shown - hidden > 0.01 * shown, 'meshes fill %d of %d non-white pixels' % (shown - hidden, shown))
         check(driver.execute_script(replay + 'frameCount') == frames, 'frames: %d' % frames)
         check(driver.execute_script(replay + 'objectCount') == len(data['objects']), 'objects: %d' % len(data['objects']))
         scene = driver.execute_script(replay + 'sceneStats()')

@@ -29,7 +29,12 @@
     if (part.kind === 'sphere') g = new THREE.SphereGeometry(part.radius, 20, 14);
     else if (part.kind === 'box') g = new THREE.BoxGeometry(part.size[0], part.size[1], part.size[2]);
     else if (part.kind === 'cylinder') g = new THREE.CylinderGeometry(part.radius, part.radius, part.length, 20);
-    else g = new THREE.CapsuleGeometry(part.radius, part.length, 6, 16);
+    else if (part.kind === 'mesh') {  // the triangles collision uses, in the shape frame
+      g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.Float32BufferAttribute(part.vertices, 3));
+      g.setIndex(part.triangles);
+      g.computeVertexNormals();
+    } else g = new THREE.CapsuleGeometry(part.radius, part.length, 6, 16);
     if (part.kind === 'cylinder' || part.kind === 'capsule') g.rotateX(Math.PI / 2);  // three's y axis to URDF's z
     return g;
   }
@@ -47,15 +52,17 @@
       return g;
     });
     let parts = 0;
+    const meshes = [];
     data.robot.parts.forEach(function (part) {
       const mesh = new THREE.Mesh(geometry(part), material);
       setPose(mesh, part.origin, 0);
       mesh.name = part.name;
       links[part.link].add(mesh);
+      if (part.kind === 'mesh') meshes.push(mesh);
       ++parts;
     });
     scene.add(root);
-    return { root: root, links: links, parts: parts };
+    return { root: root, links: links, parts: parts, meshes: meshes };
   }
   const executed = buildRobot(new THREE.MeshStandardMaterial({ color: 0x2e9b3c, roughness: 0.6 }));
   const prior = frames.prior ? buildRobot(new THREE.MeshBasicMaterial({ color: 0xd62728, wireframe: true })) : null;
@@ -277,6 +284,11 @@
   window.rhompReplay = {
     frameCount: frameCount,
     robotPartCount: executed.parts,
+    robotMeshCount: executed.meshes.length,
+    setMeshesVisible: function (visible) {  // the robot's mesh parts (tests: the pixels only meshes fill)
+      executed.meshes.forEach(function (m) { m.visible = visible; });
+      if (prior) prior.meshes.forEach(function (m) { m.visible = visible; });
+    },
     priorPartCount: prior ? prior.parts : 0,
     objectCount: objects.length,
     setFrame: setFrame,
