@@ -62,7 +62,7 @@ void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWork
   state.q = ws.next_q;
   state.t += dt_;
   robot_.calcKinematics(ws.kinematics, state.q);
-  updateGrasps(state, ws.kinematics);
+  updateGrasps(state, ws.kinematics, ws.motion);
 }
 
 void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q,
@@ -71,34 +71,43 @@ void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen
   state.q = next_q;
   state.t += dt_;
   robot_.calcKinematics(ws.kinematics, state.q);
-  updateGrasps(state, ws.kinematics);
+  updateGrasps(state, ws.kinematics, ws.motion);
 }
 
 void KinematicSimulator::setJointPositions(SimulationState& state, const Eigen::Ref<const Eigen::VectorXd>& q,
                                            SimulatorWorkspace& ws) const {
   state.q = q;
   robot_.calcKinematics(ws.kinematics, state.q);
-  updateGrasps(state, ws.kinematics);
+  updateGrasps(state, ws.kinematics, ws.motion);
 }
 
-void KinematicSimulator::updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics) const {
+void KinematicSimulator::updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics,
+                                      const motion::MotionData& signals) const {
   for (const Graspable& g : graspables_) {
     const Eigen::Isometry3d& hand = kinematics.link_pose[g.hand_link];
     Eigen::Isometry3d& object = state.world.object_pose[g.object];
-    double largest = -1e300, mean = 0.0;
-    for (const int j : g.grasp_joints) {
-      largest = std::max(largest, state.q[j]);
-      mean += state.q[j] / static_cast<double>(g.grasp_joints.size());
+    bool closed = false, open = false;
+    if (g.grasp_joints.empty()) {  // attachment, commanded by MPs
+      closed = signals.mp_activation[static_cast<std::size_t>(g.attach_mp)] > 0.5;
+      open = signals.mp_activation[static_cast<std::size_t>(g.release_mp)] > 0.5;
+    } else {
+      double largest = -1e300, mean = 0.0;
+      for (const int j : g.grasp_joints) {
+        largest = std::max(largest, state.q[j]);
+        mean += state.q[j] / static_cast<double>(g.grasp_joints.size());
+      }
+      closed = largest < g.closed_below;
+      open = mean > g.open_above;
     }
     if (state.world.grasped[g.object]) {
       if (state.world.carried_by[g.object] != g.hand_link) continue;  // held by another hand
-      if (mean > g.open_above) {
+      if (open) {
         state.world.grasped[g.object] = false;  // released: stays where it is
         state.world.carried_by[g.object] = -1;
       } else {
         object = hand * state.grasp_offset[g.object];
       }
-    } else if (largest < g.closed_below && (hand * g.grasp_point - object * g.object_point).norm() < g.attach_distance) {
+    } else if (closed && !open && (hand * g.grasp_point - object * g.object_point).norm() < g.attach_distance) {
       state.world.grasped[g.object] = true;
       state.world.carried_by[g.object] = g.hand_link;
       state.grasp_offset[g.object] = hand.inverse() * object;

@@ -26,9 +26,15 @@ struct Graspable {
   int hand_link = -1;
   Eigen::Vector3d grasp_point = Eigen::Vector3d::Zero();  ///< in the hand frame
   Eigen::Vector3d object_point = Eigen::Vector3d::Zero(); ///< in the object frame: where the grasp point should be
+  /// A hand with fingers: grasped when all grasp joints are below closed_below (and the grasp
+  /// point within attach_distance), released when their mean is above open_above.
   std::vector<int> grasp_joints;                          ///< q indices
   double closed_below = 0.6;                              ///< [rad] all grasp joints below: closed
   double open_above = 0.8;                                ///< [rad] mean above: open (release)
+  /// A hand without fingers (a suction cup, a magnet) grasps by attachment: when MP attach_mp is
+  /// active (a > 0.5) with the grasp point within attach_distance; it releases when MP
+  /// release_mp is active. Used when grasp_joints is empty.
+  int attach_mp = -1, release_mp = -1;
   double attach_distance = 0.03;                          ///< [m]
 };
 
@@ -98,7 +104,8 @@ class KinematicSimulator {
   void evaluate(const SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
 
  private:
-  void updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics) const;
+  /// `signals`: the MP activations of this step (attachment grasps).
+  void updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics, const motion::MotionData& signals) const;
   /// Signals at state.q and the ODE advanced over dt (the first half of a step).
   void advanceMotion(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
 

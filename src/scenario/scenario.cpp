@@ -56,6 +56,7 @@ class Builder {
     readParameters(root["parameters"]);
     readCollision(root["collision"], root["graspables"]);
     readMotion(root);
+    resolveAttachments();
     readTargetAndReactions(root);
     readOptimizer(root);
     s_.rmrc = std::make_unique<control::Rmrc>(*s_.robot, *s_.collision, rmrc_, collision_cost_, joint_limits_);
@@ -318,7 +319,7 @@ class Builder {
       const std::string key = "graspables[" + std::to_string(i) + "]";
       const YAML::Node g = list[i];
       r_.expectMap(g, key, {"object", "hand", "grasp_point", "object_point", "joints", "closed_below", "open_above",
-                            "attach_distance"});
+                            "attach_mp", "release_mp", "attach_distance"});
       r_.setEnclosing(g);
       predict::Graspable graspable;
       const std::string object = r_.string(g["object"], key + ".object");
@@ -329,11 +330,19 @@ class Builder {
       if (graspable.hand_link < 0) r_.fail(g["hand"], key + ".hand", "unknown link '" + hand + "'");
       if (r_.has(g, "grasp_point")) graspable.grasp_point = r_.vector3(g["grasp_point"], key + ".grasp_point");
       if (r_.has(g, "object_point")) graspable.object_point = r_.vector3(g["object_point"], key + ".object_point");
-      for (const int joint : jointList(g["joints"], key + ".joints")) {
-        graspable.grasp_joints.push_back(joint);
-        const int child = s_.robot->description().joints[s_.robot->jointDescriptionIndex(graspable.grasp_joints.back())].child_link;
-        options.excluded.emplace_back(s_.robot->description().links[child].name, object);
+      const bool fingers = r_.has(g, "joints"), attachment = r_.has(g, "attach_mp") || r_.has(g, "release_mp");
+      if (fingers == attachment)
+        r_.fail(g, key, "give either joints (a hand with fingers) or attach_mp and release_mp (a grasp by attachment)");
+      if (attachment) {  // resolved once the MPs are read (resolveAttachments)
+        if (!r_.has(g, "attach_mp") || !r_.has(g, "release_mp")) r_.fail(g, key, "a grasp by attachment needs attach_mp and release_mp");
+        pending_attachments_.push_back({graspables_.size(), g["attach_mp"], g["release_mp"], key});
       }
+      if (fingers)
+        for (const int joint : jointList(g["joints"], key + ".joints")) {
+          graspable.grasp_joints.push_back(joint);
+          const int child = s_.robot->description().joints[s_.robot->jointDescriptionIndex(joint)].child_link;
+          options.excluded.emplace_back(s_.robot->description().links[child].name, object);
+        }
       options.excluded.emplace_back(hand, object);
       options.carriable_objects.push_back(object);
       if (r_.has(g, "closed_below")) graspable.closed_below = r_.number(g["closed_below"], key + ".closed_below");
@@ -344,6 +353,28 @@ class Builder {
         if (other.object == graspable.object) r_.fail(g["object"], key + ".object", "'" + object + "' is graspable twice");
       if (r_.has(g, "attach_distance")) graspable.attach_distance = r_.positive(g["attach_distance"], key + ".attach_distance");
       graspables_.push_back(graspable);
+    }
+  }
+
+  struct PendingAttachment {
+    std::size_t graspable;
+    YAML::Node attach, release;
+    std::string key;
+  };
+
+  /// graspables[i].attach_mp / release_mp: MP names, known once the MPs are read.
+  void resolveAttachments() {
+    for (const PendingAttachment& p : pending_attachments_) {
+      predict::Graspable& g = graspables_[p.graspable];
+      auto mp = [&](const YAML::Node& node, const std::string& key) {
+        const std::string name = r_.string(node, key);
+        const int index = s_.motion->findMp(name);
+        if (index < 0) r_.fail(node, key, "unknown MP '" + name + "'");
+        return index;
+      };
+      g.attach_mp = mp(p.attach, p.key + ".attach_mp");
+      g.release_mp = mp(p.release, p.key + ".release_mp");
+      if (g.attach_mp == g.release_mp) r_.fail(p.release, p.key + ".release_mp", "must differ from attach_mp");
     }
   }
 
@@ -812,6 +843,7 @@ class Builder {
   std::map<std::string, std::vector<std::string>> joint_groups_;       ///< robot.joint_groups
   std::vector<robot::EnvironmentObject> objects_;
   std::vector<predict::Graspable> graspables_;
+  std::vector<PendingAttachment> pending_attachments_;
   robot::CollisionCostParams collision_cost_;
   robot::JointLimitCostParams joint_limits_;
   control::RmrcParams rmrc_;

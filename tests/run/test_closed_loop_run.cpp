@@ -178,6 +178,50 @@ TEST(ThirdPartyArm, Ur10ReachesPastTheHumanInEveryMode) {
   }
 }
 
+// A hand without fingers grasps by attachment: the UR10's flange (a suction cup) takes the part
+// when the carry MP comes on at it and lets go when the retreat MP does.
+TEST(ThirdPartyArm, Ur10CarriesAPartByAttachment) {
+  const std::string ur10 = test::sourcePath("models/robots/third_party/ur10_robot.urdf");
+  const test::TempFile file("suction.yaml", "robot:\n  urdf: " + ur10 + R"(
+  initial: {shoulder_lift_joint: -1.2, elbow_joint: 1.5, wrist_1_joint: -1.9, wrist_2_joint: -1.57}
+objects:
+  - {name: part, shape: box, size: [0.06, 0.06, 0.06], position: [0.7, 0.45, 0.35]}
+  - {name: place, shape: sphere, radius: 0.01, position: [0.7, -0.45, 0.35]}
+collision:
+  exclude: [[wrist_3_link, part], [wrist_2_link, part], [ee_link, place], [wrist_3_link, place], [wrist_2_link, place], [part, place]]
+graspables:
+  - {object: part, hand: ee_link, object_point: [-0.03, 0, 0], attach_mp: carry, release_mp: retreat}
+target: {object: part, position: [0.7, -0.45, 0.35]}
+parameters:
+  duration: 8.0
+  integrator: {method: cvode_bdf}
+  rmrc: {lambda: 0.001, alpha: 0.002}
+mps:
+  - {name: approach, task: {type: position, link: ee_link, reference: part}, goal: [-0.03, 0, 0], gain: 2.0, distance_scale: 0.1}
+  - {name: carry, task: {type: position, link: ee_link, reference: place}, goal: [-0.03, 0, 0], gain: 1.5, distance_scale: 0.1}
+  - {name: retreat, task: {type: position, link: ee_link, reference: place}, goal: [-0.2, 0, 0.1], gain: 2.0, distance_scale: 0.1}
+skills:
+  - name: main
+    goal: retreat
+    children:
+      - {node: approach, excitation: 2.5, inhibition: {carry: 5.0, retreat: 5.0}}
+      - {node: carry, excitation: 1.2, goal_distance: {approach: 1.2}, inhibition: {retreat: 5.0}}
+      - {node: retreat, excitation: 1.2, goal_distance: {carry: 1.2}}
+)");
+  const scenario::Scenario s = scenario::loadScenario(file.path());
+  ASSERT_EQ(s.simulator->graspables().size(), 1u);
+  EXPECT_TRUE(s.simulator->graspables()[0].grasp_joints.empty());
+  for (const run::RunMode mode : {run::RunMode::Reactive, run::RunMode::Rho}) {
+    const test::TempFile out("keep", "");
+    const run::RunSummary summary = run::runClosedLoop(s, {mode, plant::PlantKind::Kinematic, false}, out.dir());
+    const char* where = run::toString(mode);
+    EXPECT_GT(summary.grasp_time_s, 1.0) << where;  // not before the flange is at the part
+    EXPECT_GT(summary.release_time_s, summary.grasp_time_s + 1.0) << where;
+    EXPECT_LT(summary.place_error_m, 0.02) << where;
+    EXPECT_EQ(summary.penetration_steps, 0) << where;
+  }
+}
+
 TEST(KinematicPrediction, LeavesTheCallersStateAndCarriesTheObject) {
   // Predict 3 s from just before the grasp of the undisturbed run: the cup is picked up in the
   // prediction, moves with the hand, and the caller's state is untouched.

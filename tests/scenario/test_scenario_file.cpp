@@ -236,4 +236,8 @@ TEST(ScenarioFile, GraspablesAreChecked) {
                             "  - {object: target, hand: iiwa_link_7, joints: [iiwa_joint_6]}\n";
   EXPECT_NE(loadError(scenarioText() + twice).find("graspables[1].object: 'target' is graspable twice"), std::string::npos);
   EXPECT_NE(loadError(scenarioText("name: target", "name: world")).find("has the name of the world frame"), std::string::npos);
+  const std::string both = "graspables:\n  - {object: target, hand: iiwa_link_ee, joints: [iiwa_joint_7], attach_mp: reach, release_mp: reach}\n";
+  EXPECT_NE(loadError(scenarioText() + both).find("give either joints (a hand with fingers) or attach_mp and release_mp"), std::string::npos);
+  const std::string unknown = "graspables:\n  - {object: target, hand: iiwa_link_ee, attach_mp: reach, release_mp: let_go}\n";
+  EXPECT_NE(loadError(scenarioText() + unknown).find("graspables[0].release_mp: unknown MP 'let_go'"), std::string::npos);
 }
