@@ -92,8 +92,12 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
     // A robot section with another URDF is another robot: the included one's initial pose, frames
     // and joint groups name that robot's joints and links, so it is replaced, not merged.
     YAML::Node included_root = other.root_;
-    const YAML::Node robot = root_["robot"], included_robot = included_root["robot"];
-    if (robot.IsMap() && robot["urdf"].IsScalar() && included_robot.IsMap() && included_robot["urdf"].IsScalar() &&
+    const YAML::Node& this_root = root_;  // const lookups add no keys
+    const YAML::Node robot = this_root["robot"], included_robot = other.root_["robot"];
+    auto urdfOf = [](const YAML::Node& robot_map) {  // IsDefined() first: a missing key gives an invalid node
+      return robot_map.IsDefined() && robot_map.IsMap() && robot_map["urdf"].IsDefined() && robot_map["urdf"].IsScalar();
+    };
+    if (urdfOf(robot) && urdfOf(included_robot) &&
         std::filesystem::absolute(relativePath(robot["urdf"].Scalar()), ec).lexically_normal() !=
             std::filesystem::path(included_robot["urdf"].Scalar()).lexically_normal())
       included_root.remove("robot");
