@@ -29,28 +29,36 @@ DivergenceMonitor::DivergenceMonitor(const robot::RobotModel& robot, const Diver
 bool DivergenceMonitor::check(double t, const Eigen::VectorXd& command, const Plant& plant) {
   const Eigen::VectorXd& q = plant.q();
   const std::vector<std::string>& names = robot_.jointNames();
-  std::ostringstream why;  // empty while nothing diverged
-  why.precision(4);
-  for (Eigen::Index i = 0; i < q.size(); ++i) {
-    const std::string& joint = names[static_cast<std::size_t>(i)];
+  // The first joint past a limit; the message is formatted only then (nothing allocates per step).
+  enum class Why { None, NotFinite, Limits, Lag } why = Why::None;
+  Eigen::Index joint = 0;
+  double amount = 0.0;
+  for (Eigen::Index i = 0; i < q.size() && why == Why::None; ++i) {
     const double outside = std::max(robot_.lowerLimits()[i] - q[i], q[i] - robot_.upperLimits()[i]);
     const double lag = std::abs(command[i] - q[i]);
+    joint = i;
     if (!std::isfinite(q[i]))
-      why << "joint '" << joint << "' is " << q[i];
+      why = Why::NotFinite, amount = q[i];
     else if (outside > limits_.limit_violation)
-      why << "joint '" << joint << "' is " << outside << " outside its limits (tolerance " << limits_.limit_violation << ")";
+      why = Why::Limits, amount = outside;
     else if (lag > limits_.tracking_error)
-      why << "joint '" << joint << "' lags its command by " << lag << " (tolerance " << limits_.tracking_error << ")";
-    else
-      continue;
-    break;
+      why = Why::Lag, amount = lag;
   }
-  if (why.str().empty() && plant.peakEffortRatio() > limits_.effort_ratio)
-    why << "a joint torque of " << plant.peakEffortRatio() << " times its effort limit was requested (tolerance "
-        << limits_.effort_ratio << ")";
-  if (!why.str().empty()) {
+  const bool effort_exploded = why == Why::None && plant.peakEffortRatio() > limits_.effort_ratio;
+  if (why != Why::None || effort_exploded) {
     std::ostringstream message;
-    message << "the plant diverged at t = " << t << " s: " << why.str();
+    message.precision(4);
+    message << "the plant diverged at t = " << t << " s: ";
+    const std::string& name = names[static_cast<std::size_t>(joint)];
+    if (effort_exploded)
+      message << "a joint torque of " << plant.peakEffortRatio() << " times its effort limit was requested (tolerance "
+              << limits_.effort_ratio << ")";
+    else if (why == Why::NotFinite)
+      message << "joint '" << name << "' is " << amount;
+    else if (why == Why::Limits)
+      message << "joint '" << name << "' is " << amount << " outside its limits (tolerance " << limits_.limit_violation << ")";
+    else
+      message << "joint '" << name << "' lags its command by " << amount << " (tolerance " << limits_.tracking_error << ")";
     message_ = message.str();
     return false;
   }
@@ -61,12 +69,14 @@ bool DivergenceMonitor::check(double t, const Eigen::VectorXd& command, const Pl
     const bool saturated = effort[i] > 0.0 && std::abs(torque[i]) >= effort[i] * (1.0 - 1e-12);
     int& steps = saturated_steps_[static_cast<std::size_t>(i)];
     steps = saturated ? steps + 1 : 0;
-    if (steps == limits_.saturation_warning_steps) {
-      std::ostringstream warning;
-      warning << "joint '" << names[static_cast<std::size_t>(i)] << "' saturated at its effort limit " << effort[i]
-              << " for " << steps << " control steps up to t = " << t << " s: it cannot follow its command";
-      warnings_.push_back(warning.str());
-    }
+    if (steps != limits_.saturation_warning_steps) continue;
+    ++saturation_stretches_;
+    if (saturation_stretches_ > kMaxWarnings) continue;
+    std::ostringstream warning;
+    warning << "joint '" << names[static_cast<std::size_t>(i)] << "' saturated at its effort limit " << effort[i] << " for "
+            << steps << " control steps up to t = " << t << " s: it cannot follow its command";
+    if (saturation_stretches_ == kMaxWarnings) warning << " (further saturations are counted, not listed)";
+    warnings_.push_back(warning.str());
   }
   return true;
 }

@@ -25,7 +25,10 @@ class DivergenceMonitor {
   bool check(double t, const Eigen::VectorXd& command, const Plant& plant);
 
   const std::string& message() const { return message_; }
+  /// At most kMaxWarnings; saturationStretches() counts them all.
   const std::vector<std::string>& warnings() const { return warnings_; }
+  int saturationStretches() const { return saturation_stretches_; }
+  static constexpr int kMaxWarnings = 10;
 
  private:
   const robot::RobotModel& robot_;
@@ -33,6 +36,7 @@ class DivergenceMonitor {
   std::vector<int> saturated_steps_;  ///< per joint: consecutive saturated control steps
   std::string message_;
   std::vector<std::string> warnings_;
+  int saturation_stretches_ = 0;
 };
 
 }  // namespace rhomp::plant

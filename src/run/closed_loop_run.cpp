@@ -281,6 +281,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     }
   }
   summary.warnings = divergence.warnings();
+  summary.saturation_stretches = divergence.saturationStretches();
   summary.steps = steps;
   summary.duration_s = steps * sc.dt;
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
@@ -343,6 +344,7 @@ std::string summaryJson(const RunSummary& s) {
   out["max_limit_violation_rad"] = s.max_limit_violation_rad;
   out["plant_diverged"] = s.plant_diverged;
   out["plant_divergence"] = s.plant_diverged ? Json(s.plant_divergence) : Json(nullptr);
+  out["saturation_stretches"] = s.saturation_stretches;
   out["warnings"] = s.warnings;
   out["min_distance_m"] = s.min_distance_m;
   out["min_joint_limit_margin_rad"] = s.min_joint_limit_margin_rad;

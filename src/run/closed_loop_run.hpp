@@ -100,6 +100,7 @@ struct RunSummary {
   bool plant_diverged = false;
   std::string plant_divergence;
   std::vector<std::string> warnings;  ///< e.g. a joint saturated at its effort limit for a while
+  int saturation_stretches = 0;       ///< times a joint stayed saturated for saturation_warning_steps
   int realtime_overruns = 0;        ///< wall clock: control steps that ended after their deadline
   double realtime_max_lateness_ms = 0.0;  ///< wall clock: the latest a step ended after its deadline
 };
