@@ -44,6 +44,10 @@ struct CollisionModel::Geometry {
 
 namespace {
 
+/// A mesh's convex hull leaves out points less than this above its facets (simplifyHull) and is
+/// grown by how far they lie outside.
+constexpr double kHullTolerance = 1e-3;  // [m]
+
 /// FCL geometry and the bounding volumes of a shape (see CollisionShape).
 std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCollision meshes, CollisionShape& bounds) {
   bounds.bound_center.setZero();
@@ -67,7 +71,6 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCo
     case Shape::Kind::Mesh: {
       TriangleMesh mesh = loadTriangleMesh(shape.mesh_file, shape.mesh_scale);
       if (meshes == MeshCollision::ConvexHull) mesh = convexHull(mesh, shape.mesh_file);
-      bounds.triangles = std::make_shared<const TriangleMesh>(mesh);
       Eigen::Vector3d lower = mesh.vertices.front(), upper = mesh.vertices.front();
       for (const Eigen::Vector3d& v : mesh.vertices) {
         lower = lower.cwiseMin(v);
@@ -78,7 +81,15 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCo
       bounds.bound_radius = 0.0;
       for (const Eigen::Vector3d& v : mesh.vertices)
         bounds.bound_radius = std::max(bounds.bound_radius, (v - bounds.bound_center).norm());
-      if (meshes == MeshCollision::ConvexHull) {  // GJK on the hull's support function
+      if (meshes == MeshCollision::ConvexHull) {  // GJK on the support function of a simplified hull, grown
+        SimplifiedHull simple = simplifyHull(mesh, kHullTolerance, shape.mesh_file);
+        mesh = std::move(simple.mesh);
+        bounds.inflation = simple.inflation;  // the bounds of the full hull, grown likewise, stay conservative
+        bounds.bound_radius += simple.inflation;
+        bounds.bound_half_extents.array() += simple.inflation;
+      }
+      bounds.triangles = std::make_shared<const TriangleMesh>(mesh);
+      if (meshes == MeshCollision::ConvexHull) {
         auto faces = std::make_shared<std::vector<int>>();
         faces->reserve(4 * mesh.triangles.size());
         for (const Eigen::Vector3i& t : mesh.triangles) faces->insert(faces->end(), {3, t[0], t[1], t[2]});
@@ -665,6 +676,17 @@ bool CollisionModel::calcCapsuleBoxDistance(int p, CollisionData& data) const {
 }
 
 void CollisionModel::calcGeneralPairDistance(int p, CollisionData& data) const {
+  calcGjkPairDistance(p, data);
+  // Simplified hulls are grown by their inflation: the distance and the points move along n.
+  const CollisionShape &a = shapes_[pairs_[p].a], &b = shapes_[pairs_[p].b];
+  if (a.inflation == 0.0 && b.inflation == 0.0) return;
+  PairDistance& out = data.pair[p];
+  out.distance -= a.inflation + b.inflation;
+  out.point_a -= a.inflation * out.normal;
+  out.point_b += b.inflation * out.normal;
+}
+
+void CollisionModel::calcGjkPairDistance(int p, CollisionData& data) const {
   const CollisionPair& pair = pairs_[p];
   const Eigen::Isometry3d& pose_a = data.shape_pose[pair.a];
   const Eigen::Isometry3d& pose_b = data.shape_pose[pair.b];

@@ -47,9 +47,10 @@ struct EnvironmentObject {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
 };
 
-/// How a mesh's distance is computed: GJK on its convex hull (fast, and the distance of convex
-/// shapes; concave parts are filled in) or exactly on its triangles (a BVH; slower by about the
-/// triangle count's logarithm and not C1 across triangle edges).
+/// How a mesh's distance is computed: GJK on its convex hull (fast; concave parts are filled in),
+/// simplified to the vertices more than 1 mm above its facets and grown by how far the others lie
+/// outside (about 1 mm), so that distances stay conservative; or exactly on its triangles (a BVH;
+/// slower by about the triangle count's logarithm and not C1 across triangle edges).
 enum class MeshCollision { ConvexHull, Exact };
 
 /// Which pairs the model checks, and how.
@@ -99,6 +100,8 @@ struct CollisionShape {
   /// A mesh shape's triangles as collision uses them (its convex hull, or the mesh itself), in
   /// the shape frame, for drawing; empty for primitives.
   std::shared_ptr<const TriangleMesh> triangles;
+  /// [m] a simplified hull (convex_hull.hpp) is taken grown by this: its distances are conservative.
+  double inflation = 0.0;
 };
 
 /// A pair of shape indices: `a` a robot shape and `b` a robot or object shape, or `a` a carriable
@@ -245,8 +248,9 @@ class CollisionModel {
   void calcPairDistance(int pair, CollisionData& data) const;
   /// Sphere/capsule against box, exact; false when they touch or penetrate.
   bool calcCapsuleBoxDistance(int pair, CollisionData& data) const;
-  /// FCL: GJK for the distance, the contact query (MPR) in penetration.
+  /// FCL: GJK for the distance, the contact query (MPR) in penetration; minus the shapes' inflation.
   void calcGeneralPairDistance(int pair, CollisionData& data) const;
+  void calcGjkPairDistance(int pair, CollisionData& data) const;
   void setNormalFromPoints(int pair, CollisionData& data) const;
   /// The link that moves a shape: its own, the one carrying it (an object), -1 if none does.
   int movingLink(const CollisionShape& shape, const CollisionData& data) const;

@@ -1,6 +1,9 @@
 #include "robot/convex_hull.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <memory>
 #include <vector>
@@ -15,7 +18,7 @@ extern "C" {
 
 namespace rhomp::robot {
 
-TriangleMesh convexHull(const TriangleMesh& mesh, const std::string& source) {
+TriangleMesh convexHull(const TriangleMesh& mesh, const std::string& source, double outside_tolerance) {
   std::vector<coordT> points;
   points.reserve(3 * mesh.vertices.size());
   for (const Eigen::Vector3d& v : mesh.vertices) points.insert(points.end(), {v.x(), v.y(), v.z()});
@@ -24,9 +27,11 @@ TriangleMesh convexHull(const TriangleMesh& mesh, const std::string& source) {
   qhT qh_state;
   qhT* qh = &qh_state;
   qh_zero(qh, errors.get());
-  char options[] = "qhull Qt";  // triangulated facets
+  // Triangulated facets; Wn: points less than n above a facet are not made hull vertices.
+  std::string options = "qhull Qt";
+  if (outside_tolerance > 0.0) options += " W" + std::to_string(outside_tolerance);
   const int status = qh_new_qhull(qh, 3, static_cast<int>(mesh.vertices.size()), points.data(), /*ismalloc=*/False,
-                                  options, nullptr, errors.get());
+                                  options.data(), nullptr, errors.get());
   TriangleMesh hull;
   if (status == 0) {
     std::map<int, int> index;  // Qhull point id -> hull vertex
@@ -59,6 +64,58 @@ TriangleMesh convexHull(const TriangleMesh& mesh, const std::string& source) {
                      " vertices (a flat or degenerate mesh?)" + (reason.empty() ? "" : ": Qhull: " + reason));
   }
   return hull;
+}
+
+namespace {
+
+/// Distance from p to the triangle (a, b, c): the closest point by its Voronoi region (Ericson,
+/// Real-Time Collision Detection, 5.1.5).
+double pointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return ap.norm();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return bp.norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return cp.norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0)
+    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  const double denominator = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * denominator) + ac * (vc * denominator))).norm();
+}
+
+}  // namespace
+
+SimplifiedHull simplifyHull(const TriangleMesh& hull, double tolerance, const std::string& source) {
+  SimplifiedHull result;
+  result.mesh = convexHull(hull, source, tolerance);
+  // How far the vertices lie outside: the distance to the nearest triangle of the simplified hull
+  // for those outside a face plane (the others are inside, at 0).
+  const TriangleMesh& m = result.mesh;
+  for (const Eigen::Vector3d& p : hull.vertices) {
+    bool outside = false;
+    for (const Eigen::Vector3i& t : m.triangles) {
+      const Eigen::Vector3d& a = m.vertices[t[0]];
+      if ((m.vertices[t[1]] - a).cross(m.vertices[t[2]] - a).dot(p - a) > 0.0) {
+        outside = true;
+        break;
+      }
+    }
+    if (!outside) continue;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3i& t : m.triangles)
+      nearest = std::min(nearest, pointTriangleDistance(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
+    result.inflation = std::max(result.inflation, nearest);
+  }
+  return result;
 }
 
 }  // namespace rhomp::robot

@@ -14,6 +14,7 @@
 #include "common/input_error.hpp"
 #include "common/pose.hpp"
 #include "robot/collision_model.hpp"
+#include "robot/convex_hull.hpp"
 #include "scenario/scene_file.hpp"
 #include "test_support.hpp"
 
@@ -502,6 +503,35 @@ TEST(CollisionModel, ConvexHullFillsConcavitiesAndNeverLiesBeyondTheMesh) {
     EXPECT_NE(std::string(error.what()).find("flat.stl: no convex hull of its 3 vertices"), std::string::npos) << error.what();
   }
   EXPECT_EQ(meshDistances(flat.path(), MeshCollision::Exact, {Eigen::Vector3d(0, 0, 1)}).size(), 1u);  // exact still works
+}
+
+TEST(ConvexHull, SimplifiedHullsHaveFewVerticesAndAConservativeInflation) {
+  // 3000 points on a sphere of radius 0.1 m (a finely tessellated round link).
+  TriangleMesh sphere;
+  const int n = 3000;
+  for (int k = 0; k < n; ++k) {
+    const double z = 1.0 - (2.0 * k + 1.0) / n, r = std::sqrt(1.0 - z * z), phi = M_PI * (3.0 - std::sqrt(5.0)) * k;
+    sphere.vertices.emplace_back(0.1 * r * std::cos(phi), 0.1 * r * std::sin(phi), 0.1 * z);
+  }
+  const TriangleMesh hull = convexHull(sphere, "sphere");
+  EXPECT_EQ(hull.vertices.size(), sphere.vertices.size());  // every point is extreme
+  const SimplifiedHull simple = simplifyHull(hull, 1e-3, "sphere");
+  std::cout << "[ hull ] " << hull.vertices.size() << " vertices -> " << simple.mesh.vertices.size() << ", inflation "
+            << simple.inflation << " m\n";
+  EXPECT_LT(simple.mesh.vertices.size(), hull.vertices.size() / 4);
+  EXPECT_GT(simple.inflation, 0.0);
+  EXPECT_LT(simple.inflation, 1.5e-3);
+  // Grown by the inflation it holds every point: no point lies farther above a face plane.
+  double worst = 0.0;
+  for (const Eigen::Vector3d& p : hull.vertices)
+    for (const Eigen::Vector3i& t : simple.mesh.triangles) {
+      const Eigen::Vector3d& a = simple.mesh.vertices[t[0]];
+      const Eigen::Vector3d normal = (simple.mesh.vertices[t[1]] - a).cross(simple.mesh.vertices[t[2]] - a).normalized();
+      worst = std::max(worst, normal.dot(p - a));
+    }
+  EXPECT_LE(worst, simple.inflation + 1e-12);
+  // Its vertices are points of the hull: it lies inside.
+  for (const Eigen::Vector3d& v : simple.mesh.vertices) EXPECT_NEAR(v.norm(), 0.1, 1e-12);
 }
 
 TEST(CollisionModel, CalcOverwritesNanFilledData) {

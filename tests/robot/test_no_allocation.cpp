@@ -216,7 +216,10 @@ TEST(NoAllocation, EksSweepsAfterTheFirst) {
     settings.threads = 2;
     settings.step_tolerance = settings.relative_decrease_tolerance = 0.0;  // every sweep runs
     rhomp::eks::ExtendedKalmanSmoother smoother(settings);
-    smoother.solve(*problem, start);  // sizes the workspace
+    // Sizes the workspace. Three times: on a loaded machine the pool may run a whole solve without
+    // its worker (ThreadPool's contention fallback), and a slot's first time steps of some kind can
+    // still size something (seen once in a loaded ctest run: 8 mallocs against 2).
+    for (int warm = 0; warm < 3; ++warm) smoother.solve(*problem, start);
     allocations = 0;
     counting = true;
     const rhomp::eks::EksResult result = smoother.solve(*problem, start);
