@@ -44,12 +44,10 @@ struct CollisionModel::Geometry {
 
 namespace {
 
-/// A mesh's convex hull leaves out points less than this above its facets (simplifyHull) and is
-/// grown by how far they lie outside.
-constexpr double kHullTolerance = 1e-3;  // [m]
-
 /// FCL geometry and the bounding volumes of a shape (see CollisionShape).
-std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCollision meshes, CollisionShape& bounds) {
+std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, const CollisionPairOptions& options,
+                                                      CollisionShape& bounds) {
+  const MeshCollision meshes = options.meshes;
   bounds.bound_center.setZero();
   switch (shape.kind) {
     case Shape::Kind::Sphere:
@@ -81,8 +79,8 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& shape, MeshCo
       bounds.bound_radius = 0.0;
       for (const Eigen::Vector3d& v : mesh.vertices)
         bounds.bound_radius = std::max(bounds.bound_radius, (v - bounds.bound_center).norm());
-      if (meshes == MeshCollision::ConvexHull) {  // GJK on the support function of a simplified hull, grown
-        SimplifiedHull simple = simplifyHull(mesh, kHullTolerance, shape.mesh_file);
+      if (meshes == MeshCollision::ConvexHull && options.hull_tolerance > 0.0) {  // simplified, grown
+        SimplifiedHull simple = simplifyHull(mesh, options.hull_tolerance, shape.mesh_file);
         mesh = std::move(simple.mesh);
         bounds.inflation = simple.inflation;  // the bounds of the full hull, grown likewise, stay conservative
         bounds.bound_radius += simple.inflation;
@@ -477,7 +475,7 @@ CollisionModel::CollisionModel(const RobotModel& robot, std::vector<EnvironmentO
   const RobotDescription& description = robot.description();
   auto addShape = [this, &options](CollisionShape shape, const std::string& owner) {
     try {
-      geometry_->per_shape.push_back(makeGeometry(shape.shape, options.meshes, shape));
+      geometry_->per_shape.push_back(makeGeometry(shape.shape, options, shape));
       const Shape& s = shape.shape;
       geometry_->as_capsule.push_back(
           s.kind == Shape::Kind::Sphere    ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, 0.0))

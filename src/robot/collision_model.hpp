@@ -48,14 +48,16 @@ struct EnvironmentObject {
 };
 
 /// How a mesh's distance is computed: GJK on its convex hull (fast; concave parts are filled in),
-/// simplified to the vertices more than 1 mm above its facets and grown by how far the others lie
-/// outside (about 1 mm), so that distances stay conservative; or exactly on its triangles (a BVH;
-/// slower by about the triangle count's logarithm and not C1 across triangle edges).
+/// simplified to the vertices more than CollisionPairOptions::hull_tolerance above its facets and
+/// grown by how far the others lie outside (about that tolerance), so that distances stay
+/// conservative; or exactly on its triangles (a BVH; slower by about the triangle count's
+/// logarithm and not C1 across triangle edges).
 enum class MeshCollision { ConvexHull, Exact };
 
 /// Which pairs the model checks, and how.
 struct CollisionPairOptions {
   MeshCollision meshes = MeshCollision::ConvexHull;
+  double hull_tolerance = 1e-3;  ///< [m] of the hull simplification (0: the full hull, no growth)
   /// false: no pairs at all (the shapes are still placed, e.g. for drawing): no collision avoidance.
   bool enabled = true;
   /// Never checked: shapes on one link, or on links joined by fixed joints (their distance is constant).

@@ -272,7 +272,8 @@ class Builder {
   void readCollision(const YAML::Node& node, const YAML::Node& graspables) {
     robot::CollisionPairOptions options;
     if (r_.has(r_.root(), "collision")) {
-      r_.expectMap(node, "collision", {"enabled", "meshes", "margin", "slope", "weight", "exclude", "touching_distance"});
+      r_.expectMap(node, "collision",
+                   {"enabled", "meshes", "hull_tolerance", "margin", "slope", "weight", "exclude", "touching_distance"});
       r_.setEnclosing(node);
       if (r_.has(node, "enabled")) options.enabled = r_.boolean(node["enabled"], "collision.enabled");
       if (r_.has(node, "meshes")) {
@@ -281,6 +282,8 @@ class Builder {
           r_.fail(node["meshes"], "collision.meshes", "expected convex_hull or exact, got '" + meshes + "'");
         options.meshes = meshes == "exact" ? robot::MeshCollision::Exact : robot::MeshCollision::ConvexHull;
       }
+      if (r_.has(node, "hull_tolerance"))
+        options.hull_tolerance = r_.nonNegative(node["hull_tolerance"], "collision.hull_tolerance");
       if (r_.has(node, "margin")) collision_cost_.margin = r_.positive(node["margin"], "collision.margin");
       if (r_.has(node, "slope")) collision_cost_.slope = r_.nonNegative(node["slope"], "collision.slope");
       if (r_.has(node, "weight")) collision_cost_.weight = r_.nonNegative(node["weight"], "collision.weight");
