@@ -24,14 +24,15 @@ TriangleMesh convexHull(const TriangleMesh& mesh, const std::string& source, dou
   for (const Eigen::Vector3d& v : mesh.vertices) points.insert(points.end(), {v.x(), v.y(), v.z()});
   // Qhull reports to a FILE*: a temporary one, read back for the message.
   const std::unique_ptr<FILE, int (*)(FILE*)> errors(std::tmpfile(), &std::fclose);
+  FILE* const error_file = errors ? errors.get() : stderr;  // no temporary file: Qhull's words on stderr
   qhT qh_state;
   qhT* qh = &qh_state;
-  qh_zero(qh, errors.get());
+  qh_zero(qh, error_file);
   // Triangulated facets; Wn: points less than n above a facet are not made hull vertices.
   std::string options = "qhull Qt";
   if (outside_tolerance > 0.0) options += " W" + std::to_string(outside_tolerance);
   const int status = qh_new_qhull(qh, 3, static_cast<int>(mesh.vertices.size()), points.data(), /*ismalloc=*/False,
-                                  options.data(), nullptr, errors.get());
+                                  options.data(), nullptr, error_file);
   TriangleMesh hull;
   if (status == 0) {
     std::map<int, int> index;  // Qhull point id -> hull vertex
@@ -58,8 +59,10 @@ TriangleMesh convexHull(const TriangleMesh& mesh, const std::string& source, dou
   qh_memfreeshort(qh, &long_blocks, &long_bytes);
   if (status != 0 || hull.triangles.size() < 4) {
     std::string reason;
-    std::rewind(errors.get());
-    for (int c; (c = std::fgetc(errors.get())) != EOF && reason.size() < 300;) reason += c == '\n' ? ' ' : static_cast<char>(c);
+    if (errors) {
+      std::rewind(errors.get());
+      for (int c; (c = std::fgetc(errors.get())) != EOF && reason.size() < 300;) reason += c == '\n' ? ' ' : static_cast<char>(c);
+    }
     throw InputError(source + ": no convex hull of its " + std::to_string(mesh.vertices.size()) +
                      " vertices (a flat or degenerate mesh?)" + (reason.empty() ? "" : ": Qhull: " + reason));
   }
