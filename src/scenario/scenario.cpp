@@ -359,6 +359,20 @@ class Builder {
     }
   }
 
+  /// parameters.plant.divergence (plant::DivergenceLimits).
+  void readDivergence(const YAML::Node& d, const std::string& dk, plant::DivergenceLimits& limits) {
+    r_.expectMap(d, dk, {"limit_violation", "tracking_error", "effort_ratio", "saturation_warning_steps"});
+    r_.setEnclosing(d);
+    if (r_.has(d, "limit_violation")) limits.limit_violation = r_.positive(d["limit_violation"], dk + ".limit_violation");
+    if (r_.has(d, "tracking_error")) limits.tracking_error = r_.positive(d["tracking_error"], dk + ".tracking_error");
+    if (r_.has(d, "effort_ratio")) limits.effort_ratio = r_.positive(d["effort_ratio"], dk + ".effort_ratio");
+    if (r_.has(d, "saturation_warning_steps")) {
+      limits.saturation_warning_steps = r_.integer(d["saturation_warning_steps"], dk + ".saturation_warning_steps");
+      if (limits.saturation_warning_steps <= 0)
+        r_.fail(d["saturation_warning_steps"], dk + ".saturation_warning_steps", "must be a positive number of steps");
+    }
+  }
+
   struct PendingAttachment {
     std::size_t graspable;
     YAML::Node attach, release;
@@ -487,25 +501,11 @@ class Builder {
       r_.expectMap(n, k, {"servo_rate_hz", "natural_frequency_hz", "damping_ratio", "integrator_accuracy", "divergence"});
       r_.setEnclosing(n);
       plant::PlantSettings& p = s_.plant;
-      if (r_.has(n, "divergence")) {
-        const YAML::Node d = n["divergence"];
-        const std::string dk = k + ".divergence";
-        r_.expectMap(d, dk, {"limit_violation", "tracking_error", "effort_ratio", "saturation_warning_steps"});
-        r_.setEnclosing(d);
-        plant::DivergenceLimits& limits = p.divergence;
-        if (r_.has(d, "limit_violation")) limits.limit_violation = r_.positive(d["limit_violation"], dk + ".limit_violation");
-        if (r_.has(d, "tracking_error")) limits.tracking_error = r_.positive(d["tracking_error"], dk + ".tracking_error");
-        if (r_.has(d, "effort_ratio")) limits.effort_ratio = r_.positive(d["effort_ratio"], dk + ".effort_ratio");
-        if (r_.has(d, "saturation_warning_steps")) {
-          limits.saturation_warning_steps = r_.integer(d["saturation_warning_steps"], dk + ".saturation_warning_steps");
-          if (limits.saturation_warning_steps <= 0)
-            r_.fail(d["saturation_warning_steps"], dk + ".saturation_warning_steps", "must be a positive number of steps");
-        }
-      }
       if (r_.has(n, "servo_rate_hz")) p.servo_rate_hz = r_.positive(n["servo_rate_hz"], k + ".servo_rate_hz");
       if (r_.has(n, "natural_frequency_hz")) p.natural_frequency_hz = r_.positive(n["natural_frequency_hz"], k + ".natural_frequency_hz");
       if (r_.has(n, "damping_ratio")) p.damping_ratio = r_.nonNegative(n["damping_ratio"], k + ".damping_ratio");
       if (r_.has(n, "integrator_accuracy")) p.integrator_accuracy = r_.positive(n["integrator_accuracy"], k + ".integrator_accuracy");
+      if (r_.has(n, "divergence")) readDivergence(n["divergence"], k + ".divergence", p.divergence);
       try {
         p.validate();
       } catch (const InputError& error) {

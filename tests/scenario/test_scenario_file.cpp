@@ -73,6 +73,10 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
               "parameters.receding_horizon.deadline_margin_steps: must be in [0, block_steps)");
   expectError("  dt: 0.025\n", "  dt: 0.025\n  plant: {natural_frequency_hz: 200}\n", "plant.natural_frequency_hz: must be below");
   expectError("  dt: 0.025\n", "  dt: 0.025\n  plant: {servo_rate: 200}\n", "parameters.plant.servo_rate: unknown key");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  plant: {divergence: {tracking_error: -1}}\n",
+              "parameters.plant.divergence.tracking_error: expected a positive number, got '-1'");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  plant: {divergence: {saturation_warning_steps: 0}}\n",
+              "parameters.plant.divergence.saturation_warning_steps: must be a positive number of steps");
   expectError("collision: {enabled: false}", "collision: {enabled: false, hull_tolerance: -1}",
               "collision.hull_tolerance: expected a non-negative number, got '-1'");
   expectError("collision: {enabled: false}", "collision: {enabled: false, meshes: blobs}",
