@@ -15,6 +15,20 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(BUILD_TESTING "Build the GoogleTest suite (run with ctest)" ON)
 option(BUILD_BENCHMARKS "Build the Google Benchmark programs in validation/benchmarks" ON)
 
+# The building machine's vector instructions (AVX2 and FMA on current x86): the EKS's block algebra
+# and the transition derivatives run about 1.3x faster (validation/benchmarks). Eigen's alignment
+# stays at 16 bytes, so that objects shared with libraries built without them (FCL's Eigen types)
+# keep their layout. Turn it off for binaries that must run on other processors.
+option(RHOMP_NATIVE_ARCH "Compile for the instruction set of the building machine (-march=native)" ON)
+if(RHOMP_NATIVE_ARCH)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native RHOMP_COMPILER_HAS_MARCH_NATIVE)
+  if(RHOMP_COMPILER_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+    add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+  endif()
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})

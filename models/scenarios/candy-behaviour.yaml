@@ -87,9 +87,11 @@ optimizer:
   similarity:
     frames: [{link: r_hand_link, point: [0, 0, -0.15]}, {link: l_hand_link, point: [0, 0, -0.15]}]
     joints: [r_finger_a, r_finger_b, l_finger_a, l_finger_b]
-  # Online budget: stop when a sweep gains less than 1e-4 of J; df/dq is reused while a state
-  # moves less than 1e-3 (rad, activation) from where it was differenced.
-  eks: {max_sweeps: 20, relative_decrease_tolerance: 1.0e-4, relinearization_tolerance: 1.0e-3, initial_damping: 0.1}
+  # Online budget: stop when a sweep gains less than 1e-4 of J or less than 1e-3 of the solve's
+  # gain so far (progress_tolerance, the default); df/dq is reused while a state moves less than
+  # 1e-3 (rad, activation) from where it was differenced. The first sweep's damping is the
+  # default 1e-3: with exact derivatives the Gauss-Newton model is trusted from the start.
+  eks: {max_sweeps: 20, relative_decrease_tolerance: 1.0e-4, relinearization_tolerance: 1.0e-3}
 
 mps:
   # --- right hand, positions of the point between the finger tips ---

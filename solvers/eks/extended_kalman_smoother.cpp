@@ -26,7 +26,7 @@ double millisecondsSince(std::chrono::steady_clock::time_point started) {
 
 void EksSettings::validate() const {
   if (max_sweeps < 0 || !(initial_damping >= 0.0) || !(step_tolerance >= 0.0) || !(relative_decrease_tolerance >= 0.0) ||
-      !(relinearization_tolerance >= 0.0) || threads < 0)
+      !(progress_tolerance >= 0.0) || !(relinearization_tolerance >= 0.0) || threads < 0)
     throw InputError("eks settings: max_sweeps, initial_damping, the tolerances and threads must not be negative (got max_sweeps " +
                      std::to_string(max_sweeps) + ", initial_damping " + std::to_string(initial_damping) + ", threads " +
                      std::to_string(threads) + ")");
@@ -623,7 +623,8 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       damping *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain_ratio - 1.0, 3));
       nu = 2.0;
       if (step < settings_.step_tolerance ||
-          decrease <= settings_.relative_decrease_tolerance * std::max(1.0, std::abs(objective))) {
+          decrease <= settings_.relative_decrease_tolerance * std::max(1.0, std::abs(objective)) ||
+          decrease <= settings_.progress_tolerance * (result.initial_objective - objective)) {
         result.converged = true;
         break;
       }

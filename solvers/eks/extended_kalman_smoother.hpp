@@ -22,7 +22,7 @@
 /// where they were taken (AICO's relocation rule); values and cost Jacobians are always exact.
 /// Each candidate is projected onto the problem's stateDomain (the activations onto [0, 1]),
 /// and variables on a face of it whose descent leaves it are held. Stops on a small step, a small
-/// relative decrease or the sweep limit; an interruption flag, checked between sweeps, returns
+/// relative decrease, a small decrease against the progress so far or the sweep limit; an interruption flag, checked between sweeps, returns
 /// the best trajectory found so far.
 
 #include <atomic>
@@ -44,6 +44,11 @@ struct EksSettings {
   double initial_damping = 1e-3;  ///< mu of the first sweep (0: a plain Gauss-Newton sweep)
   double step_tolerance = 1e-8;   ///< stop when max |delta| falls below it
   double relative_decrease_tolerance = 1e-10;  ///< stop when an accepted sweep lowers J by less, relative
+  /// Stop when an accepted sweep lowers J by less than this fraction of what the solve has gained
+  /// so far, J(initial) - J. Unlike the relative decrease it does not count the part of J no step
+  /// can change (costs of the fixed x_0, pairs held in contact): on the candy blocks the last of
+  /// 20 sweeps gained 1e-4 of J, a quarter of a percent of the solve's gain (0: off).
+  double progress_tolerance = 1e-3;
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
   int threads = 0;  ///< threads in all, the caller's included (0: one per core)
   /// Add the positive part of the problem's exact transition curvature

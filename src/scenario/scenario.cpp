@@ -594,8 +594,8 @@ class Builder {
     if (r_.has(node, "eks")) {
       const YAML::Node n = node["eks"];
       const std::string k = key + ".eks";
-      r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "relinearization_tolerance",
-                          "threads"});
+      r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "progress_tolerance",
+                          "relinearization_tolerance", "threads"});
       r_.setEnclosing(n);
       if (r_.has(n, "max_sweeps")) {
         o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
@@ -605,6 +605,8 @@ class Builder {
       if (r_.has(n, "step_tolerance")) o.eks.step_tolerance = r_.positive(n["step_tolerance"], k + ".step_tolerance");
       if (r_.has(n, "relative_decrease_tolerance"))
         o.eks.relative_decrease_tolerance = r_.positive(n["relative_decrease_tolerance"], k + ".relative_decrease_tolerance");
+      if (r_.has(n, "progress_tolerance"))
+        o.eks.progress_tolerance = r_.nonNegative(n["progress_tolerance"], k + ".progress_tolerance");
       if (r_.has(n, "relinearization_tolerance"))
         o.eks.relinearization_tolerance = r_.nonNegative(n["relinearization_tolerance"], k + ".relinearization_tolerance");
       if (r_.has(n, "threads")) {

@@ -270,6 +270,7 @@ TEST(Ipopt, AgreesWithTheEksOnASmoothChain) {
   const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(3, 6);
   eks::EksSettings settings;
   settings.max_sweeps = 100;
+  settings.progress_tolerance = 0.0;  // to the stationary point
   const eks::EksResult eks = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
   const ipopt::IpoptResult reference = ipopt::IpoptSolver().solve(pendulum, start);
   ASSERT_TRUE(reference.success) << reference.status;

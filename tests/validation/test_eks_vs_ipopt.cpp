@@ -67,7 +67,9 @@ TEST(EksIpoptValidation, PolishGapCertifiesAnOptimum) {
   const ipopt::IpoptSolver ipopt;
   // Linear-quadratic: the EKS's solution is the optimum, Ipopt finds nothing below it.
   const test::LinearChain chain(8, 3, 2, 5);
-  eks::ExtendedKalmanSmoother smoother;
+  eks::EksSettings tight;
+  tight.progress_tolerance = 0.0;  // past the damped first sweep, to the optimum
+  eks::ExtendedKalmanSmoother smoother(tight);
   const eks::EksResult exact = smoother.solve(chain, Eigen::MatrixXd::Zero(3, 8));
   const validation::IpoptSolve at_optimum = validation::solveFrom(ipopt, chain, exact.states);
   ASSERT_TRUE(at_optimum.converged) << at_optimum.status;

@@ -1,5 +1,6 @@
 /// The horizon optimizer on the candy scenario: the EKS for T_h = 80 from the prior (cold) and
-/// from the previous block's solution (warm, as the receding horizon runs it), on 1 and 2
+/// from what the receding horizon starts it from (warm: the previous block's solution shifted,
+/// where its J is below the prior's, else the prior; counter warm_started), on 1 and 2
 /// threads; one sweep for T_h = 40 .. 320; the transition's derivative df/dx of one time step,
 /// exact against forward differences; the MP layer's control step (the unit of the ratio
 /// "warm solve / control step"); Ipopt on the same problems. The problems are the blocks of the
@@ -28,7 +29,8 @@ struct Case {
   Case(const Case&) = delete;
   predict::Prediction prior;
   std::unique_ptr<optimize::HorizonProblem> problem;
-  Eigen::MatrixXd warm;  ///< BlockPlanner::warmStart of the block before
+  Eigen::MatrixXd warm;  ///< what BlockPlanner::plan starts from: the warm start of the block before, or the prior
+  bool warm_started = false;  ///< the warm start's J was below the prior's
 };
 
 struct Fixture {
@@ -63,8 +65,12 @@ struct Fixture {
     c.prior = s.simulator->predict(block_starts[i], horizon_steps, 0.0, ws);
     c.problem = scenario::makeHorizonProblem(s, c.prior);
     c.warm = c.problem->priorStates();
-    if (horizon_steps == s.horizon_steps)
-      c.warm = horizon::BlockPlanner::warmStart(previous_plans[4 * i + 1].result.states, c.warm, s.block_steps);
+    if (horizon_steps == s.horizon_steps) {  // as BlockPlanner::plan chooses
+      const Eigen::MatrixXd warm = horizon::BlockPlanner::warmStart(previous_plans[4 * i + 1].result.states, c.warm, s.block_steps);
+      auto data = c.problem->createData();
+      c.warm_started = c.problem->calcObjective(*data, warm) < c.problem->calcObjective(*data, c.warm);
+      if (c.warm_started) c.warm = warm;
+    }
     return result;
   }
 };
@@ -79,11 +85,12 @@ void BM_Eks(benchmark::State& bench, int horizon_steps, bool warm) {
   settings.threads = static_cast<int>(bench.range(0));
   eks::ExtendedKalmanSmoother smoother(settings);
   std::size_t i = 0;
-  double sweeps = 0, linearizations = 0, objective = 0, linearize = 0, factorize = 0, evaluate = 0;
+  double sweeps = 0, linearizations = 0, objective = 0, linearize = 0, factorize = 0, evaluate = 0, warm_started = 0;
   for (auto _ : bench) {
     const Case& c = *cases[i++ % cases.size()];
     const eks::EksResult result = smoother.solve(*c.problem, warm ? c.warm : c.problem->priorStates());
     sweeps += result.sweeps;
+    warm_started += warm && c.warm_started;
     linearizations += result.linearizations;
     objective += result.objective;
     linearize += result.times.linearize;
@@ -92,6 +99,7 @@ void BM_Eks(benchmark::State& bench, int horizon_steps, bool warm) {
   }
   const double runs = static_cast<double>(bench.iterations());
   bench.counters["sweeps"] = sweeps / runs;
+  if (warm) bench.counters["warm_started"] = warm_started / runs;  // fraction of solves the warm start served
   bench.counters["linearizations"] = linearizations / runs;
   bench.counters["objective"] = objective / runs;  // mean J at the end: cold and warm solve the same problems
   bench.counters["linearize_ms"] = linearize / runs;
