@@ -45,9 +45,9 @@ struct EksSettings {
   double step_tolerance = 1e-8;   ///< stop when max |delta| falls below it
   double relative_decrease_tolerance = 1e-10;  ///< stop when an accepted sweep lowers J by less, relative
   /// Stop when an accepted sweep lowers J by less than this fraction of what the solve has gained
-  /// so far, J(initial) - J. Unlike the relative decrease it does not count the part of J no step
-  /// can change (costs of the fixed x_0, pairs held in contact): on the candy blocks the last of
-  /// 20 sweeps gained 1e-4 of J, a quarter of a percent of the solve's gain (0: off).
+  /// so far, J(initial) - J (0: off). Unlike the relative decrease it does not count the part of J
+  /// no step changes (costs of the fixed x_0, pairs that stay in the margin), which on the candy
+  /// blocks is most of J: there the sweeps after this test stops gain about 1e-4 of J each.
   double progress_tolerance = 1e-3;
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
   int threads = 0;  ///< threads in all, the caller's included (0: one per core)

@@ -12,15 +12,17 @@ bench=${BENCH_OPTIMIZER:-$root/build/validation/benchmarks/bench_optimizer}
 rhomp=${RHOMP_BIN:-$root/build/src/rhomp}
 competitor=${1:-busy}
 runs=${2:-5}
+# The competitor runs in a process group of its own (setsid), which the exit trap ends whole.
 case "$competitor" in
-  busy) (while :; do :; done) & ;;
-  rho) (while :; do "$rhomp" run "$root/models/scenarios/candy.yaml" --mode rho --out "$(mktemp -d)" >/dev/null 2>&1; done) & ;;
+  busy) setsid bash -c 'while :; do :; done' & ;;
+  rho) setsid bash -c 'while :; do "$0" run "$1" --mode rho --out "$(mktemp -d)" >/dev/null 2>&1; done' \
+         "$rhomp" "$root/models/scenarios/candy.yaml" & ;;
   none) ;;
   *) echo "contention.sh: competitor must be busy, rho or none (got '$competitor')" >&2; exit 2 ;;
 esac
 if [[ "$competitor" != none ]]; then
   competitor_pid=$!
-  trap 'pkill -P $competitor_pid 2>/dev/null; kill $competitor_pid 2>/dev/null' EXIT
+  trap 'kill -- -$competitor_pid 2>/dev/null || true' EXIT  # (set -e: a failing command would end the trap early)
   sleep 2
 fi
 # real_time [ms] of one benchmark
