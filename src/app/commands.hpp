@@ -50,7 +50,8 @@ struct ViewOptions {
 
 /// `rhomp validate eks-ipopt` (validation/eks_vs_ipopt).
 struct ValidateEksIpoptOptions {
-  std::string scenario;
+  std::vector<std::string> scenarios;  ///< the first names the output folder
+  std::vector<std::string> sources = {"kinematic"};  ///< kinematic, reactive, rho
   int cases = 20;
   unsigned seed = 1;
   std::string out;  ///< default results/<scenario name>/eks-ipopt

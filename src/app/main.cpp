@@ -56,7 +56,13 @@ int main(int argc, char** argv) {
   validate_command->require_subcommand(1);
   CLI::App* eks_ipopt_command =
       validate_command->add_subcommand("eks-ipopt", "EKS against Ipopt on sampled horizon problems: cases.csv, summary.json, summary.md");
-  eks_ipopt_command->add_option("scenario", eks_ipopt.scenario, "Scenario file (YAML)")->required();
+  eks_ipopt_command->add_option("scenarios", eks_ipopt.scenarios, "Scenario files (YAML); the cases are dealt to them in turn")
+      ->required();
+  eks_ipopt_command
+      ->add_option("--sources", eks_ipopt.sources,
+                   "Runs the start states come from: kinematic (the MP layer, risk 0), reactive, rho (closed loop, with the human)")
+      ->delimiter(',')
+      ->capture_default_str();
   eks_ipopt_command->add_option("--cases", eks_ipopt.cases, "Number of horizon problems")->capture_default_str();
   eks_ipopt_command->add_option("--seed", eks_ipopt.seed, "Seed of the object offsets")->capture_default_str();
   eks_ipopt_command->add_option("--out", eks_ipopt.out, "Output folder (default results/<scenario name>/eks-ipopt)");

@@ -134,6 +134,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   for (int k = 0; k < planned_steps; ++k) {
     const double t = k * sc.dt;
     const double rho = hand.sense(t, state.world);  // the human hand, the tracker, eq. 12
+    if (options.observe) options.observe(k, state, rho);
     const bool onset = detector.update(t, rho);
     if (onset) {
       summary.reactions.push_back({"none", t, -1.0});

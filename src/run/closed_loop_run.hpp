@@ -20,6 +20,7 @@
 /// in the optimized and rho modes the columns prior_q_<joint> hold the MP prediction's joint
 /// positions for that step (the block's prior: the paper's Fig. 6 red wireframe).
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,9 @@ struct RunOptions {
   RunMode mode = RunMode::Reactive;
   plant::PlantKind plant = plant::PlantKind::Dynamic;
   bool realtime = false;  ///< pace the loop at dt on the wall clock
+  /// Called at the start of every control step k with the MP layer's state and the risk the step
+  /// senses (e.g. to take start states for a study); optional.
+  std::function<void(int k, const predict::SimulationState& state, double risk)> observe = nullptr;
 };
 
 /// One executed block (optimized and rho modes).

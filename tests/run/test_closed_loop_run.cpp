@@ -23,6 +23,25 @@ run::RunSummary runScenario(const std::string& file, const std::string& out, run
 
 }  // namespace
 
+// RunOptions::observe sees every control step's start: the state at t = k dt and the risk.
+TEST(ReactiveRun, ObserverSeesEveryStepsStartState) {
+  const test::TempFile dir("keep", "");
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  run::RunOptions options;
+  options.plant = plant::PlantKind::Kinematic;
+  int calls = 0;
+  double max_risk = 0.0;
+  options.observe = [&](int k, const predict::SimulationState& state, double risk) {
+    EXPECT_EQ(k, calls);
+    EXPECT_NEAR(state.t, k * s.dt, 1e-9);
+    max_risk = std::max(max_risk, risk);
+    ++calls;
+  };
+  const run::RunSummary summary = run::runClosedLoop(s, options, dir.dir());
+  EXPECT_EQ(calls, summary.steps);
+  EXPECT_GT(max_risk, 0.5) << "the hand reaches for the cup three times";
+}
+
 TEST(ReactiveRun, UndisturbedCandyPlacesTheCupWithoutPenetration) {
   const test::TempFile dir("keep", "");
   const run::RunSummary summary = runScenario("models/scenarios/candy-undisturbed.yaml", dir.dir());

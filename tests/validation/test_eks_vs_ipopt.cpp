@@ -156,6 +156,42 @@ TEST(EksIpoptValidation, WritesCasesAndSummary) {
   EXPECT_NE(md.find("## Failures"), std::string::npos);
 }
 
+// Cases from the closed-loop runs and from a second scenario, dealt in turn; the same seed gives
+// the same cases.
+TEST(EksIpoptValidation, SamplesTheClosedLoopRunsAndMoreScenariosReproducibly) {
+  const test::TempFile folder("unused", "");
+  validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/a");
+  options.more_scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
+  options.sources = {"kinematic", "reactive", "rho"};
+  options.cases = 7;
+  options.polish = false;
+  std::ostringstream progress;
+  const validation::EksIpoptSummary a = validation::runEksIpoptValidation(options, progress);
+  ASSERT_EQ(a.cases.size(), 7u);
+  const char* sources[] = {"kinematic", "reactive", "rho"};
+  for (int i = 0; i < 7; ++i) {
+    const validation::EksIpoptCase& c = a.cases[i];
+    EXPECT_EQ(c.source, sources[i % 3]) << "case " << i;
+    EXPECT_EQ(c.scenario, (i % 6) < 3 ? "candy-undisturbed" : "candy-obstacle") << "case " << i;
+    EXPECT_TRUE(std::isfinite(c.objective_eks)) << "case " << i;
+  }
+  // Stream 0 holds cases 0 and 6: the first and the second of its two starts.
+  EXPECT_LT(a.cases[0].start_step, a.cases[6].start_step);
+  EXPECT_TRUE(std::filesystem::exists(options.out + "/runs/candy-obstacle-rho/summary.json"));
+  const std::string csv = test::readFile(options.out + "/cases.csv");
+  EXPECT_NE(csv.find(",\"candy-obstacle\","), std::string::npos) << "the scenario column";
+
+  options.out = folder.dir() + "/b";
+  const validation::EksIpoptSummary b = validation::runEksIpoptValidation(options, progress);
+  ASSERT_EQ(b.cases.size(), a.cases.size());
+  for (std::size_t i = 0; i < a.cases.size(); ++i) {
+    EXPECT_EQ(b.cases[i].start_step, a.cases[i].start_step);
+    EXPECT_EQ(b.cases[i].risk, a.cases[i].risk);
+    EXPECT_EQ(b.cases[i].objective_prior, a.cases[i].objective_prior) << "case " << i;
+    EXPECT_EQ(b.cases[i].objective_eks, a.cases[i].objective_eks) << "case " << i;
+  }
+}
+
 TEST(EksIpoptValidation, BadInputIsAClearError) {
   validation::EksIpoptOptions options;
   options.scenario = test::sourcePath("models/scenarios/candy-undisturbed.yaml");
@@ -165,6 +201,13 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
   options.threads = -1;
   EXPECT_THROW(validation::runEksIpoptValidation(options, std::cerr), InputError);
   options.threads = 0;
+  options.sources = {"kinematic", "replayed"};
+  EXPECT_THROW(validation::runEksIpoptValidation(options, std::cerr), InputError);
+  options.sources = {"rho", "rho"};
+  EXPECT_THROW(validation::runEksIpoptValidation(options, std::cerr), InputError);
+  options.sources = {};
+  EXPECT_THROW(validation::runEksIpoptValidation(options, std::cerr), InputError);
+  options.sources = {"kinematic"};
   options.object = "no_such_object";
   std::ostringstream progress;
   EXPECT_THROW(validation::runEksIpoptValidation(options, progress), InputError);
@@ -176,4 +219,7 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
   std::tie(code, err) = test::runRhomp("validate eks-ipopt " + options.scenario + " --cases 0");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--cases must be positive"), std::string::npos) << err;
+  std::tie(code, err) = test::runRhomp("validate eks-ipopt " + options.scenario + " --sources kinematic,replayed");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("'replayed' is not one of kinematic, reactive, rho"), std::string::npos) << err;
 }

@@ -3,7 +3,7 @@ add_library(rhomp_validation_eks_ipopt eks_vs_ipopt.cpp validate_command.cpp)
 target_include_directories(rhomp_validation_eks_ipopt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rhomp_validation_eks_ipopt
   PUBLIC rhomp_common rhomp_ipopt
-  PRIVATE rhomp_scenario rhomp_optimize rhomp_eks nlohmann_json::nlohmann_json)
+  PRIVATE rhomp_scenario rhomp_optimize rhomp_eks rhomp_run nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_validation_eks_ipopt)
 
 # The command lives in the rhomp executable (src/app/main.cpp calls app::runValidateEksIpopt).

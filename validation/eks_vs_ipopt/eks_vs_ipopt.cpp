@@ -19,6 +19,7 @@
 #include "ipopt/chain_evaluation.hpp"
 #include "ipopt/ipopt_solver.hpp"
 #include "optimize/horizon_problem.hpp"
+#include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
@@ -118,7 +119,7 @@ void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
          "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
          "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
          "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
-         "hard_status,time_hard_ms\n";
+         "hard_status,time_hard_ms,scenario,risk\n";
   for (const EksIpoptCase& c : cases) {
     out << c.index << ',' << c.source << ',' << c.start_step << ',' << c.start_time << ',' << c.offset[0] << ',' << c.offset[1]
         << ',' << c.offset[2] << ',' << c.objective_prior << ',' << c.objective_eks << ',' << c.objective_ipopt << ','
@@ -134,9 +135,10 @@ void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
       out << ",,,,,";
     if (c.hard_solved)
       out << c.objective_hard << ',' << c.objective_hard_soft << ',' << c.min_distance_hard << ',' << c.limit_violation_hard
-          << ',' << c.hard_iterations << ',' << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms << '\n';
+          << ',' << c.hard_iterations << ',' << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms;
     else
-      out << ",,,,,,,\n";
+      out << ",,,,,,,";
+    out << ',' << csvField(c.scenario) << ',' << c.risk << '\n';
   }
 }
 
@@ -194,7 +196,7 @@ void writeMarkdown(const std::string& path, const EksIpoptSummary& s, const EksI
          "EKS [ms] | Ipopt [ms] (iterations) | Ipopt status |\n"
       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const EksIpoptCase& c : s.cases)
-    out << "| " << c.index << " | " << c.source << " | " << number(c.start_time) << " | " << number(c.objective_prior, 6) << " | "
+    out << "| " << c.index << " | " << c.scenario << " " << c.source << (c.risk > 0.0 ? " (risk " + number(c.risk) + ")" : std::string()) << " | " << number(c.start_time) << " | " << number(c.objective_prior, 6) << " | "
         << number(c.objective_eks, 6) << " | " << number(c.objective_ipopt, 6) << " (" << c.reference_start << ") | "
         << number(c.gap) << (c.gap_absolute ? " (abs.)" : "") << " | " << number(c.polish_gap) << " | "
         << (c.hard_solved ? number(c.objective_hard, 4) + " (" + number(c.objective_hard_soft, 6) + ")" : std::string("-"))
@@ -238,55 +240,126 @@ void EksIpoptOptions::validate() const {
     throw InputError("--hard-max-iterations must not be negative (got " + std::to_string(hard_max_iterations) + ")");
   if (threads < 0) throw InputError("--threads must not be negative (got " + std::to_string(threads) + ")");
   if (eks_max_sweeps < 0) throw InputError("--eks-max-sweeps must not be negative (got " + std::to_string(eks_max_sweeps) + ")");
+  if (sources.empty()) throw InputError("--sources must name at least one of kinematic, reactive, rho");
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    if (sources[i] != "kinematic" && sources[i] != "reactive" && sources[i] != "rho")
+      throw InputError("--sources: '" + sources[i] + "' is not one of kinematic, reactive, rho");
+    if (std::find(sources.begin(), sources.begin() + static_cast<long>(i), sources[i]) != sources.begin() + static_cast<long>(i))
+      throw InputError("--sources: '" + sources[i] + "' is named twice");
+  }
 }
+
+namespace {
+/// Where a case starts: the state and the risk at step `step` of a stream's run.
+struct CaseStart {
+  std::size_t scenario = 0;
+  std::string source;
+  int step = 0;
+  predict::SimulationState state;
+  double risk = 0.0;
+};
+
+/// The starts of `count` cases of the stream (scenario, source): steps floor((j + 1/2) K / count)
+/// of its run, K steps over the scenario's duration. The closed-loop runs write into `run_dir`.
+std::vector<CaseStart> sampleStream(const scenario::Scenario& s, std::size_t scenario_index, const std::string& source, int count,
+                                    const std::string& run_dir) {
+  const int run_steps = std::max(1, static_cast<int>(std::lround(s.duration / s.dt)));
+  std::vector<int> steps(count);
+  for (int j = 0; j < count; ++j) steps[j] = static_cast<int>(std::floor((j + 0.5) * run_steps / count));
+  std::vector<CaseStart> starts;
+  if (source == "kinematic") {  // the MP layer alone, risk 0
+    predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+    predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+    int step = 0;
+    for (const int target : steps) {
+      for (; step < target; ++step) s.simulator->step(state, 0.0, ws);
+      starts.push_back({scenario_index, source, target, state, 0.0});
+    }
+    return starts;
+  }
+  run::RunOptions run_options;
+  run_options.mode = run::parseRunMode(source);
+  run_options.plant = plant::PlantKind::Kinematic;
+  run_options.observe = [&](int k, const predict::SimulationState& state, double risk) {
+    while (starts.size() < steps.size() && steps[starts.size()] == k) starts.push_back({scenario_index, source, k, state, risk});
+  };
+  const run::RunSummary run = run::runClosedLoop(s, run_options, run_dir);
+  if (starts.size() != steps.size())
+    throw std::runtime_error("eks-ipopt: the " + source + " run of " + s.name + " stopped after " + std::to_string(run.steps) +
+                             " of " + std::to_string(run_steps) + " steps" +
+                             (run.plant_diverged ? " (" + run.plant_divergence + ")" : std::string()));
+  return starts;
+}
+}  // namespace
 
 EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostream& progress) {
   options.validate();
   const auto study_started = std::chrono::steady_clock::now();
-  const scenario::Scenario s = scenario::loadScenario(options.scenario);
-  const int object = s.collision->objectIndex(options.object);
-  const int T = options.horizon_steps > 0 ? options.horizon_steps : s.horizon_steps;
-  const int run_steps = std::max(1, static_cast<int>(std::lround(s.duration / s.dt)));
-  const std::string out = options.out.empty() ? "results/" + s.name + "/eks-ipopt" : options.out;
+  std::vector<std::string> files = {options.scenario};
+  files.insert(files.end(), options.more_scenarios.begin(), options.more_scenarios.end());
+  std::vector<std::unique_ptr<scenario::Scenario>> scenarios;
+  std::vector<int> objects;
+  std::vector<std::unique_ptr<eks::ExtendedKalmanSmoother>> smoothers;  // each with its scenario's settings
+  for (const std::string& file : files) {
+    scenarios.push_back(std::make_unique<scenario::Scenario>(scenario::loadScenario(file)));
+    const scenario::Scenario& s = *scenarios.back();
+    objects.push_back(s.collision->objectIndex(options.object));
+    eks::EksSettings eks_settings = s.optimizer.eks;
+    eks_settings.threads = options.threads;
+    if (options.eks_max_sweeps > 0) eks_settings.max_sweeps = options.eks_max_sweeps;
+    smoothers.push_back(std::make_unique<eks::ExtendedKalmanSmoother>(eks_settings));
+  }
+  const scenario::Scenario& first = *scenarios.front();
+  const std::string out = options.out.empty() ? "results/" + first.name + "/eks-ipopt" : options.out;
   std::filesystem::create_directories(out);
-
-  eks::EksSettings eks_settings = s.optimizer.eks;
-  eks_settings.threads = options.threads;
-  if (options.eks_max_sweeps > 0) eks_settings.max_sweeps = options.eks_max_sweeps;
-  eks::ExtendedKalmanSmoother smoother(eks_settings);
+  const int threads = smoothers.front()->threads();
   ipopt::IpoptSettings truth_settings;  // soft form, tolerance 1e-8
   truth_settings.max_iterations = options.ipopt_max_iterations;
   truth_settings.hessian = options.hessian;
-  truth_settings.threads = smoother.threads();
+  truth_settings.threads = threads;
   const ipopt::IpoptSolver reference(truth_settings);
   ipopt::IpoptSettings hard_settings;
   hard_settings.formulation = ipopt::Formulation::Hard;
   hard_settings.max_iterations = std::max(options.hard_max_iterations, 1);
-  hard_settings.threads = smoother.threads();
+  hard_settings.threads = threads;
   const ipopt::IpoptSolver hard_solver(hard_settings);
+
+  // The cases dealt in turn to the streams (scenario, source): case i is the (i / S)-th of stream i % S.
+  const int streams = static_cast<int>(files.size() * options.sources.size());
+  std::vector<std::vector<CaseStart>> stream_starts(streams);
+  for (int stream = 0; stream < streams && stream < options.cases; ++stream) {
+    const std::size_t k = static_cast<std::size_t>(stream) / options.sources.size();
+    const std::string& source = options.sources[static_cast<std::size_t>(stream) % options.sources.size()];
+    const int count = (options.cases - stream + streams - 1) / streams;
+    stream_starts[stream] = sampleStream(*scenarios[k], k, source, count, out + "/runs/" + scenarios[k]->name + "-" + source);
+  }
 
   EksIpoptSummary summary;
   summary.out = out;
-  summary.scenario = s.name;
-  summary.horizon_steps = T;
-  summary.threads = smoother.threads();
+  summary.scenario = first.name;
+  summary.horizon_steps = options.horizon_steps > 0 ? options.horizon_steps : first.horizon_steps;
+  summary.threads = threads;
   summary.hessian = ipopt::toString(options.hessian);
   std::mt19937 rng(options.seed);
   std::normal_distribution<double> offset_noise(0.0, 1.0);
-  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-  int step = 0;
   for (int i = 0; i < options.cases; ++i) {
+    const CaseStart& from = stream_starts[i % streams][i / streams];
+    const scenario::Scenario& s = *scenarios[from.scenario];
+    eks::ExtendedKalmanSmoother& smoother = *smoothers[from.scenario];
+    const int T = options.horizon_steps > 0 ? options.horizon_steps : s.horizon_steps;
+    predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     EksIpoptCase c;
     c.index = i;
-    c.start_step = static_cast<int>(std::floor((i + 0.5) * run_steps / options.cases));
-    for (; step < c.start_step; ++step) s.simulator->step(state, 0.0, ws);
-    c.start_time = state.t;
-    predict::SimulationState start = state;
+    c.scenario = s.name;
+    c.source = from.source;
+    c.start_step = from.step;
+    c.start_time = from.state.t;
+    c.risk = from.risk;
+    predict::SimulationState start = from.state;
     Eigen::Vector3d offset;
     for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
-    start.world.object_pose[object].translation() += offset;
-    const predict::Prediction prior = s.simulator->predict(start, T, 0.0, ws);
+    start.world.object_pose[objects[from.scenario]].translation() += offset;
+    const predict::Prediction prior = s.simulator->predict(start, T, from.risk, ws);
     const std::unique_ptr<optimize::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
     const optimize::HorizonProblem& soft = *soft_problem;
     const Eigen::MatrixXd initial = soft.priorStates();

@@ -1,10 +1,15 @@
 #pragma once
 /// @file
 /// EKS against Ipopt on sampled horizon problems of a scenario (`rhomp validate eks-ipopt`).
-/// Case i starts at step floor((i + 1/2) K / N) of the scenario's kinematic run (K steps over its
-/// duration, risk 0; its source "kinematic"), with one environment object moved by a seeded
-/// Gaussian offset (sigma per axis); the prior is the kinematic prediction of T_h steps from
-/// there. Each case is solved
+/// The cases are dealt in turn to the streams (scenario, source), the scenario and then
+/// `more_scenarios`, each with every source: "kinematic", the MP layer's open-loop run with risk
+/// 0; "reactive" and "rho", the closed-loop runs of `rhomp run` in that mode on the kinematic
+/// plant, with the human hand and its risk (their outputs in out/runs/<scenario>-<mode>). The
+/// j-th of a stream's n cases starts at step floor((j + 1/2) K / n) of its run (K steps over the
+/// duration), with the state and the risk the run had there, and with one environment object
+/// moved by a seeded Gaussian offset (sigma per axis); the prior is the kinematic prediction of
+/// T_h steps from there with that risk. Runs repeat bit for bit, so a seed gives the same cases.
+/// Each case is solved
 ///  - by the EKS from the prior, with the scenario's optimizer settings;
 ///  - by Ipopt on the same (soft) problem, tolerance 1e-8, from the prior and, to certify the
 ///    EKS, from the EKS's solution (the polish). A solve is converged if Ipopt reports
@@ -30,6 +35,9 @@ namespace rhomp::validation {
 
 struct EksIpoptOptions {
   std::string scenario;
+  std::vector<std::string> more_scenarios;  ///< sampled as well (e.g. another scene of the task)
+  /// Runs the start states are taken from: "kinematic", "reactive", "rho" (each once).
+  std::vector<std::string> sources = {"kinematic"};
   int cases = 20;
   unsigned seed = 1;
   std::string out;               ///< default results/<scenario name>/eks-ipopt
@@ -48,7 +56,8 @@ struct EksIpoptOptions {
   int threads = 0;               ///< of both solvers, the caller's included (0: one per core)
   int eks_max_sweeps = 0;        ///< 0: the scenario's sweep budget
   /// Throws InputError for cases <= 0, a negative perturbation, horizon_steps == 1 or < 0,
-  /// iteration limits below 1 (soft) or 0 (hard), or negative threads or sweeps.
+  /// iteration limits below 1 (soft) or 0 (hard), negative threads or sweeps, no source, or a
+  /// source that is not one of the three (or named twice).
   void validate() const;
 };
 
@@ -65,8 +74,10 @@ struct IpoptSolve {
 
 struct EksIpoptCase {
   int index = 0;
+  std::string scenario;              ///< its name (the scenario file's `name`)
   std::string source = "kinematic";  ///< the run the start state was taken from
   int start_step = 0;
+  double risk = 0.0;                 ///< the risk of eq. 12 at the start (the prior's)
   double start_time = 0.0;       ///< [s]
   double offset[3] = {0, 0, 0};  ///< [m] of the moved object
   double objective_prior = 0, objective_eks = 0;

@@ -1,5 +1,5 @@
 /// @file
-/// `rhomp validate eks-ipopt SCENARIO [--cases N] [--seed S] [--out DIR] ...`.
+/// `rhomp validate eks-ipopt SCENARIO [SCENARIO ...] [--sources kinematic,reactive,rho] [--cases N] [--seed S] [--out DIR] ...`.
 
 #include <iostream>
 
@@ -10,7 +10,9 @@ namespace rhomp::app {
 
 int runValidateEksIpopt(const ValidateEksIpoptOptions& options) {
   validation::EksIpoptOptions settings;
-  settings.scenario = options.scenario;
+  settings.scenario = options.scenarios.front();  // CLI11: at least one
+  settings.more_scenarios.assign(options.scenarios.begin() + 1, options.scenarios.end());
+  settings.sources = options.sources;
   settings.cases = options.cases;
   settings.seed = options.seed;
   settings.out = options.out;
