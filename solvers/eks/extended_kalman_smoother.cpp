@@ -56,10 +56,15 @@ struct ExtendedKalmanSmoother::Workspace {
   std::vector<Eigen::MatrixXd> cached_F;
   std::vector<Eigen::VectorXd> cached_at;
   std::vector<char> cached;
-  // The twisted factorization: forward from t = 0 (S_t = L_t L_t^T, z_t) for t < m, backward from
-  // t = T - 1 (the same storage: R_t, w_t) for t > m, the two meeting at m.
-  std::vector<Eigen::LLT<Eigen::MatrixXd>> S;
+  // The twisted factorization over the free variables of each step (the held and fixed ones are
+  // known: compacting them out makes a step's algebra (free / n)^3 of the full one): forward from
+  // t = 0 (S_t = L_t L_t^T, z_t) for t < m, backward from t = T - 1 (the same storage: R_t, w_t)
+  // for t > m, the two meeting at m. L_t is the lower triangle of the leading free_count[t]
+  // square of factor[t]; free_index[t] lists the free variables, q before the carried ones.
+  std::vector<Eigen::MatrixXd> factor;
   std::vector<Eigen::VectorXd> z;
+  std::vector<Eigen::VectorXi> free_index;
+  std::vector<int> free_count, free_q_count;
   int m = 0;
   /// Scratch of one side of the factorization (they run at the same time): 0 forward, 1 backward.
   struct SideScratch {
@@ -90,13 +95,18 @@ struct ExtendedKalmanSmoother::Workspace {
   void prepare(const problem::ChainProblem& p, int threads);
   void linearizeStep(int worker, int t, double tolerance, bool curvature);
   void completeStep(int t);
-  /// side.M (lower) = D_t + mu diag and side.r = -g_t, the held and fixed variables removed
-  /// (identity rows, their known delta moved to the right-hand side).
-  void reducedStep(int t, SideScratch& side) const;
+  /// Lists step t's free variables; side.M (lower, leading free_count[t] square) = D_t + mu diag
+  /// and side.r = -g_t over them, the known delta of the fixed variables moved to the right-hand
+  /// side.
+  void reducedStep(int t, SideScratch& side);
   /// Forward: S_t = M - X^T X, X = L_{t-1}^-1 B_{t-1}; z_t = r - X^T L_{t-1}^-1 z_{t-1}.
   void subtractForward(int t, SideScratch& side) const;
   /// Backward: R_t = M - Y^T Y, Y = L_{t+1}^-1 B_t^T; w_t = r - Y^T L_{t+1}^-1 w_{t+1}.
   void subtractBackward(int t, SideScratch& side) const;
+  /// L_t from side.M, z_t = side.r (a failed factorization marks factorization_ok false).
+  void storeFactor(int t, const SideScratch& side);
+  /// x = S_t^-1 x over the free variables of t (x: free_count[t] entries).
+  void solveFactor(int t, Eigen::Ref<Eigen::VectorXd> x) const;
   void factorizeForward(int t);
   void factorizeBackward(int t);
   /// The meeting step m: both sides' Schur complements, then delta_m.
@@ -107,14 +117,15 @@ struct ExtendedKalmanSmoother::Workspace {
   void linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature);
   /// The factorization again (another damping, or more fixed variables), both sides at once.
   void refactorize(problem::ThreadPool& pool, double mu);
-  /// Backward pass: delta, with the held and fixed variables at their values.
-  void backward();
+  /// Backward pass: delta, with the held and fixed variables at their values; the two sides
+  /// outwards from m on two threads.
+  void backward(problem::ThreadPool& pool);
   /// Fixes the free variables that delta takes out of the domain onto its faces; returns how many.
   int fixLeavingVariables();
   /// Frees the fixed variables again (a new damping: a new step).
   void releaseFixed();
-  /// The decrease of the undamped Gauss-Newton model along delta.
-  double predictedDecrease();
+  /// The decrease of the undamped Gauss-Newton model at alpha delta.
+  double predictedDecrease(double alpha = 1.0);
   /// J(candidate), the steps evaluated in parallel and summed in order (the same sum for any
   /// number of threads).
   double evaluateCandidate(problem::ThreadPool& pool);
@@ -159,8 +170,11 @@ void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, 
   cached_F.assign(std::max(T - 1, 0), Eigen::MatrixXd(nq, n));
   cached_at.assign(std::max(T - 1, 0), Eigen::VectorXd(n));
   cached.assign(std::max(T - 1, 0), 0);
-  S.assign(T, Eigen::LLT<Eigen::MatrixXd>(n));
+  factor.assign(T, Eigen::MatrixXd(n, n));
   z.assign(T, Eigen::VectorXd(n));
+  free_index.assign(T, Eigen::VectorXi(n));
+  free_count.assign(T, 0);
+  free_q_count.assign(T, 0);
   for (SideScratch& scratch : side) {
     scratch.M.resize(n, n);
     scratch.X.resize(n, n);
@@ -281,84 +295,97 @@ void ExtendedKalmanSmoother::Workspace::completeStep(int t) {
 /// Cholesky factorization): forward S_t = D_t + mu diag - B_{t-1}^T S_{t-1}^-1 B_{t-1} for t < m,
 /// backward R_t = D_t + mu diag - B_t R_{t+1}^-1 B_t^T for t > m, and at m both complements are
 /// subtracted; the back substitutions run outwards from m. The two sides run on two threads.
-void ExtendedKalmanSmoother::Workspace::reducedStep(int t, SideScratch& sc) const {
-  sc.r = -g[t];
-  if (has_fixed[t]) sc.r.noalias() -= D[t].selfadjointView<Eigen::Lower>() * target[t];
-  if (t > 0 && has_fixed[t - 1]) sc.r.noalias() -= B[t - 1].transpose() * target[t - 1];
-  if (t + 1 < T && has_fixed[t + 1]) sc.r.noalias() -= B[t] * target[t + 1];
-  sc.M.triangularView<Eigen::Lower>() = D[t];
-  sc.M.diagonal() += damping * scaling[t];
-  for (int i = 0; i < n; ++i) {
-    if (constraint[t][i] == kFree) continue;
-    sc.M.row(i).head(i).setZero();
-    sc.M.col(i).tail(n - i).setZero();
-    sc.M(i, i) = 1.0;
-    sc.r[i] = 0.0;
+void ExtendedKalmanSmoother::Workspace::reducedStep(int t, SideScratch& sc) {
+  int count = 0, q_count = 0;
+  for (int i = 0; i < n; ++i)
+    if (constraint[t][i] == kFree) {
+      free_index[t][count++] = i;
+      q_count += i < n - carried;
+    }
+  free_count[t] = count;
+  free_q_count[t] = q_count;
+  sc.y = -g[t];  // the full right-hand side, then its free rows
+  if (has_fixed[t]) sc.y.noalias() -= D[t].selfadjointView<Eigen::Lower>() * target[t];
+  if (t > 0 && has_fixed[t - 1]) sc.y.noalias() -= B[t - 1].transpose() * target[t - 1];
+  if (t + 1 < T && has_fixed[t + 1]) sc.y.noalias() -= B[t] * target[t + 1];
+  const Eigen::VectorXi& f = free_index[t];
+  for (int b = 0; b < count; ++b) {
+    for (int a = b; a < count; ++a) sc.M(a, b) = D[t](f[a], f[b]);
+    sc.M(b, b) += damping * scaling[t][f[b]];
+    sc.r[b] = sc.y[f[b]];
   }
 }
 
 void ExtendedKalmanSmoother::Workspace::subtractForward(int t, SideScratch& sc) const {
   // B's carried columns are diagonal in its carried rows ([0; -W_c]), so their part of X is
-  // [0; L_cc^-1 (-W_c)]: solved and multiplied as a c x c block (a third less work).
-  const int nq = n - carried, c = carried;
-  auto Xq = sc.X.leftCols(nq);
-  Xq = B[t - 1].leftCols(nq);
-  auto Xc = sc.X.bottomRightCorner(c, c);  // the carried columns' non-zero block
-  Xc.setZero();
-  Xc.diagonal() = B[t - 1].bottomRightCorner(c, c).diagonal();
-  for (int i = 0; i < n; ++i) {
-    if (constraint[t - 1][i] != kFree) {
-      Xq.row(i).setZero();
-      if (i >= nq) Xc.row(i - nq).setZero();
-    }
-    if (constraint[t][i] == kFree) continue;
-    if (i < nq)
-      Xq.col(i).setZero();
-    else
-      Xc.col(i - nq).setZero();
-  }
-  const auto L = S[t - 1].matrixL();
+  // [0; L_cc^-1 (-W_c)]: solved and multiplied as a block of the carried rows (a third less work).
+  const Eigen::VectorXi &f = free_index[t], &fp = free_index[t - 1];
+  const int count = free_count[t], q_count = free_q_count[t], c_count = count - q_count;
+  const int prev = free_count[t - 1], prev_q = free_q_count[t - 1], prev_c = prev - prev_q;
+  auto Xq = sc.X.topLeftCorner(prev, q_count);
+  auto Xc = sc.X.block(0, q_count, prev_c, c_count);  // the carried columns' rows among the carried ones of t - 1
+  const Eigen::MatrixXd& Bp = B[t - 1];
+  for (int b = 0; b < q_count; ++b)
+    for (int a = 0; a < prev; ++a) Xq(a, b) = Bp(fp[a], f[b]);
+  for (int b = 0; b < c_count; ++b)
+    for (int a = 0; a < prev_c; ++a) Xc(a, b) = fp[prev_q + a] == f[q_count + b] ? Bp(f[q_count + b], f[q_count + b]) : 0.0;
+  const auto L = factor[t - 1].topLeftCorner(prev, prev).triangularView<Eigen::Lower>();
   L.solveInPlace(Xq);
-  S[t - 1].matrixLLT().bottomRightCorner(c, c).triangularView<Eigen::Lower>().solveInPlace(Xc);
-  sc.M.topLeftCorner(nq, nq).selfadjointView<Eigen::Lower>().rankUpdate(Xq.transpose(), -1.0);
-  sc.M.bottomLeftCorner(c, nq).noalias() -= Xc.transpose() * Xq.bottomRows(c);
-  sc.M.bottomRightCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(Xc.transpose(), -1.0);
-  sc.y = z[t - 1];
-  L.solveInPlace(sc.y);
-  sc.r.head(nq).noalias() -= Xq.transpose() * sc.y;
-  sc.r.tail(c).noalias() -= Xc.transpose() * sc.y.tail(c);
+  factor[t - 1].block(prev_q, prev_q, prev_c, prev_c).triangularView<Eigen::Lower>().solveInPlace(Xc);
+  sc.M.topLeftCorner(q_count, q_count).selfadjointView<Eigen::Lower>().rankUpdate(Xq.transpose(), -1.0);
+  sc.M.block(q_count, 0, c_count, q_count).noalias() -= Xc.transpose() * Xq.bottomRows(prev_c);
+  sc.M.block(q_count, q_count, c_count, c_count).selfadjointView<Eigen::Lower>().rankUpdate(Xc.transpose(), -1.0);
+  auto y = sc.y.head(prev);
+  y = z[t - 1].head(prev);
+  L.solveInPlace(y);
+  sc.r.head(q_count).noalias() -= Xq.transpose() * y;
+  sc.r.segment(q_count, c_count).noalias() -= Xc.transpose() * y.tail(prev_c);
 }
 
 void ExtendedKalmanSmoother::Workspace::subtractBackward(int t, SideScratch& sc) const {
-  sc.X = B[t].transpose();  // rows: x_{t+1}, columns: x_t
-  for (int i = 0; i < n; ++i) {
-    if (constraint[t + 1][i] != kFree) sc.X.row(i).setZero();
-    if (constraint[t][i] != kFree) sc.X.col(i).setZero();
-  }
-  const auto L = S[t + 1].matrixL();
-  L.solveInPlace(sc.X);
-  sc.M.selfadjointView<Eigen::Lower>().rankUpdate(sc.X.transpose(), -1.0);
-  sc.y = z[t + 1];
-  L.solveInPlace(sc.y);
-  sc.r.noalias() -= sc.X.transpose() * sc.y;
+  const Eigen::VectorXi &f = free_index[t], &fn = free_index[t + 1];
+  const int count = free_count[t], next = free_count[t + 1];
+  auto X = sc.X.topLeftCorner(next, count);  // rows: x_{t+1}, columns: x_t
+  for (int b = 0; b < count; ++b)
+    for (int a = 0; a < next; ++a) X(a, b) = B[t](f[b], fn[a]);
+  const auto L = factor[t + 1].topLeftCorner(next, next).triangularView<Eigen::Lower>();
+  L.solveInPlace(X);
+  sc.M.topLeftCorner(count, count).selfadjointView<Eigen::Lower>().rankUpdate(X.transpose(), -1.0);
+  auto y = sc.y.head(next);
+  y = z[t + 1].head(next);
+  L.solveInPlace(y);
+  sc.r.head(count).noalias() -= X.transpose() * y;
+}
+
+void ExtendedKalmanSmoother::Workspace::storeFactor(int t, const SideScratch& sc) {
+  const int count = free_count[t];
+  auto L = factor[t].topLeftCorner(count, count);
+  L.triangularView<Eigen::Lower>() = sc.M.topLeftCorner(count, count);
+  z[t].head(count) = sc.r.head(count);
+  if (count == 0) return;
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(L);  // in place: L's lower triangle becomes the factor
+  if (llt.info() != Eigen::Success) factorization_ok = false;
+}
+
+void ExtendedKalmanSmoother::Workspace::solveFactor(int t, Eigen::Ref<Eigen::VectorXd> x) const {
+  const int count = free_count[t];
+  const auto L = factor[t].topLeftCorner(count, count).triangularView<Eigen::Lower>();
+  L.solveInPlace(x);
+  L.adjoint().solveInPlace(x);
 }
 
 void ExtendedKalmanSmoother::Workspace::factorizeForward(int t) {
   SideScratch& sc = side[0];
   reducedStep(t, sc);
   if (t > 0) subtractForward(t, sc);
-  S[t].compute(sc.M);
-  z[t] = sc.r;
-  if (S[t].info() != Eigen::Success) factorization_ok = false;
+  storeFactor(t, sc);
 }
 
 void ExtendedKalmanSmoother::Workspace::factorizeBackward(int t) {
   SideScratch& sc = side[1];
   reducedStep(t, sc);
   if (t + 1 < T) subtractBackward(t, sc);
-  S[t].compute(sc.M);
-  z[t] = sc.r;
-  if (S[t].info() != Eigen::Success) factorization_ok = false;
+  storeFactor(t, sc);
 }
 
 void ExtendedKalmanSmoother::Workspace::solveMiddle() {
@@ -366,9 +393,7 @@ void ExtendedKalmanSmoother::Workspace::solveMiddle() {
   reducedStep(m, sc);
   if (m > 0) subtractForward(m, sc);
   if (m + 1 < T) subtractBackward(m, sc);
-  S[m].compute(sc.M);
-  if (S[m].info() != Eigen::Success) factorization_ok = false;
-  z[m] = sc.r;
+  storeFactor(m, sc);
 }
 
 /// Each side factorizes the steps that are linearized, in its order, one thread at a time (its
@@ -403,28 +428,35 @@ void ExtendedKalmanSmoother::Workspace::advanceBackward() {
   }
 }
 
-/// delta over the free variables (the held and fixed are decoupled in S_t: zero in the
-/// recursions, then set): delta_m = S_m^-1 z_m, then outwards: delta_t = S_t^-1 (z_t - B_t
-/// delta_{t+1}) below m, delta_t = R_t^-1 (w_t - B_{t-1}^T delta_{t-1}) above.
-void ExtendedKalmanSmoother::Workspace::backward() {
-  auto solve = [&](int t) {
-    S[t].solveInPlace(rhs);
-    for (int i = 0; i < n; ++i)
-      if (constraint[t][i] != kFree) rhs[i] = 0.0;
-    delta.col(t) = rhs;
+/// delta over the free variables (the held and fixed are known and left out of S_t):
+/// delta_m = S_m^-1 z_m, then outwards: delta_t = S_t^-1 (z_t - B_t delta_{t+1}) below m,
+/// delta_t = R_t^-1 (w_t - B_{t-1}^T delta_{t-1}) above, each over the free rows.
+void ExtendedKalmanSmoother::Workspace::backward(problem::ThreadPool& pool) {
+  // rhs: full-size product with the neighbour's delta; solved over the free rows, scattered.
+  auto solve = [&](int t, Eigen::VectorXd& product_full, Eigen::VectorXd& compact) {
+    const int count = free_count[t];
+    const Eigen::VectorXi& f = free_index[t];
+    auto x = compact.head(count);
+    for (int a = 0; a < count; ++a) x[a] = z[t][a] - product_full[f[a]];
+    solveFactor(t, x);
+    delta.col(t).setZero();
+    for (int a = 0; a < count; ++a) delta(f[a], t) = x[a];
   };
-  rhs = z[m];
-  solve(m);
-  for (int t = m - 1; t >= 0; --t) {
-    rhs = z[t];
-    rhs.noalias() -= B[t] * delta.col(t + 1);
-    solve(t);
-  }
-  for (int t = m + 1; t < T; ++t) {
-    rhs = z[t];
-    rhs.noalias() -= B[t - 1].transpose() * delta.col(t - 1);
-    solve(t);
-  }
+  rhs.setZero();
+  solve(m, rhs, side[0].r);
+  pool.run(2, [&](int, int which) {
+    SideScratch& sc = side[which];  // the factorization's scratch, free now
+    if (which == 0)
+      for (int t = m - 1; t >= 0; --t) {
+        sc.y.noalias() = B[t] * delta.col(t + 1);
+        solve(t, sc.y, sc.r);
+      }
+    else
+      for (int t = m + 1; t < T; ++t) {
+        sc.y.noalias() = B[t - 1].transpose() * delta.col(t - 1);
+        solve(t, sc.y, sc.r);
+      }
+  });
   for (int t = 0; t < T; ++t)
     if (has_fixed[t]) delta.col(t) += target[t];
 }
@@ -454,18 +486,19 @@ void ExtendedKalmanSmoother::Workspace::releaseFixed() {
   }
 }
 
-/// -(g^T delta + delta^T H delta / 2), H = tridiag(B^T, D, B).
-double ExtendedKalmanSmoother::Workspace::predictedDecrease() {
-  double decrease = 0.0;
+/// -(alpha g^T delta + alpha^2 delta^T H delta / 2), H = tridiag(B^T, D, B).
+double ExtendedKalmanSmoother::Workspace::predictedDecrease(double alpha) {
+  double slope = 0.0, curvature = 0.0;
   for (int t = 0; t < T; ++t) {
     const auto d = delta.col(t);
     product.noalias() = D[t].selfadjointView<Eigen::Lower>() * d;
-    decrease -= g[t].dot(d) + 0.5 * d.dot(product);
+    slope += g[t].dot(d);
+    curvature += d.dot(product);
     if (t + 1 == T) continue;
     product.noalias() = B[t] * delta.col(t + 1);
-    decrease -= d.dot(product);
+    curvature += 2.0 * d.dot(product);
   }
-  return decrease;
+  return -(alpha * slope + 0.5 * alpha * alpha * curvature);
 }
 
 ExtendedKalmanSmoother::ExtendedKalmanSmoother(const EksSettings& settings)
@@ -587,12 +620,12 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       // A variable the step takes out of the domain is fixed onto its face and the others solved
       // again (an active-set step on the model): clipping it instead would break the model's
       // balance of the other variables (a clipped activation, q's transition no longer matched).
-      ws.backward();
+      ws.backward(*pool_);
       ++result.forward_passes;
       for (int pass = 1; pass < kBoundPasses && ws.factorization_ok && ws.fixLeavingVariables() > 0; ++pass) {
         ++result.forward_passes;
         ws.refactorize(*pool_, damping);
-        ws.backward();
+        ws.backward(*pool_);
       }
       rejected = !ws.factorization_ok;
       predicted = ws.predictedDecrease();
@@ -605,22 +638,33 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       break;
     }
     double decrease = -1.0, objective = 0.0;
+    bool halved = false;  // the full step raised J, half of it lowers it
     if (!rejected) {
       started = std::chrono::steady_clock::now();
       objective = ws.evaluateCandidate(*pool_);
-      result.times.evaluate += millisecondsSince(started);
       decrease = result.objective - objective;
       rejected = !(std::isfinite(objective) && decrease >= 0.0);
+      if (rejected) {  // the half step costs one evaluation where a rejection costs a refactorization too
+        for (int t = 0; t < ws.T; ++t)
+          ws.candidate.col(t) = (ws.states.col(t) + 0.5 * ws.delta.col(t)).cwiseMax(ws.lower[t]).cwiseMin(ws.upper[t]);
+        objective = ws.evaluateCandidate(*pool_);
+        decrease = result.objective - objective;
+        halved = std::isfinite(objective) && decrease >= 0.0;
+        rejected = !halved;
+      }
+      result.times.evaluate += millisecondsSince(started);
     }
     if (!rejected) {  // accept
+      if (halved) predicted = ws.predictedDecrease(0.5);
       const double gain_ratio = predicted > 0.0 ? decrease / predicted : 1.0;
-      const double step = ws.delta.cwiseAbs().maxCoeff();
+      const double step = (halved ? 0.5 : 1.0) * ws.delta.cwiseAbs().maxCoeff();
       ws.states.swap(ws.candidate);
       result.objective = objective;
       result.objective_history.push_back(objective);
       ++result.accepted;
       linearized = false;
-      damping *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain_ratio - 1.0, 3));
+      // Nielsen's update; after a half step the model promised too much at the full one: more damping.
+      damping = halved ? std::max(damping, 1e-9) * 2.0 : damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain_ratio - 1.0, 3));
       nu = 2.0;
       if (step < settings_.step_tolerance ||
           decrease <= settings_.relative_decrease_tolerance * std::max(1.0, std::abs(objective)) ||
@@ -647,7 +691,7 @@ Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& pr
   std::fill(ws.cached.begin(), ws.cached.end(), 0);
   ws.linearizeAndFactorize(*pool_, damping, 0.0, settings_.transition_curvature);
   if (!ws.factorization_ok) throw std::runtime_error("eks: the damped Gauss-Newton matrix is not positive definite");
-  ws.backward();
+  ws.backward(*pool_);
   if (predicted_decrease) *predicted_decrease = ws.predictedDecrease();
   return ws.delta;
 }

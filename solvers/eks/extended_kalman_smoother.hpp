@@ -8,7 +8,8 @@
 /// the precisions of q, a and x_0 differ by orders of magnitude) with accept/reject on the true
 /// objective and Nielsen's update from the gain ratio rho = actual / predicted decrease:
 /// accepted (rho > 0): mu *= max(1/3, 1 - (2 rho - 1)^3); rejected: mu *= nu, nu *= 2 (a rejected
-/// sweep refactorizes the same linearization).
+/// sweep refactorizes the same linearization). Before a rejection the half step is evaluated (an
+/// evaluation costs a fraction of a refactorization): where it lowers J it is accepted, mu *= 2.
 ///
 /// Parallel over time steps on a ThreadPool (blocking, so it degrades gracefully on shared
 /// cores): the steps are linearized in parallel, and the forward pass runs behind them on

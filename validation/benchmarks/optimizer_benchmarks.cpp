@@ -85,13 +85,15 @@ void BM_Eks(benchmark::State& bench, int horizon_steps, bool warm) {
   settings.threads = static_cast<int>(bench.range(0));
   eks::ExtendedKalmanSmoother smoother(settings);
   std::size_t i = 0;
-  double sweeps = 0, linearizations = 0, passes = 0, objective = 0, linearize = 0, factorize = 0, evaluate = 0, warm_started = 0;
+  double sweeps = 0, linearizations = 0, passes = 0, transitions = 0, objective = 0, linearize = 0, factorize = 0, evaluate = 0,
+         warm_started = 0;
   for (auto _ : bench) {
     const Case& c = *cases[i++ % cases.size()];
     const eks::EksResult result = smoother.solve(*c.problem, warm ? c.warm : c.problem->priorStates());
     sweeps += result.sweeps;
     warm_started += warm && c.warm_started;
     passes += result.forward_passes;
+    transitions += result.transition_linearizations;
     linearizations += result.linearizations;
     objective += result.objective;
     linearize += result.times.linearize;
@@ -103,6 +105,7 @@ void BM_Eks(benchmark::State& bench, int horizon_steps, bool warm) {
   if (warm) bench.counters["warm_started"] = warm_started / runs;  // fraction of solves the warm start served
   bench.counters["linearizations"] = linearizations / runs;
   bench.counters["factorizations"] = passes / runs;  // incl. the re-solves with variables fixed on the domain's faces
+  bench.counters["transition_derivatives"] = transitions / runs;  // df_t/dx_t evaluated (the others reused)
   bench.counters["objective"] = objective / runs;  // mean J at the end: cold and warm solve the same problems
   bench.counters["linearize_ms"] = linearize / runs;
   bench.counters["factorize_ms"] = factorize / runs;
