@@ -21,7 +21,7 @@ Rmrc::Rmrc(const robot::RobotModel& robot, const robot::CollisionModel& collisio
 
 void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData& signals,
                     const Eigen::Ref<const Eigen::VectorXd>& motion_state, const robot::KinematicsData& kinematics,
-                    robot::CollisionData& collision_data, double dt, RmrcData& data) const {
+                    robot::CollisionData& collision_data, double dt, RmrcData& data, bool distances_ready) const {
   data.normal_matrix.setZero();
   data.rhs.setZero();
   for (std::size_t i = 0; i < motion.mps().size(); ++i) {
@@ -40,7 +40,9 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
     de = motion_state.segment(motion.mpStateOffset(static_cast<int>(i)), m) - signals.offset[i];
     data.rhs.noalias() += a * (J.transpose() * de);
   }
-  data.collision_cost = collision_.calcCostAndGradient(kinematics, collision_data, collision_params_, data.cost_gradient);
+  data.collision_cost = distances_ready
+                            ? collision_.calcCostAndGradientAtDistances(kinematics, collision_data, collision_params_, data.cost_gradient)
+                            : collision_.calcCostAndGradient(kinematics, collision_data, collision_params_, data.cost_gradient);
   data.joint_limit_cost = joint_limits_.calcWithGradient(kinematics.q, data.limit_gradient);
   data.cost_gradient *= params_.collision_weight;
   data.cost_gradient.noalias() += params_.joint_limit_weight * data.limit_gradient;

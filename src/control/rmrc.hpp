@@ -74,9 +74,11 @@ class Rmrc {
 
   RmrcData createData() const { return RmrcData(robot_.dof()); }
   /// `motion_state` is the ODE state (for the MPs' commanded offsets y_i); q is kinematics.q.
+  /// `distances_ready`: collision_data already holds the distances at these kinematics (a
+  /// calcDistances with a cutoff of at least collisionParams().margin).
   void calcStep(const motion::MotionModel& motion, const motion::MotionData& signals,
                 const Eigen::Ref<const Eigen::VectorXd>& motion_state, const robot::KinematicsData& kinematics,
-                robot::CollisionData& collision_data, double dt, RmrcData& data) const;
+                robot::CollisionData& collision_data, double dt, RmrcData& data, bool distances_ready = false) const;
   /// q + step.
   void applyStep(const Eigen::Ref<const Eigen::VectorXd>& q, const RmrcData& data, Eigen::Ref<Eigen::VectorXd> next) const;
   /// d step / d a_i (dof x MPs) after calcStep, with the signals' activations a_i: the raw step

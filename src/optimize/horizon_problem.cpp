@@ -19,12 +19,13 @@ PrecisionSchedule PrecisionSchedule::withoutCosts() const {
 }
 
 HorizonData::HorizonData(const HorizonProblem& problem)
-    : kinematics(problem.transition().simulator().robot().createData()),
-      collision(problem.transition().simulator().collision().createData()),
+    : transition(problem.transition().createData()),
+      kinematics(transition.workspace.kinematics),
+      collision(transition.workspace.collision),
       frame_jacobian(6, problem.dof()),
       limit_residual(problem.dof()),
       limit_derivative(problem.dof()),
-      transition(problem.transition().createData()) {}
+      placed_point(problem.stateDimension()) {}
 
 HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, SimilarityTasks tasks, const PrecisionSchedule& schedule,
                                const robot::CollisionCostParams& collision, const robot::JointLimitCostParams& joint_limits,
@@ -119,6 +120,9 @@ void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const 
   const auto q = x.head(dof_);
   const auto a = x.tail(mps_);
   placeRobotAndObjects(d, t, q);
+  d.placed_step = t;
+  d.placed_point = x;
+  d.placed_distances = false;
   const int T = steps();
   for (std::size_t k = 0; k < terms_.size(); ++k) {
     const HorizonTerm& term = terms_[k];
@@ -169,6 +173,7 @@ void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const 
           collision.calcDistancesAndJacobian(d.kinematics, d.collision, collision_params_.margin, r, J);
         else
           collision.calcDistances(d.kinematics, d.collision, collision_params_.margin);
+        d.placed_distances = true;
         for (int p = 0; p < pairs_; ++p) {
           const robot::PairDistance& pair = d.collision.pair[p];
           const bool costs = pair.exact && pair.distance <= collision_params_.margin;
@@ -193,14 +198,24 @@ void HorizonProblem::calcCostDiff(problem::ChainData& data, int t, const Eigen::
   evaluateCost(static_cast<HorizonData&>(data), t, x, true);
 }
 
+void HorizonProblem::reusePlacement(HorizonData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  const bool placed = d.placed_step == t && d.placed_point == x;
+  d.transition.kinematics_ready = placed;
+  d.transition.distances_ready = placed && d.placed_distances &&
+                                 collision_params_.margin >= simulator_.rmrc().collisionParams().margin;
+  d.placed_step = -1;  // the transition moves the workspace (finite differences) or recomputes the distances
+}
+
 void HorizonProblem::calcTransition(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
   HorizonData& d = static_cast<HorizonData&>(data);
+  reusePlacement(d, t, x);
   transition_.calc(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_));
   d.next.tail(mps_) = x.tail(mps_);
 }
 
 void HorizonProblem::calcTransitionDiff(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
   HorizonData& d = static_cast<HorizonData&>(data);
+  reusePlacement(d, t, x);
   transition_.calcDiff(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_),
                        d.transition_jacobian.leftCols(dof_), d.transition_jacobian.rightCols(mps_));
   d.next.tail(mps_) = x.tail(mps_);
@@ -236,6 +251,7 @@ void HorizonProblem::calcConstraints(problem::ChainData& data, int t, const Eige
   if (t == 0) return;
   HorizonData& d = static_cast<HorizonData&>(data);
   placeRobotAndObjects(d, t, x.head(dof_));
+  d.placed_step = -1;  // its distances have another cutoff
   jacobian.rightCols(mps_).setZero();
   simulator_.collision().calcDistancesAndJacobian(d.kinematics, d.collision, kDistanceCutoff, values, jacobian.leftCols(dof_));
 }

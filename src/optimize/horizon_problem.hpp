@@ -66,11 +66,17 @@ class HorizonProblem;
 /// Work memory of one evaluator of a HorizonProblem.
 struct HorizonData final : problem::ChainData {
   explicit HorizonData(const HorizonProblem& problem);
-  robot::KinematicsData kinematics;
-  robot::CollisionData collision;
+  HorizonData(const HorizonData&) = delete;
+  TransitionData transition;
+  /// The transition's: a cost evaluated at x_t leaves the robot and the objects placed (and the
+  /// collision distances computed) for the transition of the same x_t.
+  robot::KinematicsData& kinematics;
+  robot::CollisionData& collision;
   robot::Jacobian6 frame_jacobian;
   Eigen::VectorXd limit_residual, limit_derivative;
-  TransitionData transition;
+  int placed_step = -1;          ///< t and x of the last cost evaluation (-1: none since)
+  Eigen::VectorXd placed_point;
+  bool placed_distances = false;  ///< it computed the distances (cutoff: the collision margin)
 };
 
 class HorizonProblem final : public problem::ChainProblem {
@@ -130,6 +136,8 @@ class HorizonProblem final : public problem::ChainProblem {
   void evaluateCost(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x, bool derivatives) const;
   /// Kinematics at q and the object poses of step t, carried ones at the link poses.
   void placeRobotAndObjects(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// Tells the transition of (t, x) whether the last cost evaluation placed the robot there.
+  void reusePlacement(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const;
 
   const predict::KinematicSimulator& simulator_;
   const predict::Prediction* prior_ = nullptr;

@@ -19,7 +19,9 @@ void Transition::calc(TransitionData& data, const predict::SimulationState& held
   const robot::RobotModel& robot = simulator_.robot();
   const motion::MotionModel& motion = simulator_.motion();
   predict::SimulatorWorkspace& ws = data.workspace;
-  robot.calcKinematics(ws.kinematics, q);
+  const bool distances_ready = data.kinematics_ready && data.distances_ready;
+  if (!data.kinematics_ready) robot.calcKinematics(ws.kinematics, q);
+  data.kinematics_ready = data.distances_ready = false;
   data.world = held.world;
   placeCarriedObjects(ws.kinematics, held, data.world.object_pose);
   for (std::size_t o = 0; o < data.world.object_pose.size(); ++o) {
@@ -29,7 +31,7 @@ void Transition::calc(TransitionData& data, const predict::SimulationState& held
   const motion::TaskContext context{robot, ws.kinematics, data.world.object_pose, data.world.carried_by};
   motion.calcSignals(context, data.world, commands, 0.0, ws.motion);
   for (std::size_t i = 0; i < motion.mps().size(); ++i) ws.motion.mp_activation[i] = a[static_cast<Eigen::Index>(i)];
-  simulator_.rmrc().calcStep(motion, ws.motion, commands, ws.kinematics, ws.collision, simulator_.dt(), ws.rmrc);
+  simulator_.rmrc().calcStep(motion, ws.motion, commands, ws.kinematics, ws.collision, simulator_.dt(), ws.rmrc, distances_ready);
   simulator_.rmrc().applyStep(q, ws.rmrc, next);
 }
 

@@ -28,6 +28,10 @@ struct TransitionData {
   predict::SimulatorWorkspace workspace;
   motion::WorldState world;
   Eigen::VectorXd point, value;  ///< finite differences
+  /// Set by a caller that has already put workspace.kinematics at q and the objects into
+  /// workspace.collision (and their distances, cutoff >= the RMRC's margin): the next calc uses
+  /// them and clears both.
+  bool kinematics_ready = false, distances_ready = false;
 };
 
 class Transition {

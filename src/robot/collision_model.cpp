@@ -857,6 +857,11 @@ double CollisionModel::calcCostAndGradient(const KinematicsData& kinematics, Col
                                            const CollisionCostParams& params,
                                            Eigen::Ref<Eigen::VectorXd> gradient) const {
   calcDistances(kinematics, data, params.margin);
+  return calcCostAndGradientAtDistances(kinematics, data, params, gradient);
+}
+
+double CollisionModel::calcCostAndGradientAtDistances(const KinematicsData& kinematics, const CollisionData& data,
+                                                      const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient) const {
   gradient.setZero();
   double cost = 0.0;
   for (std::size_t p = 0; p < pairs_.size(); ++p) {

@@ -185,6 +185,10 @@ class CollisionModel {
   /// The same and its gradient with respect to q (`gradient` is overwritten, size dof).
   double calcCostAndGradient(const KinematicsData& kinematics, CollisionData& data, const CollisionCostParams& params,
                              Eigen::Ref<Eigen::VectorXd> gradient) const;
+  /// The same from the distances in `data` (a calcDistances with a cutoff of at least the margin
+  /// at the same kinematics and object poses): no distance query again.
+  double calcCostAndGradientAtDistances(const KinematicsData& kinematics, const CollisionData& data,
+                                        const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient) const;
 
   /// The same, its gradient and its Hessian d^2 c / dq^2 (dof x dof, overwritten): the sum over
   /// the pairs within the margin of c''(d) grad d grad d^T + c'(d) Hess d (calcDistanceHessian).

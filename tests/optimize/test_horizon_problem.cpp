@@ -93,6 +93,31 @@ TEST(HorizonProblem, ValuesAreTheSameWithAndWithoutDerivatives) {
   EXPECT_EQ(h.data->next, next);
 }
 
+// A transition after the cost of the same x_t reuses the cost's kinematics and distances: the same
+// values and derivatives as a transition alone, at a carrying step (the cup in the hand), and
+// nothing reused at another x.
+TEST(HorizonProblem, TransitionAfterTheCostIsTheTransitionAlone) {
+  Horizon h(560, 6);
+  const Eigen::MatrixXd x = h.problem->priorStates();
+  Eigen::VectorXd other = x.col(3);
+  other.head(h.s.robot->dof()).array() += 0.02;
+  const std::unique_ptr<problem::ChainData> alone = h.problem->createData();
+  for (const bool derivatives : {false, true})
+    for (int t = 0; t + 1 < h.problem->steps(); ++t) {
+      if (derivatives) {
+        h.problem->calcTransitionDiff(*alone, t, x.col(t));
+        h.problem->calcCostDiff(*h.data, t, t == 3 ? other : Eigen::VectorXd(x.col(t)));
+        h.problem->calcTransitionDiff(*h.data, t, x.col(t));
+        EXPECT_LT((h.data->transition_jacobian - alone->transition_jacobian).cwiseAbs().maxCoeff(), 1e-12) << t;
+      } else {
+        h.problem->calcTransition(*alone, t, x.col(t));
+        h.problem->calcCost(*h.data, t, t == 3 ? other : Eigen::VectorXd(x.col(t)));
+        h.problem->calcTransition(*h.data, t, x.col(t));
+      }
+      EXPECT_LT((h.data->next - alone->next).cwiseAbs().maxCoeff(), 1e-14) << t;
+    }
+}
+
 TEST(HorizonProblem, CostJacobianMatchesFiniteDifferences) {
   Horizon h(230, 12);  // the cup is carried (grasped at 5.1 s): its pairs move with the hand
   ASSERT_TRUE(h.prior.states.front().world.grasped[h.s.collision->objectIndex("cup")]);
