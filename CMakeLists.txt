@@ -26,6 +26,9 @@ if(RHOMP_NATIVE_ARCH)
   if(RHOMP_COMPILER_HAS_MARCH_NATIVE)
     add_compile_options(-march=native)
     add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+    # GCC 12 flags the dead 4-wide packet branch of Eigen's Vector3d -> VectorXd copies under AVX
+    # (-Warray-bounds false positives in Eigen's own headers); the sanitizer builds check bounds.
+    add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
   endif()
 endif()
 
