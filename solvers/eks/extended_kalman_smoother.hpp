@@ -49,8 +49,8 @@ struct EksSettings {
   /// so far, J(initial) - J (0: off). Unlike the relative decrease it does not count the part of J
   /// no step changes (costs of the fixed x_0, pairs that stay in the margin), which on the candy
   /// blocks is most of J. It trades J for time: on `rhomp validate eks-ipopt` of candy (20 cases,
-  /// seed 1) 1e-3 leaves a p90 gap of 0.7 % to Ipopt, 1e-4 or 0 about half of it at 40 % more
-  /// sweeps on bench_optimizer's blocks.
+  /// seed 1) 1e-3 leaves a p90 gap of 0.7 % to Ipopt, 1e-4 0.06 % (the max, 1.7 %, stays), at
+  /// 16 % more sweeps there and 42 % more on bench_optimizer's blocks.
   double progress_tolerance = 1e-3;
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
   int threads = 0;  ///< threads in all, the caller's included (0: one per core)
