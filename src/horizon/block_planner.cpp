@@ -36,7 +36,7 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   plan_.warm_started = false;
   Eigen::MatrixXd warm;
   if (previous && previous->cols() == prior_states.cols() && previous->rows() == prior_states.rows()) {
-    warm = warmStart(*previous, prior_states, s.block_steps);
+    warm = warmStart(*problem_, *data_, *previous, s.block_steps);
     plan_.warm_started = problem_->calcObjective(*data_, warm) < plan_.prior_objective;
   }
   plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
@@ -44,11 +44,16 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   return plan_;
 }
 
-Eigen::MatrixXd BlockPlanner::warmStart(const Eigen::Ref<const Eigen::MatrixXd>& previous,
-                                        const Eigen::Ref<const Eigen::MatrixXd>& prior_states, int block_steps) {
-  Eigen::MatrixXd warm = eks::ExtendedKalmanSmoother::shifted(previous, block_steps);
-  warm.rightCols(block_steps) = prior_states.rightCols(block_steps);
-  warm.col(0) = prior_states.col(0);
+Eigen::MatrixXd BlockPlanner::warmStart(const optimize::HorizonProblem& problem, problem::ChainData& data,
+                                        const Eigen::Ref<const Eigen::MatrixXd>& previous, int block_steps) {
+  Eigen::MatrixXd warm = problem.priorStates();
+  const int dof = problem.dof(), mps = problem.carriedDimension(), steps = static_cast<int>(warm.cols());
+  const int overlap = steps - block_steps;
+  if (overlap > 1) warm.bottomRows(mps).middleCols(1, overlap - 1) = previous.bottomRows(mps).middleCols(block_steps + 1, overlap - 1);
+  for (int t = 0; t + 1 < steps; ++t) {  // q_{t+1} = f_t(q_t, a_t) of eq. 11
+    problem.calcTransition(data, t, warm.col(t));
+    warm.col(t + 1).head(dof) = data.next.head(dof);
+  }
   return warm;
 }
 

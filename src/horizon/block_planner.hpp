@@ -3,8 +3,8 @@
 /// One block of the receding horizon (paper sec. III-IV): from the state a block starts in, the
 /// kinematic prediction of the MP layer over T_h steps is the prior (Q, A); the horizon problem
 /// of eq. 11 around it is optimized by the EKS; the first T_s steps of the result are executed.
-/// The EKS starts from the better (lower J) of the prior and the previous solution shifted by
-/// T_s (its missing tail taken from the prior): the warm start.
+/// The EKS starts from the better (lower J) of the prior and the warm start: the previous
+/// solution's activations shifted by T_s, the joint positions simulated anew (warmStart).
 
 #include <atomic>
 #include <memory>
@@ -41,10 +41,14 @@ class BlockPlanner {
   const BlockPlan& plan(const predict::SimulationState& start, double risk, const Eigen::MatrixXd* previous = nullptr,
                         const std::atomic<bool>* interrupt = nullptr);
 
-  /// The warm start of the next block: `previous` shifted by T_s, its missing last T_s states and
-  /// x_0 (the state the block starts in) taken from the new prior's states.
-  static Eigen::MatrixXd warmStart(const Eigen::Ref<const Eigen::MatrixXd>& previous,
-                                   const Eigen::Ref<const Eigen::MatrixXd>& prior_states, int block_steps);
+  /// The warm start of `problem` (its prior set) from `previous`, the solution of the block that
+  /// started T_s steps earlier, shifted as DDP shifts its controls: the activations a_t of
+  /// `previous` at t + T_s (the last T_s and a_0 the prior's), x_0 the prior's (the state the
+  /// block starts in), and q_{t+1} = f_t(q_t, a_t) simulated with the new prior's held MP commands.
+  /// The old joint positions are not kept: they followed the MP commands of the old prediction,
+  /// which differ from the new one's (the new prediction starts where the executed block ended).
+  static Eigen::MatrixXd warmStart(const optimize::HorizonProblem& problem, problem::ChainData& data,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& previous, int block_steps);
 
  private:
   const scenario::Scenario& scenario_;

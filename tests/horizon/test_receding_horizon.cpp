@@ -1,9 +1,10 @@
 /// The receding-horizon scheduler driven directly, with disturbances injected at chosen control
-/// steps: before a block join, at one, and inside a reacting block.
+/// steps: before a block join, at one, and inside a reacting block; the block planner's warm start.
 
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
+#include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
 #include "scenario/scenario.hpp"
 #include "test_support.hpp"
@@ -95,4 +96,32 @@ TEST(RecedingHorizon, NeedsRoomForTheLeadSteps) {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   s.horizon_steps = s.block_steps + 1;
   EXPECT_THROW(horizon::RecedingHorizonScheduler(s, horizon::Clock::Simulated), InputError);
+}
+
+TEST(BlockPlanner, WarmStartShiftsTheActivationsAndSimulatesTheJointsUnderTheNewPrior) {
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  s.horizon_steps = 20;
+  s.block_steps = 8;
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  for (int k = 0; k < 60; ++k) s.simulator->step(state, 0.0, ws);  // reaching: MPs are blending
+  horizon::BlockPlanner planner(s, 1);
+  const Eigen::MatrixXd previous = planner.plan(state, 0.0).result.states;
+  for (int k = 1; k <= s.block_steps; ++k) s.simulator->stepTo(state, 0.0, previous.col(k).head(s.robot->dof()), ws);
+
+  const predict::Prediction prior = s.simulator->predict(state, s.horizon_steps, 0.0, ws);
+  const std::unique_ptr<optimize::HorizonProblem> problem = scenario::makeHorizonProblem(s, prior);
+  const std::unique_ptr<problem::ChainData> data = problem->createData();
+  const Eigen::MatrixXd warm = horizon::BlockPlanner::warmStart(*problem, *data, previous, s.block_steps);
+  const Eigen::MatrixXd prior_states = problem->priorStates();
+  const int dof = problem->dof(), mps = problem->carriedDimension(), overlap = s.horizon_steps - s.block_steps;
+
+  EXPECT_EQ(warm.col(0), prior_states.col(0));  // the state the block starts in
+  EXPECT_EQ(warm.bottomRows(mps).middleCols(1, overlap - 1), previous.bottomRows(mps).middleCols(s.block_steps + 1, overlap - 1));
+  EXPECT_EQ(warm.bottomRows(mps).rightCols(s.block_steps), prior_states.bottomRows(mps).rightCols(s.block_steps));
+  EXPECT_GT((warm.bottomRows(mps) - prior_states.bottomRows(mps)).cwiseAbs().maxCoeff(), 1e-6);  // the old plan is carried
+  for (int t = 0; t + 1 < s.horizon_steps; ++t) {  // no transition error: q follows the new prior's MP commands
+    problem->calcTransition(*data, t, warm.col(t));
+    EXPECT_LT((warm.col(t + 1).head(dof) - data->next.head(dof)).cwiseAbs().maxCoeff(), 1e-15) << "t = " << t;
+  }
 }

@@ -66,8 +66,8 @@ struct Fixture {
     c.problem = scenario::makeHorizonProblem(s, c.prior);
     c.warm = c.problem->priorStates();
     if (horizon_steps == s.horizon_steps) {  // as BlockPlanner::plan chooses
-      const Eigen::MatrixXd warm = horizon::BlockPlanner::warmStart(previous_plans[4 * i + 1].result.states, c.warm, s.block_steps);
       auto data = c.problem->createData();
+      const Eigen::MatrixXd warm = horizon::BlockPlanner::warmStart(*c.problem, *data, previous_plans[4 * i + 1].result.states, s.block_steps);
       c.warm_started = c.problem->calcObjective(*data, warm) < c.problem->calcObjective(*data, c.warm);
       if (c.warm_started) c.warm = warm;
     }
