@@ -75,7 +75,7 @@ void ChainEvaluation::stepGradient(problem::ChainData& data, int t, const Eigen:
   gradient.noalias() -= jacobian.transpose() * v;
 }
 
-void ChainEvaluation::evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>& states) {
+void ChainEvaluation::evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>& states, bool convexify) {
   if (curvature_.empty()) {
     curvature_.assign(T_, Eigen::MatrixXd(n_, n_));
     curvature_scratch_.resize(pool_.threads());
@@ -84,6 +84,7 @@ void ChainEvaluation::evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>&
       s.hessian.resize(n_, n_);
       s.jacobian.resize(n_, n_);
       s.columns.resize(n_, n_);
+      s.eigen = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(n_);
     }
   }
   pool_.run(T_, [&](int worker, int t) {
@@ -104,6 +105,13 @@ void ChainEvaluation::evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>&
       s.x[j] = x_j;
     }
     curvature_[t] = 0.5 * (s.columns + s.columns.transpose());
+    if (convexify) {  // D_t = J_t^T J_t + S_t  ->  J_t^T J_t + S_t^+ (S_t's negative eigenvalues set to 0)
+      s.hessian = cost_hessian_[t].selfadjointView<Eigen::Lower>();
+      s.columns = curvature_[t] - s.hessian;
+      s.eigen.compute(s.columns);
+      curvature_[t] = s.hessian;
+      curvature_[t].noalias() += s.eigen.eigenvectors() * s.eigen.eigenvalues().cwiseMax(0.0).asDiagonal() * s.eigen.eigenvectors().transpose();
+    }
   });
   has_curvature_ = true;
 }

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 
 #include "problem/chain_problem.hpp"
 #include "problem/thread_pool.hpp"
@@ -39,7 +40,10 @@ class ChainEvaluation {
   /// The same with their derivatives: objective(), gradient() and the Hessian blocks.
   void evaluate(const Eigen::Ref<const Eigen::MatrixXd>& states);
   /// After evaluate(states): D_t, used by hessianDiagonalBlock until the next evaluation.
-  void evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>& states);
+  /// `convexify`: D_t's part beyond Gauss-Newton, S_t = D_t - J_t^T J_t, projected onto the
+  /// positive semidefinite matrices (its negative eigenvalues set to 0), so that the Hessian
+  /// stays positive semidefinite: Gauss-Newton plus the curvature that points the right way.
+  void evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>& states, bool convexify = false);
   /// c_t and dc_t/dx_t at `states`, stacked over t (constraintCount() rows).
   void evaluateConstraints(const Eigen::Ref<const Eigen::MatrixXd>& states);
 
@@ -74,6 +78,7 @@ class ChainEvaluation {
   struct CurvatureScratch {
     Eigen::VectorXd x, v, base, lower, upper;
     Eigen::MatrixXd hessian, jacobian, columns;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen;
   };
 
   const problem::ChainProblem& problem_;

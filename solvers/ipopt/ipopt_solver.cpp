@@ -58,7 +58,8 @@ class ChainNlp final : public Ipopt::TNLP {
  public:
   ChainNlp(const problem::ChainProblem& problem, const Eigen::Ref<const Eigen::MatrixXd>& initial, Formulation formulation,
            HessianMode hessian, int threads)
-      : problem_(problem), evaluation_(problem, threads), hard_(formulation == Formulation::Hard), exact_hessian_(hessian == HessianMode::Exact), n_(problem.stateDimension()),
+      : problem_(problem), evaluation_(problem, threads), hard_(formulation == Formulation::Hard), exact_hessian_(hessian == HessianMode::Exact || hessian == HessianMode::Convexified),
+        convexify_(hessian == HessianMode::Convexified), n_(problem.stateDimension()),
         nq_(problem.stateDimension() - problem.carriedDimension()), T_(problem.steps()), initial_(initial), states_(initial), solution_(initial), block_(n_, n_) {}
 
   const Eigen::MatrixXd& solution() const { return solution_; }
@@ -170,7 +171,7 @@ class ChainNlp final : public Ipopt::TNLP {
         return;
       }
       ensureDerivatives(x, new_x);
-      if (exact_hessian_ && !curvature_current_) evaluation_.evaluateCurvature(states_), curvature_current_ = true;
+      if (exact_hessian_ && !curvature_current_) evaluation_.evaluateCurvature(states_, convexify_), curvature_current_ = true;
       for (int t = 0; t < T_; ++t) {
         evaluation_.hessianDiagonalBlock(t, block_);
         for (int j = 0; j < n_; ++j)
@@ -242,7 +243,7 @@ class ChainNlp final : public Ipopt::TNLP {
 
   const problem::ChainProblem& problem_;
   ChainEvaluation evaluation_;
-  bool hard_, exact_hessian_;
+  bool hard_, exact_hessian_, convexify_;
   int n_, nq_, T_;  ///< nq_: the states that are not carried
   Eigen::MatrixXd initial_, states_, solution_, block_;
   bool objective_current_ = false, derivatives_current_ = false, constraints_current_ = false, curvature_current_ = false;
@@ -324,6 +325,7 @@ std::string toString(HessianMode mode) {
   switch (mode) {
     case HessianMode::GaussNewton: return "gauss-newton";
     case HessianMode::Exact: return "exact";
+    case HessianMode::Convexified: return "convexified";
     case HessianMode::LimitedMemory: return "limited-memory";
   }
   return "unknown";

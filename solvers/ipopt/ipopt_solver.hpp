@@ -9,7 +9,9 @@
 ///    domain) and c_t(x_t) >= 0 (calcConstraints; constraint Jacobian dense per state block).
 /// Hessian (HessianMode): the sparse Gauss-Newton matrix (block tridiagonal J^T J), the exact
 /// Hessian of J (Gauss-Newton plus the residuals' and transitions' second-order terms, from
-/// forward differences of the exact first derivatives: ChainEvaluation::evaluateCurvature), or
+/// forward differences of the exact first derivatives: ChainEvaluation::evaluateCurvature), the
+/// same convexified (its part beyond Gauss-Newton projected per time step onto the positive
+/// semidefinite matrices: no inertia correction needed, but the negative curvature is lost), or
 /// Ipopt's limited-memory BFGS. In the hard form the constraints' curvature sum_i lambda_i c_i''
 /// is left out.
 /// Ipopt's headers stay in the .cpp.
@@ -23,7 +25,7 @@
 namespace rhomp::ipopt {
 
 enum class Formulation { Soft, Hard };
-enum class HessianMode { GaussNewton, Exact, LimitedMemory };
+enum class HessianMode { GaussNewton, Exact, Convexified, LimitedMemory };
 
 struct IpoptSettings {
   Formulation formulation = Formulation::Soft;

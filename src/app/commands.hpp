@@ -60,10 +60,11 @@ struct ValidateEksIpoptOptions {
   int horizon_steps = 0;       ///< 0: the scenario's
   int ipopt_max_iterations = 3000;  ///< Ipopt's default
   int hard_max_iterations = 3000;
-  std::string ipopt_hessian = "exact";  ///< exact, gauss-newton or limited-memory
+  std::string ipopt_hessian = "exact";  ///< exact, convexified, gauss-newton or limited-memory
   bool no_polish = false;
   int threads = 0;  ///< of both solvers (0: one per core)
   int eks_max_sweeps = 0;  ///< 0: the scenario's
+  std::vector<int> only_cases;  ///< empty: all
 };
 
 /// `rhomp validate reaction` (validation/reaction).

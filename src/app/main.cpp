@@ -78,11 +78,14 @@ int main(int argc, char** argv) {
                                 "Ipopt iteration limit of the hard-constraint form (0: skip it)")
       ->capture_default_str();
   eks_ipopt_command->add_option("--ipopt-hessian", eks_ipopt.ipopt_hessian, "Hessian of the soft Ipopt solves")
-      ->check(CLI::IsMember({"exact", "gauss-newton", "limited-memory"}))
+      ->check(CLI::IsMember({"exact", "convexified", "gauss-newton", "limited-memory"}))
       ->capture_default_str();
   eks_ipopt_command->add_flag("--no-polish", eks_ipopt.no_polish, "Do not start Ipopt from the EKS's solution as well");
   eks_ipopt_command->add_option("--eks-max-sweeps", eks_ipopt.eks_max_sweeps, "EKS sweep budget (0: the scenario's)")
       ->capture_default_str();
+  eks_ipopt_command->add_option("--only-cases", eks_ipopt.only_cases,
+                                "Solve only these cases (0-based) of the --cases sampled from --seed: the same problems as in the full study")
+      ->delimiter(',');
   eks_ipopt_command->add_option("--threads", eks_ipopt.threads, "Threads of both solvers, the caller's included (0: one per core)")
       ->capture_default_str();
 

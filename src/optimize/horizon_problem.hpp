@@ -131,6 +131,13 @@ class HorizonProblem final : public problem::ChainProblem {
                        Eigen::Ref<Eigen::VectorXd> values, Eigen::Ref<Eigen::MatrixXd> jacobian) const override;
   static constexpr double kDistanceCutoff = 0.1;  ///< [m]
 
+  /// Pairs within the collision margin (of the cost or of the RMRC step, the larger) at x_t whose
+  /// distance is not twice differentiable there (robot::PairDistance::hessian_exact false:
+  /// parallel nearest features, a feature switch, penetration other than capsule pairs, meshes).
+  /// There the transition f of eq. 11 (whose null space carries the distance gradient) has a
+  /// kink, and a Newton-type solver whose optimum lies on one cannot converge to a tight tolerance.
+  int countNonsmoothPairs(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const;
+
  private:
   /// Residuals (and with `derivatives` their Jacobians) of every term at t.
   void evaluateCost(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x, bool derivatives) const;

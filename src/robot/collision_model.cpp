@@ -232,9 +232,10 @@ struct CoreFeature {
 
 /// The core feature of a primitive at its surface point `point` (world), with points within
 /// `tol` of an edge, rim or end taken to be on it, and its parameters there; false for meshes
-/// and points off the surface.
+/// and points off the surface. A box's axes in the bit mask `released` stay free even where
+/// the point lies on their faces.
 bool coreFeature(const Shape& shape, const Eigen::Isometry3d& pose, const Eigen::Vector3d& point, double tol,
-                 CoreFeature& f, Eigen::Vector2d& s) {
+                 CoreFeature& f, Eigen::Vector2d& s, int released = 0) {
   const Eigen::Vector3d p = pose.inverse() * point;
   const Eigen::Matrix3d& R = pose.linear();
   s.setZero();
@@ -268,7 +269,7 @@ bool coreFeature(const Shape& shape, const Eigen::Isometry3d& pose, const Eigen:
       Eigen::Vector3d corner = Eigen::Vector3d::Zero();
       int free[3], count = 0;
       for (int i = 0; i < 3; ++i) {
-        if (std::abs(p[i]) >= half[i] - tol) {
+        if (!(released >> i & 1) && std::abs(p[i]) >= half[i] - tol) {
           corner[i] = p[i] > 0 ? half[i] : -half[i];
           f.addCone(p[i] > 0 ? R.col(i) : Eigen::Vector3d(-R.col(i)));
         } else {
@@ -289,65 +290,110 @@ bool coreFeature(const Shape& shape, const Eigen::Isometry3d& pose, const Eigen:
 
 enum class Polish { Done, Degenerate, Failed };
 
+/// The face of a box whose outward normal the direction `w` (toward the other body) points
+/// against, at a point of the feature `f` that lies on it: its axis is added to `released`
+/// (the point may leave that face). False if there is none, or `shape` is not a box.
+bool releaseViolatedFace(const Shape& shape, const Eigen::Isometry3d& pose, const CoreFeature& f, const Eigen::Vector2d& s,
+                         const Eigen::Vector3d& w, int& released) {
+  if (shape.kind != Shape::Kind::Box) return false;
+  const Eigen::Vector3d p = pose.inverse() * f.at(s), local_w = pose.linear().transpose() * w;
+  const Eigen::Vector3d half = 0.5 * shape.box_size;
+  for (int i = 0; i < 3; ++i) {
+    const bool on_face = !(released >> i & 1) && std::abs(p[i]) >= half[i] - 1e-9;
+    if (on_face && local_w[i] * (p[i] > 0 ? 1.0 : -1.0) < -1e-9 * w.norm()) {
+      released |= 1 << i;
+      return true;
+    }
+  }
+  return false;
+}
+
 /// One Newton solve of polishNearestPoints with the features GJK's points give at tolerance `tol`.
+/// Where it converges to points outside a box feature's normal cone (GJK put the point on a face
+/// it has to leave, e.g. at a corner for a point of an edge), that face is released and the
+/// solve goes on from there (an active-set step, at most three times).
 Polish polishFrom(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const Shape& shape_b,
                   const Eigen::Isometry3d& pose_b, double tol, PairDistance& out) {
-  CoreFeature fa, fb;
-  Eigen::Vector2d sa, sb;
-  if (!coreFeature(shape_a, pose_a, out.point_a, tol, fa, sa) || !coreFeature(shape_b, pose_b, out.point_b, tol, fb, sb))
-    return Polish::Failed;
-  bool converged = false;
-  for (int iteration = 0; iteration < 16 && !converged; ++iteration) {
-    const int da = fa.dims(), db = fb.dims();
-    const Eigen::Vector3d xa = fa.at(sa), xb = fb.at(sb), r = xa - xb;
-    Eigen::Matrix<double, 3, 4> J = Eigen::Matrix<double, 3, 4>::Zero();  // dr / d(s, t)
-    J.leftCols(da) = fa.tangent(sa).leftCols(da);
-    J.middleCols(da, db) = -fb.tangent(sb).leftCols(db);
-    if (iteration == 0) {  // a segment's end where the descent leaves the segment: fixed there
-      for (int side = 0; side < 2; ++side) {
-        CoreFeature& f = side == 0 ? fa : fb;
-        const double s0 = side == 0 ? sa[0] : sb[0];
-        const int column = side == 0 ? 0 : da;
-        if (f.kind == CoreFeature::Kind::Line && !f.axis && std::abs(s0) >= f.bound[0] && s0 * J.col(column).dot(r) < 0.0) {
-          f.fixed[0] = true;
-          f.addCone(s0 > 0 ? f.basis.col(0) : Eigen::Vector3d(-f.basis.col(0)));
-          J.col(column).setZero();
+  Eigen::Vector3d start_a = out.point_a, start_b = out.point_b;
+  int released_a = 0, released_b = 0;
+  for (int round = 0; round < 4; ++round) {
+    CoreFeature fa, fb;
+    Eigen::Vector2d sa, sb;
+    if (!coreFeature(shape_a, pose_a, start_a, tol, fa, sa, released_a) || !coreFeature(shape_b, pose_b, start_b, tol, fb, sb, released_b))
+      return Polish::Failed;
+    bool converged = false;
+    for (int iteration = 0; iteration < 32 && !converged; ++iteration) {
+      const int da = fa.dims(), db = fb.dims();
+      const Eigen::Vector3d xa = fa.at(sa), xb = fb.at(sb), r = xa - xb;
+      Eigen::Matrix<double, 3, 4> J = Eigen::Matrix<double, 3, 4>::Zero();  // dr / d(s, t)
+      J.leftCols(da) = fa.tangent(sa).leftCols(da);
+      J.middleCols(da, db) = -fb.tangent(sb).leftCols(db);
+      if (iteration == 0) {  // a segment's end where the descent leaves the segment: fixed there
+        for (int side = 0; side < 2; ++side) {
+          CoreFeature& f = side == 0 ? fa : fb;
+          const double s0 = side == 0 ? sa[0] : sb[0];
+          const int column = side == 0 ? 0 : da;
+          if (f.kind == CoreFeature::Kind::Line && !f.axis && std::abs(s0) >= f.bound[0] && s0 * J.col(column).dot(r) < 0.0) {
+            f.fixed[0] = true;
+            f.addCone(s0 > 0 ? f.basis.col(0) : Eigen::Vector3d(-f.basis.col(0)));
+            J.col(column).setZero();
+          }
         }
       }
+      const Eigen::Vector4d g = J.transpose() * r;  // gradient of 1/2 |r|^2
+      Eigen::Matrix4d G = J.transpose() * J;       // and its Hessian
+      if (fa.kind == CoreFeature::Kind::Circle) G(0, 0) -= r.dot(xa - fa.origin);  // r . d^2 x_a / ds^2
+      if (fb.kind == CoreFeature::Kind::Circle) G(da, da) += r.dot(xb - fb.origin);
+      for (int i = 0; i < 4; ++i)  // clamped and unused parameters: no step
+        if (J.col(i).isZero(0.0)) G(i, i) = 1.0;
+      const Eigen::LLT<Eigen::Matrix4d> llt(G);
+      if (llt.info() != Eigen::Success) {  // J^T J singular: parallel features (else a rim's curvature made G indefinite)
+        const Eigen::Matrix4d gram = J.transpose() * J;
+        const Eigen::Vector4d eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(gram, Eigen::EigenvaluesOnly).eigenvalues();
+        int used = 0;
+        for (int i = 0; i < 4; ++i) used += !J.col(i).isZero(0.0);
+        return eigenvalues[4 - used] < 1e-10 * eigenvalues[3] ? Polish::Degenerate : Polish::Failed;
+      }
+      const auto pivots = llt.matrixLLT().diagonal().array().square();
+      if (pivots.minCoeff() < 1e-10 * pivots.maxCoeff()) return Polish::Degenerate;  // parallel: not unique
+      Eigen::Vector4d step = -llt.solve(g);
+      if (!step.allFinite()) return Polish::Failed;
+      // On a rim, at most 0.1 rad per iteration: the distance along a circle is flat where the
+      // circle is nearly parallel to the other feature, and GJK's point may lie far along it.
+      double rim_step = 0.0;
+      if (fa.kind == CoreFeature::Kind::Circle) rim_step = std::max(rim_step, std::abs(step[0]));
+      if (fb.kind == CoreFeature::Kind::Circle) rim_step = std::max(rim_step, std::abs(step[da]));
+      const bool full_step = rim_step <= 0.1;
+      if (!full_step) step *= 0.1 / rim_step;
+      Eigen::Vector2d next_a = sa, next_b = sb;
+      next_a.head(da) += step.head(da);
+      next_b.head(db) += step.segment(da, db);
+      const bool clamped_a = fa.clamp(sa, next_a, xb), clamped_b = fb.clamp(sb, next_b, xa);
+      if (clamped_a || clamped_b) continue;
+      if ((fa.at(next_a) - fb.at(next_b)).squaredNorm() > (1.0 + 1e-12) * r.squaredNorm()) return Polish::Failed;  // no descent
+      sa = next_a, sb = next_b;
+      converged = full_step && step.norm() < 1e-13;
     }
-    const Eigen::Vector4d g = J.transpose() * r;  // gradient of 1/2 |r|^2
-    Eigen::Matrix4d G = J.transpose() * J;       // and its Hessian
-    if (fa.kind == CoreFeature::Kind::Circle) G(0, 0) -= r.dot(xa - fa.origin);  // r . d^2 x_a / ds^2
-    if (fb.kind == CoreFeature::Kind::Circle) G(da, da) += r.dot(xb - fb.origin);
-    for (int i = 0; i < 4; ++i)  // clamped and unused parameters: no step
-      if (J.col(i).isZero(0.0)) G(i, i) = 1.0;
-    const Eigen::LLT<Eigen::Matrix4d> llt(G);
-    if (llt.info() != Eigen::Success) return Polish::Failed;
-    const auto pivots = llt.matrixLLT().diagonal().array().square();
-    if (pivots.minCoeff() < 1e-10 * pivots.maxCoeff()) return Polish::Degenerate;  // parallel: not unique
-    const Eigen::Vector4d step = -llt.solve(g);
-    if (!step.allFinite()) return Polish::Failed;
-    Eigen::Vector2d next_a = sa, next_b = sb;
-    next_a.head(da) += step.head(da);
-    next_b.head(db) += step.segment(da, db);
-    const bool clamped_a = fa.clamp(sa, next_a, xb), clamped_b = fb.clamp(sb, next_b, xa);
-    if (clamped_a || clamped_b) continue;
-    if ((fa.kind == CoreFeature::Kind::Circle && std::abs(step[0]) > 0.1) ||
-        (fb.kind == CoreFeature::Kind::Circle && std::abs(step[da]) > 0.1))
-      return Polish::Failed;  // far from GJK's point on a rim
-    if ((fa.at(next_a) - fb.at(next_b)).squaredNorm() > (1.0 + 1e-12) * r.squaredNorm()) return Polish::Failed;  // no descent
-    sa = next_a, sb = next_b;
-    converged = step.norm() < 1e-13;
+    const Eigen::Vector3d r = fa.at(sa) - fb.at(sb);
+    if (!converged) return Polish::Failed;
+    const bool cone_a = fa.inNormalCone(sa, -r), cone_b = fb.inNormalCone(sb, r);
+    if (!cone_a || !cone_b) {
+      const bool released = (!cone_a && releaseViolatedFace(shape_a, pose_a, fa, sa, -r, released_a)) |
+                            (!cone_b && releaseViolatedFace(shape_b, pose_b, fb, sb, r, released_b));
+      if (!released) return Polish::Failed;
+      const Eigen::Vector3d n = r.normalized();  // the surface points, where the next features are taken
+      start_a = fa.at(sa) - fa.inflation * n, start_b = fb.at(sb) + fb.inflation * n;
+      continue;
+    }
+    const double length = r.norm(), distance = length - fa.inflation - fb.inflation;
+    if (!(distance > 0.0 && distance <= out.distance + 1e-10)) return Polish::Failed;
+    const Eigen::Vector3d n = r / length;
+    out.distance = distance;
+    out.point_a = fa.at(sa) - fa.inflation * n;
+    out.point_b = fb.at(sb) + fb.inflation * n;
+    return Polish::Done;
   }
-  const Eigen::Vector3d r = fa.at(sa) - fb.at(sb);
-  if (!converged || !fa.inNormalCone(sa, -r) || !fb.inNormalCone(sb, r)) return Polish::Failed;
-  const double length = r.norm(), distance = length - fa.inflation - fb.inflation;
-  if (!(distance > 0.0 && distance <= out.distance + 1e-10)) return Polish::Failed;
-  const Eigen::Vector3d n = r / length;
-  out.distance = distance;
-  out.point_a = fa.at(sa) - fa.inflation * n;
-  out.point_b = fb.at(sb) + fb.inflation * n;
-  return Polish::Done;
+  return Polish::Failed;
 }
 
 /// Refines GJK's nearest points of two primitives (on curved shapes only good to 1e-8 .. 1e-5 m,
@@ -357,12 +403,13 @@ Polish polishFrom(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const S
 /// shapes (the normal in both normal cones), which for convex shapes is the global minimum, and
 /// not farther than GJK's. The features are first taken with a loose tolerance (1e-5 m, GJK's
 /// error on rims), then, unless they were degenerate, a tight one (1e-9 m). Keeps GJK's result
-/// (returns false) for meshes and for degenerate (parallel) features.
-bool polishNearestPoints(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const Shape& shape_b,
-                         const Eigen::Isometry3d& pose_b, PairDistance& out) {
+/// for meshes (Failed) and for degenerate (parallel) features (Degenerate: any of the nearest
+/// points is as good, calcDistanceHessian tells whether a motion can tilt them).
+Polish polishNearestPoints(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const Shape& shape_b,
+                           const Eigen::Isometry3d& pose_b, PairDistance& out) {
   const Polish loose = polishFrom(shape_a, pose_a, shape_b, pose_b, 1e-5, out);
-  if (loose != Polish::Failed) return loose == Polish::Done;
-  return polishFrom(shape_a, pose_a, shape_b, pose_b, 1e-9, out) == Polish::Done;
+  if (loose != Polish::Failed) return loose;
+  return polishFrom(shape_a, pose_a, shape_b, pose_b, 1e-9, out);
 }
 
 /// Pairs whose GJK points are polished: a cylinder or a box against a capsule, a cylinder or a
@@ -632,6 +679,7 @@ void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
   const Geometry& g = *geometry_;
   PairDistance& out = data.pair[p];
   out.exact = true;
+  out.unpolished = false;
   const Shape::Kind kind_a = shapes_[pair.a].shape.kind, kind_b = shapes_[pair.b].shape.kind;
   if (g.as_capsule[pair.a] && g.as_capsule[pair.b]) {
     fcl::detail::capsuleCapsuleDistance(*g.as_capsule[pair.a], data.shape_pose[pair.a], *g.as_capsule[pair.b],
@@ -713,7 +761,7 @@ void CollisionModel::calcGjkPairDistance(int p, CollisionData& data) const {
     out.point_a = out.point_b = 0.5 * (pose_a * shapes_[pair.a].bound_center + pose_b * shapes_[pair.b].bound_center);
   } else if (polished(shapes_[pair.a].shape.kind, shapes_[pair.b].shape.kind) &&
              (movingLink(shapes_[pair.a], data) >= 0 || movingLink(shapes_[pair.b], data) >= 0)) {  // static pairs: no gradient
-    polishNearestPoints(shapes_[pair.a].shape, pose_a, shapes_[pair.b].shape, pose_b, out);  // else GJK's points
+    out.unpolished = polishNearestPoints(shapes_[pair.a].shape, pose_a, shapes_[pair.b].shape, pose_b, out) == Polish::Failed;
   }
   setNormalFromPoints(p, data);
 }
@@ -887,7 +935,7 @@ void CollisionModel::calcPairDistanceHessian(const KinematicsData& kinematics, C
   SlideDirections slide_a = nearestFeature(shape_a.shape, data.shape_pose[pair.a], out.point_a, -n, t1, t2);
   SlideDirections slide_b = nearestFeature(shape_b.shape, data.shape_pose[pair.b], out.point_b, n, t1, t2);
   const bool capsules = geometry_->as_capsule[pair.a] && geometry_->as_capsule[pair.b];
-  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules);
+  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules) && !out.unpolished;
 
   // Frame Jacobians of the material points at p_a, p_b (the carrier moves a carried object).
   const int link_a = movingLink(shape_a, data), link_b = movingLink(shape_b, data);

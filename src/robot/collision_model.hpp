@@ -123,8 +123,13 @@ struct PairDistance {
   /// false when Hess d is approximate: a mesh, a penetrating pair other than sphere/capsule
   /// against sphere/capsule, a nearest point within 1e-7 m (or a normal within 1e-7 rad) of a
   /// feature switch (segment parameter at its clamp, box point at an edge of a face, ...), or
-  /// non-unique nearest points (parallel faces or segments) that a motion can tilt (a kink).
+  /// non-unique nearest points (parallel faces or segments) that a motion can tilt (a kink), or
+  /// `unpolished` points.
   bool hessian_exact = false;
+  /// GJK's nearest points were kept where they are polished otherwise (the polish failed; not for
+  /// parallel features, whose nearest points are all equally good): off by up to 1e-5 m, so that
+  /// the gradient, and the transition of eq. 11 with it, jumps between nearby configurations.
+  bool unpolished = false;
 };
 
 /// Workspace of a CollisionModel. Object poses are inputs the caller may change between steps.

@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-FIGURES = ["candy_timeline.png", "joint_trajectories.png", "min_distance.png", "eks_ipopt.png",
+FIGURES = ["candy_timeline.png", "joint_trajectories.png", "min_distance.png", "eks_ipopt.png", "eks_ipopt_streams.png",
            "stiffness_neuron.png", "stiffness_network.png", "stiffness_hierarchy.png"]
 
 

@@ -701,6 +701,63 @@ TEST(CollisionModel, DistanceHessianOfEveryFeatureMatchesFiniteDifferences) {
   EXPECT_EQ(table.rows.size(), 10u);
 }
 
+TEST(CollisionModel, CylinderAndBoxPointsArePolishedNearRimsAndCorners) {
+  // A cylinder (the cup) against a box (the obstacle) at random poses 1 .. 50 mm apart, many
+  // with a rim near a box edge or corner: GJK's points, off by up to 1e-5 m there, are replaced
+  // by polished ones (unpolished false), which lie on both surfaces at the distance apart.
+  const RobotModel robot = probe("<cylinder radius=\"0.04\" length=\"0.1\"/>");
+  const CollisionModel model(robot, {object("obstacle", Shape::box(Eigen::Vector3d(0.08, 0.06, 0.2)), Eigen::Vector3d::Zero())});
+  KinematicsData kinematics = robot.createData();
+  CollisionData data = model.createData();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int trials = 0, unpolished = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    robot.calcKinematics(kinematics, Eigen::Vector4d(0, 0, 0, 3.0 * u(rng)));
+    const Eigen::Vector3d direction = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const Eigen::Matrix3d rotation = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), 3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))).linear();
+    placeObjectAt(model, kinematics, data, 0, 0, Eigen::Vector3d::Zero(), direction, rotation, 0.0255 + 0.0245 * u(rng));
+    const PairDistance& pair = data.pair[0];
+    if (!(pair.distance > 1e-3)) continue;
+    ++trials;
+    unpolished += pair.unpolished;
+    if (pair.unpolished) continue;
+    EXPECT_NEAR((pair.point_a - pair.point_b).norm(), pair.distance, 1e-12) << "trial " << trial;
+  }
+  std::cout << "  " << unpolished << " of " << trials << " pairs kept GJK's points\n";
+  EXPECT_GT(trials, 300);
+  EXPECT_EQ(unpolished, 0);
+}
+
+TEST(CollisionModel, ANearlyParallelCupBottomOverABoxCornerIsPolished) {
+  // Met in the carrying phase of the candy task: the cup's bottom 40 mm above the obstacle's top
+  // face, tilted by 5 mrad, over the face's corner. GJK's points put the box point at the corner
+  // and the rim's nearest point 0.38 rad along the rim from where it is; the polish has to walk
+  // the rim and leave the corner for an edge (before, it gave up and GJK's points were used).
+  const RobotModel robot = probe("<box size=\"0.08 0.06 0.2\"/>");
+  const CollisionModel model(robot, {object("cup", Shape::cylinder(0.04, 0.1), Eigen::Vector3d::Zero())});
+  KinematicsData kinematics = robot.createData();
+  robot.calcKinematics(kinematics, Eigen::Vector4d(0.51771658842885493, -0.11736196258357881, 0.80080520700592206, 0.0));
+  CollisionData data = model.createData();
+  Eigen::Matrix4d cup;
+  cup << 0.99998707836385436, -9.1254964666895807e-05, -0.0050827923284649211, 0.5148915833911295,
+         8.8654199013356273e-05, 0.99999986504763971, -0.00051190344358562957, -0.07321061376296191,
+         0.0050828383562605047, 0.00051144621807294028, 0.9999869515033738, 0.99065680560538827, 0, 0, 0, 1;
+  data.object_pose[0].matrix() = cup;
+  data.object_pose[0].linear() = Eigen::Quaterniond(data.object_pose[0].linear()).normalized().toRotationMatrix();
+  model.calcDistances(kinematics, data);
+  const PairDistance& pair = data.pair[0];
+  EXPECT_FALSE(pair.unpolished);
+  EXPECT_NEAR(pair.distance, 0.0396548, 1e-6);
+  EXPECT_NEAR((pair.point_a - pair.point_b).norm(), pair.distance, 1e-12);
+  // Both points on their surfaces: the box point on its top face, the cup point on its bottom rim.
+  const Eigen::Vector3d box_point = (pair.point_a.z() < pair.point_b.z() ? pair.point_a : pair.point_b);
+  const Eigen::Vector3d cup_point = data.object_pose[0].inverse() * (pair.point_a.z() < pair.point_b.z() ? pair.point_b : pair.point_a);
+  EXPECT_NEAR(box_point.z(), 0.80080520700592206 + 0.1, 1e-12);
+  EXPECT_NEAR(cup_point.z(), -0.05, 1e-12);
+  EXPECT_NEAR(cup_point.head<2>().norm(), 0.04, 1e-12);
+}
+
 TEST(CollisionModel, HumanoidDistanceHessiansMatchFiniteDifferences) {
   // The pairs of the humanoid and the candy scene at random configurations: self pairs
   // (capsule-capsule, sphere-capsule, capsule-box with the torso, capsule-cylinder with the

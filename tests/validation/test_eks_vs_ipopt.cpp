@@ -192,6 +192,29 @@ TEST(EksIpoptValidation, SamplesTheClosedLoopRunsAndMoreScenariosReproducibly) {
   }
 }
 
+TEST(EksIpoptValidation, OnlyCasesSolvesTheSameProblemsAsTheFullStudy) {
+  const test::TempFile folder("unused", "");
+  validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/all");
+  options.polish = false;
+  options.ipopt_max_iterations = 20;
+  std::ostringstream progress;
+  const validation::EksIpoptSummary all = validation::runEksIpoptValidation(options, progress);
+  options.out = folder.dir() + "/some";
+  options.only_cases = {2, 0};
+  const validation::EksIpoptSummary some = validation::runEksIpoptValidation(options, progress);
+  ASSERT_EQ(some.cases.size(), 2u);
+  for (const validation::EksIpoptCase& c : some.cases) {
+    const validation::EksIpoptCase& same = all.cases[static_cast<std::size_t>(c.index)];
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(c.offset[k], same.offset[k]) << "case " << c.index;
+    EXPECT_EQ(c.objective_prior, same.objective_prior) << "case " << c.index;
+    EXPECT_EQ(c.objective_eks, same.objective_eks) << "case " << c.index;
+  }
+  EXPECT_EQ(some.cases[0].index, 0);
+  EXPECT_EQ(some.cases[1].index, 2);
+  options.only_cases = {3};
+  EXPECT_THROW(validation::runEksIpoptValidation(options, progress), InputError);
+}
+
 TEST(EksIpoptValidation, BadInputIsAClearError) {
   validation::EksIpoptOptions options;
   options.scenario = test::sourcePath("models/scenarios/candy-undisturbed.yaml");

@@ -183,7 +183,7 @@ void BM_CandyControlStep(benchmark::State& bench) {
 }
 BENCHMARK(BM_CandyControlStep);
 
-/// Ipopt (soft formulation, Gauss-Newton Hessian, tol 1e-8) from the prior: the ground truth.
+/// Ipopt (soft formulation, tol 1e-8, 500 iterations) from the prior, per Hessian: the ground truth.
 void BM_Ipopt(benchmark::State& bench, int horizon_steps, ipopt::HessianMode hessian) {
   Fixture& f = Fixture::get();
   std::vector<std::unique_ptr<Case>> cases;
@@ -193,11 +193,12 @@ void BM_Ipopt(benchmark::State& bench, int horizon_steps, ipopt::HessianMode hes
   const ipopt::IpoptSolver solver(settings);
   eks::ExtendedKalmanSmoother smoother(f.scenario.optimizer.eks);
   std::size_t i = 0;
-  double iterations = 0, gap = 0;
+  double iterations = 0, gap = 0, converged = 0;
   for (auto _ : bench) {
     const Case& c = *cases[i++ % cases.size()];
     const ipopt::IpoptResult result = solver.solve(*c.problem, c.problem->priorStates());
     iterations += result.iterations;
+    converged += result.success;
     bench.PauseTiming();
     gap += (smoother.solve(*c.problem, c.problem->priorStates()).objective - result.objective) / std::abs(result.objective);
     bench.ResumeTiming();
@@ -205,7 +206,10 @@ void BM_Ipopt(benchmark::State& bench, int horizon_steps, ipopt::HessianMode hes
   const double runs = static_cast<double>(bench.iterations());
   bench.counters["iterations"] = iterations / runs;
   bench.counters["eks_gap"] = gap / runs;
+  bench.counters["converged"] = converged / runs;  // fraction of solves that converged within 500 iterations
 }
+BENCHMARK_CAPTURE(BM_Ipopt, T80_exact, 80, ipopt::HessianMode::Exact)->Unit(benchmark::kMillisecond)->Iterations(4);
+BENCHMARK_CAPTURE(BM_Ipopt, T80_convexified, 80, ipopt::HessianMode::Convexified)->Unit(benchmark::kMillisecond)->Iterations(4);
 BENCHMARK_CAPTURE(BM_Ipopt, T80_gauss_newton, 80, ipopt::HessianMode::GaussNewton)->Unit(benchmark::kMillisecond)->Iterations(4);
 BENCHMARK_CAPTURE(BM_Ipopt, T80_lbfgs, 80, ipopt::HessianMode::LimitedMemory)->Unit(benchmark::kMillisecond)->Iterations(4);
 

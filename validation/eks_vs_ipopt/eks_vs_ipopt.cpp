@@ -42,6 +42,14 @@ double minDistance(const optimize::HorizonProblem& problem, const Eigen::MatrixX
   return lowest;
 }
 
+/// HorizonProblem::countNonsmoothPairs summed over t >= 1 (x_0 is fixed).
+int nonsmoothPairSteps(const optimize::HorizonProblem& problem, const Eigen::MatrixXd& states) {
+  const std::unique_ptr<problem::ChainData> data = problem.createData();
+  int count = 0;
+  for (int t = 1; t < problem.steps(); ++t) count += problem.countNonsmoothPairs(*data, t, states.col(t));
+  return count;
+}
+
 /// max over t and joints of how far q is beyond its limits (0 within them).
 double limitViolation(const robot::RobotModel& robot, const Eigen::MatrixXd& states) {
   const auto q = states.topRows(robot.dof());
@@ -119,7 +127,7 @@ void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
          "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
          "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
          "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
-         "hard_status,time_hard_ms,scenario,risk\n";
+         "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt\n";
   for (const EksIpoptCase& c : cases) {
     out << c.index << ',' << c.source << ',' << c.start_step << ',' << c.start_time << ',' << c.offset[0] << ',' << c.offset[1]
         << ',' << c.offset[2] << ',' << c.objective_prior << ',' << c.objective_eks << ',' << c.objective_ipopt << ','
@@ -138,7 +146,8 @@ void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
           << ',' << c.hard_iterations << ',' << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms;
     else
       out << ",,,,,,,";
-    out << ',' << csvField(c.scenario) << ',' << c.risk << '\n';
+    out << ',' << csvField(c.scenario) << ',' << c.risk << ',' << c.nonsmooth_pair_steps_eks << ',' << c.nonsmooth_pair_steps_ipopt
+        << '\n';
   }
 }
 
@@ -189,8 +198,14 @@ void writeMarkdown(const std::string& path, const EksIpoptSummary& s, const EksI
     out << s.tiny_references << " case(s) have |J_ref| < " << kTinyObjective << ": their gap is absolute (gap_absolute in cases.csv).\n\n";
   out << "## Failures\n\n";
   if (s.failures.empty()) out << "None.\n";
-  for (const EksIpoptFailure& f : s.failures)
-    out << "- case " << f.index << ", " << f.solve << ": " << f.status << " after " << f.iterations << " iterations\n";
+  for (const EksIpoptFailure& f : s.failures) {
+    out << "- case " << f.index << ", " << f.solve << ": " << f.status << " after " << f.iterations << " iterations";
+    for (const EksIpoptCase& c : s.cases)
+      if (c.index == f.index && f.solve == "prior")
+        out << " (" << c.nonsmooth_pair_steps_ipopt << " non-smooth pair-steps at its iterate, " << c.nonsmooth_pair_steps_eks
+            << " at the EKS's solution)";
+    out << "\n";
+  }
   out << "\n## Cases\n\n"
       << "| case | source | t [s] | J prior | J EKS | J ref (start) | gap | polish gap | J hard (soft J) | d_min EKS / ref / hard [m] | "
          "EKS [ms] | Ipopt [ms] (iterations) | Ipopt status |\n"
@@ -240,6 +255,10 @@ void EksIpoptOptions::validate() const {
     throw InputError("--hard-max-iterations must not be negative (got " + std::to_string(hard_max_iterations) + ")");
   if (threads < 0) throw InputError("--threads must not be negative (got " + std::to_string(threads) + ")");
   if (eks_max_sweeps < 0) throw InputError("--eks-max-sweeps must not be negative (got " + std::to_string(eks_max_sweeps) + ")");
+  for (int k : only_cases)
+    if (k < 0 || k >= cases)
+      throw InputError("--only-cases: case " + std::to_string(k) + " is not one of 0 .. " + std::to_string(cases - 1) + " (--cases " +
+                       std::to_string(cases) + ")");
   if (sources.empty()) throw InputError("--sources must name at least one of kinematic, reactive, rho");
   for (std::size_t i = 0; i < sources.size(); ++i) {
     if (sources[i] != "kinematic" && sources[i] != "reactive" && sources[i] != "rho")
@@ -358,6 +377,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     predict::SimulationState start = from.state;
     Eigen::Vector3d offset;
     for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
+    if (!options.only_cases.empty() && std::find(options.only_cases.begin(), options.only_cases.end(), i) == options.only_cases.end())
+      continue;
     start.world.object_pose[objects[from.scenario]].translation() += offset;
     const predict::Prediction prior = s.simulator->predict(start, T, from.risk, ws);
     const std::unique_ptr<optimize::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
@@ -383,6 +404,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     c.min_distance_ipopt = minDistance(hard, best);
     c.limit_violation_eks = limitViolation(*s.robot, eks.states);
     c.limit_violation_ipopt = limitViolation(*s.robot, best);
+    c.nonsmooth_pair_steps_eks = nonsmoothPairSteps(soft, eks.states);
+    c.nonsmooth_pair_steps_ipopt = nonsmoothPairSteps(soft, best);
     Optimality optimality(soft, initial, summary.threads);
     c.optimality_eks = optimality(eks.states);
     c.optimality_ipopt = optimality(best);
@@ -525,6 +548,7 @@ std::string summaryJson(const EksIpoptSummary& s, const EksIpoptOptions& options
   j["perturbation_m"] = options.perturbation;
   j["ipopt_max_iterations"] = options.ipopt_max_iterations;
   j["hard_max_iterations"] = options.hard_max_iterations;
+  if (!options.only_cases.empty()) j["only_cases"] = options.only_cases;  // of the sampled cases (`cases` counts the solved ones)
   j["wall_seconds"] = s.wall_seconds;
   return j.dump(2);
 }

@@ -51,13 +51,18 @@ struct EksIpoptOptions {
   /// of the tests converged with it, 2 of 3 with Gauss-Newton in 3000 iterations); it costs n
   /// linearizations per step and Hessian (~7x a Gauss-Newton iteration at T_h = 80), and where
   /// both converge Gauss-Newton can need fewer iterations (case 0 of seed 1: 59 against 145).
+  /// Convexified (the negative curvature dropped) converged on the 4 problems of bench_optimizer
+  /// as the exact one did, in 375.5 iterations on average against 102.
   ipopt::HessianMode hessian = ipopt::HessianMode::Exact;
   bool polish = true;            ///< also start Ipopt from the EKS's solution
   int threads = 0;               ///< of both solvers, the caller's included (0: one per core)
   int eks_max_sweeps = 0;        ///< 0: the scenario's sweep budget
+  /// Cases (0-based, below `cases`) to solve; empty: all. The others are sampled and skipped, so
+  /// that case k is the same problem as in the study of all `cases` from the same seed.
+  std::vector<int> only_cases;
   /// Throws InputError for cases <= 0, a negative perturbation, horizon_steps == 1 or < 0,
-  /// iteration limits below 1 (soft) or 0 (hard), negative threads or sweeps, no source, or a
-  /// source that is not one of the three (or named twice).
+  /// iteration limits below 1 (soft) or 0 (hard), negative threads or sweeps, no source, a
+  /// source that is not one of the three (or named twice), or an only_cases entry outside 0 .. cases - 1.
   void validate() const;
 };
 
@@ -95,6 +100,11 @@ struct EksIpoptCase {
   double optimality_eks = 0, optimality_ipopt = 0;
   double min_distance_prior = 0, min_distance_eks = 0, min_distance_ipopt = 0;  ///< [m], t >= 1
   double limit_violation_eks = 0, limit_violation_ipopt = 0;  ///< [rad] max joint-limit excess
+  /// (t, pair) within the collision margin whose distance is not twice differentiable
+  /// (HorizonProblem::countNonsmoothPairs), summed over t, at the EKS's solution and at the
+  /// reference's (or, where it failed, at the iterate Ipopt returned from the prior): the kinks
+  /// of f where a solve sits on one.
+  int nonsmooth_pair_steps_eks = 0, nonsmooth_pair_steps_ipopt = 0;
   int eks_sweeps = 0;
   bool eks_converged = false;
   double time_eks_ms = 0;

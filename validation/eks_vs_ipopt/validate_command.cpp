@@ -23,10 +23,12 @@ int runValidateEksIpopt(const ValidateEksIpoptOptions& options) {
   settings.hard_max_iterations = options.hard_max_iterations;
   settings.hessian = options.ipopt_hessian == "gauss-newton"     ? ipopt::HessianMode::GaussNewton
                      : options.ipopt_hessian == "limited-memory" ? ipopt::HessianMode::LimitedMemory
+                     : options.ipopt_hessian == "convexified"    ? ipopt::HessianMode::Convexified
                                                                  : ipopt::HessianMode::Exact;
   settings.polish = !options.no_polish;
   settings.threads = options.threads;
   settings.eks_max_sweeps = options.eks_max_sweeps;
+  settings.only_cases = options.only_cases;
   const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(settings, std::cerr);
   std::cout << validation::summaryJson(summary, settings) << "\n";
   std::cerr << "rhomp: results are in " << summary.out << "/ (cases.csv, summary.json, summary.md)\n";
