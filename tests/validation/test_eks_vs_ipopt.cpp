@@ -196,9 +196,13 @@ TEST(EksIpoptValidation, OnlyCasesSolvesTheSameProblemsAsTheFullStudy) {
   const test::TempFile folder("unused", "");
   validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/all");
   options.polish = false;
-  options.ipopt_max_iterations = 20;
+  options.ipopt_max_iterations = 2;  // every reference fails: summary.md lists them
   std::ostringstream progress;
   const validation::EksIpoptSummary all = validation::runEksIpoptValidation(options, progress);
+  ASSERT_EQ(all.failures.size(), 3u);
+  EXPECT_NE(test::readFile(options.out + "/summary.md").find("- case 0, ipopt from prior: maximum iterations exceeded after 2 iterations ("),
+            std::string::npos)
+      << "a failure line names the non-smooth pair-steps at its iterate";
   options.out = folder.dir() + "/some";
   options.only_cases = {2, 0};
   const validation::EksIpoptSummary some = validation::runEksIpoptValidation(options, progress);

@@ -201,7 +201,7 @@ void writeMarkdown(const std::string& path, const EksIpoptSummary& s, const EksI
   for (const EksIpoptFailure& f : s.failures) {
     out << "- case " << f.index << ", " << f.solve << ": " << f.status << " after " << f.iterations << " iterations";
     for (const EksIpoptCase& c : s.cases)
-      if (c.index == f.index && f.solve == "prior")
+      if (c.index == f.index && f.solve == "ipopt from prior")
         out << " (" << c.nonsmooth_pair_steps_ipopt << " non-smooth pair-steps at its iterate, " << c.nonsmooth_pair_steps_eks
             << " at the EKS's solution)";
     out << "\n";
