@@ -124,8 +124,8 @@ struct ExtendedKalmanSmoother::Workspace {
   int fixLeavingVariables();
   /// Frees the fixed variables again (a new damping: a new step).
   void releaseFixed();
-  /// The decrease of the undamped Gauss-Newton model at alpha delta.
-  double predictedDecrease(double alpha = 1.0);
+  /// The decrease of the undamped Gauss-Newton model along delta.
+  double predictedDecrease();
   /// J(candidate), the steps evaluated in parallel and summed in order (the same sum for any
   /// number of threads).
   double evaluateCandidate(problem::ThreadPool& pool);
@@ -486,19 +486,18 @@ void ExtendedKalmanSmoother::Workspace::releaseFixed() {
   }
 }
 
-/// -(alpha g^T delta + alpha^2 delta^T H delta / 2), H = tridiag(B^T, D, B).
-double ExtendedKalmanSmoother::Workspace::predictedDecrease(double alpha) {
-  double slope = 0.0, curvature = 0.0;
+/// -(g^T delta + delta^T H delta / 2), H = tridiag(B^T, D, B).
+double ExtendedKalmanSmoother::Workspace::predictedDecrease() {
+  double decrease = 0.0;
   for (int t = 0; t < T; ++t) {
     const auto d = delta.col(t);
     product.noalias() = D[t].selfadjointView<Eigen::Lower>() * d;
-    slope += g[t].dot(d);
-    curvature += d.dot(product);
+    decrease -= g[t].dot(d) + 0.5 * d.dot(product);
     if (t + 1 == T) continue;
     product.noalias() = B[t] * delta.col(t + 1);
-    curvature += 2.0 * d.dot(product);
+    decrease -= d.dot(product);
   }
-  return -(alpha * slope + 0.5 * alpha * alpha * curvature);
+  return decrease;
 }
 
 ExtendedKalmanSmoother::ExtendedKalmanSmoother(const EksSettings& settings)
@@ -655,7 +654,6 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       result.times.evaluate += millisecondsSince(started);
     }
     if (!rejected) {  // accept
-      if (halved) predicted = ws.predictedDecrease(0.5);
       const double gain_ratio = predicted > 0.0 ? decrease / predicted : 1.0;
       const double step = (halved ? 0.5 : 1.0) * ws.delta.cwiseAbs().maxCoeff();
       ws.states.swap(ws.candidate);

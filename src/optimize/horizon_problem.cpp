@@ -263,16 +263,7 @@ int HorizonProblem::countNonsmoothPairs(problem::ChainData& data, int t, const E
   const robot::CollisionModel& collision = simulator_.collision();
   const double margin = std::max(collision_params_.margin, simulator_.rmrc().collisionParams().margin);
   collision.calcDistances(d.kinematics, d.collision, margin);
-  int nonsmooth = 0;
-  Eigen::VectorXd gradient(dof_);
-  Eigen::MatrixXd hessian(dof_, dof_);
-  for (int p = 0; p < pairs_; ++p) {
-    const robot::PairDistance& pair = d.collision.pair[static_cast<std::size_t>(p)];
-    if (!pair.exact || pair.distance > margin) continue;
-    collision.calcDistanceHessian(d.kinematics, d.collision, p, gradient, hessian);
-    nonsmooth += !pair.hessian_exact;
-  }
-  return nonsmooth;
+  return collision.countApproximateHessians(d.kinematics, d.collision, margin);
 }
 
 }  // namespace rhomp::optimize

@@ -1028,6 +1028,20 @@ void CollisionModel::calcDistanceHessian(const KinematicsData& kinematics, Colli
   hessian = data.distance_hessian;
 }
 
+int CollisionModel::countApproximateHessians(const KinematicsData& kinematics, CollisionData& data, double margin,
+                                             int* within) const {
+  int approximate = 0, count = 0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const PairDistance& pair = data.pair[p];
+    if (!pair.exact || pair.distance > margin) continue;
+    ++count;
+    calcPairDistanceHessian(kinematics, data, static_cast<int>(p));
+    approximate += !pair.hessian_exact;
+  }
+  if (within) *within = count;
+  return approximate;
+}
+
 double CollisionModel::calcCostGradientAndHessian(const KinematicsData& kinematics, CollisionData& data,
                                                   const CollisionCostParams& params, Eigen::Ref<Eigen::VectorXd> gradient,
                                                   Eigen::Ref<Eigen::MatrixXd> hessian) const {

@@ -234,6 +234,10 @@ class CollisionModel {
   /// (the one-sided second derivatives differ there).
   void calcDistanceHessian(const KinematicsData& kinematics, CollisionData& data, int pair,
                            Eigen::Ref<Eigen::VectorXd> gradient, Eigen::Ref<Eigen::MatrixXd> hessian) const;
+  /// After calcDistances with a cutoff of at least `margin`: the pairs within `margin` whose Hess d
+  /// is approximate (PairDistance::hessian_exact, set here for them), i.e. where d is not twice
+  /// differentiable; `within` (optional) gets how many pairs are within `margin`.
+  int countApproximateHessians(const KinematicsData& kinematics, CollisionData& data, double margin, int* within = nullptr) const;
 
   /// The cost as residuals, c = 1/2 sum_p rho_p^2, for least-squares solvers: rho = sqrt(2 c(d)),
   ///   rho' = c' / rho = -sqrt(2 w s) / d_l u^(1/2) (3 - 2 u) / sqrt(2 - u) on (0, d_l],

@@ -79,8 +79,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   plant->reset(state.q);
   plant::DivergenceMonitor divergence(robot, sc.plant.divergence);
   robot::CollisionData distances = collision.createData();
-  Eigen::VectorXd pair_gradient(robot.dof());
-  Eigen::MatrixXd pair_hessian(robot.dof(), robot.dof());
   scenario::HandSensor hand(sc);
   risk::DisturbanceDetector detector(sc.disturbance);
 
@@ -223,11 +221,11 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     for (std::size_t p = 0; p < distances.pair.size(); ++p) {
       const robot::PairDistance& pair = distances.pair[p];
       if (pair.distance < min_distance) min_distance = pair.distance, closest_pair = static_cast<int>(p);
-      if (!pair.exact || pair.distance > sc.rmrc->collisionParams().margin) continue;
-      ++summary.margin_pair_steps;
-      collision.calcDistanceHessian(workspace.kinematics, distances, static_cast<int>(p), pair_gradient, pair_hessian);
-      summary.nondifferentiable_pair_steps += !distances.pair[p].hessian_exact;
     }
+    int margin_pairs = 0;
+    summary.nondifferentiable_pair_steps +=
+        collision.countApproximateHessians(workspace.kinematics, distances, sc.rmrc->collisionParams().margin, &margin_pairs);
+    summary.margin_pair_steps += margin_pairs;
     summary.min_distance_m = std::min(summary.min_distance_m, min_distance);
     summary.penetration_steps += min_distance < 0.0;
     summary.min_joint_limit_margin_rad = std::min(summary.min_joint_limit_margin_rad, jointLimitMargin(robot, state.q));

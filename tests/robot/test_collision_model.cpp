@@ -978,6 +978,9 @@ TEST(CollisionModel, ApproximateHessiansAreFlagged) {
     EXPECT_TRUE(hessian.allFinite()) << geometry;
     EXPECT_LT((hessian - hessian.transpose()).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_EQ(data.approximate_hessians, data.pair[0].hessian_exact ? 0 : 1);
+    int within = 0;
+    EXPECT_EQ(model.countApproximateHessians(kinematics, data, params.margin, &within), data.approximate_hessians) << geometry;
+    EXPECT_EQ(within, 1) << geometry;
     return !data.pair[0].hessian_exact;
   };
   const EnvironmentObject slab = object("slab", Shape::box(Eigen::Vector3d(1, 1, 0.1)), Eigen::Vector3d(0, 0, -0.5));

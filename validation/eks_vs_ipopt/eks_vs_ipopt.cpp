@@ -366,7 +366,6 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     const scenario::Scenario& s = *scenarios[from.scenario];
     eks::ExtendedKalmanSmoother& smoother = *smoothers[from.scenario];
     const int T = options.horizon_steps > 0 ? options.horizon_steps : s.horizon_steps;
-    predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     EksIpoptCase c;
     c.index = i;
     c.scenario = s.name;
@@ -379,6 +378,7 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
     if (!options.only_cases.empty() && std::find(options.only_cases.begin(), options.only_cases.end(), i) == options.only_cases.end())
       continue;
+    predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     start.world.object_pose[objects[from.scenario]].translation() += offset;
     const predict::Prediction prior = s.simulator->predict(start, T, from.risk, ws);
     const std::unique_ptr<optimize::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
