@@ -19,12 +19,32 @@
 #   transport_and_place  cup away from its start; gated by the lift being reached
 # Reactions: cover_right (cup on the right half, not grasped), cover_left (cup on the left half,
 # not grasped), retract (cup grasped).
+#
+# The behaviour names the robot's parts only through the robot section's frames, joint groups and
+# poses: another robot runs it with its own robot section (candy-romeo.yaml), and the collision
+# exclusions and the graspable where its hand differs.
 
 robot:
   urdf: ../robots/humanoid/humanoid.urdf
   # Rest pose (r_rest, l_rest): upper arms hanging, forearms raised forward, hands above the
   # table's front edge (grasp points at about (0.41, +-0.22, 0.91)).
   initial: {r_shoulder_roll: -0.3, l_shoulder_roll: 0.3, r_elbow: -1.8, l_elbow: -1.8, r_finger_a: 0.3, r_finger_b: 0.3, l_finger_a: 0.3, l_finger_b: 0.3}
+  # The grip frames sit at the point between the finger tips: x along the fingers, z up when the
+  # hand is level for a side grasp (the fingers then close along y).
+  frames:
+    right_grip: {link: r_hand_link, point: [0, 0, -0.15], rpy: [1.5707963, 1.5707963, 0]}
+    left_grip: {link: l_hand_link, point: [0, 0, -0.15], rpy: [-1.5707963, 1.5707963, 0]}
+    eyes: head_link     # x: the line of sight
+  joint_groups:
+    right_arm: [r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_yaw, r_wrist_pitch, r_wrist_roll]
+    left_arm: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_yaw, l_wrist_pitch, l_wrist_roll]
+    right_fingers: [r_finger_a, r_finger_b]
+    left_fingers: [l_finger_a, l_finger_b]
+  poses:
+    right_arm_rest: {r_shoulder_pitch: 0, r_shoulder_roll: -0.3, r_shoulder_yaw: 0, r_elbow: -1.8, r_wrist_yaw: 0, r_wrist_pitch: 0, r_wrist_roll: 0}
+    left_arm_rest: {l_shoulder_pitch: 0, l_shoulder_roll: 0.3, l_shoulder_yaw: 0, l_elbow: -1.8, l_wrist_yaw: 0, l_wrist_pitch: 0, l_wrist_roll: 0}
+    right_fingers_open: {r_finger_a: 0.9, r_finger_b: 0.9}
+    right_fingers_closed: {r_finger_a: 0.45, r_finger_b: 0.45}
 scene: ../scenes/candy_table.yaml
 
 collision:
@@ -40,8 +60,8 @@ collision:
 # The cup is held between the right fingers: grasped when the point between the finger tips is
 # within 3 cm of the cup's upper part and both fingers are closed below 0.6 rad.
 graspables:
-  - {object: cup, hand: r_hand_link, grasp_point: [0, 0, -0.15], object_point: [0, 0, 0.03],
-     joints: [r_finger_a, r_finger_b], closed_below: 0.6, open_above: 0.8, attach_distance: 0.03}
+  - {object: cup, hand: right_grip, object_point: [0, 0, 0.03],
+     joints: right_fingers, closed_below: 0.6, open_above: 0.8, attach_distance: 0.03}
 
 target: {object: cup, position: [0.50, 0.0, 0.75]}   # the table's middle, beside the obstacle
 reactions: [cover_left, cover_right, retract]
@@ -85,8 +105,8 @@ optimizer:
   precision: {transition_q: 300, transition_a: 10, task_start: 100, task_end: 3, prior_start: 100, prior_end: 0.3,
               collision: 10, joint_limit: 10}
   similarity:
-    frames: [{link: r_hand_link, point: [0, 0, -0.15]}, {link: l_hand_link, point: [0, 0, -0.15]}]
-    joints: [r_finger_a, r_finger_b, l_finger_a, l_finger_b]
+    frames: [{link: right_grip}, {link: left_grip}]
+    joints: [right_fingers, left_fingers]
   # Online budget: stop when a sweep gains less than 1e-4 of J or less than 1e-3 of the solve's
   # gain so far (progress_tolerance, the default); df/dq is reused while a state moves less than
   # 1e-3 (rad, activation) from where it was differenced. The first sweep's damping is the
@@ -96,94 +116,94 @@ optimizer:
 mps:
   # --- right hand, positions of the point between the finger tips ---
   - name: r_pregrasp    # 15 cm behind the cup and 10 cm above the grasp: room to turn the hand
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: cup}
+    task: {type: position, link: right_grip, reference: cup}
     goal: [-0.15, 0, 0.12]
     gain: 1.5
     distance_scale: 0.1
   - name: r_grasp       # fingers around the cup, 2 cm above its middle
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: cup}
+    task: {type: position, link: right_grip, reference: cup}
     goal: [0, 0, 0.02]
     gain: 1.5
     distance_scale: 0.1
   - name: r_lift
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: world}
+    task: {type: position, link: right_grip, reference: world}
     goal: [0.48, -0.30, 1.0]
     gain: 1.5
     distance_scale: 0.1
   - name: r_carry
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: world}
+    task: {type: position, link: right_grip, reference: world}
     goal: [0.50, 0.0, 1.0]
     gain: 1.5
     distance_scale: 0.1
   - name: r_place
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: world}
+    task: {type: position, link: right_grip, reference: world}
     goal: [0.50, 0.0, 0.77]
     gain: 1.5
     distance_scale: 0.1
   - name: r_withdraw    # up and out of the released cup
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: world}
+    task: {type: position, link: right_grip, reference: world}
     goal: [0.50, 0.0, 1.0]
     gain: 1.5
     distance_scale: 0.1
   - name: r_retract     # pull the grasped cup towards the body
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: world}
+    task: {type: position, link: right_grip, reference: world}
     goal: [0.25, -0.30, 1.0]
     gain: 2.5
     distance_scale: 0.1
   - name: r_cover       # right palm over the cup
-    task: {type: position, link: r_hand_link, point: [0, 0, -0.15], reference: cup}
+    task: {type: position, link: right_grip, reference: cup}
     goal: [0, 0, 0.12]
     gain: 2.5
     distance_scale: 0.1
   # --- left hand ---
   - name: l_cover
-    task: {type: position, link: l_hand_link, point: [0, 0, -0.15], reference: cup}
+    task: {type: position, link: left_grip, reference: cup}
     goal: [0, 0, 0.12]
     gain: 2.5
     distance_scale: 0.1
-  # --- hand orientations (rpy): fingers pointing forward, closing sideways (a side grasp) ---
+  # --- hand orientations (rpy of the grip frames): fingers pointing forward, closing sideways ---
   - name: r_hand_forward
-    task: {type: orientation, link: r_hand_link, reference: world}
-    goal: [-1.5707963, 0, 1.5707963]
+    task: {type: orientation, link: right_grip, reference: world}
+    goal: [0, 0, 0]
     gain: 1.5
     distance_scale: 0.5
   - name: l_hand_forward
-    task: {type: orientation, link: l_hand_link, reference: world}
-    goal: [1.5707963, 0, -1.5707963]
+    task: {type: orientation, link: left_grip, reference: world}
+    goal: [0, 0, 0]
     gain: 1.5
     distance_scale: 0.5
   # --- grasp joints ---
   - name: r_open
-    task: {type: joints, joints: [r_finger_a, r_finger_b]}
-    goal: [0.9, 0.9]
+    task: {type: joints, joints: right_fingers}
+    goal: right_fingers_open
     gain: 3.0
     distance_scale: 0.3
   - name: r_close
-    task: {type: joints, joints: [r_finger_a, r_finger_b]}
-    goal: [0.45, 0.45]
+    task: {type: joints, joints: right_fingers}
+    goal: right_fingers_closed
     gain: 3.0
     distance_scale: 0.3
   # --- rest poses of the arms ---
   - name: r_rest
-    task: {type: joints, joints: [r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow, r_wrist_yaw, r_wrist_pitch, r_wrist_roll]}
-    goal: [0, -0.3, 0, -1.8, 0, 0, 0]
+    task: {type: joints, joints: right_arm}
+    goal: right_arm_rest
     gain: 1.0
     distance_scale: 0.5
     responsibility:     # only once the cup stands at the target
       - {object: cup, grasped: false}
       - {object: cup, inside: {min: [0.42, -0.06, 0.70], max: [0.58, 0.06, 0.80]}}
   - name: l_rest
-    task: {type: joints, joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow, l_wrist_yaw, l_wrist_pitch, l_wrist_roll]}
-    goal: [0, 0.3, 0, -1.8, 0, 0, 0]
+    task: {type: joints, joints: left_arm}
+    goal: left_arm_rest
     gain: 1.0
     distance_scale: 0.5
   # --- head ---
   - name: gaze_cup
-    task: {type: gaze, link: head_link, axis: [1, 0, 0], target: cup}
+    task: {type: gaze, link: eyes, target: cup}
     gain: 3.0
     distance_scale: 0.3
   - name: gaze_hand
-    task: {type: gaze, link: head_link, axis: [1, 0, 0], target: human_hand}
+    task: {type: gaze, link: eyes, target: human_hand}
     gain: 4.0
     distance_scale: 0.3
 

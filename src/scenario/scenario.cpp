@@ -69,7 +69,7 @@ class Builder {
  private:
   // ---- robot ----------------------------------------------------------------------------------
   void readRobot(const YAML::Node& node) {
-    r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths", "frames", "joint_groups"});
+    r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths", "frames", "joint_groups", "poses"});
     r_.setEnclosing(node);
     const std::string urdf = r_.relativePath(r_.string(node["urdf"], "robot.urdf"));
     Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
@@ -97,19 +97,30 @@ class Builder {
     }
   }
 
-  /// robot.frames (name -> link) and robot.joint_groups (name -> joints): the names a behaviour
-  /// file uses, bound to this robot's links and joints, so that one behaviour serves several robots.
+  /// robot.frames (name -> link, or {link, point, rpy}), robot.joint_groups (name -> joints) and
+  /// robot.poses (name -> {joint: value}): the names a behaviour file uses, bound to this robot's
+  /// links and joints, so that one behaviour serves several robots.
   void readNames(const YAML::Node& robot) {
     if (r_.has(robot, "frames")) {
       const YAML::Node frames = robot["frames"];
       if (!frames.IsMap()) r_.fail(frames, "robot.frames", "expected a map of name: link, got " + YamlReader::text(frames));
       for (const auto& entry : frames) {
         const std::string name = entry.first.Scalar(), key = "robot.frames." + name;
-        const std::string link = r_.string(entry.second, key);
-        if (s_.robot->description().findLink(link) < 0) r_.fail(entry.second, key, "unknown link '" + link + "'");
-        if (s_.robot->description().findLink(name) >= 0 && name != link)
+        NamedFrame frame;
+        // (A YAML::Node is not reassigned: operator= writes into the node it refers to.)
+        const YAML::Node link_node = entry.second.IsMap() ? entry.second["link"] : entry.second;
+        if (entry.second.IsMap()) {  // {link, point, rpy}: a frame fixed to the link
+          r_.expectMap(entry.second, key, {"link", "point", "rpy"});
+          r_.setEnclosing(entry.second);
+          if (r_.has(entry.second, "point")) frame.point = r_.vector3(entry.second["point"], key + ".point");
+          if (r_.has(entry.second, "rpy"))
+            frame.rotation = poseFromXyzRpy(Eigen::Vector3d::Zero(), r_.vector3(entry.second["rpy"], key + ".rpy")).linear();
+        }
+        frame.link = r_.string(link_node, entry.second.IsMap() ? key + ".link" : key);
+        if (s_.robot->description().findLink(frame.link) < 0) r_.fail(link_node, key, "unknown link '" + frame.link + "'");
+        if (s_.robot->description().findLink(name) >= 0 && name != frame.link)
           r_.fail(entry.first, key, "'" + name + "' is already a link of the robot; a frame name must not hide it");
-        frame_links_[name] = link;
+        frames_[name] = frame;
       }
     }
     if (r_.has(robot, "joint_groups")) {
@@ -124,18 +135,42 @@ class Builder {
         joint_groups_[name] = std::move(joints);
       }
     }
+    if (r_.has(robot, "poses")) {
+      const YAML::Node poses = robot["poses"];
+      if (!poses.IsMap()) r_.fail(poses, "robot.poses", "expected a map of name: {joint: value}, got " + YamlReader::text(poses));
+      for (const auto& entry : poses) {
+        const std::string name = entry.first.Scalar(), key = "robot.poses." + name;
+        r_.expectMap(entry.second, key, jointNames());
+        for (const auto& value : entry.second)
+          poses_[name][value.first.Scalar()] = r_.number(value.second, key + "." + value.first.Scalar());
+      }
+    }
   }
 
-  /// A link name, or the link a robot.frames name stands for.
-  std::string linkName(const std::string& name) const {
-    const auto it = frame_links_.find(name);
-    return it == frame_links_.end() ? name : it->second;
+  /// A link, or a robot.frames name: its link and the frame's offset in it.
+  struct NamedFrame {
+    std::string link;
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();            ///< origin in the link frame [m]
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();     ///< axes in the link frame
+  };
+  NamedFrame namedFrame(const std::string& name) const {
+    const auto it = frames_.find(name);
+    return it == frames_.end() ? NamedFrame{name} : it->second;
+  }
+  std::string linkName(const std::string& name) const { return namedFrame(name).link; }
+
+  /// A point given in the (named) frame at `node`, expressed in its link: p_L = p_F + R_F p.
+  Eigen::Vector3d pointInLink(const YAML::Node& frame_node, const std::string& frame_key, const YAML::Node& point_node,
+                              const std::string& point_key) {
+    const NamedFrame frame = namedFrame(r_.string(frame_node, frame_key));
+    const Eigen::Vector3d point = point_node.IsDefined() ? r_.vector3(point_node, point_key) : Eigen::Vector3d::Zero();
+    return frame.point + frame.rotation * point;
   }
 
-  /// A list of joint names (robot.joint_groups names expanded), each checked; their q indices.
+  /// A list of joint names or one name (robot.joint_groups names expanded), each checked; their q indices.
   std::vector<int> jointList(const YAML::Node& node, const std::string& key) {
     std::vector<int> joints;
-    for (const std::string& name : r_.strings(node, key)) {
+    for (const std::string& name : node.IsScalar() ? std::vector<std::string>{node.Scalar()} : r_.strings(node, key)) {
       const auto group = joint_groups_.find(name);
       for (const std::string& joint : group == joint_groups_.end() ? std::vector<std::string>{name} : group->second) {
         if (!jointNames().count(joint)) r_.fail(node, key, "unknown joint '" + joint + "'");
@@ -331,7 +366,7 @@ class Builder {
       const std::string hand = linkName(r_.string(g["hand"], key + ".hand"));
       graspable.hand_link = s_.robot->description().findLink(hand);
       if (graspable.hand_link < 0) r_.fail(g["hand"], key + ".hand", "unknown link '" + hand + "'");
-      if (r_.has(g, "grasp_point")) graspable.grasp_point = r_.vector3(g["grasp_point"], key + ".grasp_point");
+      graspable.grasp_point = pointInLink(g["hand"], key + ".hand", g["grasp_point"], key + ".grasp_point");
       if (r_.has(g, "object_point")) graspable.object_point = r_.vector3(g["object_point"], key + ".object_point");
       const bool fingers = r_.has(g, "joints"), attachment = r_.has(g, "attach_mp") || r_.has(g, "release_mp");
       if (fingers == attachment)
@@ -570,8 +605,7 @@ class Builder {
         const std::string link = linkName(r_.string(frames[i]["link"], fk + ".link"));
         const int index = s_.robot->description().findLink(link);
         if (index < 0) r_.fail(frames[i]["link"], fk + ".link", "unknown link '" + link + "'");
-        const Eigen::Vector3d point = r_.has(frames[i], "point") ? r_.vector3(frames[i]["point"], fk + ".point") : Eigen::Vector3d::Zero();
-        o.similarity.frames.emplace_back(index, point);
+        o.similarity.frames.emplace_back(index, pointInLink(frames[i]["link"], fk + ".link", frames[i]["point"], fk + ".point"));
       }
       if (r_.has(n, "joints")) o.similarity.joints = jointList(n["joints"], k + ".joints");
     } else {
@@ -644,15 +678,16 @@ class Builder {
       const FrameRef reference = r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{};
       if (reference.kind == FrameRef::Kind::Link && reference.index == moved)
         r_.fail(t["reference"], k + ".reference", "a link cannot move relative to itself");
-      return std::make_shared<motion::PositionTaskMap>(
-          moved, r_.has(t, "point") ? r_.vector3(t["point"], k + ".point") : Eigen::Vector3d::Zero(), reference,
-          r_.vector3(mp["goal"], key + ".goal"));
+      return std::make_shared<motion::PositionTaskMap>(moved, pointInLink(t["link"], k + ".link", t["point"], k + ".point"),
+                                                       reference, r_.vector3(mp["goal"], key + ".goal"));
     }
     if (type == "orientation") {
       r_.expectMap(t, k, {"type", "link", "reference"});
+      // The goal is the named frame's orientation R_F; the link's is R_F R_LF^T (R_LF: the frame in its link).
+      const Eigen::Matrix3d goal = poseFromXyzRpy(Eigen::Vector3d::Zero(), r_.vector3(mp["goal"], key + ".goal")).linear() *
+                                   namedFrame(r_.string(t["link"], k + ".link")).rotation.transpose();
       return std::make_shared<motion::OrientationTaskMap>(
-          link(t["link"], k + ".link"), r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{},
-          poseFromXyzRpy(Eigen::Vector3d::Zero(), r_.vector3(mp["goal"], key + ".goal")).linear());
+          link(t["link"], k + ".link"), r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{}, goal);
     }
     if (type == "joints") {
       r_.expectMap(t, k, {"type", "joints"});
@@ -660,19 +695,38 @@ class Builder {
       std::vector<bool> wrapped;  // continuous joints: the error is taken modulo 2 pi
       for (const int joint : joints)
         wrapped.push_back(!std::isfinite(s_.robot->lowerLimits()[joint]) && !std::isfinite(s_.robot->upperLimits()[joint]));
-      const Eigen::VectorXd goal = r_.vector(mp["goal"], key + ".goal");
+      const Eigen::VectorXd goal = jointGoal(mp["goal"], key + ".goal", joints);
       if (goal.size() != static_cast<Eigen::Index>(joints.size()))
         r_.fail(mp["goal"], key + ".goal", "expected " + std::to_string(joints.size()) + " values, one per joint");
       return std::make_shared<motion::JointTaskMap>(std::move(joints), goal, std::move(wrapped));
     }
     if (type == "gaze") {
       r_.expectMap(t, k, {"type", "link", "axis", "target"});
-      const Eigen::Vector3d axis = r_.has(t, "axis") ? r_.vector3(t["axis"], k + ".axis") : Eigen::Vector3d::UnitX();
+      const NamedFrame eye = namedFrame(r_.string(t["link"], k + ".link"));
+      if (!eye.point.isZero())
+        r_.fail(t["link"], k + ".link", "a gaze turns an axis through the link's origin; this frame has a point");
+      const Eigen::Vector3d axis = eye.rotation *
+                                   (r_.has(t, "axis") ? r_.vector3(t["axis"], k + ".axis") : Eigen::Vector3d::UnitX());
       if (axis.norm() < 1e-9) r_.fail(t["axis"], k + ".axis", "must be non-zero");
       return std::make_shared<motion::GazeTaskMap>(link(t["link"], k + ".link"), axis, frame(t["target"], k + ".target"),
                                                    r_.has(mp, "goal") ? r_.vector3(mp["goal"], key + ".goal") : Eigen::Vector3d::Zero());
     }
     r_.fail(t["type"], k + ".type", "expected position, orientation, joints or gaze, got " + YamlReader::text(t["type"]));
+  }
+
+  /// A joint MP's goal: one value per joint, or the name of a robot.poses entry that sets them all.
+  Eigen::VectorXd jointGoal(const YAML::Node& node, const std::string& key, const std::vector<int>& joints) {
+    if (!node.IsScalar()) return r_.vector(node, key);
+    if (!poses_.count(node.Scalar())) r_.fail(node, key, "expected a list of joint values or a robot.poses name, got " + YamlReader::text(node));
+    const std::map<std::string, double>& pose = poses_.at(node.Scalar());
+    Eigen::VectorXd goal(joints.size());
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const std::string& joint = s_.robot->jointNames()[joints[j]];
+      const auto value = pose.find(joint);
+      if (value == pose.end()) r_.fail(node, key, "pose '" + node.Scalar() + "' gives no value for joint '" + joint + "'");
+      goal[static_cast<Eigen::Index>(j)] = value->second;
+    }
+    return goal;
   }
 
   std::vector<ConditionClause> conditions(const YAML::Node& node, const std::string& key) {
@@ -844,7 +898,8 @@ class Builder {
   const LoadOptions& options_;
   Scenario& s_;
   std::set<std::string> joint_names_;
-  std::map<std::string, std::string> frame_links_;                     ///< robot.frames
+  std::map<std::string, NamedFrame> frames_;                           ///< robot.frames
+  std::map<std::string, std::map<std::string, double>> poses_;         ///< robot.poses
   std::map<std::string, std::vector<std::string>> joint_groups_;       ///< robot.joint_groups
   std::vector<robot::EnvironmentObject> objects_;
   std::vector<predict::Graspable> graspables_;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
+#include "common/pose.hpp"
 #include "scenario/scenario.hpp"
 #include "test_support.hpp"
 
@@ -248,4 +249,68 @@ TEST(ScenarioFile, GraspablesAreChecked) {
   EXPECT_NE(loadError(scenarioText() + both).find("give either joints (a hand with fingers) or attach_mp and release_mp"), std::string::npos);
   const std::string unknown = "graspables:\n  - {object: target, hand: iiwa_link_ee, attach_mp: reach, release_mp: let_go}\n";
   EXPECT_NE(loadError(scenarioText() + unknown).find("graspables[0].release_mp: unknown MP 'let_go'"), std::string::npos);
+}
+
+TEST(ScenarioFile, NamedFramesCarryAPointAndAxesAndNamedPosesSetJointGoals) {
+  // grip: 10 cm along the flange's z, its x turned onto the flange's -z (rpy [0, pi/2, 0]).
+  const std::string robot = std::string("robot:\n  urdf: ") + RHOMP_SOURCE_DIR +
+                            "/models/robots/third_party/iiwa14_no_collision.urdf\n"
+                            "  frames: {grip: {link: iiwa_link_ee, point: [0, 0, 0.1], rpy: [0, 1.5707963267948966, 0]}}\n"
+                            "  joint_groups: {wrist: [iiwa_joint_6, iiwa_joint_7]}\n"
+                            "  poses: {bent: {iiwa_joint_7: 0.2, iiwa_joint_6: 0.1, iiwa_joint_1: 0.5}}\n";
+  const std::string mps =
+      "mps:\n  - {name: reach, task: {type: position, link: grip, point: [0.01, 0, 0], reference: target}, goal: [0, 0, 0]}\n"
+      "  - {name: level, task: {type: orientation, link: grip}, goal: [0.3, -0.2, 0.1]}\n"
+      "  - {name: bend, task: {type: joints, joints: wrist}, goal: bent}\n";
+  std::string text = scenarioText().substr(scenarioText().find("objects:"));
+  text = robot + text.substr(0, text.find("mps:")) + mps +
+         "skills:\n  - name: main\n    children:\n      - {node: reach, excitation: 2.5}\n      - {node: level, excitation: 2.5}\n"
+         "      - {node: bend, excitation: 2.5}\n";
+  const rhomp::test::TempFile scenario("frames.yaml", text);
+  const rhomp::scenario::Scenario s = loadScenario(scenario.path());
+  rhomp::robot::KinematicsData kinematics = s.robot->createData();
+  Eigen::VectorXd q = s.initial_q;
+  q[s.robot->jointIndex("iiwa_joint_6")] = 0.1;
+  q[s.robot->jointIndex("iiwa_joint_7")] = 0.2;
+  q[s.robot->jointIndex("iiwa_joint_2")] = 0.4;
+  s.robot->calcKinematics(kinematics, q);
+  rhomp::motion::TaskScratch scratch(s.robot->dof());
+  std::vector<Eigen::Isometry3d> object_pose;
+  for (const rhomp::robot::EnvironmentObject& object : s.collision->environment()) object_pose.push_back(object.pose);
+  const std::vector<int> carried_by(object_pose.size(), -1);
+  const rhomp::motion::TaskContext context{*s.robot, kinematics, object_pose, carried_by};
+  const Eigen::Isometry3d flange = s.robot->linkPose(kinematics, s.robot->linkIndex("iiwa_link_ee"));
+  const Eigen::Matrix3d grip_axes = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, M_PI / 2, 0)).linear();
+  Eigen::VectorXd offset(3);
+  Eigen::MatrixXd jacobian(3, s.robot->dof());
+  // The point 1 cm along the grip's x: the flange's point (0, 0, 0.1) + (0, 0, -0.01).
+  s.motion->mps()[0].task->calc(context, scratch, offset, jacobian);
+  const Eigen::Vector3d point = flange * Eigen::Vector3d(0, 0, 0.09);
+  EXPECT_NEAR((offset - (point - Eigen::Vector3d(0.5, 0.2, 0.5))).norm(), 0.0, 1e-12);
+  // The orientation error is the grip's (not the flange's) angle to the goal.
+  s.motion->mps()[1].task->calc(context, scratch, offset, jacobian);
+  const Eigen::Matrix3d goal = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.3, -0.2, 0.1)).linear();
+  EXPECT_NEAR(offset.norm(), Eigen::AngleAxisd(goal.transpose() * flange.linear() * grip_axes).angle(), 1e-9);
+  // The pose gives the wrist's goal, in the group's order; at it, the offset is zero.
+  Eigen::VectorXd joint_offset(2);
+  Eigen::MatrixXd joint_jacobian(2, s.robot->dof());
+  s.motion->mps()[2].task->calc(context, scratch, joint_offset, joint_jacobian);
+  EXPECT_NEAR(joint_offset.norm(), 0.0, 1e-15);
+  // Errors name the key.
+  EXPECT_NE(loadError(std::string(text).replace(text.find("iiwa_joint_6: 0.1, "), 19, ""))
+                .find("mps[2].goal: pose 'bent' gives no value for joint 'iiwa_joint_6'"),
+            std::string::npos);
+  EXPECT_NE(loadError(std::string(text).replace(text.find("goal: bent"), 10, "goal: bnet"))
+                .find("mps[2].goal: expected a list of joint values or a robot.poses name, got 'bnet'"),
+            std::string::npos);
+  EXPECT_NE(loadError(std::string(text).replace(text.find("iiwa_joint_1: 0.5"), 17, "iiwa_joint_9: 0.5"))
+                .find("robot.poses.bent.iiwa_joint_9: unknown key"),
+            std::string::npos);
+  EXPECT_NE(loadError(std::string(text).replace(text.find("link: iiwa_link_ee,"), 19, "link: iiwa_link_99,"))
+                .find("robot.frames.grip: unknown link 'iiwa_link_99'"),
+            std::string::npos);
+  const std::string gaze = "  - {name: look, task: {type: gaze, link: grip, target: target}}\n";
+  EXPECT_NE(loadError(std::string(text).insert(text.find("skills:"), gaze))
+                .find("mps[3].task.link: a gaze turns an axis through the link's origin; this frame has a point"),
+            std::string::npos);
 }
