@@ -26,6 +26,12 @@ int main(int argc, char** argv) {
   inspect_command->add_flag("--json", inspect.json, "Print JSON instead of a table");
   inspect_command->add_flag("--pairs", inspect.pairs, "List the collision pairs with their distance at the home pose");
   inspect_command->add_option("--package-path", inspect.package_paths, kPackagePathHelp);
+  inspect_command->add_option("--write-hulls", inspect.write_hulls,
+                              "Write each collision mesh's convex hull to DIR/<mesh name>.obj (a light stand-in for heavy meshes)");
+  inspect_command->add_option("--hull-tolerance", inspect.hull_tolerance,
+                              "[m] hull points less than this outside are left out of the written hulls (0: the full hull)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 
   rhomp::app::FkOptions fk;
   CLI::App* fk_command = app.add_subcommand("fk", "World pose and 6D Jacobian of a link (base at the origin)");

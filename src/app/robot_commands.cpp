@@ -2,6 +2,7 @@
 /// `rhomp inspect` and `rhomp fk`.
 
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -11,6 +12,8 @@
 #include "app/commands.hpp"
 #include "common/input_error.hpp"
 #include "robot/collision_model.hpp"
+#include "robot/convex_hull.hpp"
+#include "robot/mesh_loader.hpp"
 #include "robot/robot_model.hpp"
 #include "scenario/scene_file.hpp"
 
@@ -68,8 +71,32 @@ void printMessages(const robot::RobotDescription& description) {
   for (const std::string& warning : description.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
 }
 
+/// Each collision mesh's convex hull (simplified at `tolerance`) as DIR/<mesh file stem>.obj, in the
+/// mesh file's own units (the URDF's scale still applies): a URDF can point at these instead.
+void writeHulls(const robot::RobotDescription& description, const std::string& dir, double tolerance) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir + ": cannot create the folder: " + ec.message());
+  for (const robot::LinkDescription& link : description.links)
+    for (const robot::CollisionElement& element : link.collisions) {
+      if (element.shape.kind != robot::Shape::Kind::Mesh) continue;
+      const std::string& file = element.shape.mesh_file;
+      const robot::TriangleMesh hull = robot::convexHull(robot::loadTriangleMesh(file, Eigen::Vector3d::Ones()), file);
+      const robot::SimplifiedHull simple = tolerance > 0.0 ? robot::simplifyHull(hull, tolerance, file) : robot::SimplifiedHull{hull, 0.0};
+      const std::string out = (std::filesystem::path(dir) / std::filesystem::path(file).stem()).string() + ".obj";
+      std::ostringstream comment;
+      comment << "convex hull of " << std::filesystem::path(file).filename().string() << " (link " << link.name
+              << "), points less than " << tolerance << " m outside left out: it lies inside the full hull, within "
+              << simple.inflation << " m";
+      robot::writeObjFile(simple.mesh, out, comment.str());
+      std::cout << out << ": " << simple.mesh.vertices.size() << " vertices (full hull " << hull.vertices.size()
+                << "), within " << simple.inflation * 1e3 << " mm of the full hull\n";
+    }
+}
+
 int runInspect(const InspectOptions& options) {
   const robot::RobotModel robot = readRobot(options.urdf, options.package_paths);
+  if (!options.write_hulls.empty()) writeHulls(robot.description(), options.write_hulls, options.hull_tolerance);
   std::vector<robot::EnvironmentObject> environment;
   if (!options.scene.empty()) environment = scenario::readSceneFile(options.scene);
   const robot::CollisionModel collision(robot, environment);

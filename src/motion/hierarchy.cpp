@@ -123,7 +123,7 @@ void MotionModel::calcSignals(const TaskContext& context, const WorldState& worl
     const MovementPrimitive& mp = mps_[i];
     mp.task->calc(context, data.scratch, data.offset[i], data.jacobian[i]);
     const auto y = state.segment(mp_offset_[i], mp.task->dimension());
-    data.mp_g[i] = std::min(1.0, data.offset[i].norm() / mp.distance_scale);
+    data.mp_g[i] = std::min(1.0, mp.task->goalDistance(context, data.offset[i]) / mp.distance_scale);
     data.mp_p[i] = std::min(1.0, (y - data.offset[i]).norm() / mp.distance_scale);
     data.mp_r[i] = evaluateCondition(mp.responsibility, world);
   }

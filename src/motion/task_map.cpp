@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace rhomp::motion {
@@ -286,6 +287,10 @@ void OrientationTaskMap::calcSecondOrder(const TaskContext& c, TaskScratch& scra
     return;
   }
   contractSlices(scratch, v, w, hessian_v, jacobian_w, [&](int k) { calcSlice(c, scratch, lin, k); });
+}
+
+double AttachmentTaskMap::goalDistance(const TaskContext& context, const Eigen::Ref<const Eigen::VectorXd>&) const {
+  return (context.carried_by[object_] >= 0) == attached_ ? 0.0 : std::numeric_limits<double>::infinity();
 }
 
 JointTaskMap::JointTaskMap(std::vector<int> joints, const Eigen::VectorXd& goal, std::vector<bool> wrapped)

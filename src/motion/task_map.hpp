@@ -8,6 +8,8 @@
 ///  - orientation: e = log(W^T R_link), W = R_ref G             (rotation vector in the goal frame)
 ///  - joints:      e = q_S - goal, wrapped to [-pi, pi] for continuous joints (a selection of joints, e.g. the grasp)
 ///  - gaze:        e = a - d, a the link's gaze axis, d the unit vector from the link to the target
+///  - attachment:  no offset (dimension 0); at its goal when an object is (or is not) attached,
+///                 the "closed" and "open" of a hand that grasps by attachment
 /// Reference frames and targets may be links, objects or the world; an object carried by a link
 /// (a grasped cup) moves with that link's Jacobian.
 
@@ -61,6 +63,11 @@ class TaskMap {
  public:
   virtual ~TaskMap() = default;
   virtual int dimension() const = 0;
+  /// |e|, the distance to the goal that g and p of eq. 1 scale; a task without offset
+  /// coordinates may measure it otherwise (infinite: not at its goal).
+  virtual double goalDistance(const TaskContext&, const Eigen::Ref<const Eigen::VectorXd>& offset) const {
+    return offset.norm();
+  }
   /// True where J does not depend on q (its second-order terms are zero).
   virtual bool hasConstantJacobian() const { return false; }
   /// Offset from the goal and its Jacobian (dimension x dof); `jacobian` is overwritten.
@@ -150,6 +157,27 @@ class JointTaskMap final : public TaskMap {
   std::vector<int> joints_;
   Eigen::VectorXd goal_;
   std::vector<bool> wrapped_;
+};
+
+/// Dimension 0: moves nothing; its goal distance is 0 when `object` is carried (attached) as
+/// `attached` asks, infinite otherwise. The MP that a grasp by attachment takes (releases) the
+/// object with, so that the next step of a sequence waits for the grasp (the release).
+class AttachmentTaskMap final : public TaskMap {
+ public:
+  AttachmentTaskMap(int object, bool attached) : object_(object), attached_(attached) {}
+  int dimension() const override { return 0; }
+  bool hasConstantJacobian() const override { return true; }
+  double goalDistance(const TaskContext& context, const Eigen::Ref<const Eigen::VectorXd>&) const override;
+  void calc(const TaskContext&, TaskScratch&, Eigen::Ref<Eigen::VectorXd>, Eigen::Ref<Eigen::MatrixXd>) const override {}
+  void calcJacobianDerivative(const TaskContext&, TaskScratch&, int, Eigen::Ref<Eigen::MatrixXd>) const override {}
+  void calcSecondOrder(const TaskContext&, TaskScratch&, const Eigen::Ref<const Eigen::VectorXd>&,
+                       const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::MatrixXd>,
+                       Eigen::Ref<Eigen::MatrixXd>) const override {}
+  int object() const { return object_; }
+
+ private:
+  int object_;
+  bool attached_;
 };
 
 /// e = a - d, a = R_L a_0, d = (t - p) / rho, rho = |t - p| (p the link origin, t the target);

@@ -1,5 +1,8 @@
 #include "robot/mesh_loader.hpp"
 
+#include <fstream>
+#include <iomanip>
+
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -42,6 +45,14 @@ TriangleMesh loadTriangleMesh(const std::string& path, const Eigen::Vector3d& sc
   appendNode(*scene, *scene->mRootNode, aiMatrix4x4(), scale, mesh);
   if (mesh.triangles.empty()) throw InputError(path + ": collision mesh has no triangles");
   return mesh;
+}
+
+void writeObjFile(const TriangleMesh& mesh, const std::string& path, const std::string& comment) {
+  std::ofstream out(path);
+  out << "# " << comment << "\n" << std::setprecision(9);
+  for (const Eigen::Vector3d& v : mesh.vertices) out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const Eigen::Vector3i& t : mesh.triangles) out << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+  if (!out.flush()) throw InputError(path + ": cannot write the mesh file");
 }
 
 }  // namespace rhomp::robot

@@ -18,4 +18,8 @@ struct TriangleMesh {
 /// Throws InputError naming the file if it cannot be read or holds no triangles.
 TriangleMesh loadTriangleMesh(const std::string& path, const Eigen::Vector3d& scale);
 
+/// Writes the mesh as a Wavefront OBJ file (vertices and triangles only). Throws InputError naming
+/// the file if it cannot be written.
+void writeObjFile(const TriangleMesh& mesh, const std::string& path, const std::string& comment);
+
 }  // namespace rhomp::robot

@@ -49,7 +49,7 @@ class Builder {
     s_.warnings = r_.warnings();
     const YAML::Node& root = r_.root();
     r_.expectMap(root, "", {"name", "include", "robot", "scene", "objects", "human_hand", "collision", "graspables",
-                            "target", "parameters", "mps", "skills", "root", "reactions", "optimizer"});
+                            "target", "parameters", "mps", "replace_mps", "skills", "root", "reactions", "optimizer"});
     s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
     readRobot(root["robot"]);
     readObjects(root);
@@ -129,7 +129,10 @@ class Builder {
       for (const auto& entry : groups) {
         const std::string name = entry.first.Scalar(), key = "robot.joint_groups." + name;
         if (jointNames().count(name)) r_.fail(entry.first, key, "'" + name + "' is already a joint of the robot");
-        std::vector<std::string> joints = r_.strings(entry.second, key);
+        // An empty group stands for parts this robot lacks (fingers of a hand that grasps by
+        // attachment): a joints MP on it has no dimension and is always at its goal.
+        const bool empty = entry.second.IsSequence() && entry.second.size() == 0;
+        std::vector<std::string> joints = empty ? std::vector<std::string>{} : r_.strings(entry.second, key);
         for (const std::string& joint : joints)
           if (!jointNames().count(joint)) r_.fail(entry.second, key, "unknown joint '" + joint + "'");
         joint_groups_[name] = std::move(joints);
@@ -141,8 +144,9 @@ class Builder {
       for (const auto& entry : poses) {
         const std::string name = entry.first.Scalar(), key = "robot.poses." + name;
         r_.expectMap(entry.second, key, jointNames());
+        std::map<std::string, double>& pose = poses_[name];  // may be empty (see joint_groups)
         for (const auto& value : entry.second)
-          poses_[name][value.first.Scalar()] = r_.number(value.second, key + "." + value.first.Scalar());
+          pose[value.first.Scalar()] = r_.number(value.second, key + "." + value.first.Scalar());
       }
     }
   }
@@ -711,7 +715,17 @@ class Builder {
       return std::make_shared<motion::GazeTaskMap>(link(t["link"], k + ".link"), axis, frame(t["target"], k + ".target"),
                                                    r_.has(mp, "goal") ? r_.vector3(mp["goal"], key + ".goal") : Eigen::Vector3d::Zero());
     }
-    r_.fail(t["type"], k + ".type", "expected position, orientation, joints or gaze, got " + YamlReader::text(t["type"]));
+    if (type == "attachment") {
+      r_.expectMap(t, k, {"type", "object"});
+      const std::string object = r_.string(t["object"], k + ".object");
+      const int index = objectIndex(object);
+      if (index < 0) r_.fail(t["object"], k + ".object", "unknown object '" + object + "'");
+      const std::string goal = r_.string(mp["goal"], key + ".goal");
+      if (goal != "attached" && goal != "released")
+        r_.fail(mp["goal"], key + ".goal", "expected attached or released, got " + YamlReader::text(mp["goal"]));
+      return std::make_shared<motion::AttachmentTaskMap>(index, goal == "attached");
+    }
+    r_.fail(t["type"], k + ".type", "expected position, orientation, joints, gaze or attachment, got " + YamlReader::text(t["type"]));
   }
 
   /// A joint MP's goal: one value per joint, or the name of a robot.poses entry that sets them all.
@@ -766,11 +780,26 @@ class Builder {
     const YAML::Node mps = r_.sequence(root["mps"], "mps");
     const YAML::Node skills = r_.sequence(root["skills"], "skills");
     if (skills.size() == 0) r_.fail(skills, "skills", "a scenario needs at least one skill");
+    // replace_mps: MPs that take the place of the (included) MPs of the same name, so that a robot
+    // file can change how one step is done (e.g. a hand that grasps by attachment) and keep the rest.
+    std::map<std::string, std::pair<YAML::Node, std::string>> replacements;
+    const YAML::Node replace = r_.sequence(root["replace_mps"], "replace_mps", true);
+    for (std::size_t i = 0; i < replace.size(); ++i) {
+      const std::string key = "replace_mps[" + std::to_string(i) + "]";
+      r_.expectMap(replace[i], key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
+      const std::string name = r_.string(replace[i]["name"], key + ".name");
+      bool known = false;
+      for (std::size_t m = 0; m < mps.size(); ++m) known |= mps[m].IsMap() && mps[m]["name"].IsDefined() && mps[m]["name"].Scalar() == name;
+      if (!known) r_.fail(replace[i]["name"], key + ".name", "no MP '" + name + "' to replace");
+      if (!replacements.emplace(name, std::make_pair(replace[i], key)).second)
+        r_.fail(replace[i]["name"], key + ".name", "'" + name + "' is replaced twice");
+    }
     std::map<std::string, NodeRef> nodes;
     std::vector<motion::MovementPrimitive> mp_list;
     for (std::size_t i = 0; i < mps.size(); ++i) {
-      const std::string key = "mps[" + std::to_string(i) + "]";
-      const YAML::Node mp = mps[i];
+      const bool replaced = mps[i].IsMap() && mps[i]["name"].IsDefined() && replacements.count(mps[i]["name"].Scalar());
+      const auto& [mp, key] = replaced ? replacements.at(mps[i]["name"].Scalar())
+                                       : std::make_pair(YAML::Node(mps[i]), "mps[" + std::to_string(i) + "]");
       r_.expectMap(mp, key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
       r_.setEnclosing(mp);
       motion::MovementPrimitive primitive;

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -312,5 +313,40 @@ TEST(ScenarioFile, NamedFramesCarryAPointAndAxesAndNamedPosesSetJointGoals) {
   const std::string gaze = "  - {name: look, task: {type: gaze, link: grip, target: target}}\n";
   EXPECT_NE(loadError(std::string(text).insert(text.find("skills:"), gaze))
                 .find("mps[3].task.link: a gaze turns an axis through the link's origin; this frame has a point"),
+            std::string::npos);
+}
+
+TEST(ScenarioFile, ReplaceMpsSwapsAStepForAnAttachmentThatWaitsForTheGrasp) {
+  // A file that includes a behaviour changes how one of its MPs is done, by name.
+  std::string text = scenarioText() + "      - {node: close, excitation: 2.5}\n"
+                                      "graspables:\n  - {object: target, hand: iiwa_link_ee, joints: [iiwa_joint_7]}\n";
+  text.insert(text.find("skills:"), "  - {name: close, task: {type: joints, joints: [iiwa_joint_7]}, goal: [0.3]}\n");
+  const rhomp::test::TempFile behaviour("behaviour.yaml", text);
+  const std::filesystem::path dir(behaviour.dir());
+  std::ofstream(dir / "attach.yaml")
+      << "include: behaviour.yaml\n"
+         "replace_mps:\n  - {name: close, task: {type: attachment, object: target}, goal: attached}\n"
+         "graspables:\n  - {object: target, hand: iiwa_link_ee, attach_mp: close, release_mp: reach}\n";
+  const rhomp::scenario::Scenario s = loadScenario((dir / "attach.yaml").string());
+  ASSERT_EQ(s.motion->mps().size(), 2u);
+  const rhomp::motion::MovementPrimitive& close = s.motion->mps()[s.motion->findMp("close")];
+  EXPECT_EQ(close.task->dimension(), 0);
+  rhomp::robot::KinematicsData kinematics = s.robot->createData();
+  s.robot->calcKinematics(kinematics, s.initial_q);
+  const std::vector<Eigen::Isometry3d> object_pose(1, Eigen::Isometry3d::Identity());
+  std::vector<int> carried_by(1, -1);
+  const rhomp::motion::TaskContext context{*s.robot, kinematics, object_pose, carried_by};
+  const Eigen::VectorXd none(0);
+  EXPECT_EQ(close.task->goalDistance(context, none), std::numeric_limits<double>::infinity());
+  carried_by[0] = s.robot->linkIndex("iiwa_link_ee");
+  EXPECT_EQ(close.task->goalDistance(context, none), 0.0);
+  // Errors name the key.
+  std::ofstream(dir / "unknown.yaml") << "include: behaviour.yaml\nreplace_mps:\n  - {name: clsoe, task: {type: joints, "
+                                         "joints: [iiwa_joint_7]}, goal: [0.1]}\n";
+  EXPECT_NE(loadErrorOfFile((dir / "unknown.yaml").string()).find("replace_mps[0].name: no MP 'clsoe' to replace"),
+            std::string::npos);
+  std::ofstream(dir / "goal.yaml") << "include: behaviour.yaml\nreplace_mps:\n  - {name: close, task: {type: attachment, "
+                                      "object: target}, goal: closed}\n";
+  EXPECT_NE(loadErrorOfFile((dir / "goal.yaml").string()).find("goal: expected attached or released, got 'closed'"),
             std::string::npos);
 }
