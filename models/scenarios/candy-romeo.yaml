@@ -7,9 +7,10 @@ include: candy.yaml
 robot:
   urdf: ../robots/third_party/romeo_small_hulls.urdf
   # Romeo's arms (shoulder to grip point 0.48 m) are shorter than the humanoid's and its trunk only
-  # turns: it stands 10 cm nearer the table, its feet 3 cm above the floor. Rest pose (r_rest,
-  # l_rest): grip points at (0.44, +-0.28, 0.94), beside the obstacle.
-  base: {position: [0.10, 0, 0.85]}
+  # turns: its fixed base (the pelvis) is 10 cm nearer the table and 0.80 m high, the legs hang free
+  # (the scene has no floor). Rest pose (r_rest, l_rest): grip points at about (0.44, +-0.28, 0.89),
+  # beside the obstacle.
+  base: {position: [0.10, 0, 0.80]}
   initial: {RShoulderPitch: -0.813, RShoulderYaw: -0.379, RElbowRoll: -1.6, RElbowYaw: 1.311, RWristRoll: 0.935,
             RWristYaw: -0.114, RWristPitch: 0.222,
             LShoulderPitch: -0.813, LShoulderYaw: 0.379, LElbowRoll: 1.6, LElbowYaw: -1.311, LWristRoll: -0.935,

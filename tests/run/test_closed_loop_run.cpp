@@ -396,3 +396,29 @@ TEST(OptimizedRun, UnknownModeIsNamed) {
     EXPECT_NE(std::string(error.what()).find("'mpc'"), std::string::npos) << error.what();
   }
 }
+
+// The candy behaviour on the Romeo humanoid (candy-romeo.yaml: its own robot section, a grasp by
+// attachment). 11 s reach the first reaction (cover the cup at 1.8 s), the pregrasp and the grasp
+// (about 9.2 s); the optimized and rho modes run the first 2.5 s.
+TEST(ThirdPartyHumanoid, RomeoRunsTheCandyBehaviourInEveryMode) {
+  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy-romeo.yaml"));
+  EXPECT_EQ(s.robot->dof(), 31);
+  s.duration = 11.0;
+  const test::TempFile reactive_out("keep", "");
+  const run::RunSummary reactive = run::runClosedLoop(s, {run::RunMode::Reactive, plant::PlantKind::Kinematic, false},
+                                                      reactive_out.dir());
+  ASSERT_FALSE(reactive.reactions.empty());
+  EXPECT_EQ(reactive.reactions[0].name, "cover_right");
+  EXPECT_GT(reactive.grasp_time_s, 5.0);  // after the pregrasp, not at the start
+  EXPECT_EQ(reactive.penetration_steps, 0);
+  EXPECT_GT(reactive.min_distance_m, 0.0);
+  s.duration = 2.5;
+  for (const run::RunMode mode : {run::RunMode::Optimized, run::RunMode::Rho}) {
+    const test::TempFile out("keep", "");
+    const run::RunSummary summary = run::runClosedLoop(s, {mode, plant::PlantKind::Kinematic, false}, out.dir());
+    const char* where = run::toString(mode);
+    EXPECT_EQ(summary.penetration_steps, 0) << where;
+    ASSERT_FALSE(summary.reactions.empty()) << where;
+    EXPECT_EQ(summary.reactions[0].name, "cover_right") << where;
+  }
+}
