@@ -26,8 +26,11 @@ void appendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& par
     for (unsigned f = 0; f < source.mNumFaces; ++f) {
       const aiFace& face = source.mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines left by triangulation
-      mesh.triangles.emplace_back(first + static_cast<int>(face.mIndices[0]), first + static_cast<int>(face.mIndices[1]),
-                                  first + static_cast<int>(face.mIndices[2]));
+      // A mirroring scale (negative determinant) turns the triangles over: keep them counter-clockwise.
+      const bool mirrored = scale.prod() < 0.0;
+      mesh.triangles.emplace_back(first + static_cast<int>(face.mIndices[0]),
+                                  first + static_cast<int>(face.mIndices[mirrored ? 2 : 1]),
+                                  first + static_cast<int>(face.mIndices[mirrored ? 1 : 2]));
     }
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c) appendNode(scene, *node.mChildren[c], transform, scale, mesh);

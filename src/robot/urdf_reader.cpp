@@ -168,7 +168,8 @@ std::string resolveMeshPath(const std::string& uri, const fs::path& base_directo
   const std::string package_prefix = "package://";
   const std::string file_prefix = "file://";
   if (uri.rfind(package_prefix, 0) == 0) {
-    const std::string rest = uri.substr(package_prefix.size());
+    // "package:///name/..." (an extra slash, as in Talos' URDF) names the same package.
+    const std::string rest = uri.substr(std::min(uri.find_first_not_of('/', package_prefix.size()), uri.size()));
     const std::size_t slash = rest.find('/');
     if (slash == std::string::npos) return {};
     const std::string package = rest.substr(0, slash);
@@ -386,8 +387,9 @@ class DescriptionBuilder {
         shape.kind = Shape::Kind::Mesh;
         shape.mesh_file = resolveMeshPath(mesh.filename, base_directory_, options_.package_paths);
         shape.mesh_scale = Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z);
-        if (!shape.mesh_scale.allFinite() || !(shape.mesh_scale.array() > 0.0).all())
-          throw InputError(where("link", link_name) + ": mesh scale must be positive, got " + std::to_string(mesh.scale.x) +
+        // A negative factor mirrors the mesh (left and right parts from one file, as in Talos' URDF).
+        if (!shape.mesh_scale.allFinite() || !(shape.mesh_scale.array() != 0.0).all())
+          throw InputError(where("link", link_name) + ": mesh scale must be finite and non-zero, got " + std::to_string(mesh.scale.x) +
                            " " + std::to_string(mesh.scale.y) + " " + std::to_string(mesh.scale.z));
         if (shape.mesh_file.empty()) {
           noteMissingMesh(mesh.filename, /*collision=*/true);

@@ -144,9 +144,9 @@ class Builder {
       for (const auto& entry : poses) {
         const std::string name = entry.first.Scalar(), key = "robot.poses." + name;
         r_.expectMap(entry.second, key, jointNames());
-        std::map<std::string, double>& pose = poses_[name];  // may be empty (see joint_groups)
+        std::map<std::string, double>& values = poses_[name];  // may be empty (see joint_groups)
         for (const auto& value : entry.second)
-          pose[value.first.Scalar()] = r_.number(value.second, key + "." + value.first.Scalar());
+          values[value.first.Scalar()] = r_.number(value.second, key + "." + value.first.Scalar());
       }
     }
   }

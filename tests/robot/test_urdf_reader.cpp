@@ -2,6 +2,7 @@
 
 #include "common/input_error.hpp"
 #include "robot/robot_description.hpp"
+#include "robot/mesh_loader.hpp"
 #include "test_support.hpp"
 
 using rhomp::InputError;
@@ -180,6 +181,37 @@ TEST(UrdfReader, ResolvesPackagesSideBySideThroughAmentAndThroughGivenRoots) {
   EXPECT_EQ(meshOf("given_pkg", "/", options), (dir / "elsewhere" / "given_pkg" / "meshes" / "m.stl").string());
   options.package_paths = {(dir / "elsewhere" / "given_pkg").string()};
   EXPECT_EQ(meshOf("given_pkg", "/", options), (dir / "elsewhere" / "given_pkg" / "meshes" / "m.stl").string());
+  // "package:///name/..." (Talos' URDF writes an extra slash) names the same package.
+  EXPECT_EQ(meshOf("/given_pkg", "/", options), (dir / "elsewhere" / "given_pkg" / "meshes" / "m.stl").string());
+}
+
+TEST(UrdfReader, ANegativeMeshScaleMirrorsTheMesh) {
+  // As in Talos' URDF, one mesh file serves the left and the right part: scale="1 -1 1".
+  const rhomp::test::TempFile mesh("tetra.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+  auto linkWithScale = [&](const std::string& scale) {
+    return robotXml(linkXml("a", "<collision><geometry><mesh filename=\"" + mesh.path() + "\" scale=\"" + scale +
+                                     "\"/></geometry></collision>"));
+  };
+  const RobotDescription d = readUrdfString(linkWithScale("1 -1 1"), "r.urdf");
+  ASSERT_EQ(d.links[0].collisions.size(), 1u);
+  EXPECT_EQ(d.links[0].collisions[0].shape.mesh_scale, Eigen::Vector3d(1, -1, 1));
+  const rhomp::robot::TriangleMesh mirrored = rhomp::robot::loadTriangleMesh(mesh.path(), Eigen::Vector3d(1, -1, 1));
+  const rhomp::robot::TriangleMesh original = rhomp::robot::loadTriangleMesh(mesh.path(), Eigen::Vector3d::Ones());
+  // The same signed volume (sum of det[a b c] / 6 over the triangles): the triangles stay outward.
+  auto volume = [](const rhomp::robot::TriangleMesh& m) {
+    double v = 0.0;
+    for (const Eigen::Vector3i& t : m.triangles) v += m.vertices[t[0]].dot(m.vertices[t[1]].cross(m.vertices[t[2]])) / 6.0;
+    return v;
+  };
+  EXPECT_NEAR(volume(mirrored), volume(original), 1e-12);
+  EXPECT_GT(std::abs(volume(original)), 0.1);
+  for (const Eigen::Vector3d& v : mirrored.vertices) EXPECT_LE(v.y(), 0.0);
+  try {
+    readUrdfString(linkWithScale("1 0 1"), "r.urdf");
+    ADD_FAILURE() << "a zero scale was accepted";
+  } catch (const rhomp::InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("mesh scale must be finite and non-zero"), std::string::npos);
+  }
 }
 
 TEST(UrdfReader, AnUndeclaredWorldParentIsTheWorldFrame) {

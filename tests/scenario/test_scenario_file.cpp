@@ -63,7 +63,7 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
   expectError("link: iiwa_link_ee", "link: iiwa_claw", "mps[0].task.link: unknown link 'iiwa_claw'");
   expectError("reference: target", "reference: moon", "mps[0].task.reference: 'moon' is neither world, an object nor a link");
   expectError("goal: [0, 0, 0]", "goal: [0, 0]", "mps[0].goal: expected a list of 3 numbers, got '[0, 0]'");
-  expectError("type: position", "type: teleport", "mps[0].task.type: expected position, orientation, joints or gaze");
+  expectError("type: position", "type: teleport", "mps[0].task.type: expected position, orientation, joints, gaze or attachment");
   expectError("{node: reach, excitation: 2.5}", "{node: rech, excitation: 2.5}", "skills[0].children[0].node: unknown MP or skill 'rech'");
   expectError("{node: reach, excitation: 2.5}", "{node: reach, excitation: high}", "skills[0].children[0].excitation: expected a finite number, got 'high'");
   expectError("  dt: 0.025\n", "  dt: 0.025\n  speed: 3\n", "parameters.speed: unknown key");

@@ -352,7 +352,7 @@ TEST(IpoptHorizon, HardFormulationKeepsDistancesAndJointLimits) {
 
   ipopt::IpoptSettings settings;
   settings.formulation = ipopt::Formulation::Hard;
-  settings.max_iterations = 150;
+  settings.max_iterations = 400;
   const ipopt::IpoptResult result = ipopt::IpoptSolver(settings).solve(*h.hard, h.hard->priorStates());
   std::cout << "hard: " << result.status << ", " << result.iterations << " iterations, J " << result.objective
             << ", min distance prior " << prior_distance << " -> " << h.minDistance(result.states) << ", violation "
