@@ -25,6 +25,7 @@ struct InspectOptions {
   bool pairs = false;  ///< list every pair with its distance at the home configuration
   std::vector<std::string> package_paths;  ///< roots for package:// meshes (--package-path)
   std::string write_hulls;   ///< optional folder: each collision mesh's convex hull as an OBJ file
+  double prune_beyond = 0.0;  ///< [m] > 0: leave out self pairs that never come this close (--prune)
   double hull_tolerance = 0.001;  ///< [m] of the written hulls (convex_hull's simplification)
 };
 

@@ -26,6 +26,10 @@ int main(int argc, char** argv) {
   inspect_command->add_flag("--json", inspect.json, "Print JSON instead of a table");
   inspect_command->add_flag("--pairs", inspect.pairs, "List the collision pairs with their distance at the home pose");
   inspect_command->add_option("--package-path", inspect.package_paths, kPackagePathHelp);
+  inspect_command->add_option("--prune", inspect.prune_beyond,
+                              "[m] leave out the self pairs that cannot come this close anywhere in the joint ranges "
+                              "(as a run does with its collision margin)")
+      ->check(CLI::PositiveNumber);
   inspect_command->add_option("--write-hulls", inspect.write_hulls,
                               "Write each collision mesh's convex hull to DIR/<mesh name>.obj (a light stand-in for heavy meshes)");
   inspect_command->add_option("--hull-tolerance", inspect.hull_tolerance,

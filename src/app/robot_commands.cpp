@@ -99,7 +99,9 @@ int runInspect(const InspectOptions& options) {
   if (!options.write_hulls.empty()) writeHulls(robot.description(), options.write_hulls, options.hull_tolerance);
   std::vector<robot::EnvironmentObject> environment;
   if (!options.scene.empty()) environment = scenario::readSceneFile(options.scene);
-  const robot::CollisionModel collision(robot, environment);
+  robot::CollisionPairOptions pair_options;
+  pair_options.prune_beyond = options.prune_beyond;
+  const robot::CollisionModel collision(robot, environment, pair_options);
   const robot::RobotDescription& description = robot.description();
 
   std::vector<int> shapes_per_link(description.links.size(), 0);
@@ -129,6 +131,7 @@ int runInspect(const InspectOptions& options) {
     out["collision_pairs"] = collision.pairs().size();
     out["self_collision_pairs"] = collision.numSelfPairs();
     out["environment_collision_pairs"] = collision.pairs().size() - collision.numSelfPairs();
+    out["pruned_self_pairs"] = collision.numPrunedPairs();
     std::cout << out.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
     return 0;
   }
@@ -150,7 +153,11 @@ int runInspect(const InspectOptions& options) {
     std::cout << std::left << std::setw(28) << description.links[l].name << std::right << std::setw(10)
               << description.links[l].mass << std::setw(12) << shapes_per_link[l] << "\n";
   std::cout << "\ncollision pairs " << collision.pairs().size() << " (self " << collision.numSelfPairs()
-            << ", environment " << collision.pairs().size() - collision.numSelfPairs() << ")\n";
+            << ", environment " << collision.pairs().size() - collision.numSelfPairs() << ")";
+  if (options.prune_beyond > 0.0)
+    std::cout << "; " << collision.numPrunedPairs() << " more self pairs pruned: they cannot come within "
+              << options.prune_beyond << " m anywhere in the joint ranges";
+  std::cout << "\n";
   if (options.pairs) {
     robot::KinematicsData kinematics = robot.createData();
     robot::CollisionData distances = collision.createData();

@@ -616,6 +616,8 @@ void CollisionModel::buildPairs(const CollisionPairOptions& options) {
       if (!(data.pair[p].exact && data.pair[p].distance <= options.touching_distance)) kept.push_back(pairs_[p]);
     pairs_ = std::move(kept);
   }
+  if (options.prune_beyond > 0.0 && !pairs_.empty())
+    pruneOverJointRanges(options.prune_beyond, options.home.size() > 0 ? options.home : robot.homeConfiguration());
   num_self_pairs_ = static_cast<int>(pairs_.size());
   std::vector<CollisionPair> carriable_pairs;
   for (const std::string& name : options.carriable_objects) {
@@ -788,25 +790,27 @@ void CollisionModel::setNormalFromPoints(int p, CollisionData& data) const {
 void CollisionModel::calcDistances(const KinematicsData& kinematics, CollisionData& data, double cutoff) const {
   calcShapePoses(kinematics, data);
   data.gjk_queries = 0;
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const int ia = pairs_[p].a, ib = pairs_[p].b;
-    const CollisionShape& a = shapes_[ia];
-    const CollisionShape& b = shapes_[ib];
-    const Eigen::Vector3d center_a = data.shape_pose[ia] * a.bound_center;
-    const Eigen::Vector3d center_b = data.shape_pose[ib] * b.bound_center;
-    // The bounding spheres first (the cheap bound; most pairs are far), then sphere against box.
-    const double sphere_bound = (center_a - center_b).norm() - a.bound_radius - b.bound_radius;
-    const double lower_bound = sphere_bound > cutoff
-                                   ? sphere_bound
-                                   : std::max(distanceToBoundingBox(center_a, data.shape_pose[ib], b) - a.bound_radius,
-                                              distanceToBoundingBox(center_b, data.shape_pose[ia], a) - b.bound_radius);
-    if (lower_bound > cutoff) {
-      data.pair[p].distance = lower_bound;
-      data.pair[p].exact = false;
-      continue;
-    }
-    calcPairDistance(static_cast<int>(p), data);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) calcPairDistanceBeyond(static_cast<int>(p), data, cutoff);
+}
+
+void CollisionModel::calcPairDistanceBeyond(int p, CollisionData& data, double cutoff) const {
+  const int ia = pairs_[p].a, ib = pairs_[p].b;
+  const CollisionShape& a = shapes_[ia];
+  const CollisionShape& b = shapes_[ib];
+  const Eigen::Vector3d center_a = data.shape_pose[ia] * a.bound_center;
+  const Eigen::Vector3d center_b = data.shape_pose[ib] * b.bound_center;
+  // The bounding spheres first (the cheap bound; most pairs are far), then sphere against box.
+  const double sphere_bound = (center_a - center_b).norm() - a.bound_radius - b.bound_radius;
+  const double lower_bound = sphere_bound > cutoff
+                                 ? sphere_bound
+                                 : std::max(distanceToBoundingBox(center_a, data.shape_pose[ib], b) - a.bound_radius,
+                                            distanceToBoundingBox(center_b, data.shape_pose[ia], a) - b.bound_radius);
+  if (lower_bound > cutoff) {
+    data.pair[p].distance = lower_bound;
+    data.pair[p].exact = false;
+    return;
   }
+  calcPairDistance(p, data);
 }
 
 void CollisionCostParams::validate() const {

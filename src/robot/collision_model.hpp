@@ -77,6 +77,10 @@ struct CollisionPairOptions {
   /// Objects the robot may carry (a grasped cup): also paired with the other objects, and moved
   /// with the carrying link in the gradient (CollisionData::object_carrier).
   std::vector<std::string> carriable_objects;
+  /// > 0 [m]: self pairs that cannot come closer than this anywhere in the joint ranges are left
+  /// out (certified, see pair_pruning.cpp; pairs moved by up to 3 joints). The collision margin:
+  /// such pairs never cost anything. 0: no pruning.
+  double prune_beyond = 0.0;
 };
 
 struct CollisionCostParams {
@@ -169,6 +173,8 @@ class CollisionModel {
   const std::vector<CollisionPair>& pairs() const { return pairs_; }
   const std::vector<EnvironmentObject>& environment() const { return environment_; }
   int numSelfPairs() const { return num_self_pairs_; }
+  /// Self pairs left out by CollisionPairOptions::prune_beyond (not in pairs()).
+  int numPrunedPairs() const { return num_pruned_pairs_; }
   /// "link_a/link_b" or "link/object", for tables and messages.
   std::string pairName(int pair) const;
   /// Index of an environment object; throws InputError if unknown.
@@ -260,6 +266,12 @@ class CollisionModel {
 
  private:
   void buildPairs(const CollisionPairOptions& options);
+  /// Removes the self pairs of pairs_ that stay farther apart than `beyond` for every q in the
+  /// joint ranges (the other joints at `home`); pair_pruning.cpp.
+  void pruneOverJointRanges(double beyond, const Eigen::VectorXd& home);
+  /// A lower bound on pair p's distance: its bounding volumes' if those are farther apart than
+  /// `cutoff` (data.pair[p].exact false), else the exact distance. Needs calcShapePoses.
+  void calcPairDistanceBeyond(int pair, CollisionData& data, double cutoff) const;
   void calcPairDistance(int pair, CollisionData& data) const;
   /// Sphere/capsule against box, exact; false when they touch or penetrate.
   bool calcCapsuleBoxDistance(int pair, CollisionData& data) const;
@@ -280,6 +292,7 @@ class CollisionModel {
   std::vector<CollisionShape> shapes_;
   std::vector<CollisionPair> pairs_;
   int num_self_pairs_ = 0;
+  int num_pruned_pairs_ = 0;
   struct Geometry;  ///< FCL geometries, kept out of this header
   std::unique_ptr<Geometry> geometry_;
 };

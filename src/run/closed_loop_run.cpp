@@ -282,6 +282,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.warnings = divergence.warnings();
   summary.saturation_stretches = divergence.saturationStretches();
   summary.steps = steps;
+  summary.collision_pairs = static_cast<int>(sc.collision->pairs().size());
+  summary.pruned_self_pairs = sc.collision->numPrunedPairs();
   summary.duration_s = steps * sc.dt;
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
   summary.step_time_median_us = percentile(step_times, 0.5);
@@ -348,6 +350,8 @@ std::string summaryJson(const RunSummary& s) {
   out["min_distance_m"] = s.min_distance_m;
   out["min_joint_limit_margin_rad"] = s.min_joint_limit_margin_rad;
   out["penetration_steps"] = s.penetration_steps;
+  out["collision_pairs"] = s.collision_pairs;
+  out["pruned_self_pairs"] = s.pruned_self_pairs;
   out["margin_pair_steps"] = s.margin_pair_steps;
   out["nondifferentiable_pair_steps"] = s.nondifferentiable_pair_steps;
   out["step_time_us"] = {{"median", s.step_time_median_us}, {"p99", s.step_time_p99_us}};

@@ -82,6 +82,8 @@ struct RunSummary {
   /// twice differentiable (its Hessian approximate: a penetrating box or cylinder pair, nearest
   /// features switching, a degenerate contact, a mesh): where the transition f of eq. 11 is not C1.
   int margin_pair_steps = 0, nondifferentiable_pair_steps = 0;
+  /// Collision pairs checked, and self pairs left out because they never come within the margin.
+  int collision_pairs = 0, pruned_self_pairs = 0;
   double step_time_median_us = 0.0, step_time_p99_us = 0.0;
   double grasp_time_s = -1.0, release_time_s = -1.0;  ///< of the target's object; -1: never
   long ode_steps = 0, ode_rhs_evaluations = 0, ode_jacobian_evaluations = 0;

@@ -343,6 +343,7 @@ class Builder {
     if (s_.hand_object >= 0) options.objects_without_pairs.push_back(objects_[s_.hand_object].name);
     readGraspables(graspables, options);
     options.home = s_.initial_q;
+    options.prune_beyond = collision_cost_.margin;  // pairs that never come within the margin never cost
     s_.collision = std::make_unique<robot::CollisionModel>(*s_.robot, objects_, options);
     const bool robot_has_shapes = std::any_of(s_.collision->shapes().begin(), s_.collision->shapes().end(),
                                               [](const robot::CollisionShape& shape) { return shape.link >= 0; });

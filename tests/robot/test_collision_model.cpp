@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
 #include <map>
+#include <random>
 
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
@@ -1094,4 +1096,57 @@ TEST(CollisionModel, HessianTimeBesideTheGradient) {
   std::cout << "per call, " << static_cast<double>(active) / states.size() << " pairs within the margin: calcCostAndGradient "
             << gradient_time << " us, calcCostGradientAndHessian " << hessian_time << " us\n";
   EXPECT_TRUE(std::isfinite(sink));
+}
+
+// Pairs pruned over the joint ranges never come within the distance: checked at random
+// configurations (and at the limits' corners) of the humanoid and of Romeo, against the pairs of
+// the unpruned model; a chain of two links shows that a pair the joints can bring close is kept.
+TEST(CollisionModel, PairsPrunedOverTheJointRangesNeverComeWithinTheDistance) {
+  constexpr double kBeyond = 0.05;
+  for (const std::string urdf : {rhomp::test::humanoidUrdf(), rhomp::test::sourcePath("models/robots/third_party/romeo_small_hulls.urdf")}) {
+    const RobotModel robot = RobotModel::fromUrdfFile(urdf);
+    CollisionPairOptions pruning;
+    pruning.prune_beyond = kBeyond;
+    const CollisionModel all(robot), pruned(robot, {}, pruning);
+    ASSERT_GT(pruned.numPrunedPairs(), 0) << urdf;
+    EXPECT_EQ(pruned.pairs().size() + pruned.numPrunedPairs(), all.pairs().size()) << urdf;
+    std::vector<int> left_out;  // pairs of `all` that `pruned` does not have
+    for (std::size_t p = 0; p < all.pairs().size(); ++p)
+      if (std::none_of(pruned.pairs().begin(), pruned.pairs().end(),
+                       [&](const CollisionPair& q) { return q.a == all.pairs()[p].a && q.b == all.pairs()[p].b; }))
+        left_out.push_back(static_cast<int>(p));
+    ASSERT_EQ(static_cast<int>(left_out.size()), pruned.numPrunedPairs());
+    KinematicsData kinematics = robot.createData();
+    CollisionData data = all.createData();
+    std::mt19937 random(3);
+    double closest = INFINITY;
+    for (int sample = 0; sample < 3000; ++sample) {
+      Eigen::VectorXd q(robot.dof());
+      for (int j = 0; j < robot.dof(); ++j) {
+        const double lower = std::max(robot.lowerLimits()[j], -M_PI), upper = std::min(robot.upperLimits()[j], M_PI);
+        q[j] = sample % 3 == 0 ? (random() % 2 ? lower : upper) : std::uniform_real_distribution<double>(lower, upper)(random);
+      }
+      robot.calcKinematics(kinematics, q);
+      all.calcDistances(kinematics, data);
+      for (const int p : left_out) closest = std::min(closest, data.pair[p].distance);
+    }
+    EXPECT_GT(closest, kBeyond) << urdf;
+  }
+  // A forearm that swings about one joint towards a post: kept over [-1.5, 1.5], pruned over [-0.5, 0.5].
+  auto arm = [](const std::string& range) {
+    return RobotModel(readUrdfString(
+        "<robot name=\"arm\"><link name=\"base\"><collision><origin xyz=\"0.3 0 0\"/><geometry><sphere radius=\"0.05\"/>"
+        "</geometry></collision></link><link name=\"forearm\"><collision><origin xyz=\"0 0.3 0\"/><geometry><sphere "
+        "radius=\"0.05\"/></geometry></collision></link><link name=\"mid\"/><joint name=\"j0\" type=\"fixed\"><parent "
+        "link=\"base\"/><child link=\"mid\"/><origin xyz=\"0 0 0\"/></joint><joint name=\"swing\" type=\"revolute\">"
+        "<parent link=\"mid\"/><child link=\"forearm\"/><axis xyz=\"0 0 1\"/><limit " + range +
+            " effort=\"1\" velocity=\"1\"/></joint></robot>",
+        "arm.urdf"));
+  };
+  CollisionPairOptions options;
+  options.prune_beyond = kBeyond;
+  options.exclude_adjacent = false;
+  const RobotModel wide = arm("lower=\"-1.5\" upper=\"1.5\""), narrow = arm("lower=\"-0.5\" upper=\"0.5\"");
+  EXPECT_EQ(CollisionModel(wide, {}, options).pairs().size(), 1u);    // at -1.5 rad the spheres overlap
+  EXPECT_EQ(CollisionModel(narrow, {}, options).pairs().size(), 0u);  // always 0.206 m apart or more
 }
