@@ -6,13 +6,15 @@
 /// between their links. Turning joint j in J by dq moves the shape s on j's side of the path
 /// (rigidly, about j's axis) by at most r_j |dq|, with
 ///   r_j = sum_k |t_k| + |c_s| + R_s
-/// (t_k the origins of the joints from j down to the shape's link, c_s the centre of its bounding
-/// sphere in that link, R_s its radius; r_j = 1 for a prismatic joint), whatever the other joints.
+/// (t_k the origins of the joints from j down to the shape's link, plus the travel of the prismatic
+/// ones among them, c_s the centre of its bounding sphere in that link, R_s its radius; r_j = 1 for
+/// a prismatic joint), whatever the other joints.
 /// The distance of two sets changes by at most how far either moves, so over a cell of joint
 /// half-widths w_j around q_c:  d(q) >= d(q_c) - sum_j r_j w_j.  A pair is left out when this bound
 /// exceeds `beyond` on every cell of a grid over the joints' ranges (a cell that fails is split once
 /// more). Pairs moved by more than kMaxJoints joints, or by a mimic joint, are kept.
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -62,12 +64,14 @@ bool pathJoints(const RobotModel& robot, const CollisionShape& a, const Collisio
         path.q = q_of[j];
         path.rate = joint.type == JointType::Prismatic ? 1.0 : lever;
         const bool bounded = std::isfinite(joint.lower) && std::isfinite(joint.upper);
+        if (!bounded && joint.type == JointType::Prismatic) return false;
         path.lower = bounded ? joint.lower : -M_PI;  // continuous: one turn
         path.upper = bounded ? joint.upper : M_PI;
         if (path.q < 0 || !(path.upper >= path.lower)) return false;
         out.push_back(path);
       }
       lever += joint.origin.translation().norm();
+      if (joint.type == JointType::Prismatic) lever += std::max(std::abs(joint.lower), std::abs(joint.upper));
     }
   }
   return true;

@@ -129,8 +129,8 @@ class Builder {
       for (const auto& entry : groups) {
         const std::string name = entry.first.Scalar(), key = "robot.joint_groups." + name;
         if (jointNames().count(name)) r_.fail(entry.first, key, "'" + name + "' is already a joint of the robot");
-        // An empty group stands for parts this robot lacks (fingers of a hand that grasps by
-        // attachment): a joints MP on it has no dimension and is always at its goal.
+        // An empty group stands for parts this robot lacks (the fingers of a hand that grasps by
+        // attachment): lists that name it get no joints (replace_mps swaps the MPs that move them).
         const bool empty = entry.second.IsSequence() && entry.second.size() == 0;
         std::vector<std::string> joints = empty ? std::vector<std::string>{} : r_.strings(entry.second, key);
         for (const std::string& joint : joints)
@@ -733,12 +733,12 @@ class Builder {
   Eigen::VectorXd jointGoal(const YAML::Node& node, const std::string& key, const std::vector<int>& joints) {
     if (!node.IsScalar()) return r_.vector(node, key);
     if (!poses_.count(node.Scalar())) r_.fail(node, key, "expected a list of joint values or a robot.poses name, got " + YamlReader::text(node));
-    const std::map<std::string, double>& pose = poses_.at(node.Scalar());
+    const std::map<std::string, double>& values = poses_.at(node.Scalar());
     Eigen::VectorXd goal(joints.size());
     for (std::size_t j = 0; j < joints.size(); ++j) {
       const std::string& joint = s_.robot->jointNames()[joints[j]];
-      const auto value = pose.find(joint);
-      if (value == pose.end()) r_.fail(node, key, "pose '" + node.Scalar() + "' gives no value for joint '" + joint + "'");
+      const auto value = values.find(joint);
+      if (value == values.end()) r_.fail(node, key, "pose '" + node.Scalar() + "' gives no value for joint '" + joint + "'");
       goal[static_cast<Eigen::Index>(j)] = value->second;
     }
     return goal;
@@ -783,24 +783,27 @@ class Builder {
     if (skills.size() == 0) r_.fail(skills, "skills", "a scenario needs at least one skill");
     // replace_mps: MPs that take the place of the (included) MPs of the same name, so that a robot
     // file can change how one step is done (e.g. a hand that grasps by attachment) and keep the rest.
+    auto nameOf = [](const YAML::Node& mp) {
+      return mp.IsMap() && mp["name"].IsDefined() && mp["name"].IsScalar() ? mp["name"].Scalar() : std::string();
+    };
     std::map<std::string, std::pair<YAML::Node, std::string>> replacements;
     const YAML::Node replace = r_.sequence(root["replace_mps"], "replace_mps", true);
     for (std::size_t i = 0; i < replace.size(); ++i) {
       const std::string key = "replace_mps[" + std::to_string(i) + "]";
       r_.expectMap(replace[i], key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
       const std::string name = r_.string(replace[i]["name"], key + ".name");
-      bool known = false;
-      for (std::size_t m = 0; m < mps.size(); ++m) known |= mps[m].IsMap() && mps[m]["name"].IsDefined() && mps[m]["name"].Scalar() == name;
-      if (!known) r_.fail(replace[i]["name"], key + ".name", "no MP '" + name + "' to replace");
+      if (std::none_of(mps.begin(), mps.end(), [&](const YAML::Node& mp) { return nameOf(mp) == name; }))
+        r_.fail(replace[i]["name"], key + ".name", "no MP '" + name + "' to replace");
       if (!replacements.emplace(name, std::make_pair(replace[i], key)).second)
         r_.fail(replace[i]["name"], key + ".name", "'" + name + "' is replaced twice");
     }
     std::map<std::string, NodeRef> nodes;
     std::vector<motion::MovementPrimitive> mp_list;
     for (std::size_t i = 0; i < mps.size(); ++i) {
-      const bool replaced = mps[i].IsMap() && mps[i]["name"].IsDefined() && replacements.count(mps[i]["name"].Scalar());
-      const auto& [mp, key] = replaced ? replacements.at(mps[i]["name"].Scalar())
-                                       : std::make_pair(YAML::Node(mps[i]), "mps[" + std::to_string(i) + "]");
+      const auto replacement = replacements.find(nameOf(mps[i]));
+      const auto& [mp, key] = replacement != replacements.end()
+                                  ? replacement->second
+                                  : std::make_pair(YAML::Node(mps[i]), "mps[" + std::to_string(i) + "]");
       r_.expectMap(mp, key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
       r_.setEnclosing(mp);
       motion::MovementPrimitive primitive;

@@ -1103,7 +1103,7 @@ TEST(CollisionModel, HessianTimeBesideTheGradient) {
 // the unpruned model; a chain of two links shows that a pair the joints can bring close is kept.
 TEST(CollisionModel, PairsPrunedOverTheJointRangesNeverComeWithinTheDistance) {
   constexpr double kBeyond = 0.05;
-  for (const std::string urdf : {rhomp::test::humanoidUrdf(), rhomp::test::sourcePath("models/robots/third_party/romeo_small_hulls.urdf")}) {
+  for (const std::string& urdf : {rhomp::test::humanoidUrdf(), rhomp::test::sourcePath("models/robots/third_party/romeo_small_hulls.urdf")}) {
     const RobotModel robot = RobotModel::fromUrdfFile(urdf);
     CollisionPairOptions pruning;
     pruning.prune_beyond = kBeyond;
