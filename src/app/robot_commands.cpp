@@ -89,8 +89,8 @@ void writeHulls(const robot::RobotDescription& description, const std::string& d
               << "), points less than " << tolerance << " m outside left out: it lies inside the full hull, within "
               << simple.inflation << " m";
       robot::writeObjFile(simple.mesh, out, comment.str());
-      std::cout << out << ": " << simple.mesh.vertices.size() << " vertices (full hull " << hull.vertices.size()
-                << "), within " << simple.inflation * 1e3 << " mm of the full hull\n";
+      std::cerr << "rhomp: wrote " << out << ": " << simple.mesh.vertices.size() << " vertices (full hull "
+                << hull.vertices.size() << "), within " << simple.inflation * 1e3 << " mm of the full hull\n";
     }
 }
 

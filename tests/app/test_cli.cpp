@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -58,6 +59,33 @@ TEST(Cli, InspectJsonHasTheDocumentedKeys) {
   EXPECT_EQ(json["joints"][0]["name"], "torso_yaw");
   EXPECT_NEAR(json["total_mass"].get<double>(), 50.2, 1e-9);
   EXPECT_GT(json["collision_pairs"].get<int>(), json["self_collision_pairs"].get<int>());
+}
+
+TEST(Cli, InspectWritesHullsAndPrunesPairs) {
+  // The UR10's collision meshes as OBJ hulls; the pairs that never come within 5 cm counted.
+  const rhomp::test::TempFile dir("keep", "");
+  const std::string ur10 = rhomp::test::sourcePath("models/robots/third_party/ur10_robot.urdf");
+  const CommandResult run = runRhomp("inspect " + ur10 + " --json --prune 0.05 --write-hulls " + dir.dir() + "/hulls");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  EXPECT_TRUE(json.contains("pruned_self_pairs"));
+  int written = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir.dir() + "/hulls")) {
+    const std::string text = rhomp::test::readFile(entry.path().string());
+    EXPECT_EQ(entry.path().extension(), ".obj");
+    EXPECT_EQ(text.rfind("# convex hull of ", 0), 0u) << entry.path();
+    EXPECT_NE(text.find("\nv "), std::string::npos);
+    EXPECT_NE(text.find("\nf "), std::string::npos);
+    ++written;
+  }
+  EXPECT_EQ(written, 7);  // base, shoulder, upper arm, forearm and three wrists
+  EXPECT_NE(run.err.find("rhomp: wrote "), std::string::npos);
+  // A URDF pointing at a written hull loads it (as romeo_small_hulls.urdf does).
+  const rhomp::test::TempFile urdf("hull.urdf", "<robot name=\"h\"><link name=\"a\"><collision><geometry><mesh filename=\"" +
+                                                    dir.dir() + "/hulls/Forearm.obj\"/></geometry></collision></link></robot>");
+  const CommandResult loaded = runRhomp("inspect " + urdf.path() + " --json");
+  ASSERT_EQ(loaded.exit_code, 0) << loaded.err;
+  EXPECT_EQ(nlohmann::json::parse(loaded.out)["links"][0]["collision_shapes"], 1);
 }
 
 TEST(Cli, FkMatchesTheModel) {
