@@ -32,7 +32,11 @@ reactions: [withdraw]
 parameters:
   dt: 0.025
   duration: 16.0
-  integrator: {method: cvode_bdf}
+  # Classic RK4, one step per control step, as in the candy: `rhomp validate stiffness
+  # models/scenarios/reach-avoid-ur10.yaml --grid small` gives, at this tau (0.15 s), a max
+  # activation error of 0.0018 for RK4 (0.65 ms for the 640 steps) against 0.0066 for CVODE BDF at
+  # rtol 1e-4 (22 ms), which this file used before: BDF's steps were most of the control step.
+  integrator: {method: rk4}
   rmrc: {lambda: 0.001, alpha: 0.002}
   neuron: {tau: 0.15, kappa: 0.0, slope: 4.0}
 mps:
