@@ -312,7 +312,8 @@ class Builder {
     robot::CollisionPairOptions options;
     if (r_.has(r_.root(), "collision")) {
       r_.expectMap(node, "collision",
-                   {"enabled", "meshes", "hull_tolerance", "margin", "slope", "weight", "exclude", "touching_distance"});
+                   {"enabled", "meshes", "hull_tolerance", "margin", "slope", "weight", "exclude", "touching_distance",
+                    "ignore_objects"});
       r_.setEnclosing(node);
       if (r_.has(node, "enabled")) options.enabled = r_.boolean(node["enabled"], "collision.enabled");
       if (r_.has(node, "meshes")) {
@@ -339,6 +340,12 @@ class Builder {
             r_.fail(exclude[i], item, "'" + name + "' is neither a link nor an object");
         options.excluded.emplace_back(names[0], names[1]);
       }
+      // Objects in no pair: markers that MPs reach for or pass through (a goal point in the air).
+      if (r_.has(node, "ignore_objects"))
+        for (const std::string& name : r_.strings(node["ignore_objects"], "collision.ignore_objects")) {
+          if (objectIndex(name) < 0) r_.fail(node["ignore_objects"], "collision.ignore_objects", "unknown object '" + name + "'");
+          options.objects_without_pairs.push_back(name);
+        }
     }
     if (s_.hand_object >= 0) options.objects_without_pairs.push_back(objects_[s_.hand_object].name);
     readGraspables(graspables, options);

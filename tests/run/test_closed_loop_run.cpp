@@ -173,27 +173,32 @@ TEST(ContinuousJoint, TurnsTheShortWayThroughPiInEveryModeAndPlant) {
     }
 }
 
-// A third-party arm with mesh collision (convex hulls) and a human approach: every mode withdraws
-// when the hand comes near target_b and still ends at it.
-TEST(ThirdPartyArm, Ur10ReachesPastTheHumanInEveryMode) {
-  scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/reach-avoid-ur10.yaml"));
-  ASSERT_FALSE(s.collision->pairs().empty());
-  const int ee = s.robot->linkIndex("ee_link");
-  const Eigen::Vector3d target = s.collision->environment()[s.collision->objectIndex("target_b")].pose.translation();
-  for (const run::RunMode mode : {run::RunMode::Reactive, run::RunMode::Optimized, run::RunMode::Rho}) {
-    const test::TempFile out("keep", "");
-    const run::RunSummary summary = run::runClosedLoop(s, {mode, plant::PlantKind::Kinematic, false}, out.dir());
-    const char* where = run::toString(mode);
-    EXPECT_EQ(summary.penetration_steps, 0) << where;
-    ASSERT_EQ(summary.reactions.size(), 1u) << where;
-    EXPECT_EQ(summary.reactions[0].name, "withdraw") << where;
-    EXPECT_GT(summary.reactions[0].t_start, summary.reactions[0].t_risk) << where;
-    Eigen::VectorXd q(s.robot->dof());
-    for (int i = 0; i < s.robot->dof(); ++i)
-      q[i] = lastValue(out.dir() + "/run.csv", "q_" + s.robot->jointNames()[static_cast<std::size_t>(i)]);
-    robot::KinematicsData kinematics = s.robot->createData();
-    s.robot->calcKinematics(kinematics, q);
-    EXPECT_LT((s.robot->linkPose(kinematics, ee).translation() - target).norm(), 0.01) << where;
+// Third-party arms with mesh collision (convex hulls) and a human approach: every mode withdraws
+// when the hand comes near target_b and still ends at it (the UR10's flange, the Panda's point
+// between its finger tips).
+TEST(ThirdPartyArm, Ur10AndPandaReachPastTheHumanInEveryMode) {
+  for (const auto& [file, tool, point] :
+       {std::tuple<const char*, const char*, Eigen::Vector3d>{"models/scenarios/reach-avoid-ur10.yaml", "ee_link", Eigen::Vector3d::Zero()},
+        {"models/scenarios/reach-avoid-panda.yaml", "panda_hand", Eigen::Vector3d(0, 0, 0.1034)}}) {
+    scenario::Scenario s = scenario::loadScenario(test::sourcePath(file));
+    ASSERT_FALSE(s.collision->pairs().empty());
+    const int ee = s.robot->linkIndex(tool);
+    const Eigen::Vector3d target = s.collision->environment()[s.collision->objectIndex("target_b")].pose.translation();
+    for (const run::RunMode mode : {run::RunMode::Reactive, run::RunMode::Optimized, run::RunMode::Rho}) {
+      const test::TempFile out("keep", "");
+      const run::RunSummary summary = run::runClosedLoop(s, {mode, plant::PlantKind::Kinematic, false}, out.dir());
+      const char* where = run::toString(mode);
+      EXPECT_EQ(summary.penetration_steps, 0) << where;
+      ASSERT_EQ(summary.reactions.size(), 1u) << where;
+      EXPECT_EQ(summary.reactions[0].name, "withdraw") << where;
+      EXPECT_GT(summary.reactions[0].t_start, summary.reactions[0].t_risk) << where;
+      Eigen::VectorXd q(s.robot->dof());
+      for (int i = 0; i < s.robot->dof(); ++i)
+        q[i] = lastValue(out.dir() + "/run.csv", "q_" + s.robot->jointNames()[static_cast<std::size_t>(i)]);
+      robot::KinematicsData kinematics = s.robot->createData();
+      s.robot->calcKinematics(kinematics, q);
+      EXPECT_LT((s.robot->linkPose(kinematics, ee) * point - target).norm(), 0.01) << where << " " << file;
+    }
   }
 }
 
