@@ -48,7 +48,7 @@ std::vector<YAML::Node> pathNodes(const YAML::Node& root) {
 }  // namespace
 
 YamlReader::YamlReader(const std::string& path, int include_depth)
-    : file_(path), directory_(std::filesystem::path(path).parent_path().string()) {
+    : path_(path), file_(path), directory_(std::filesystem::path(path).parent_path().string()) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": file not found");
   try {
@@ -58,7 +58,7 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
   } catch (const YAML::Exception& error) {
     throw InputError(path + ":" + std::to_string(error.mark.line + 1) + ": malformed YAML: " + error.msg);
   }
-  enclosing_ = root_.Mark();
+  enclosing_.reset(root_);
   if (root_.IsMap() && root_["include"].IsDefined()) {
     // The included file's top-level keys, where this file does not set them.
     const std::string included = relativePath(string(root_["include"], "include"));
@@ -89,6 +89,18 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
       }
     }
     warnings_.insert(warnings_.end(), other.warnings_.begin(), other.warnings_.end());
+    included_nodes_ = other.included_nodes_;  // deeper includes first: they are found first
+    auto collect = [&](auto&& self, const YAML::Node& node) -> void {
+      included_nodes_.emplace_back(node, included);
+      if (node.IsMap())
+        for (const auto& entry : node) {
+          self(self, entry.first);
+          self(self, entry.second);
+        }
+      else if (node.IsSequence())
+        for (const YAML::Node& item : node) self(self, item);
+    };
+    collect(collect, other.root_);
     // A robot section with another URDF is another robot: the included one's initial pose, frames
     // and joint groups name that robot's joints and links, so it is replaced, not merged.
     YAML::Node included_root = other.root_;
@@ -107,10 +119,16 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
   }
 }
 
+std::pair<std::string, int> YamlReader::whereIs(const YAML::Node& node) const {
+  const int line = node.Mark().line >= 0 ? node.Mark().line + 1 : 0;
+  for (const auto& [included, file] : included_nodes_)
+    if (included.is(node)) return {file, line};
+  return {line > 0 ? path_ : file_, line};  // a node made by merging has no line: name both files
+}
+
 void YamlReader::fail(const YAML::Node& node, const std::string& key, const std::string& problem) const {
-  const YAML::Mark mark = node.IsDefined() ? node.Mark() : enclosing_;
-  const int line = mark.line >= 0 ? mark.line + 1 : 0;
-  throw InputError(file_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + key + ": " + problem);
+  const auto [file, line] = whereIs(node.IsDefined() ? node : enclosing_);
+  throw InputError(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + key + ": " + problem);
 }
 
 std::string YamlReader::text(const YAML::Node& node) {

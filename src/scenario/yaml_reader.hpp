@@ -50,7 +50,7 @@ class YamlReader {
   YAML::Node sequence(const YAML::Node& node, const std::string& key, bool optional = false) const;
 
   /// Sets the line reported for keys that are missing (the enclosing map's).
-  void setEnclosing(const YAML::Node& node) { enclosing_ = node.Mark(); }
+  void setEnclosing(const YAML::Node& node) { enclosing_.reset(node); }  // (operator= would write into it)
 
   /// A path relative to the file's folder.
   std::string relativePath(const std::string& path) const;
@@ -58,10 +58,17 @@ class YamlReader {
  private:
   YamlReader(const std::string& path, int include_depth);
 
-  std::string file_;
+  /// The file that holds `node` (an included one, or this file) and its 1-based line (0: none).
+  std::pair<std::string, int> whereIs(const YAML::Node& node) const;
+
+  std::string path_;  ///< this file
+  std::string file_;  ///< this file and the one it includes, for messages not about one node
   std::string directory_;
   YAML::Node root_;
-  YAML::Mark enclosing_;
+  YAML::Node enclosing_;
+  /// The nodes of included files (deepest include first) with their file, so that a message
+  /// about a node names the file its line is in.
+  std::vector<std::pair<YAML::Node, std::string>> included_nodes_;
   std::vector<std::string> warnings_;
 };
 

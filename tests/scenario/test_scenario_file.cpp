@@ -350,3 +350,22 @@ TEST(ScenarioFile, ReplaceMpsSwapsAStepForAnAttachmentThatWaitsForTheGrasp) {
   EXPECT_NE(loadErrorOfFile((dir / "goal.yaml").string()).find("goal: expected attached or released, got 'closed'"),
             std::string::npos);
 }
+
+TEST(ScenarioFile, AnErrorInAnIncludedFileNamesThatFileAndItsLine) {
+  // top.yaml includes mid.yaml, which includes base.yaml: a bad value in base.yaml (and a
+  // missing key of a map in mid.yaml) are reported at those files, not at top.yaml.
+  std::string base = scenarioText();
+  base.replace(base.find("    goal: [0, 0, 0]\n"), 20, "    goal: [0, 0, zero]\n");
+  const rhomp::test::TempFile file("base.yaml", base);
+  ASSERT_EQ(base.substr(0, base.find("goal: [0, 0, zero]")).find("goal"), std::string::npos);
+  const int line = 1 + static_cast<int>(std::count(base.begin(), base.begin() + static_cast<long>(base.find("goal: [0, 0, zero]")), '\n'));
+  const std::filesystem::path dir(file.dir());
+  std::ofstream(dir / "mid.yaml") << "include: base.yaml\nname: mid\n";
+  std::ofstream(dir / "top.yaml") << "include: mid.yaml\nname: top\n";
+  const std::string message = loadErrorOfFile((dir / "top.yaml").string());
+  EXPECT_EQ(message.rfind((dir / "base.yaml").string() + ":" + std::to_string(line) + ": mps[0].goal[2]:", 0), 0u) << message;
+  std::ofstream(dir / "mid.yaml") << "include: base.yaml\nname: mid\nhuman_hand:\n  radius: 0.05\n  noise: 0.01\n";
+  std::ofstream(dir / "base.yaml") << scenarioText();
+  const std::string missing = loadErrorOfFile((dir / "top.yaml").string());
+  EXPECT_NE(missing.find((dir / "mid.yaml").string() + ":4: human_hand"), std::string::npos) << missing;
+}
