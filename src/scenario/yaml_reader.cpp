@@ -10,14 +10,21 @@ namespace rhomp::scenario {
 namespace {
 
 /// `over` laid over `base`: maps merge key by key, recursively; anything else in `over` wins.
+/// The key nodes are the files' own (with their lines, for messages); base's order, then over's new keys.
 YAML::Node mergeMaps(const YAML::Node& base, const YAML::Node& over) {
   if (!base.IsMap() || !over.IsMap()) return over;
   YAML::Node merged(YAML::NodeType::Map);
-  for (const auto& entry : base) merged[entry.first.Scalar()] = entry.second;
-  for (const auto& entry : over) {
-    const std::string key = entry.first.Scalar();
-    merged[key] = merged[key].IsDefined() ? mergeMaps(merged[key], entry.second) : entry.second;
+  for (const auto& entry : base) {
+    bool overridden = false;
+    for (const auto& other : over)
+      if (other.first.Scalar() == entry.first.Scalar()) {
+        merged.force_insert(other.first, mergeMaps(entry.second, other.second));
+        overridden = true;
+      }
+    if (!overridden) merged.force_insert(entry.first, entry.second);
   }
+  for (const auto& entry : over)
+    if (!base[entry.first.Scalar()].IsDefined()) merged.force_insert(entry.first, entry.second);
   return merged;
 }
 

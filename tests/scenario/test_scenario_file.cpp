@@ -352,8 +352,8 @@ TEST(ScenarioFile, ReplaceMpsSwapsAStepForAnAttachmentThatWaitsForTheGrasp) {
 }
 
 TEST(ScenarioFile, AnErrorInAnIncludedFileNamesThatFileAndItsLine) {
-  // top.yaml includes mid.yaml, which includes base.yaml: a bad value in base.yaml (and a
-  // missing key of a map in mid.yaml) are reported at those files, not at top.yaml.
+  // top.yaml includes mid.yaml, which includes base.yaml: a bad value in base.yaml, a missing key
+  // of a map in mid.yaml and an unknown key of a merged map are reported at their files, not at top.yaml.
   std::string base = scenarioText();
   base.replace(base.find("    goal: [0, 0, 0]\n"), 20, "    goal: [0, 0, zero]\n");
   const rhomp::test::TempFile file("base.yaml", base);
@@ -368,4 +368,8 @@ TEST(ScenarioFile, AnErrorInAnIncludedFileNamesThatFileAndItsLine) {
   std::ofstream(dir / "base.yaml") << scenarioText();
   const std::string missing = loadErrorOfFile((dir / "top.yaml").string());
   EXPECT_NE(missing.find((dir / "mid.yaml").string() + ":4: human_hand"), std::string::npos) << missing;
+  // An unknown key in a map both files give (parameters) keeps its own file and line.
+  std::ofstream(dir / "mid.yaml") << "include: base.yaml\nname: mid\nparameters:\n  dtt: 0.01\n";
+  const std::string unknown = loadErrorOfFile((dir / "top.yaml").string());
+  EXPECT_EQ(unknown.rfind((dir / "mid.yaml").string() + ":4: parameters.dtt: unknown key", 0), 0u) << unknown;
 }
