@@ -173,7 +173,6 @@ class AttachmentTaskMap final : public TaskMap {
   void calcSecondOrder(const TaskContext&, TaskScratch&, const Eigen::Ref<const Eigen::VectorXd>&,
                        const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::MatrixXd>,
                        Eigen::Ref<Eigen::MatrixXd>) const override {}
-  int object() const { return object_; }
 
  private:
   int object_;

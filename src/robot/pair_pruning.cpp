@@ -42,7 +42,9 @@ std::vector<int> jointsToRoot(const RobotDescription& description, int link) {
 }
 
 /// The movable joints between two shapes' links with their rates; false if a mimic joint moves them.
-bool pathJoints(const RobotModel& robot, const CollisionShape& a, const CollisionShape& b, std::vector<PathJoint>& out) {
+/// `q_of`: the q index of each RobotDescription joint (-1: fixed or mimic).
+bool pathJoints(const RobotModel& robot, const std::vector<int>& q_of, const CollisionShape& a, const CollisionShape& b,
+                std::vector<PathJoint>& out) {
   const RobotDescription& description = robot.description();
   std::vector<int> up_a = jointsToRoot(description, a.link), up_b = jointsToRoot(description, b.link);
   // Drop the common part (from the common ancestor up to the root).
@@ -50,8 +52,6 @@ bool pathJoints(const RobotModel& robot, const CollisionShape& a, const Collisio
     up_a.pop_back();
     up_b.pop_back();
   }
-  std::vector<int> q_of(description.joints.size(), -1);
-  for (int q = 0; q < robot.dof(); ++q) q_of[robot.jointDescriptionIndex(q)] = q;
   out.clear();
   for (const auto& [branch, shape] : {std::pair{&up_a, &a}, std::pair{&up_b, &b}}) {
     // Walking up from the shape: the lever grows by each joint origin passed.
@@ -85,6 +85,8 @@ void CollisionModel::pruneOverJointRanges(double beyond, const Eigen::VectorXd& 
   KinematicsData kinematics = robot.createData();
   CollisionData data = createData();
   std::vector<PathJoint> joints;
+  std::vector<int> q_of(robot.description().joints.size(), -1);
+  for (int j = 0; j < robot.dof(); ++j) q_of[robot.jointDescriptionIndex(j)] = j;
   Eigen::VectorXd q = home;
   // Is the bound above `beyond` on the box centre +- half (one entry per path joint)?
   auto cellClear = [&](const std::vector<double>& centre, const std::vector<double>& half, int p) {
@@ -128,7 +130,7 @@ void CollisionModel::pruneOverJointRanges(double beyond, const Eigen::VectorXd& 
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const CollisionShape& a = shapes_[pairs_[p].a];
     const CollisionShape& b = shapes_[pairs_[p].b];
-    bool prunable = a.link >= 0 && b.link >= 0 && pathJoints(robot, a, b, joints) && !joints.empty() &&
+    bool prunable = a.link >= 0 && b.link >= 0 && pathJoints(robot, q_of, a, b, joints) && !joints.empty() &&
                     static_cast<int>(joints.size()) <= kMaxJoints;
     q = home;
     if (prunable) {  // not if it is within `beyond` at home already (the usual case of pairs that matter)

@@ -17,6 +17,14 @@ using rhomp::scenario::loadScenario;
 namespace {
 
 /// A small valid scenario for the iiwa; `replace` substitutes one line to break it.
+/// `text` with the first `from` replaced by `to` (a failure if there is none).
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
 std::string scenarioText(const std::string& from = "", const std::string& to = "") {
   std::string text = std::string("robot:\n  urdf: ") + RHOMP_SOURCE_DIR + "/models/robots/third_party/iiwa14_no_collision.urdf\n" +
                      "objects:\n  - {name: target, shape: sphere, radius: 0.02, position: [0.5, 0.2, 0.5]}\n"
@@ -25,12 +33,7 @@ std::string scenarioText(const std::string& from = "", const std::string& to = "
                      "mps:\n  - name: reach\n    task: {type: position, link: iiwa_link_ee, reference: target}\n"
                      "    goal: [0, 0, 0]\n"
                      "skills:\n  - name: main\n    children:\n      - {node: reach, excitation: 2.5}\n";
-  if (!from.empty()) {
-    const std::size_t at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-  }
-  return text;
+  return from.empty() ? text : replaced(text, from, to);
 }
 
 std::string loadErrorOfFile(const std::string& path) {
@@ -47,10 +50,15 @@ std::string loadError(const std::string& text) {
   return loadErrorOfFile(file.path());
 }
 
-void expectError(const std::string& from, const std::string& to, const std::string& expected) {
-  const std::string message = loadError(scenarioText(from, to));
+/// Loading `text` with `from` replaced by `to` fails with a message that names the file and holds `expected`.
+void expectErrorIn(const std::string& text, const std::string& from, const std::string& to, const std::string& expected) {
+  const std::string message = loadError(replaced(text, from, to));
   EXPECT_NE(message.find("scenario.yaml:"), std::string::npos) << message;
   EXPECT_NE(message.find(expected), std::string::npos) << "expected '" << expected << "' in: " << message;
+}
+
+void expectError(const std::string& from, const std::string& to, const std::string& expected) {
+  expectErrorIn(scenarioText(), from, to, expected);
 }
 
 }  // namespace
@@ -298,22 +306,12 @@ TEST(ScenarioFile, NamedFramesCarryAPointAndAxesAndNamedPosesSetJointGoals) {
   s.motion->mps()[2].task->calc(context, scratch, joint_offset, joint_jacobian);
   EXPECT_NEAR(joint_offset.norm(), 0.0, 1e-15);
   // Errors name the key.
-  EXPECT_NE(loadError(std::string(text).replace(text.find("iiwa_joint_6: 0.1, "), 19, ""))
-                .find("mps[2].goal: pose 'bent' gives no value for joint 'iiwa_joint_6'"),
-            std::string::npos);
-  EXPECT_NE(loadError(std::string(text).replace(text.find("goal: bent"), 10, "goal: bnet"))
-                .find("mps[2].goal: expected a list of joint values or a robot.poses name, got 'bnet'"),
-            std::string::npos);
-  EXPECT_NE(loadError(std::string(text).replace(text.find("iiwa_joint_1: 0.5"), 17, "iiwa_joint_9: 0.5"))
-                .find("robot.poses.bent.iiwa_joint_9: unknown key"),
-            std::string::npos);
-  EXPECT_NE(loadError(std::string(text).replace(text.find("link: iiwa_link_ee,"), 19, "link: iiwa_link_99,"))
-                .find("robot.frames.grip: unknown link 'iiwa_link_99'"),
-            std::string::npos);
-  const std::string gaze = "  - {name: look, task: {type: gaze, link: grip, target: target}}\n";
-  EXPECT_NE(loadError(std::string(text).insert(text.find("skills:"), gaze))
-                .find("mps[3].task.link: a gaze turns an axis through the link's origin; this frame has a point"),
-            std::string::npos);
+  expectErrorIn(text, "iiwa_joint_6: 0.1, ", "", "mps[2].goal: pose 'bent' gives no value for joint 'iiwa_joint_6'");
+  expectErrorIn(text, "goal: bent", "goal: bnet", "mps[2].goal: expected a list of joint values or a robot.poses name, got 'bnet'");
+  expectErrorIn(text, "iiwa_joint_1: 0.5", "iiwa_joint_9: 0.5", "robot.poses.bent.iiwa_joint_9: unknown key");
+  expectErrorIn(text, "link: iiwa_link_ee,", "link: iiwa_link_99,", "robot.frames.grip: unknown link 'iiwa_link_99'");
+  expectErrorIn(text, "skills:", "  - {name: look, task: {type: gaze, link: grip, target: target}}\nskills:",
+                "mps[3].task.link: a gaze turns an axis through the link's origin; this frame has a point");
 }
 
 TEST(ScenarioFile, ReplaceMpsSwapsAStepForAnAttachmentThatWaitsForTheGrasp) {
