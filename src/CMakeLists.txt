@@ -14,6 +14,7 @@ add_library(rhomp_robot
   robot/mesh_loader.cpp
   robot/convex_hull.cpp
   robot/collision_model.cpp
+  robot/smooth_convex.cpp
   robot/pair_pruning.cpp
   robot/joint_limit_cost.cpp)
 target_link_libraries(rhomp_robot

@@ -24,6 +24,7 @@
 #include "common/input_error.hpp"
 #include "robot/convex_hull.hpp"
 #include "robot/mesh_loader.hpp"
+#include "robot/smooth_convex.hpp"
 
 namespace rhomp::robot {
 
@@ -35,6 +36,7 @@ namespace rhomp::robot {
 struct CollisionModel::Geometry {
   std::vector<std::shared_ptr<fcl::CollisionGeometryd>> per_shape;
   std::vector<std::optional<fcl::Capsuled>> as_capsule;  ///< spheres and capsules only
+  std::vector<SmoothConvex> rounded;                     ///< per shape; no terms: not rounded
   /// GJK converged to 1e-12 m: at 1e-9 the distance noise still shows in finite differences of
   /// the gradient (checked in test_collision_model).
   fcl::DistanceRequestd distance_request{/*enable_nearest_points=*/true, /*enable_signed_distance=*/false,
@@ -511,6 +513,24 @@ SlideDirections nearestFeature(const Shape& shape, const Eigen::Isometry3d& pose
   return slide;
 }
 
+/// The same for a rounded body (smooth_convex.hpp): the principal directions of its radius-of-
+/// curvature tensor (Hess h at the outward normal, in the tangent plane), curvature 1 / radius.
+SlideDirections roundedFeature(const SmoothConvex& body, const Eigen::Isometry3d& pose, const Eigen::Vector3d& outward,
+                               const Eigen::Vector3d& t1, const Eigen::Vector3d& t2) {
+  Support support;
+  evaluateSupport(body, pose, outward, support);
+  Eigen::Matrix2d radii;
+  radii << t1.dot(support.hessian * t1), t1.dot(support.hessian * t2), t2.dot(support.hessian * t1), t2.dot(support.hessian * t2);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> principal(radii);
+  SlideDirections slide;
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector2d v = principal.eigenvectors().col(i);
+    slide.add(v[0] * t1 + v[1] * t2, 1.0 / principal.eigenvalues()[i]);
+  }
+  slide.exact = principal.eigenvalues()[0] > 0.0;
+  return slide;
+}
+
 }  // namespace
 
 CollisionModel::CollisionModel(CollisionModel&&) noexcept = default;
@@ -524,6 +544,9 @@ CollisionModel::CollisionModel(const RobotModel& robot, std::vector<EnvironmentO
     try {
       geometry_->per_shape.push_back(makeGeometry(shape.shape, options, shape));
       const Shape& s = shape.shape;
+      geometry_->rounded.push_back(options.smoothing > 0.0 ? smoothConvex(s, options.smoothing) : SmoothConvex{});
+      shape.bound_radius += geometry_->rounded.back().growth;  // the bounds stay conservative
+      shape.bound_half_extents.array() += geometry_->rounded.back().growth;
       geometry_->as_capsule.push_back(
           s.kind == Shape::Kind::Sphere    ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, 0.0))
           : s.kind == Shape::Kind::Capsule ? std::optional<fcl::Capsuled>(fcl::Capsuled(s.radius, s.length))
@@ -692,6 +715,23 @@ void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
   } else {
     calcGeneralPairDistance(p, data);
   }
+  if (rounded(p)) calcRoundedPairDistance(p, data);
+}
+
+bool CollisionModel::rounded(int p) const {
+  return geometry_->rounded[pairs_[p].a].terms > 0 && geometry_->rounded[pairs_[p].b].terms > 0;
+}
+
+void CollisionModel::calcRoundedPairDistance(int p, CollisionData& data) const {
+  PairDistance& out = data.pair[p];
+  const int a = pairs_[p].a, b = pairs_[p].b;
+  const SmoothDistance rounded = smoothSignedDistance(geometry_->rounded[a], data.shape_pose[a], geometry_->rounded[b],
+                                                      data.shape_pose[b], -out.normal);
+  out.distance = rounded.distance;
+  out.point_a = rounded.a.point;
+  out.point_b = rounded.b.point;
+  out.normal = -rounded.direction;
+  out.unpolished = !rounded.converged;
 }
 
 bool CollisionModel::calcCapsuleBoxDistance(int p, CollisionData& data) const {
@@ -761,7 +801,7 @@ void CollisionModel::calcGjkPairDistance(int p, CollisionData& data) const {
     // Touching, or GJK and MPR disagree at the boundary: distance 0 between the shapes' centres.
     out.distance = 0.0;
     out.point_a = out.point_b = 0.5 * (pose_a * shapes_[pair.a].bound_center + pose_b * shapes_[pair.b].bound_center);
-  } else if (polished(shapes_[pair.a].shape.kind, shapes_[pair.b].shape.kind) &&
+  } else if (!rounded(p) && polished(shapes_[pair.a].shape.kind, shapes_[pair.b].shape.kind) &&
              (movingLink(shapes_[pair.a], data) >= 0 || movingLink(shapes_[pair.b], data) >= 0)) {  // static pairs: no gradient
     out.unpolished = polishNearestPoints(shapes_[pair.a].shape, pose_a, shapes_[pair.b].shape, pose_b, out) == Polish::Failed;
   }
@@ -936,10 +976,13 @@ void CollisionModel::calcPairDistanceHessian(const KinematicsData& kinematics, C
   // Tangent basis T = (t1, t2) of the plane normal to n; the outward normals are -n (a) and n (b).
   const Eigen::Vector3d t1 = n.cross(std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).normalized();
   const Eigen::Vector3d t2 = n.cross(t1);
-  SlideDirections slide_a = nearestFeature(shape_a.shape, data.shape_pose[pair.a], out.point_a, -n, t1, t2);
-  SlideDirections slide_b = nearestFeature(shape_b.shape, data.shape_pose[pair.b], out.point_b, n, t1, t2);
+  const bool smooth = rounded(p);
+  SlideDirections slide_a = smooth ? roundedFeature(geometry_->rounded[pair.a], data.shape_pose[pair.a], -n, t1, t2)
+                                   : nearestFeature(shape_a.shape, data.shape_pose[pair.a], out.point_a, -n, t1, t2);
+  SlideDirections slide_b = smooth ? roundedFeature(geometry_->rounded[pair.b], data.shape_pose[pair.b], n, t1, t2)
+                                   : nearestFeature(shape_b.shape, data.shape_pose[pair.b], out.point_b, n, t1, t2);
   const bool capsules = geometry_->as_capsule[pair.a] && geometry_->as_capsule[pair.b];
-  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules) && !out.unpolished;
+  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules || smooth) && !out.unpolished;
 
   // Frame Jacobians of the material points at p_a, p_b (the carrier moves a carried object).
   const int link_a = movingLink(shape_a, data), link_b = movingLink(shape_b, data);

@@ -81,6 +81,12 @@ struct CollisionPairOptions {
   /// out (certified, see pair_pruning.cpp; pairs moved by up to 3 joints). The collision margin:
   /// such pairs never cost anything. 0: no pruning.
   double prune_beyond = 0.0;
+  /// > 0 [m]: boxes, cylinders and capsules are rounded into strictly convex bodies
+  /// (smooth_convex.hpp) for every pair of primitives, so that their distance is smooth in the
+  /// poses (no kinks where faces, edges or segments lie parallel); the bodies grow by at most
+  /// 3 (box), 2 (cylinder) or 1 (capsule) times this. 0: the exact primitives. Meshes are never
+  /// rounded.
+  double smoothing = 0.0;
 };
 
 struct CollisionCostParams {
@@ -133,6 +139,8 @@ struct PairDistance {
   /// GJK's nearest points were kept where they are polished otherwise (the polish failed; not for
   /// parallel features, whose nearest points are all equally good): off by up to 1e-5 m, so that
   /// the gradient, and the transition of eq. 11 with it, jumps between nearby configurations.
+  /// Also set when the Newton iteration of a rounded pair (CollisionPairOptions::smoothing) did
+  /// not converge.
   bool unpolished = false;
 };
 
@@ -273,6 +281,10 @@ class CollisionModel {
   /// `cutoff` (data.pair[p].exact false), else the exact distance. Needs calcShapePoses.
   void calcPairDistanceBeyond(int pair, CollisionData& data, double cutoff) const;
   void calcPairDistance(int pair, CollisionData& data) const;
+  /// Both shapes of the pair rounded (CollisionPairOptions::smoothing).
+  bool rounded(int pair) const;
+  /// The rounded bodies' signed distance from the exact primitives' nearest points (in `data`).
+  void calcRoundedPairDistance(int pair, CollisionData& data) const;
   /// Sphere/capsule against box, exact; false when they touch or penetrate.
   bool calcCapsuleBoxDistance(int pair, CollisionData& data) const;
   /// FCL: GJK for the distance, the contact query (MPR) in penetration; minus the shapes' inflation.

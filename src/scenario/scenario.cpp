@@ -313,7 +313,7 @@ class Builder {
     if (r_.has(r_.root(), "collision")) {
       r_.expectMap(node, "collision",
                    {"enabled", "meshes", "hull_tolerance", "margin", "slope", "weight", "exclude", "touching_distance",
-                    "ignore_objects"});
+                    "ignore_objects", "smoothing"});
       r_.setEnclosing(node);
       if (r_.has(node, "enabled")) options.enabled = r_.boolean(node["enabled"], "collision.enabled");
       if (r_.has(node, "meshes")) {
@@ -327,6 +327,7 @@ class Builder {
       if (r_.has(node, "margin")) collision_cost_.margin = r_.positive(node["margin"], "collision.margin");
       if (r_.has(node, "slope")) collision_cost_.slope = r_.nonNegative(node["slope"], "collision.slope");
       if (r_.has(node, "weight")) collision_cost_.weight = r_.nonNegative(node["weight"], "collision.weight");
+      if (r_.has(node, "smoothing")) options.smoothing = r_.nonNegative(node["smoothing"], "collision.smoothing");
       if (r_.has(node, "touching_distance"))
         options.touching_distance = r_.nonNegative(node["touching_distance"], "collision.touching_distance");
       const YAML::Node exclude = r_.sequence(node["exclude"], "collision.exclude", true);

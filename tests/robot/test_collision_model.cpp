@@ -703,6 +703,101 @@ TEST(CollisionModel, DistanceHessianOfEveryFeatureMatchesFiniteDifferences) {
   EXPECT_EQ(table.rows.size(), 10u);
 }
 
+TEST(CollisionModel, RoundedPrimitivesHaveSmoothDistancesAndExactHessians) {
+  // With smoothing, every pair of primitives (probe against object) at random poses, separated
+  // or penetrating by up to 5 mm: the distance lies between the exact one minus the two growths
+  // and (when separated) the exact one, its gradient and Hessian match central differences, and the Newton
+  // iteration converges (hessian_exact everywhere: no feature switches left).
+  const std::vector<std::pair<std::string, Shape>> shapes = {
+      {"<sphere radius=\"0.05\"/>", Shape::sphere(0.07)},
+      {"<capsule radius=\"0.03\" length=\"0.2\"/>", Shape::capsule(0.04, 0.15)},
+      {"<cylinder radius=\"0.04\" length=\"0.12\"/>", Shape::cylinder(0.05, 0.1)},
+      {"<box size=\"0.1 0.16 0.06\"/>", Shape::box(Eigen::Vector3d(0.12, 0.08, 0.2))}};
+  CollisionPairOptions rounded;
+  rounded.smoothing = 1e-3;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  MismatchTable table;
+  double worst_gradient = 0.0;
+  for (const auto& [geometry, unused] : shapes) {
+    const RobotModel robot = probe(geometry);
+    for (const auto& [unused_geometry, shape] : shapes) {
+      const std::vector<EnvironmentObject> objects = {object("thing", shape, Eigen::Vector3d::Zero())};
+      const CollisionModel model(robot, objects, rounded), exact(robot, objects);
+      KinematicsData kinematics = robot.createData();
+      CollisionData data = model.createData(), exact_data = exact.createData();
+      auto prepare = [&](const Eigen::VectorXd& q) { robot.calcKinematics(kinematics, q); };
+      Eigen::VectorXd gradient(4), distance(1);
+      Eigen::MatrixXd hessian(4, 4), jacobian(1, 4);
+      for (int trial = 0; trial < 20; ++trial) {
+        const Eigen::Vector4d q(0, 0, 0, 3.0 * u(rng));
+        prepare(q);
+        const Eigen::Vector3d direction = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+        const Eigen::Matrix3d rotation = rhomp::poseFromXyzRpy(Eigen::Vector3d::Zero(), 3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng))).linear();
+        const double target = trial % 4 == 0 ? -0.005 * (1 + u(rng)) / 2 : 0.005 + 0.04 * (1 + u(rng));
+        placeObjectAt(model, kinematics, data, 0, 0, Eigen::Vector3d::Zero(), direction, rotation, target);
+        const std::string label = geometry + " against " + toString(shape.kind) + ", trial " + std::to_string(trial);
+        exact_data.object_pose = data.object_pose;
+        exact.calcDistances(kinematics, exact_data);
+        const double growth = model.shapes()[0].bound_radius - exact.shapes()[0].bound_radius +
+                              model.shapes()[1].bound_radius - exact.shapes()[1].bound_radius;
+        if (exact_data.pair[0].distance > 0.0)  // (penetration depths of FCL's contact query are approximate)
+          EXPECT_LE(data.pair[0].distance, exact_data.pair[0].distance + 1e-9) << label;
+        EXPECT_GE(data.pair[0].distance, exact_data.pair[0].distance - growth - 1e-9) << label;
+        model.calcDistanceHessian(kinematics, data, 0, gradient, hessian);
+        EXPECT_TRUE(data.pair[0].hessian_exact) << label;
+        Eigen::VectorXd numeric_gradient(4);
+        for (int i = 0; i < 4; ++i) {
+          Eigen::VectorXd plus = q, minus = q;
+          plus[i] += 1e-6, minus[i] -= 1e-6;
+          prepare(plus);
+          model.calcDistancesAndJacobian(kinematics, data, 1.0, distance, jacobian);
+          const double d_plus = distance[0];
+          prepare(minus);
+          model.calcDistancesAndJacobian(kinematics, data, 1.0, distance, jacobian);
+          numeric_gradient[i] = (d_plus - distance[0]) / 2e-6;
+        }
+        worst_gradient = std::max(worst_gradient, (gradient - numeric_gradient).cwiseAbs().maxCoeff());
+        EXPECT_LT((gradient - numeric_gradient).cwiseAbs().maxCoeff(), 1e-7) << label;
+        const Eigen::MatrixXd numeric = numericDistanceHessian(model, kinematics, data, 0, q, prepare, 1e-7);
+        const double mismatch = relativeMismatch(hessian, numeric);
+        table.add(pairKinds(model, 0), mismatch);
+        EXPECT_LT(mismatch, 1e-5) << label << "\n" << hessian << "\n numeric\n" << numeric;
+      }
+    }
+  }
+  table.print("rounded probe against rounded primitives");
+  std::cout << "  largest gradient mismatch " << worst_gradient << "\n";
+  EXPECT_EQ(table.rows.size(), 10u);
+}
+
+TEST(CollisionModel, RoundingRemovesTheKinkOfParallelFaces) {
+  // A box 20 mm above a box, faces parallel: rolling it by +-1e-7 rad tilts one or the other
+  // edge down, so the exact distance's roll derivative jumps (by the face's half width); the
+  // rounded one changes by its curvature only.
+  const RobotModel robot = probe("<box size=\"0.1 0.16 0.06\"/>");
+  const std::vector<EnvironmentObject> objects = {object("slab", Shape::box(Eigen::Vector3d(0.3, 0.3, 0.1)), Eigen::Vector3d(0, 0, -0.1))};
+  CollisionPairOptions rounded;
+  rounded.smoothing = 1e-3;
+  auto rollDerivativeJump = [&](const CollisionPairOptions& options) {
+    const CollisionModel model(robot, objects, options);
+    KinematicsData kinematics = robot.createData();
+    CollisionData data = model.createData();
+    Eigen::VectorXd distance(1);
+    Eigen::MatrixXd jacobian(1, 4);
+    double derivative[2];
+    for (int side = 0; side < 2; ++side) {
+      robot.calcKinematics(kinematics, Eigen::Vector4d(0, 0, 0, side == 0 ? -1e-7 : 1e-7));
+      model.calcDistancesAndJacobian(kinematics, data, 1.0, distance, jacobian);
+      EXPECT_NEAR(distance[0], 0.02, 0.01);
+      derivative[side] = jacobian(0, 3);
+    }
+    return std::abs(derivative[1] - derivative[0]);
+  };
+  EXPECT_NEAR(rollDerivativeJump({}), 0.16, 1e-6);  // from -0.08 to 0.08: the half widths
+  EXPECT_LT(rollDerivativeJump(rounded), 1e-4);
+}
+
 TEST(CollisionModel, CylinderAndBoxPointsArePolishedNearRimsAndCorners) {
   // A cylinder (the cup) against a box (the obstacle) at random poses 1 .. 50 mm apart, many
   // with a rim near a box edge or corner: GJK's points, off by up to 1e-5 m there, are replaced
