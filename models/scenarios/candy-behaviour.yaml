@@ -51,6 +51,10 @@ collision:
   margin: 0.05       # d_limit of the collision cost [m]
   slope: 1.0
   weight: 1.0
+  # Boxes, cylinders and capsules rounded by 1 mm: distances smooth where the cup's bottom lies
+  # parallel to the obstacle's top or a forearm parallel to the table (the optimizer and Ipopt
+  # would otherwise sit on a kink of the transition); conservative by at most 3 mm.
+  smoothing: 0.001
   # The pedestal and the chest cannot touch within the torso's range (the waist keeps 8 cm
   # between them); as two boxes they would only cost GJK time (and FCL allocations) every step.
   # The cup stands on the table (its other pairs, e.g. with the obstacle, count when it is carried).

@@ -38,6 +38,10 @@ struct ExtendedKalmanSmoother::Workspace {
   const problem::ChainProblem* problem = nullptr;
   std::uint64_t problem_id = 0;
   int T = 0, n = 0, carried = 0;
+  /// Which second-order information beyond Gauss-Newton a linearization adds (EksSettings).
+  struct Curvature {
+    bool cost = false, transition = false;
+  };
   std::vector<std::unique_ptr<problem::ChainData>> data;  ///< per thread
   std::vector<Eigen::VectorXd> weight, root_weight;       ///< W_t = L_t^2 and L_t
   std::vector<Eigen::VectorXd> lower, upper;              ///< the domain
@@ -93,7 +97,9 @@ struct ExtendedKalmanSmoother::Workspace {
   std::atomic<int> linearized_transitions{0};
 
   void prepare(const problem::ChainProblem& p, int threads);
-  void linearizeStep(int worker, int t, double tolerance, bool curvature);
+  void linearizeStep(int worker, int t, double tolerance, const Curvature& curvature);
+  /// Adds the positive part of the symmetric C (lower triangle; its eigenvalues clipped at 0) to D_t.
+  void addPositivePart(int worker, int t, const Eigen::MatrixXd& C);
   void completeStep(int t);
   /// Lists step t's free variables; side.M (lower, leading free_count[t] square) = D_t + mu diag
   /// and side.r = -g_t over them, the known delta of the fixed variables moved to the right-hand
@@ -114,7 +120,7 @@ struct ExtendedKalmanSmoother::Workspace {
   void advanceForward();
   void advanceBackward();
   /// Linearizes every step of `states` in parallel, the forward pass with damping mu behind it.
-  void linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature);
+  void linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, const Curvature& curvature);
   /// The factorization again (another damping, or more fixed variables), both sides at once.
   void refactorize(problem::ThreadPool& pool, double mu);
   /// Backward pass: delta, with the held and fixed variables at their values; the two sides
@@ -197,7 +203,7 @@ void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, 
 }
 
 /// The parts of D_t, g_t, B_t that step t's own functions give (the rest is completeStep's).
-void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double tolerance, bool curvature) {
+void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double tolerance, const Curvature& curvature) {
   const problem::ChainProblem& p = *problem;
   problem::ChainData& d = *data[worker];
   const auto x = states.col(t);
@@ -205,6 +211,12 @@ void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double 
   D[t].setZero();
   g[t].setZero();
   p.addCostGaussNewton(d, g[t], D[t]);
+  if (curvature.cost) {  // the residuals' own curvature (before the transition moves the workspace)
+    Eigen::MatrixXd& C = curvature_thread[worker];
+    C.setZero();
+    p.addCostCurvature(d, t, C);
+    addPositivePart(worker, t, C);
+  }
   step_objective[t] = p.costValue(d);
   if (t + 1 == T) {
     scaling[t] = D[t].diagonal();
@@ -244,31 +256,34 @@ void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double 
   // its curvature belongs to the point F was taken at).
   // Its negative part is left out (its eigenvalues clipped at 0): the model stays convex, so the
   // damped system stays positive definite and the model never promises more than Gauss-Newton.
-  if (curvature && !reuse) {
+  if (curvature.transition && !reuse) {
     Eigen::VectorXd& v = weighted_error[worker];
     v = -w.head(nq).cwiseProduct(e[t].head(nq));
     Eigen::MatrixXd& C = curvature_thread[worker];
     C.setZero();
     p.addTransitionCurvature(d, t, v, C);
-    int first = n, last = -1;  // the block of variables it covers
-    for (int i = 0; i < n; ++i)
-      if (!C.col(i).isZero(0.0)) first = std::min(first, i), last = i;
-    if (last >= first) {
-      const int size = last - first + 1;
-      auto addPositivePart = [&](auto& solver) {
-        solver.compute(C.block(first, first, size, size));
-        if (solver.info() != Eigen::Success) return;
-        auto block = D[t].block(first, first, size, size);
-        for (int k = 0; k < size; ++k)
-          if (solver.eigenvalues()[k] > 0.0)
-            block.template selfadjointView<Eigen::Lower>().rankUpdate(solver.eigenvectors().col(k), solver.eigenvalues()[k]);
-      };
-      if (size <= CurvatureBlock::MaxRowsAtCompileTime)
-        addPositivePart(eigen_thread[worker]);
-      else
-        addPositivePart(large_eigen_thread[worker]);
-    }
+    addPositivePart(worker, t, C);
   }
+}
+
+void ExtendedKalmanSmoother::Workspace::addPositivePart(int worker, int t, const Eigen::MatrixXd& C) {
+  int first = n, last = -1;  // the block of variables it covers
+  for (int i = 0; i < n; ++i)
+    if (!C.col(i).isZero(0.0)) first = std::min(first, i), last = i;
+  if (last < first) return;
+  const int size = last - first + 1;
+  auto add = [&](auto& solver) {
+    solver.compute(C.block(first, first, size, size));
+    if (solver.info() != Eigen::Success) return;
+    auto block = D[t].block(first, first, size, size);
+    for (int k = 0; k < size; ++k)
+      if (solver.eigenvalues()[k] > 0.0)
+        block.template selfadjointView<Eigen::Lower>().rankUpdate(solver.eigenvectors().col(k), solver.eigenvalues()[k]);
+  };
+  if (size <= CurvatureBlock::MaxRowsAtCompileTime)
+    add(eigen_thread[worker]);
+  else
+    add(large_eigen_thread[worker]);
 }
 
 /// D_t and g_t get the transition of t - 1 (the model is then complete and stays intact).
@@ -511,7 +526,8 @@ ExtendedKalmanSmoother::ExtendedKalmanSmoother(ExtendedKalmanSmoother&&) noexcep
 
 int ExtendedKalmanSmoother::threads() const { return pool_->threads(); }
 
-void ExtendedKalmanSmoother::Workspace::linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance, bool curvature) {
+void ExtendedKalmanSmoother::Workspace::linearizeAndFactorize(problem::ThreadPool& pool, double mu, double tolerance,
+                                                              const Curvature& curvature) {
   releaseFixed();  // the factorization reads the neighbours' fixed variables before they complete
   damping = mu;
   factorization_ok = true;
@@ -576,13 +592,14 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
   result.objective_history.reserve(settings_.max_sweeps + 1);
   ws.states = initial;
   std::fill(ws.cached.begin(), ws.cached.end(), 0);
+  const Workspace::Curvature curvature{settings_.cost_curvature, settings_.transition_curvature};
   ws.linearized_transitions.store(0);
   double damping = settings_.initial_damping, nu = 2.0;
   bool linearized = false;
   // J(initial): from the first linearization (its step objectives), or evaluated when no sweep runs.
   auto started = std::chrono::steady_clock::now();
   if (settings_.max_sweeps > 0 && !(interrupt && interrupt->load())) {
-    ws.linearizeAndFactorize(*pool_, damping, settings_.relinearization_tolerance, settings_.transition_curvature);
+    ws.linearizeAndFactorize(*pool_, damping, settings_.relinearization_tolerance, curvature);
     linearized = true;
     result.linearizations = 1;
     result.objective = 0.0;
@@ -603,7 +620,7 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
     }
     started = std::chrono::steady_clock::now();
     if (!linearized) {
-      ws.linearizeAndFactorize(*pool_, damping, settings_.relinearization_tolerance, settings_.transition_curvature);
+      ws.linearizeAndFactorize(*pool_, damping, settings_.relinearization_tolerance, curvature);
       linearized = true;
       ++result.linearizations;
       result.times.linearize += millisecondsSince(started);
@@ -687,7 +704,7 @@ Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& pr
   ws.prepare(problem, pool_->threads());
   ws.states = states;
   std::fill(ws.cached.begin(), ws.cached.end(), 0);
-  ws.linearizeAndFactorize(*pool_, damping, 0.0, settings_.transition_curvature);
+  ws.linearizeAndFactorize(*pool_, damping, 0.0, {settings_.cost_curvature, settings_.transition_curvature});
   if (!ws.factorization_ok) throw std::runtime_error("eks: the damped Gauss-Newton matrix is not positive definite");
   ws.backward(*pool_);
   if (predicted_decrease) *predicted_decrease = ws.predictedDecrease();

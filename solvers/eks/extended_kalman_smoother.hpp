@@ -59,6 +59,11 @@ struct EksSettings {
   /// blocks it changed the sweeps to converge by -35 % .. +45 % (no gain on the whole) at about a
   /// third more time per linearization (measured with the scenario's optimizer settings).
   bool transition_curvature = false;
+  /// Add the positive part of the state cost's residual curvature (ChainProblem::addCostCurvature:
+  /// on the horizon problem the collision distances' own Hessians, sum_p c'(d_p) Hess d_p) to the
+  /// Gauss-Newton model. Where a pair is near a flat feature (rounded: radius of curvature e^2 / r)
+  /// this curvature is large, and Gauss-Newton without it over-promises and creeps.
+  bool cost_curvature = false;
   /// Throws InputError for a negative sweep limit, damping or tolerance.
   void validate() const;
 };

@@ -96,6 +96,12 @@ class ChainProblem {
   virtual void addTransitionCurvature(ChainData& /*data*/, int /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*v*/,
                                       Eigen::Ref<Eigen::MatrixXd> /*hessian*/) const {}
 
+  /// Second-order information of the state cost beyond Gauss-Newton, where a problem has it
+  /// exactly: after calcCostDiff(data, t, x), adds the residuals' own curvature
+  /// sum_i a_i'(r_i) d^2 r_i / dx^2 of its elementwise terms to the lower triangle of `hessian`
+  /// (n x n). Default: nothing.
+  virtual void addCostCurvature(ChainData& /*data*/, int /*t*/, Eigen::Ref<Eigen::MatrixXd> /*hessian*/) const {}
+
   /// The box outside which the problem is flat in x_t (e.g. activations the transition clips to
   /// [0, 1]): restricting x_t to it changes no minimum and keeps derivative-based solvers off
   /// the kinks at its faces (the soft Ipopt formulation's bounds). Default: unbounded.

@@ -25,6 +25,8 @@ HorizonData::HorizonData(const HorizonProblem& problem)
       frame_jacobian(6, problem.dof()),
       limit_residual(problem.dof()),
       limit_derivative(problem.dof()),
+      distance_gradient(problem.dof()),
+      distance_hessian(problem.dof(), problem.dof()),
       placed_point(problem.stateDimension()) {}
 
 HorizonProblem::HorizonProblem(const predict::KinematicSimulator& simulator, SimilarityTasks tasks, const PrecisionSchedule& schedule,
@@ -219,6 +221,20 @@ void HorizonProblem::calcTransitionDiff(problem::ChainData& data, int t, const E
   transition_.calcDiff(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_),
                        d.transition_jacobian.leftCols(dof_), d.transition_jacobian.rightCols(mps_));
   d.next.tail(mps_) = x.tail(mps_);
+}
+
+void HorizonProblem::addCostCurvature(problem::ChainData& data, int, Eigen::Ref<Eigen::MatrixXd> hessian) const {
+  HorizonData& d = static_cast<HorizonData&>(data);
+  const robot::CollisionModel& collision = simulator_.collision();
+  for (std::size_t k = 0; k < terms_.size(); ++k) {
+    if (terms_[k].kind != HorizonTerm::Kind::Collision) continue;
+    for (int p = 0; p < pairs_; ++p) {
+      const double slope = d.activation_gradient[k][p];  // w^2 c'(d_p), 0 beyond the margin
+      if (slope == 0.0) continue;
+      collision.calcDistanceHessian(d.kinematics, d.collision, p, d.distance_gradient, d.distance_hessian);
+      hessian.topLeftCorner(dof_, dof_) += slope * d.distance_hessian;
+    }
+  }
 }
 
 void HorizonProblem::addTransitionCurvature(problem::ChainData& data, int, const Eigen::Ref<const Eigen::VectorXd>& v,

@@ -74,6 +74,8 @@ struct HorizonData final : problem::ChainData {
   robot::CollisionData& collision;
   robot::Jacobian6 frame_jacobian;
   Eigen::VectorXd limit_residual, limit_derivative;
+  Eigen::VectorXd distance_gradient;  ///< of one pair (addCostCurvature)
+  Eigen::MatrixXd distance_hessian;
   int placed_step = -1;          ///< t and x of the last cost evaluation (-1: none since)
   Eigen::VectorXd placed_point;
   bool placed_distances = false;  ///< it computed the distances (cutoff: the collision margin)
@@ -113,6 +115,8 @@ class HorizonProblem final : public problem::ChainProblem {
   const Eigen::VectorXd& transitionSqrtPrecision(int) const override { return transition_precision_; }
   /// The exact curvature of f in the activations (their block of the Hessian): the RMRC step is
   /// rational in a (W = diag(a) inside N^-1), the part of f that Gauss-Newton models worst.
+  /// The collision term's: sum_p w^2 c'(d_p) Hess d_p (CollisionModel::calcDistanceHessian).
+  void addCostCurvature(problem::ChainData& data, int t, Eigen::Ref<Eigen::MatrixXd> hessian) const override;
   void addTransitionCurvature(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& v,
                               Eigen::Ref<Eigen::MatrixXd> hessian) const override;
 

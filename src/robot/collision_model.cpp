@@ -982,7 +982,9 @@ void CollisionModel::calcPairDistanceHessian(const KinematicsData& kinematics, C
   SlideDirections slide_b = smooth ? roundedFeature(geometry_->rounded[pair.b], data.shape_pose[pair.b], n, t1, t2)
                                    : nearestFeature(shape_b.shape, data.shape_pose[pair.b], out.point_b, n, t1, t2);
   const bool capsules = geometry_->as_capsule[pair.a] && geometry_->as_capsule[pair.b];
-  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules || smooth) && !out.unpolished;
+  // A rounded pair in penetration: Newton starts from FCL's contact query, so which local
+  // maximum of sigma (which penetration direction) it reaches can change between nearby poses.
+  out.hessian_exact = slide_a.exact && slide_b.exact && (d > 0.0 || capsules) && !out.unpolished;
 
   // Frame Jacobians of the material points at p_a, p_b (the carrier moves a carried object).
   const int link_a = movingLink(shape_a, data), link_b = movingLink(shape_b, data);

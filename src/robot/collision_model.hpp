@@ -23,7 +23,10 @@
 /// pairs (up to GJK where polishing does not apply: parallel features, meshes); for other
 /// penetrating pairs the points come from FCL's contact position (MPR), so the rotational part
 /// of the gradient is approximate (seen: within about 10 % for a capsule in a tilted box); its
-/// direction still pushes them apart.
+/// direction still pushes them apart. With CollisionPairOptions::smoothing, pairs of primitives
+/// are rounded (smooth_convex.hpp): those nearest points start Newton's method on the rounded
+/// bodies, whose distance, points and Hessian are exact and smooth in every pose (separated or
+/// penetrating); no parallel-feature kinks, no feature switches.
 
 #include <limits>
 #include <memory>

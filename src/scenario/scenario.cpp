@@ -642,7 +642,7 @@ class Builder {
       const YAML::Node n = node["eks"];
       const std::string k = key + ".eks";
       r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "progress_tolerance",
-                          "relinearization_tolerance", "threads"});
+                          "relinearization_tolerance", "threads", "transition_curvature", "cost_curvature"});
       r_.setEnclosing(n);
       if (r_.has(n, "max_sweeps")) {
         o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
@@ -656,6 +656,9 @@ class Builder {
         o.eks.progress_tolerance = r_.nonNegative(n["progress_tolerance"], k + ".progress_tolerance");
       if (r_.has(n, "relinearization_tolerance"))
         o.eks.relinearization_tolerance = r_.nonNegative(n["relinearization_tolerance"], k + ".relinearization_tolerance");
+      if (r_.has(n, "transition_curvature"))
+        o.eks.transition_curvature = r_.boolean(n["transition_curvature"], k + ".transition_curvature");
+      if (r_.has(n, "cost_curvature")) o.eks.cost_curvature = r_.boolean(n["cost_curvature"], k + ".cost_curvature");
       if (r_.has(n, "threads")) {
         o.eks.threads = r_.integer(n["threads"], k + ".threads");
         if (o.eks.threads < 0) r_.fail(n["threads"], k + ".threads", "must be 0 (one per core) or positive");

@@ -143,6 +143,45 @@ TEST(HorizonProblem, CostJacobianMatchesFiniteDifferences) {
   }
 }
 
+TEST(HorizonProblem, CostCurvatureCompletesTheCollisionHessian) {
+  // Hess of the collision term sum_p a_p(d_p) = J^T diag(a'') J (Gauss-Newton, elementwise) plus
+  // addCostCurvature's sum_p a_p' Hess d_p: against central differences of its gradient J^T a'.
+  Horizon h(230, 12);  // the cup is carried
+  const int n = h.problem->stateDimension(), dof = h.s.robot->dof();
+  int k = -1;
+  for (std::size_t i = 0; i < h.problem->costTerms().size(); ++i)
+    if (h.problem->costTerms()[i].name == "collision") k = static_cast<int>(i);
+  ASSERT_GE(k, 0);
+  auto collisionGradient = [&](const Eigen::VectorXd& x) {
+    h.problem->calcCostDiff(*h.data, 6, x);
+    return Eigen::VectorXd(h.data->term_jacobian[k].transpose() * h.data->activation_gradient[k]);
+  };
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  int checked = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    Eigen::VectorXd x = h.problem->priorStates().col(6);
+    for (int i = 0; i < dof; ++i) x[i] += noise(rng);
+    collisionGradient(x);
+    const Eigen::MatrixXd& J = h.data->term_jacobian[k];
+    const Eigen::VectorXd second = h.data->activation_hessian[k];
+    if (h.data->activation_gradient[k].isZero(0.0)) continue;  // no pair within the margin
+    Eigen::MatrixXd analytic = J.transpose() * second.asDiagonal() * J, curvature = Eigen::MatrixXd::Zero(n, n);
+    h.problem->addCostCurvature(*h.data, 6, curvature);
+    analytic += curvature.topLeftCorner(dof, dof);
+    Eigen::MatrixXd numeric(dof, dof);
+    for (int i = 0; i < dof; ++i) {
+      Eigen::VectorXd xp = x, xm = x;
+      xp[i] += 1e-6, xm[i] -= 1e-6;
+      numeric.col(i) = (collisionGradient(xp) - collisionGradient(xm)) / 2e-6;
+    }
+    EXPECT_LT((analytic - numeric).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + numeric.cwiseAbs().maxCoeff())) << "trial " << trial;
+    EXPECT_GT((curvature.topLeftCorner(dof, dof)).cwiseAbs().maxCoeff(), 1e-3 * numeric.cwiseAbs().maxCoeff());  // it matters
+    ++checked;
+  }
+  EXPECT_GE(checked, 3);
+}
+
 TEST(HorizonProblem, CollisionResidualsAreTheCost) {
   Horizon h(230, 2);
   const robot::RobotModel& robot = *h.s.robot;
@@ -168,20 +207,24 @@ TEST(HorizonProblem, CollisionResidualsAreTheCost) {
 TEST(HorizonProblem, EksImprovesThePriorAndKeepsTheStart) {
   Horizon h(150, 40);  // a 1 s block around the lift
   const Eigen::MatrixXd initial = h.problem->priorStates();
-  eks::EksSettings settings;
-  settings.max_sweeps = 20;
-  const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(*h.problem, initial);
-  std::cout << "EKS on a 40-step candy horizon: J " << result.initial_objective << " -> " << result.objective << " in "
-            << result.sweeps << " sweeps (" << result.accepted << " accepted)\n";
-  const std::vector<std::string> names = h.problem->objectiveTermNames();
-  for (const Eigen::MatrixXd* x : {&initial, &result.states}) {
-    const Eigen::VectorXd terms = h.problem->calcObjectiveTerms(*h.data, *x);
-    for (Eigen::Index k = 0; k < terms.size(); ++k) std::cout << names[k] << " " << terms[k] << (k + 1 < terms.size() ? ", " : "\n");
+  for (const bool curvature : {false, true}) {  // Gauss-Newton, and with the cost's and the transition's curvature
+    eks::EksSettings settings;
+    settings.max_sweeps = 20;
+    settings.cost_curvature = settings.transition_curvature = curvature;
+    const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(*h.problem, initial);
+    std::cout << (curvature ? "with curvature: " : "Gauss-Newton: ");
+    std::cout << "EKS on a 40-step candy horizon: J " << result.initial_objective << " -> " << result.objective << " in "
+              << result.sweeps << " sweeps (" << result.accepted << " accepted)\n";
+    const std::vector<std::string> names = h.problem->objectiveTermNames();
+    for (const Eigen::MatrixXd* x : {&initial, &result.states}) {
+      const Eigen::VectorXd terms = h.problem->calcObjectiveTerms(*h.data, *x);
+      for (Eigen::Index k = 0; k < terms.size(); ++k) std::cout << names[k] << " " << terms[k] << (k + 1 < terms.size() ? ", " : "\n");
+    }
+    EXPECT_NEAR(result.objective, h.problem->calcObjective(*h.data, result.states), 1e-9 * result.objective);
+    EXPECT_LT(result.objective, result.initial_objective);
+    const int dof = h.s.robot->dof();
+    EXPECT_LT((result.states.col(0).head(dof) - initial.col(0).head(dof)).cwiseAbs().maxCoeff(), 1e-2)
+        << "q_0 is the current state";
+    EXPECT_TRUE(result.states.allFinite());
   }
-  EXPECT_NEAR(result.objective, h.problem->calcObjective(*h.data, result.states), 1e-9 * result.objective);
-  EXPECT_LT(result.objective, result.initial_objective);
-  const int dof = h.s.robot->dof();
-  EXPECT_LT((result.states.col(0).head(dof) - initial.col(0).head(dof)).cwiseAbs().maxCoeff(), 1e-2)
-      << "q_0 is the current state";
-  EXPECT_TRUE(result.states.allFinite());
 }

@@ -706,8 +706,9 @@ TEST(CollisionModel, DistanceHessianOfEveryFeatureMatchesFiniteDifferences) {
 TEST(CollisionModel, RoundedPrimitivesHaveSmoothDistancesAndExactHessians) {
   // With smoothing, every pair of primitives (probe against object) at random poses, separated
   // or penetrating by up to 5 mm: the distance lies between the exact one minus the two growths
-  // and (when separated) the exact one, its gradient and Hessian match central differences, and the Newton
-  // iteration converges (hessian_exact everywhere: no feature switches left).
+  // and (when separated) the exact one, its gradient and Hessian match central differences, and
+  // the Newton iteration converges (hessian_exact wherever separated, and for sphere/capsule
+  // pairs also in penetration: no feature switches left).
   const std::vector<std::pair<std::string, Shape>> shapes = {
       {"<sphere radius=\"0.05\"/>", Shape::sphere(0.07)},
       {"<capsule radius=\"0.03\" length=\"0.2\"/>", Shape::capsule(0.04, 0.15)},
@@ -741,11 +742,19 @@ TEST(CollisionModel, RoundedPrimitivesHaveSmoothDistancesAndExactHessians) {
         exact.calcDistances(kinematics, exact_data);
         const double growth = model.shapes()[0].bound_radius - exact.shapes()[0].bound_radius +
                               model.shapes()[1].bound_radius - exact.shapes()[1].bound_radius;
-        if (exact_data.pair[0].distance > 0.0)  // (penetration depths of FCL's contact query are approximate)
+        if (exact_data.pair[0].distance > 0.0) {  // (penetration depths of FCL's contact query are approximate)
           EXPECT_LE(data.pair[0].distance, exact_data.pair[0].distance + 1e-9) << label;
+        }
         EXPECT_GE(data.pair[0].distance, exact_data.pair[0].distance - growth - 1e-9) << label;
         model.calcDistanceHessian(kinematics, data, 0, gradient, hessian);
-        EXPECT_TRUE(data.pair[0].hessian_exact) << label;
+        auto capsuleLike = [&](int shape) {
+          const Shape::Kind kind = model.shapes()[shape].shape.kind;
+          return kind == Shape::Kind::Sphere || kind == Shape::Kind::Capsule;
+        };
+        const bool capsules = capsuleLike(model.pairs()[0].a) && capsuleLike(model.pairs()[0].b);
+        if (data.pair[0].distance > 0.0 || capsules) {
+          EXPECT_TRUE(data.pair[0].hessian_exact) << label;
+        }
         Eigen::VectorXd numeric_gradient(4);
         for (int i = 0; i < 4; ++i) {
           Eigen::VectorXd plus = q, minus = q;

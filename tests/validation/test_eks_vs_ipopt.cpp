@@ -37,10 +37,14 @@ validation::EksIpoptOptions shortCandyStudy(const std::string& out) {
 }  // namespace
 
 // The EKS reaches the converged Ipopt optimum on short candy horizons; stopped after one sweep
-// it does not, and the same check fails.
+// it does not, and the same check fails. The online stop's progress tolerance is tightened to
+// 1e-4 (there the EKS stops 1.1e-3 above the optimum on one case): this checks where the EKS
+// converges, not what the online budget trades.
 TEST(EksIpoptValidation, EksReachesTheConvergedReference) {
-  const test::TempFile folder("unused", "");
+  const test::TempFile folder("tight.yaml", "include: " + test::sourcePath("models/scenarios/candy-undisturbed.yaml") +
+                                                "\noptimizer:\n  eks: {progress_tolerance: 1.0e-4}\n");
   validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/full");
+  options.scenario = folder.path();
   std::ostringstream progress;
   const validation::EksIpoptSummary full = validation::runEksIpoptValidation(options, progress);
   ASSERT_EQ(full.cases.size(), 3u);
@@ -54,6 +58,7 @@ TEST(EksIpoptValidation, EksReachesTheConvergedReference) {
   }
 
   options = shortCandyStudy(folder.dir() + "/one-sweep");
+  options.scenario = folder.path();
   options.eks_max_sweeps = 1;
   const validation::EksIpoptSummary stopped = validation::runEksIpoptValidation(options, progress);
   ASSERT_EQ(stopped.reference_converged, 3);
