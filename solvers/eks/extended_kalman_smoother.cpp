@@ -251,7 +251,7 @@ void ExtendedKalmanSmoother::Workspace::linearizeStep(int worker, int t, double 
   B[t].leftCols(nq) = -FtW;
   B[t].rightCols(carried).setZero();
   B[t].bottomRightCorner(carried, carried).diagonal() = -w.tail(carried);
-  scaling[t] = D[t].diagonal();  // Marquardt's scale from the Gauss-Newton part (positive)
+  scaling[t] = D[t].diagonal();  // Marquardt's scale from the Gauss-Newton part and the cost's curvature (positive)
   // Beyond Gauss-Newton: sum_k (W e)_k d^2 f_k, where the problem has it (not with a reused F:
   // its curvature belongs to the point F was taken at).
   // Its negative part is left out (its eigenvalues clipped at 0): the model stays convex, so the

@@ -49,8 +49,9 @@ struct EksSettings {
   /// so far, J(initial) - J (0: off). Unlike the relative decrease it does not count the part of J
   /// no step changes (costs of the fixed x_0, pairs that stay in the margin), which on the candy
   /// blocks is most of J. It trades J for time: on `rhomp validate eks-ipopt` of candy (20 cases,
-  /// seed 1) 1e-3 leaves a p90 gap of 0.7 % to Ipopt, 1e-4 0.06 % (the max, 1.7 %, stays), at
-  /// 16 % more sweeps there and 42 % more on bench_optimizer's blocks.
+  /// seed 1, all 20 references converged) 1e-3 leaves a median gap of 3e-5 to Ipopt and a p90
+  /// of 5.8 %: in the carrying phase (cases 4 .. 9) the EKS still descends slowly (1.4 .. 10 %
+  /// at 1e-3; 0.1 .. 3.1 % at 1e-4 within the 20 sweeps).
   double progress_tolerance = 1e-3;
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
   int threads = 0;  ///< threads in all, the caller's included (0: one per core)
@@ -62,7 +63,9 @@ struct EksSettings {
   /// Add the positive part of the state cost's residual curvature (ChainProblem::addCostCurvature:
   /// on the horizon problem the collision distances' own Hessians, sum_p c'(d_p) Hess d_p) to the
   /// Gauss-Newton model. Where a pair is near a flat feature (rounded: radius of curvature e^2 / r)
-  /// this curvature is large, and Gauss-Newton without it over-promises and creeps.
+  /// this curvature is large. Off by default: on the carrying-phase cases 4 .. 9 of the study above
+  /// it changed the gaps from 5.9 / 3.1 / 0.3 / 10.1 / 2.0 / 5.8 % to 1.4 / 3.2 / 0.4 / 2.1 / 2.5 /
+  /// 4.7 % at 30 .. 60 % more time per solve, and raised one short horizon's gap from 1e-6 to 1e-4.
   bool cost_curvature = false;
   /// Throws InputError for a negative sweep limit, damping or tolerance.
   void validate() const;

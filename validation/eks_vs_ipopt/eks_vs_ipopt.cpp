@@ -191,7 +191,9 @@ void writeMarkdown(const std::string& path, const EksIpoptSummary& s, const EksI
       << "| median Ipopt iterations | " << number(s.median_ipopt_iterations, 4) << " |\n"
       << "| median speed-up (Ipopt / EKS solve time) | " << number(s.median_speedup) << " |\n"
       << "| threads (both solvers) | " << s.threads << " |\n"
-      << "| hard form converged | " << s.hard_converged << " of " << n << " |\n"
+      << "| hard form converged | "
+      << (options.hard_max_iterations > 0 ? std::to_string(s.hard_converged) + " of " + std::to_string(n) : "not solved")
+      << " |\n"
       << "| EKS infeasible where hard Ipopt is feasible | " << s.eks_infeasible_where_ipopt_feasible << " |\n"
       << "| study wall time [s] | " << number(s.wall_seconds, 4) << " |\n\n";
   if (s.tiny_references > 0)
