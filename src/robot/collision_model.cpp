@@ -699,7 +699,7 @@ void CollisionModel::calcShapePoses(const KinematicsData& kinematics, CollisionD
   }
 }
 
-void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
+void CollisionModel::calcPairDistance(int p, CollisionData& data, double cutoff) const {
   const CollisionPair& pair = pairs_[p];
   const Geometry& g = *geometry_;
   PairDistance& out = data.pair[p];
@@ -715,7 +715,16 @@ void CollisionModel::calcPairDistance(int p, CollisionData& data) const {
   } else {
     calcGeneralPairDistance(p, data);
   }
-  if (rounded(p)) calcRoundedPairDistance(p, data);
+  if (!rounded(p)) return;
+  // The rounded bodies lie within their growths of the primitives: beyond the cutoff by more,
+  // the pair only needs a lower bound (no Newton iteration).
+  const double growth = geometry_->rounded[pair.a].growth + geometry_->rounded[pair.b].growth;
+  if (out.distance - growth > cutoff) {
+    out.distance -= growth;
+    out.exact = false;
+    return;
+  }
+  calcRoundedPairDistance(p, data);
 }
 
 bool CollisionModel::rounded(int p) const {
@@ -728,8 +737,8 @@ void CollisionModel::calcRoundedPairDistance(int p, CollisionData& data) const {
   const SmoothDistance rounded = smoothSignedDistance(geometry_->rounded[a], data.shape_pose[a], geometry_->rounded[b],
                                                       data.shape_pose[b], -out.normal);
   out.distance = rounded.distance;
-  out.point_a = rounded.a.point;
-  out.point_b = rounded.b.point;
+  out.point_a = rounded.point_a;
+  out.point_b = rounded.point_b;
   out.normal = -rounded.direction;
   out.unpolished = !rounded.converged;
 }
@@ -850,7 +859,7 @@ void CollisionModel::calcPairDistanceBeyond(int p, CollisionData& data, double c
     data.pair[p].exact = false;
     return;
   }
-  calcPairDistance(p, data);
+  calcPairDistance(p, data, cutoff);
 }
 
 void CollisionCostParams::validate() const {

@@ -283,7 +283,8 @@ class CollisionModel {
   /// A lower bound on pair p's distance: its bounding volumes' if those are farther apart than
   /// `cutoff` (data.pair[p].exact false), else the exact distance. Needs calcShapePoses.
   void calcPairDistanceBeyond(int pair, CollisionData& data, double cutoff) const;
-  void calcPairDistance(int pair, CollisionData& data) const;
+  /// A rounded pair beyond `cutoff` gets a lower bound (exact false).
+  void calcPairDistance(int pair, CollisionData& data, double cutoff) const;
   /// Both shapes of the pair rounded (CollisionPairOptions::smoothing).
   bool rounded(int pair) const;
   /// The rounded bodies' signed distance from the exact primitives' nearest points (in `data`).

@@ -35,48 +35,58 @@ SmoothConvex smoothConvex(const Shape& shape, double rounding) {
   return body;
 }
 
-void evaluateSupport(const SmoothConvex& body, const Eigen::Isometry3d& pose, const Eigen::Vector3d& u, Support& out) {
-  // h(u) = u . c + sum_k sqrt(v^T M_k v), v = R^T u; s = c + R sum_k M_k v / s_k;
-  // Hess h = R [sum_k M_k / s_k - (M_k v)(M_k v)^T / s_k^3] R^T.
-  const Eigen::Matrix3d& rotation = pose.linear();
-  const Eigen::Vector3d v = rotation.transpose() * u;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
-  double value = 0.0;
+namespace {
+
+/// h, s and Hess h in the body's own frame (v: a unit direction there).
+void evaluateLocalSupport(const SmoothConvex& body, const Eigen::Vector3d& v, Support& out) {
+  // h(v) = sum_k sqrt(v^T M_k v), s = sum_k M_k v / s_k, Hess h = sum_k M_k / s_k - (M_k v)(M_k v)^T / s_k^3.
+  out.value = 0.0;
+  out.point.setZero();
+  out.hessian.setZero();
   for (int k = 0; k < body.terms; ++k) {
     const Eigen::Vector3d mv = body.diagonal[k].cwiseProduct(v);
     const double s = std::sqrt(v.dot(mv));
     if (!(s > 0.0)) continue;  // a degenerate term (a zero-size primitive) contributes nothing
-    value += s;
-    point += mv / s;
-    hessian.diagonal() += body.diagonal[k] / s;
-    hessian.noalias() -= mv * mv.transpose() / (s * s * s);
+    out.value += s;
+    out.point += mv / s;
+    out.hessian.diagonal() += body.diagonal[k] / s;
+    out.hessian.noalias() -= mv * mv.transpose() / (s * s * s);
   }
-  out.value = value + u.dot(pose.translation());
-  out.point = pose.translation() + rotation * point;
-  out.hessian.noalias() = rotation * hessian * rotation.transpose();
+}
+
+}  // namespace
+
+void evaluateSupport(const SmoothConvex& body, const Eigen::Isometry3d& pose, const Eigen::Vector3d& u, Support& out) {
+  const Eigen::Matrix3d& rotation = pose.linear();
+  Support local;
+  evaluateLocalSupport(body, rotation.transpose() * u, local);
+  out.value = local.value + u.dot(pose.translation());
+  out.point = pose.translation() + rotation * local.point;
+  out.hessian.noalias() = rotation * local.hessian * rotation.transpose();
 }
 
 SmoothDistance smoothSignedDistance(const SmoothConvex& a, const Eigen::Isometry3d& pose_a, const SmoothConvex& b,
                                     const Eigen::Isometry3d& pose_b, const Eigen::Vector3d& start) {
   constexpr double gradient_tolerance = 1e-12;  // [m]: |T^T (s_b - s_a)|
   SmoothDistance result;
+  // In a's frame: a's support needs no transformation, b's the relative pose.
+  const Eigen::Isometry3d b_in_a = pose_a.inverse() * pose_b;
   auto evaluate = [&](const Eigen::Vector3d& u, Support& at_a, Support& at_b) {
-    evaluateSupport(a, pose_a, u, at_a);
-    evaluateSupport(b, pose_b, -u, at_b);
+    evaluateLocalSupport(a, u, at_a);
+    evaluateSupport(b, b_in_a, -u, at_b);
     return -at_a.value - at_b.value;
   };
-  Eigen::Vector3d u = start.normalized();
-  double sigma = evaluate(u, result.a, result.b);
-  Support trial_a, trial_b;
+  Eigen::Vector3d u = (pose_a.linear().transpose() * start).normalized();
+  Support at_a, at_b, trial_a, trial_b;
+  double sigma = evaluate(u, at_a, at_b);
   for (int iteration = 0; iteration < 60; ++iteration) {
     // On the sphere: grad sigma = T^T (s_b - s_a); -Hess sigma = N = T^T (H_a + H_b) T + sigma I
     // (the radii of curvature of both bodies plus their separation): positive at a maximum.
     const Eigen::Vector3d t1 = u.cross(std::abs(u.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).normalized();
     const Eigen::Vector3d t2 = u.cross(t1);
-    const Eigen::Vector3d difference = result.b.point - result.a.point;
+    const Eigen::Vector3d difference = at_b.point - at_a.point;
     const Eigen::Vector2d g(t1.dot(difference), t2.dot(difference));
-    const Eigen::Matrix3d curvature = result.a.hessian + result.b.hessian;
+    const Eigen::Matrix3d curvature = at_a.hessian + at_b.hessian;
     Eigen::Matrix2d n;
     n << t1.dot(curvature * t1) + sigma, t1.dot(curvature * t2), t2.dot(curvature * t1), t2.dot(curvature * t2) + sigma;
     const bool definite = n(0, 0) > 0.0 && n.determinant() > 0.0;
@@ -95,7 +105,7 @@ SmoothDistance smoothSignedDistance(const SmoothConvex& a, const Eigen::Isometry
       const Eigen::Vector3d candidate = (u + length * (step[0] * t1 + step[1] * t2)).normalized();
       const double value = evaluate(candidate, trial_a, trial_b);
       if (value >= sigma || local) {
-        u = candidate, sigma = value, result.a = trial_a, result.b = trial_b;
+        u = candidate, sigma = value, at_a = trial_a, at_b = trial_b;
         accepted = true;
         break;
       }
@@ -106,8 +116,10 @@ SmoothDistance smoothSignedDistance(const SmoothConvex& a, const Eigen::Isometry
       break;
     }
   }
-  result.distance = sigma;
-  result.direction = u;
+  result.distance = sigma;  // back to the world frame
+  result.direction = pose_a.linear() * u;
+  result.point_a = pose_a * at_a.point;
+  result.point_b = pose_a * at_b.point;
   return result;
 }
 

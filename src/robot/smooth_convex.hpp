@@ -49,7 +49,8 @@ void evaluateSupport(const SmoothConvex& body, const Eigen::Isometry3d& pose, co
 struct SmoothDistance {
   double distance = 0.0;
   Eigen::Vector3d direction = Eigen::Vector3d::UnitX();  ///< u: unit, from a to b
-  Support a, b;                                          ///< of a at u, of b at -u
+  Eigen::Vector3d point_a = Eigen::Vector3d::Zero();     ///< s_a(u), s_b(-u): the nearest points, world frame
+  Eigen::Vector3d point_b = Eigen::Vector3d::Zero();
   int iterations = 0;
   /// false: the Newton iteration stopped before |grad sigma| <= 1e-12 m, or ended where sigma's
   /// curvature on the sphere is not negative (a saddle; deep penetration only).
