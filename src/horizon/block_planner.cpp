@@ -40,6 +40,7 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
     plan_.warm_started = problem_->calcObjective(*data_, warm) < plan_.prior_objective;
   }
   plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
+  plan_.optimized = BlockPlan::optimizedBy(plan_.result);
   plan_.optimization_ms = millisecondsSince(started);
   return plan_;
 }

@@ -23,10 +23,17 @@ struct BlockPlan {
   eks::EksResult result;            ///< result.states: the optimized (q; a), n x T_h
   double prior_objective = 0.0;     ///< J of the prior
   bool warm_started = false;        ///< the EKS started from the shifted previous solution
+  /// The block is the EKS's (optimizedBy(result)); false: it is the kinematic prediction.
+  bool optimized = false;
   double prediction_ms = 0.0, optimization_ms = 0.0;
 
-  /// q_t of the optimized horizon.
-  auto q(int t) const { return result.states.col(t).head(prior.q.rows()); }
+  /// q_t of the block: the optimized horizon's, or the prediction's when not optimized.
+  Eigen::Ref<const Eigen::VectorXd> q(int t) const {
+    if (optimized) return result.states.col(t).head(prior.q.rows());
+    return prior.q.col(t);
+  }
+  /// At least one accepted sweep and finite states: sweeps that were all rejected changed nothing.
+  static bool optimizedBy(const eks::EksResult& result) { return result.accepted > 0 && result.states.allFinite(); }
 };
 
 class BlockPlanner {

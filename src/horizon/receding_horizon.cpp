@@ -247,8 +247,8 @@ void RecedingHorizonScheduler::runJob(Job& job) {
   r.prior_objective = plan.prior_objective;
   r.initial_objective = plan.result.initial_objective;
   r.objective = plan.result.objective;
-  // Without one finished sweep (or with a non-finite result) the block is the kinematic prediction.
-  r.source = plan.result.sweeps > 0 && plan.result.states.allFinite() ? BlockSource::Optimized : BlockSource::Predicted;
+  // Without one accepted sweep (or with a non-finite result) the block is the kinematic prediction.
+  r.source = plan.optimized ? BlockSource::Optimized : BlockSource::Predicted;
   if (r.source == BlockSource::Optimized) {
     block.states = plan.result.states;
     block.q = plan.result.states.topRows(plan.prior.q.rows());

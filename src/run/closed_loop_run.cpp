@@ -146,7 +146,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       plan = &planner->plan(state, rho, plan ? &plan->result.states : nullptr);
       block_start = k;
       block_join = k > 0;
-      summary.blocks.push_back({state.t, plan->result.sweeps > 0 ? "optimized" : "predicted", plan->result.sweeps,
+      summary.blocks.push_back({state.t, plan->optimized ? "optimized" : "predicted", plan->result.sweeps,
                                 plan->result.accepted, plan->result.converged, plan->warm_started, false, plan->prediction_ms,
                                 plan->optimization_ms, plan->prior_objective, plan->result.initial_objective, plan->result.objective});
     }
@@ -158,7 +158,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       prior_command = &scheduler->priorCommand();
       simulator.stepTo(state, scheduler->blockRisk(), next, workspace);
     } else if (plan) {
-      optimized = plan->result.sweeps > 0;
+      optimized = plan->optimized;
       simulator.stepTo(state, rho, plan->q(k - block_start + 1), workspace);
       prior_command_column = plan->prior.q.col(k - block_start + 1);
       prior_command = &prior_command_column;

@@ -1,5 +1,8 @@
 /// The receding-horizon scheduler driven directly, with disturbances injected at chosen control
-/// steps: before a block join, at one, and inside a reacting block; the block planner's warm start.
+/// steps: before a block join, at one, and inside a reacting block; the block planner's warm start
+/// and what counts as an optimized block.
+
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -124,4 +127,24 @@ TEST(BlockPlanner, WarmStartShiftsTheActivationsAndSimulatesTheJointsUnderTheNew
     problem->calcTransition(*data, t, warm.col(t));
     EXPECT_LT((warm.col(t + 1).head(dof) - data->next.head(dof)).cwiseAbs().maxCoeff(), 1e-15) << "t = " << t;
   }
+}
+
+TEST(BlockPlanner, ABlockCountsAsOptimizedOnlyWithAnAcceptedSweep) {
+  eks::EksResult result;
+  result.states = Eigen::MatrixXd::Zero(3, 4);
+  result.sweeps = 2;  // solved but both rejected: the states are the start, nothing was optimized
+  result.accepted = 0;
+  EXPECT_FALSE(horizon::BlockPlan::optimizedBy(result));
+  result.accepted = 1;
+  EXPECT_TRUE(horizon::BlockPlan::optimizedBy(result));
+  result.states(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(horizon::BlockPlan::optimizedBy(result));
+
+  horizon::BlockPlan plan;  // a block that is not optimized executes its prediction
+  plan.prior.q = Eigen::MatrixXd::Constant(2, 4, 0.5);
+  plan.result.states = Eigen::MatrixXd::Constant(3, 4, 2.0);
+  EXPECT_EQ(plan.q(1)[0], 0.5);
+  plan.optimized = true;
+  EXPECT_EQ(plan.q(1)[0], 2.0);
+  EXPECT_EQ(plan.q(1).size(), 2);
 }
