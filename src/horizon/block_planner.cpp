@@ -41,6 +41,13 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   }
   plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
   plan_.optimized = BlockPlan::optimizedBy(plan_.result);
+  plan_.intervention_rad =
+      plan_.optimized ? (plan_.result.states.topRows(plan_.prior.q.rows()) - plan_.prior.q).cwiseAbs().maxCoeff() : 0.0;
+  const Eigen::VectorXd terms = problem_->calcObjectiveTerms(*data_, prior_states);
+  const std::vector<std::string> names = problem_->objectiveTermNames();
+  plan_.prior_touches_cost = false;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    plan_.prior_touches_cost = plan_.prior_touches_cost || ((names[k] == "collision" || names[k] == "joint limit") && terms[k] > 0.0);
   plan_.optimization_ms = millisecondsSince(started);
   return plan_;
 }

@@ -25,6 +25,11 @@ struct BlockPlan {
   bool warm_started = false;        ///< the EKS started from the shifted previous solution
   /// The block is the EKS's (optimizedBy(result)); false: it is the kinematic prediction.
   bool optimized = false;
+  /// Minimal intervention: max_t,i |q*_t,i - q_prior_t,i| [rad] (0 when not optimized), and
+  /// whether the prior touched a cost (a pair inside the collision margin, a joint inside its
+  /// limit margin: the collision or joint-limit term of eq. 11 is not 0 there).
+  double intervention_rad = 0.0;
+  bool prior_touches_cost = false;
   double prediction_ms = 0.0, optimization_ms = 0.0;
 
   /// q_t of the block: the optimized horizon's, or the prediction's when not optimized.

@@ -247,6 +247,8 @@ void RecedingHorizonScheduler::runJob(Job& job) {
   r.prior_objective = plan.prior_objective;
   r.initial_objective = plan.result.initial_objective;
   r.objective = plan.result.objective;
+  r.intervention_rad = plan.intervention_rad;
+  r.prior_touches_cost = plan.prior_touches_cost;
   // Without one accepted sweep (or with a non-finite result) the block is the kinematic prediction.
   r.source = plan.optimized ? BlockSource::Optimized : BlockSource::Predicted;
   if (r.source == BlockSource::Optimized) {

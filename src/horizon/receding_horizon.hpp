@@ -64,6 +64,8 @@ struct ExecutedBlock {
   bool converged = false, warm_started = false;
   double prediction_ms = 0.0, optimization_ms = 0.0;  ///< wall time of the worker's prediction and EKS
   double prior_objective = 0.0, initial_objective = 0.0, objective = 0.0;  ///< J of eq. 11 (optimized blocks)
+  double intervention_rad = 0.0;  ///< BlockPlan's
+  bool prior_touches_cost = false;
 };
 
 /// One interruption.

@@ -148,7 +148,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       block_join = k > 0;
       summary.blocks.push_back({state.t, plan->optimized ? "optimized" : "predicted", plan->result.sweeps,
                                 plan->result.accepted, plan->result.converged, plan->warm_started, false, plan->prediction_ms,
-                                plan->optimization_ms, plan->prior_objective, plan->result.initial_objective, plan->result.objective});
+                                plan->optimization_ms, plan->prior_objective, plan->result.initial_objective, plan->result.objective,
+                                0.0, plan->intervention_rad, plan->prior_touches_cost});
     }
     const auto started = std::chrono::steady_clock::now();
     if (scheduler) {
@@ -295,7 +296,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     for (const horizon::ExecutedBlock& b : scheduler->blocks())
       summary.blocks.push_back({b.start_step * sc.dt, b.reaction ? "reaction" : b.source == horizon::BlockSource::Optimized ? "optimized" : "predicted",
                                 b.sweeps, b.accepted, b.converged, b.warm_started, b.deadline_interrupted, b.prediction_ms,
-                                b.optimization_ms, b.prior_objective, b.initial_objective, b.objective, b.join_gap});
+                                b.optimization_ms, b.prior_objective, b.initial_objective, b.objective, b.join_gap,
+                                b.intervention_rad, b.prior_touches_cost});
     summary.interruptions = static_cast<int>(scheduler->interruptions().size());
     for (const horizon::Interruption& interruption : scheduler->interruptions())
       for (std::size_t r = 0; r < reaction_step.size(); ++r)
@@ -359,8 +361,13 @@ std::string summaryJson(const RunSummary& s) {
   out["grasp_time_s"] = optional(s.grasp_time_s);
   out["release_time_s"] = optional(s.release_time_s);
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};
+  // Per-block values: how many, their median and max (null without blocks), all of them.
+  auto distribution = [](const std::vector<double>& values) {
+    auto statistic = [&](double fraction) { return values.empty() ? Json(nullptr) : Json(percentile(values, fraction)); };
+    return Json{{"blocks", values.size()}, {"median_rad", statistic(0.5)}, {"max_rad", statistic(1.0)}, {"values_rad", values}};
+  };
   if (!s.blocks.empty()) {
-    std::vector<double> times, sweeps, decrease;
+    std::vector<double> times, sweeps, decrease, intervention_touching, intervention_free;
     Json blocks = Json::array();
     int optimized = 0;
     for (const BlockRecord& b : s.blocks) {
@@ -369,6 +376,7 @@ std::string summaryJson(const RunSummary& s) {
         times.push_back(b.optimization_ms);
         sweeps.push_back(b.sweeps);
         decrease.push_back(b.prior_objective > 0 ? 1.0 - b.objective / b.prior_objective : 0.0);
+        (b.prior_touches_cost ? intervention_touching : intervention_free).push_back(b.intervention_rad);
       }
       Json block = {{"t", b.t}, {"source", b.source}};
       if (s.mode == "rho") block["join_gap_rad"] = b.join_gap;
@@ -376,7 +384,8 @@ std::string summaryJson(const RunSummary& s) {
         block.update({{"sweeps", b.sweeps}, {"accepted", b.accepted}, {"converged", b.converged},
                       {"warm_started", b.warm_started}, {"deadline_interrupted", b.deadline_interrupted},
                       {"prediction_ms", b.prediction_ms}, {"optimization_ms", b.optimization_ms},
-                      {"objective_prior", b.prior_objective}, {"objective_initial", b.initial_objective}, {"objective", b.objective}});
+                      {"objective_prior", b.prior_objective}, {"objective_initial", b.initial_objective}, {"objective", b.objective},
+                      {"intervention_rad", b.intervention_rad}, {"prior_touches_cost", b.prior_touches_cost}});
       blocks.push_back(block);
     }
     out["optimizer"] = {{"blocks", s.blocks.size()},
@@ -385,6 +394,8 @@ std::string summaryJson(const RunSummary& s) {
                         {"optimization_ms_median", percentile(times, 0.5)},
                         {"optimization_ms_max", percentile(times, 1.0)},
                         {"relative_decrease_median", percentile(decrease, 0.5)},
+                        {"intervention", {{"prior_touches_cost", distribution(intervention_touching)},
+                                          {"prior_touches_no_cost", distribution(intervention_free)}}},
                         {"per_block", blocks}};
   }
   return out.dump(2);

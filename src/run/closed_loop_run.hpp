@@ -66,6 +66,8 @@ struct BlockRecord {
   double initial_objective = 0.0; ///< J where the EKS started (prior or warm start)
   double objective = 0.0;         ///< J after the EKS
   double join_gap = 0.0;          ///< rho: max_i |q_i| jump where the block took over [rad]
+  double intervention_rad = 0.0;  ///< max |q* - q_prior| over the block's horizon (optimized blocks)
+  bool prior_touches_cost = false;  ///< the prior had a pair inside the collision margin or a joint inside its limit margin
 };
 
 struct RunSummary {

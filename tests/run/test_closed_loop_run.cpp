@@ -291,10 +291,15 @@ TEST(OptimizedRun, DisturbedCandyPlacesTheCupWithoutPenetrationAndLowersEveryBlo
     EXPECT_LE(block.initial_objective, block.prior_objective) << block.t;
     EXPECT_LT(block.objective, block.initial_objective) << block.t;
     EXPECT_GT(block.sweeps, 0);
+    // A lower J moved the joints off the prior; the arms hang within the collision margin of the
+    // torso (about 35 mm), so every candy prior touches the collision cost.
+    EXPECT_GT(block.intervention_rad, 0.0) << block.t;
+    EXPECT_TRUE(block.prior_touches_cost) << block.t;
   }
   std::ifstream json(dir.dir() + "/summary.json");
   const std::string text((std::istreambuf_iterator<char>(json)), {});
-  for (const char* key : {"\"optimizer\"", "\"per_block\"", "\"optimization_ms\"", "\"objective_prior\"", "\"objective\""})
+  for (const char* key : {"\"optimizer\"", "\"per_block\"", "\"optimization_ms\"", "\"objective_prior\"", "\"objective\"",
+                          "\"intervention\"", "\"prior_touches_no_cost\"", "\"intervention_rad\""})
     EXPECT_NE(text.find(key), std::string::npos) << key;
 }
 
