@@ -32,7 +32,13 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   started = std::chrono::steady_clock::now();
   problem_->setPrior(plan_.prior);
   const Eigen::MatrixXd prior_states = problem_->priorStates();
-  plan_.prior_objective = problem_->calcObjective(*data_, prior_states);
+  const Eigen::VectorXd prior_terms = problem_->calcObjectiveTerms(*data_, prior_states);  // J split by term
+  plan_.prior_objective = prior_terms.sum();
+  const std::vector<std::string> names = problem_->objectiveTermNames();
+  plan_.prior_touches_cost = false;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    plan_.prior_touches_cost =
+        plan_.prior_touches_cost || ((names[k] == "collision" || names[k] == "joint limit") && prior_terms[k] > 0.0);
   plan_.warm_started = false;
   Eigen::MatrixXd warm;
   if (previous && previous->cols() == prior_states.cols() && previous->rows() == prior_states.rows()) {
@@ -43,11 +49,6 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   plan_.optimized = BlockPlan::optimizedBy(plan_.result);
   plan_.intervention_rad =
       plan_.optimized ? (plan_.result.states.topRows(plan_.prior.q.rows()) - plan_.prior.q).cwiseAbs().maxCoeff() : 0.0;
-  const Eigen::VectorXd terms = problem_->calcObjectiveTerms(*data_, prior_states);
-  const std::vector<std::string> names = problem_->objectiveTermNames();
-  plan_.prior_touches_cost = false;
-  for (std::size_t k = 0; k < names.size(); ++k)
-    plan_.prior_touches_cost = plan_.prior_touches_cost || ((names[k] == "collision" || names[k] == "joint limit") && terms[k] > 0.0);
   plan_.optimization_ms = millisecondsSince(started);
   return plan_;
 }
