@@ -32,13 +32,7 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   started = std::chrono::steady_clock::now();
   problem_->setPrior(plan_.prior);
   const Eigen::MatrixXd prior_states = problem_->priorStates();
-  const Eigen::VectorXd prior_terms = problem_->calcObjectiveTerms(*data_, prior_states);  // J split by term
-  plan_.prior_objective = prior_terms.sum();
-  const std::vector<std::string> names = problem_->objectiveTermNames();
-  plan_.prior_touches_cost = false;
-  for (std::size_t k = 0; k < names.size(); ++k)
-    plan_.prior_touches_cost =
-        plan_.prior_touches_cost || ((names[k] == "collision" || names[k] == "joint limit") && prior_terms[k] > 0.0);
+  plan_.prior_objective = problem_->calcObjective(*data_, prior_states);  // (summed as the EKS sums it)
   plan_.warm_started = false;
   Eigen::MatrixXd warm;
   if (previous && previous->cols() == prior_states.cols() && previous->rows() == prior_states.rows()) {
@@ -50,6 +44,12 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
   plan_.intervention_rad =
       plan_.optimized ? (plan_.result.states.topRows(plan_.prior.q.rows()) - plan_.prior.q).cwiseAbs().maxCoeff() : 0.0;
   plan_.optimization_ms = millisecondsSince(started);
+  const Eigen::VectorXd prior_terms = problem_->calcObjectiveTerms(*data_, prior_states);  // J split by term
+  const std::vector<std::string> names = problem_->objectiveTermNames();
+  plan_.prior_touches_cost = false;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    plan_.prior_touches_cost =
+        plan_.prior_touches_cost || ((names[k] == "collision" || names[k] == "joint limit") && prior_terms[k] > 0.0);
   return plan_;
 }
 
