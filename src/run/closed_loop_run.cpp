@@ -169,7 +169,10 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     // The loop's computation: without a wait for the worker at a block join.
     step_times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
                          (scheduler ? 1000.0 * scheduler->lastWaitMs() : 0.0));
-    if (onset && mode == RunMode::Reactive) summary.reactions.back().latency_ms = step_times.back() / 1000.0;
+    if (onset && mode == RunMode::Reactive) {  // the detecting tick's own command carries the risk
+      summary.reactions.back().compute_ms = step_times.back() / 1000.0;
+      summary.reactions.back().latency_ms = options.realtime ? summary.reactions.back().compute_ms : 0.0;
+    }
     if (onset && mode == RunMode::Optimized)
       summary.reactions.back().latency_ms = 1000.0 * sc.dt * ((sc.block_steps - k % sc.block_steps) % sc.block_steps);
     const ode::AdvanceStats& advance = workspace.last_advance;

@@ -34,11 +34,12 @@ struct Reaction {
   std::string name;     ///< the reaction skill that answered, "none" if none did
   double t_risk = 0.0;  ///< when the disturbance was detected
   double t_start = -1;  ///< first time that skill's activation exceeded 0.5 (-1: never)
-  /// Detection to the first executed step computed with the risk [ms]: reactive, the step's
-  /// computation at the detecting tick; optimized, the wait for the next block; rho, k dt
-  /// (simulated clock) or measured (wall clock). -1: no reacting step within the run.
+  /// Detection to the first executed step computed with the risk [ms], the same quantity in every
+  /// mode: on the simulated clock the ticks between them (reactive 0: the detecting tick's own
+  /// command carries the risk; optimized, the wait for the next block; rho, k dt), on the wall
+  /// clock measured (reactive: that tick's computation). -1: no reacting step within the run.
   double latency_ms = -1.0;
-  double compute_ms = 0.0;  ///< rho: the computation of the reaction's first command [ms]
+  double compute_ms = 0.0;  ///< reactive, rho: the computation of the reaction's first command [ms]
 };
 
 enum class RunMode { Reactive, Optimized, Rho };

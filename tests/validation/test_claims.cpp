@@ -44,12 +44,23 @@ TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
   for (const char* quantity : {"| steps in penetration |", "| minimum distance [m]", "| minimum joint-limit margin [rad]",
                                "| max joint velocity change over all steps", "| max joint velocity change at block joins",
                                "| disturbance 1: reaction skill", "| cup grasped at", "| cup released at", "| place error [m] |",
-                               "| task success", "| optimized fraction of the executed steps |"})
+                               "| task success", "| optimized fraction of the executed steps (at least one accepted EKS sweep) |"})
     EXPECT_NE(table.find(quantity), std::string::npos) << quantity;
   for (const validation::ClaimsRow& row : result.rows)
     EXPECT_TRUE(row.better == "rho" || row.better == "reactive" || row.better == "same" || row.better.rfind("n/a", 0) == 0 ||
                 row.better.find("(different reactions)") != std::string::npos)
         << row.quantity << ": " << row.better;
+
+  // Rows that are 0 by definition for the MP layer are shown and not counted; a reaction's latency
+  // is the same quantity in both modes (simulated clock: the MP layer's detecting tick reacts).
+  for (const validation::ClaimsRow& row : result.rows)
+    if (row.quantity.rfind("optimized fraction", 0) == 0) {
+      EXPECT_EQ(row.better.rfind("n/a", 0), 0u) << row.quantity;
+    }
+  ASSERT_FALSE(result.reactive.summary.reactions.empty());
+  EXPECT_EQ(result.reactive.summary.reactions[0].latency_ms, 0.0);
+  EXPECT_GT(result.reactive.summary.reactions[0].compute_ms, 0.0);
+  EXPECT_GT(result.rho.summary.reactions[0].latency_ms, 0.0);
 
   const nlohmann::json json = nlohmann::json::parse(test::readFile(options.out + "/claims.json"));
   for (const char* key : {"scenario", "reactive", "rho", "rows"}) EXPECT_TRUE(json.contains(key)) << key;

@@ -90,7 +90,8 @@ std::string velocityAt(double value, const run::RunSummary::Where& where) {
 }
 
 std::string reactionText(const run::Reaction& r) {
-  return r.name + ", detected " + fixed(r.t_risk, 3) + " s, latency " + (r.latency_ms >= 0 ? number(r.latency_ms, 3) + " ms" : std::string("-"));
+  return r.name + ", detected " + fixed(r.t_risk, 3) + " s, latency " + (r.latency_ms >= 0 ? number(r.latency_ms, 3) + " ms" : std::string("-")) +
+         " (computed in " + number(r.compute_ms, 3) + " ms)";
 }
 
 std::vector<ClaimsRow> makeRows(const ClaimsResult& c) {
@@ -148,12 +149,12 @@ std::vector<ClaimsRow> makeRows(const ClaimsResult& c) {
   rows.push_back({p4, "interruptions of the optimization", "- (no optimization)", std::to_string(b.interruptions),
                   "one per disturbance", "n/a"});
 
-  rows.push_back({p1, "optimized fraction of the executed steps", fixed(a.optimized_fraction, 3), fixed(b.optimized_fraction, 3),
-                  "continuously optimized; one T_s after a reaction the movement is optimal again",
-                  better(a.optimized_fraction, b.optimized_fraction, true, 1e-9)});
+  // 0 for the MP layer by definition (it has no optimizer): shown, not counted.
+  rows.push_back({p1, "optimized fraction of the executed steps (at least one accepted EKS sweep)", fixed(a.optimized_fraction, 3),
+                  fixed(b.optimized_fraction, 3), "continuously optimized; one T_s after a reaction the movement is optimal again",
+                  "n/a (0 by definition for the MP layer)"});
   rows.push_back({p1, "optimized fraction outside disturbances", fixed(a.optimized_fraction_outside_disturbances, 3),
-                  fixed(b.optimized_fraction_outside_disturbances, 3), "continuously optimized",
-                  better(a.optimized_fraction_outside_disturbances, b.optimized_fraction_outside_disturbances, true, 1e-9)});
+                  fixed(b.optimized_fraction_outside_disturbances, 3), "continuously optimized", "n/a (0 by definition for the MP layer)"});
 
   rows.push_back({"context", "plant tracking error, max [rad]", fixed(a.tracking_error_rad, 4), fixed(b.tracking_error_rad, 4), "-",
                   better(a.tracking_error_rad, b.tracking_error_rad, false, 1e-4)});
@@ -176,9 +177,16 @@ void writeMarkdown(const std::string& path, const ClaimsResult& c) {
       << "`" << c.file << "`, " << number(c.duration_s) << " s, both modes on the dynamic plant and the simulated clock. "
       << "reactive: the MP layer alone (its RMRC step gives every command, with the null-space gradient of the collision and "
       << "joint-limit costs); rho: the interruptible receding horizon of sec. IV (the next block optimized while the current one "
-      << "runs, the kinematic prediction on a disturbance). The reactive mode's latency is the measured computation of the "
-      << "detecting step (the MP layer reacts within that step); rho's is k dt on the simulated clock. "
-      << "\"better\" compares the two numbers of the row (n/a: only one mode has the quantity).\n\n"
+      << "runs, the kinematic prediction on a disturbance). A reaction's latency is the same quantity in both: detection to the "
+      << "first executed step computed with the new risk, on the simulated clock (the MP layer: 0, the detecting tick's own "
+      << "command carries it; rho: k dt); the computation of that command is given beside it. "
+      << "\"better\" compares the two numbers of the row (n/a: only one mode has the quantity, or it is 0 by definition for "
+      << "one; such rows are not counted).\n\n"
+      << "Which rows show each property of the paper: 1 continuous optimization: the optimized fractions (the share of executed "
+      << "steps from blocks with an accepted EKS sweep); 2 future horizon: penetration steps, minimum distance, joint-limit "
+      << "margin and violation; 3 full movement: velocity changes over all steps and at block joins, the join gap, grasp and "
+      << "release times, place error and task success; 4 interruption: each disturbance's reaction and latency, and the "
+      << "interruptions of the optimization.\n\n"
       << "Rows where rho is better: " << rho_better << ", the MP layer alone: " << reactive_better << ", the same: " << same
       << " (context rows not counted).\n\n"
       << "| property | quantity | reactive (MP layer alone) | rho | what the paper claims | better |\n|---|---|---|---|---|---|\n";
