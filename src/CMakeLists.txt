@@ -94,4 +94,5 @@ rhomp_set_warnings(rhomp_run)
 
 add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp)
 target_link_libraries(rhomp PRIVATE rhomp_run rhomp_view rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(rhomp PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
 rhomp_set_warnings(rhomp)

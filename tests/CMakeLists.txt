@@ -19,7 +19,7 @@ rhomp_add_test(test_joint_limit_cost SOURCES robot/test_joint_limit_cost.cpp LIB
 rhomp_add_test(test_no_allocation SOURCES robot/test_no_allocation.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scene_file SOURCES scenario/test_scene_file.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_cli SOURCES app/test_cli.cpp LIBS rhomp_common)
-target_compile_definitions(test_cli PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
+target_compile_definitions(test_cli PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>" RHOMP_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_cli rhomp)
 rhomp_add_test(test_third_party_urdfs SOURCES robot/test_third_party_urdfs.cpp LIBS rhomp_robot)
 rhomp_add_test(test_integrators SOURCES solvers/test_integrators.cpp LIBS rhomp_ode)

@@ -17,6 +17,7 @@ constexpr const char* kPackagePathHelp =
 
 int main(int argc, char** argv) {
   CLI::App app{"rhomp: receding-horizon optimized movement primitives"};
+  app.set_version_flag("--version", std::string("rhomp ") + RHOMP_VERSION);
   app.require_subcommand(1);
 
   rhomp::app::InspectOptions inspect;
@@ -142,6 +143,8 @@ int main(int argc, char** argv) {
     return app.exit(help);
   } catch (const CLI::CallForAllHelp& help) {
     return app.exit(help);
+  } catch (const CLI::CallForVersion& version) {
+    return app.exit(version);
   } catch (const CLI::ParseError& error) {
     std::cerr << "rhomp: error: " << error.what() << " (see rhomp --help)\n";
     return 2;

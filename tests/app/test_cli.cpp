@@ -48,6 +48,12 @@ void expectOneLineError(const CommandResult& run, const std::string& expected) {
 
 }  // namespace
 
+TEST(Cli, VersionIsTheProjects) {
+  const CommandResult run = runRhomp("--version");
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.out, std::string("rhomp ") + RHOMP_VERSION + "\n");
+}
+
 TEST(Cli, InspectJsonHasTheDocumentedKeys) {
   const CommandResult run = runRhomp("inspect " + rhomp::test::humanoidUrdf() + " --json --scene " + rhomp::test::candyScene());
   ASSERT_EQ(run.exit_code, 0) << run.err;
