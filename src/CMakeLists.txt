@@ -88,7 +88,7 @@ target_compile_definitions(rhomp_view PRIVATE RHOMP_THREE_JS="${RHOMP_THREE_JS}"
 add_dependencies(rhomp_view rhomp_view_web)
 rhomp_set_warnings(rhomp_view)
 
-add_library(rhomp_run run/closed_loop_run.cpp)
+add_library(rhomp_run run/closed_loop_run.cpp run/summary_text.cpp)
 target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant rhomp_view nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_run)
 

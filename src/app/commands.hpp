@@ -42,6 +42,7 @@ struct RunOptions {
   std::string mode = "reactive";
   std::string plant = "dynamic";
   bool realtime = false;
+  bool json = false;  ///< print summary.json instead of the short summary
   std::string out;  ///< default results/<scenario name>
   std::vector<std::string> package_paths;
 };

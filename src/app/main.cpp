@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   run_command->add_flag("--realtime", run.realtime, "Pace the loop at dt on the wall clock (default: a simulated clock, runs repeat bit for bit)");
   run_command->add_option("--out", run.out, "Output folder (default results/<scenario name>)");
+  run_command->add_flag("--json", run.json, "Print summary.json instead of the short summary");
   run_command->add_option("--package-path", run.package_paths, kPackagePathHelp);
 
   rhomp::app::ViewOptions view;

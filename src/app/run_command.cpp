@@ -1,6 +1,7 @@
 /// @file
-/// `rhomp run SCENARIO [--mode reactive|optimized|rho] [--plant kinematic|dynamic] [--realtime] [--out DIR]`.
+/// `rhomp run SCENARIO [--mode reactive|optimized|rho] [--plant kinematic|dynamic] [--realtime] [--out DIR] [--json]`.
 
+#include <chrono>
 #include <iostream>
 
 #include "app/commands.hpp"
@@ -19,8 +20,10 @@ int runScenario(const RunOptions& options) {
   printMessages(scenario.robot->description());
   for (const std::string& warning : scenario.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   const std::string out = options.out.empty() ? "results/" + scenario.name : options.out;
+  const auto started = std::chrono::steady_clock::now();
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
-  std::cout << run::summaryJson(summary) << "\n";
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::cout << (options.json ? run::summaryJson(summary) + "\n" : run::summaryText(summary, wall_s));
   for (const std::string& warning : summary.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   if (summary.plant_diverged) {
     std::cerr << "rhomp: error: " << summary.plant_divergence << "; the run stopped, its results so far are in " << out

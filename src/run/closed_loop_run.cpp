@@ -31,14 +31,15 @@ double jointLimitMargin(const robot::RobotModel& robot, const Eigen::VectorXd& q
   return margin;
 }
 
-double percentile(std::vector<double> values, double fraction) {
+
+}  // namespace
+
+double orderStatistic(std::vector<double> values, double fraction) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
   const std::size_t index = std::min(values.size() - 1, static_cast<std::size_t>(fraction * static_cast<double>(values.size())));
   return values[index];
 }
-
-}  // namespace
 
 RunMode parseRunMode(const std::string& name) {
   if (name == "reactive") return RunMode::Reactive;
@@ -290,8 +291,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.pruned_self_pairs = sc.collision->numPrunedPairs();
   summary.duration_s = steps * sc.dt;
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
-  summary.step_time_median_us = percentile(step_times, 0.5);
-  summary.step_time_p99_us = percentile(step_times, 0.99);
+  summary.step_time_median_us = orderStatistic(step_times, 0.5);
+  summary.step_time_p99_us = orderStatistic(step_times, 0.99);
   summary.optimized_fraction = steps > 0 ? static_cast<double>(optimized_steps) / steps : 0.0;
   summary.optimized_fraction_outside_disturbances = quiet_steps > 0 ? static_cast<double>(quiet_optimized_steps) / quiet_steps : 0.0;
   summary.tracking_error_rms_rad = steps > 0 ? std::sqrt(tracking_square_sum / steps) : 0.0;
@@ -366,7 +367,7 @@ std::string summaryJson(const RunSummary& s) {
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};
   // Per-block values: how many, their median and max (null without blocks), all of them.
   auto distribution = [](const std::vector<double>& values) {
-    auto statistic = [&](double fraction) { return values.empty() ? Json(nullptr) : Json(percentile(values, fraction)); };
+    auto statistic = [&](double fraction) { return values.empty() ? Json(nullptr) : Json(orderStatistic(values, fraction)); };
     return Json{{"blocks", values.size()}, {"median_rad", statistic(0.5)}, {"max_rad", statistic(1.0)}, {"values_rad", values}};
   };
   if (!s.blocks.empty()) {
@@ -393,10 +394,10 @@ std::string summaryJson(const RunSummary& s) {
     }
     out["optimizer"] = {{"blocks", s.blocks.size()},
                         {"optimized_blocks", optimized},
-                        {"sweeps_median", percentile(sweeps, 0.5)},
-                        {"optimization_ms_median", percentile(times, 0.5)},
-                        {"optimization_ms_max", percentile(times, 1.0)},
-                        {"relative_decrease_median", percentile(decrease, 0.5)},
+                        {"sweeps_median", orderStatistic(sweeps, 0.5)},
+                        {"optimization_ms_median", orderStatistic(times, 0.5)},
+                        {"optimization_ms_max", orderStatistic(times, 1.0)},
+                        {"relative_decrease_median", orderStatistic(decrease, 0.5)},
                         {"intervention", {{"prior_touches_cost", distribution(intervention_touching)},
                                           {"prior_touches_no_cost", distribution(intervention_free)}}},
                         {"per_block", blocks}};

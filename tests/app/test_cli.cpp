@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -47,6 +48,22 @@ void expectOneLineError(const CommandResult& run, const std::string& expected) {
 }
 
 }  // namespace
+
+TEST(Cli, RunPrintsAShortSummaryOrTheJson) {
+  const rhomp::test::TempFile scenario(
+      "short.yaml", "include: " + rhomp::test::sourcePath("models/scenarios/candy.yaml") + "\nparameters:\n  duration: 1.0\n");
+  const std::string out = scenario.dir() + "/out";
+  const CommandResult text = runRhomp("run " + scenario.path() + " --plant kinematic --out " + out);
+  EXPECT_EQ(text.exit_code, 0) << text.err;
+  for (const char* line : {"candy: reactive mode, kinematic plant, 1.0 s simulated in ", "\n  task       FAILED: grasped never",
+                           "\n  collision  min distance ", "\n  limits     min joint-limit margin ", "\n  control    step median "})
+    EXPECT_NE(text.out.find(line), std::string::npos) << line << " in\n" << text.out;
+  EXPECT_LE(std::count(text.out.begin(), text.out.end(), '\n'), 10);
+  EXPECT_NE(text.err.find("rhomp: results are in " + out + "/"), std::string::npos) << text.err;
+  const CommandResult json = runRhomp("run " + scenario.path() + " --plant kinematic --json --out " + out);
+  EXPECT_EQ(json.exit_code, 0) << json.err;
+  EXPECT_EQ(nlohmann::json::parse(json.out)["steps"], 40);
+}
 
 TEST(Cli, VersionIsTheProjects) {
   const CommandResult run = runRhomp("--version");
