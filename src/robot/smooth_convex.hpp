@@ -11,8 +11,9 @@
 ///   capsule:                       M_1 = L^2 E_zz + r^2 I, M_2 = R^2 I
 ///   sphere:                        M = R^2 I (unchanged).
 /// Each term exceeds the exact one (e |u_i|, L |u_z|, R |u_xy|) by at most r, so the smoothed body
-/// contains the primitive and lies within growth() = (number of rounded terms) r of it: distances
-/// are conservative by at most twice that. Flat faces become surfaces of radius about e^2 / r.
+/// contains the primitive and lies within `growth` = (number of rounded terms) r of it: a pair's
+/// distance is conservative by at most the sum of its two growths. Flat faces become surfaces of
+/// radius about e^2 / r.
 /// Support point s(u) = grad h(u); the Hessian of h at u, restricted to the plane normal to u, is
 /// the surface's radius-of-curvature tensor at s(u).
 ///

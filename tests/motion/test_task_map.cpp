@@ -17,16 +17,9 @@ using rhomp::robot::RobotModel;
 
 // Eigen's malloc guard asserts only without NDEBUG; in release builds this counter (as in
 // test_no_allocation) sees every malloc of the process while `counting` is set.
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* malloc(std::size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
+#include "malloc_counter.hpp"
+using rhomp::test::allocations;
+using rhomp::test::counting;
 
 namespace {
 

@@ -23,17 +23,10 @@
 using namespace rhomp::robot;
 using rhomp::test::kFiniteDifferenceStep;
 
-// Counts every malloc of the process while `counting` is set (forwarding to glibc), for the
-// no-allocation test of the Hessian.
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* malloc(std::size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
+// Every malloc of the process while `counting` is set, for the no-allocation test of the Hessian.
+#include "malloc_counter.hpp"
+using rhomp::test::allocations;
+using rhomp::test::counting;
 
 namespace {
 

@@ -1,6 +1,6 @@
 /// The per-step update (kinematics, task-frame Jacobians, collision cost and gradient, joint-limit
 /// cost and gradient, and the whole control step of the MP layer) must not allocate. This binary
-/// counts every malloc in the process (it replaces malloc, forwarding to glibc), which covers
+/// counts every malloc in the process (malloc_counter.hpp), which covers
 /// Eigen, std containers, Simbody and FCL; Eigen's malloc guard is set too, though it only asserts
 /// in builds without NDEBUG. One exception is FCL's own: its GJK path (box or cylinder pairs that
 /// rhomp does not compute itself) creates two small libccd objects per query
@@ -21,16 +21,10 @@
 #include "scenario/scene_file.hpp"
 #include "test_support.hpp"
 
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
+#include "malloc_counter.hpp"
 
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* malloc(std::size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
+using rhomp::test::allocations;
+using rhomp::test::counting;
 
 
 namespace {
