@@ -18,7 +18,9 @@ inline void countAllocation() {
 }  // namespace rhomp::test
 
 #if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/allocator_interface.h>
+// sanitizer/allocator_interface.h (clang ships it, GCC 12 does not; libasan has the function).
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
 namespace rhomp::test {
 inline const bool kAllocationHookInstalled = __sanitizer_install_malloc_and_free_hooks(
     [](const volatile void*, std::size_t) { countAllocation(); }, [](const volatile void*) {}) != 0;
