@@ -84,7 +84,9 @@ void ChainEvaluation::evaluateCurvature(const Eigen::Ref<const Eigen::MatrixXd>&
       s.hessian.resize(n_, n_);
       s.jacobian.resize(n_, n_);
       s.columns.resize(n_, n_);
-      s.eigen = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(n_);
+      // Sized by one decomposition: the size constructor leaves the status uninitialized, and
+      // assigning it from there reads that (undefined behaviour, found by UBSan).
+      s.eigen.compute(Eigen::MatrixXd::Identity(n_, n_));
     }
   }
   pool_.run(T_, [&](int worker, int t) {
