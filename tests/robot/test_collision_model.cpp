@@ -174,6 +174,14 @@ Eigen::VectorXd reachDistance(const RobotModel& robot, const CollisionModel& mod
   return q;
 }
 
+/// Each primitive twice: as the probe's URDF geometry and, of other sizes, as an object's shape.
+std::vector<std::pair<std::string, Shape>> probeAndObjectPrimitives() {
+  return {{"<sphere radius=\"0.05\"/>", Shape::sphere(0.07)},
+          {"<capsule radius=\"0.03\" length=\"0.2\"/>", Shape::capsule(0.04, 0.15)},
+          {"<cylinder radius=\"0.04\" length=\"0.12\"/>", Shape::cylinder(0.05, 0.1)},
+          {"<box size=\"0.1 0.16 0.06\"/>", Shape::box(Eigen::Vector3d(0.12, 0.08, 0.2))}};
+}
+
 int pairIndex(const CollisionModel& model, const std::string& name) {
   for (int p = 0; p < static_cast<int>(model.pairs().size()); ++p)
     if (model.pairName(p) == name) return p;
@@ -651,11 +659,7 @@ TEST(CollisionModel, SphereSphereHessianIsAnalytic) {
 TEST(CollisionModel, DistanceHessianOfEveryFeatureMatchesFiniteDifferences) {
   // The probe (slides and a roll) as sphere, capsule, cylinder or box against each primitive at
   // random poses: faces, edges, vertices, cylinder sides, caps and rims, capsule sides and caps.
-  const std::vector<std::pair<std::string, Shape>> shapes = {
-      {"<sphere radius=\"0.05\"/>", Shape::sphere(0.07)},
-      {"<capsule radius=\"0.03\" length=\"0.2\"/>", Shape::capsule(0.04, 0.15)},
-      {"<cylinder radius=\"0.04\" length=\"0.12\"/>", Shape::cylinder(0.05, 0.1)},
-      {"<box size=\"0.1 0.16 0.06\"/>", Shape::box(Eigen::Vector3d(0.12, 0.08, 0.2))}};
+  const std::vector<std::pair<std::string, Shape>> shapes = probeAndObjectPrimitives();
   std::mt19937 rng(31);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   MismatchTable table;
@@ -702,11 +706,7 @@ TEST(CollisionModel, RoundedPrimitivesHaveSmoothDistancesAndExactHessians) {
   // and (when separated) the exact one, its gradient and Hessian match central differences, and
   // the Newton iteration converges (hessian_exact wherever separated, and for sphere/capsule
   // pairs also in penetration: no feature switches left).
-  const std::vector<std::pair<std::string, Shape>> shapes = {
-      {"<sphere radius=\"0.05\"/>", Shape::sphere(0.07)},
-      {"<capsule radius=\"0.03\" length=\"0.2\"/>", Shape::capsule(0.04, 0.15)},
-      {"<cylinder radius=\"0.04\" length=\"0.12\"/>", Shape::cylinder(0.05, 0.1)},
-      {"<box size=\"0.1 0.16 0.06\"/>", Shape::box(Eigen::Vector3d(0.12, 0.08, 0.2))}};
+  const std::vector<std::pair<std::string, Shape>> shapes = probeAndObjectPrimitives();
   CollisionPairOptions rounded;
   rounded.smoothing = 1e-3;
   std::mt19937 rng(5);
