@@ -110,56 +110,69 @@ Eigen::Ref<const Eigen::VectorXd> RecedingHorizonScheduler::column(Block& block,
   return block.q.col(j);
 }
 
-const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::SimulationState& live, double risk, bool disturbance) {
-  const int block_steps = scenario_.block_steps;
-  block_join_ = false;
-  last_wait_ms_ = 0.0;
-  if (disturbance && !pending_reaction_) {
-    // The reaction: the running job is dropped; the kinematic prediction from the state k steps
-    // ahead (reached by the current block's commands) gives the next block.
-    const auto started = std::chrono::steady_clock::now();
-    detected_at_ = started;
-    const int lead = leadSteps();
-    if (next_job_) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      next_job_->interrupt = true;
-      for (auto it = queue_.begin(); it != queue_.end(); ++it)
-        if (*it == next_job_) {
-          queue_.erase(it);
-          break;
-        }
-      next_job_.reset();
-      ++dropped_jobs_;
-    }
-    auto reaction = std::make_unique<Block>();
-    predict::SimulationState& s = reaction->stream;
-    s = live;
-    const int offset = k - current_.record.start_step;
-    scenario_.simulator->setJointPositions(s, column(current_, offset), loop_workspace_);
-    for (int j = 1; j <= lead; ++j) scenario_.simulator->stepTo(s, current_.risk, column(current_, offset + j), loop_workspace_);
-    reaction->record.start_step = k + lead;
-    reaction->record.source = BlockSource::Predicted;
-    reaction->record.reaction = true;
-    reaction->streamed = true;
-    reaction->risk = risk;
-    reaction->q.resize(live.q.size(), scenario_.horizon_steps);
-    reaction->q.col(0) = s.q;
-    launchSuccessor(*reaction, s, risk);
-    column(*reaction, 1);  // its first command, ready before its step starts
+int RecedingHorizonScheduler::resumeSteps() const {
+  const int steps = scenario_.receding_horizon.resume_steps;
+  return steps > 0 ? steps : std::max(1, scenario_.block_steps / 4);
+}
+
+void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState& live, double risk, RiskEvent event) {
+  const auto started = std::chrono::steady_clock::now();
+  if (event == RiskEvent::Onset) detected_at_ = started;
+  const int lead = leadSteps();
+  if (next_job_) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    next_job_->interrupt = true;
+    for (auto it = queue_.begin(); it != queue_.end(); ++it)
+      if (*it == next_job_) {
+        queue_.erase(it);
+        break;
+      }
+    next_job_.reset();
+    ++dropped_jobs_;
+  }
+  // A block still waiting for its start (an event less than `lead` steps ago) is replaced.
+  pending_.reset();
+  auto block = std::make_unique<Block>();
+  predict::SimulationState& s = block->stream;
+  s = live;
+  const int offset = k - current_.record.start_step;
+  scenario_.simulator->setJointPositions(s, column(current_, offset), loop_workspace_);
+  for (int j = 1; j <= lead; ++j) scenario_.simulator->stepTo(s, current_.risk, column(current_, offset + j), loop_workspace_);
+  block->record.start_step = k + lead;
+  block->record.source = BlockSource::Predicted;
+  block->record.reaction = event == RiskEvent::Onset;
+  block->record.resumed = event == RiskEvent::Release;
+  block->length = event == RiskEvent::Onset ? scenario_.block_steps : resumeSteps();
+  block->streamed = true;
+  block->risk = risk;
+  block->q.resize(live.q.size(), scenario_.horizon_steps);
+  block->q.col(0) = s.q;
+  launchSuccessor(*block, s, risk);
+  column(*block, 1);  // its first command, ready before its step starts
+  if (event == RiskEvent::Onset) {
     const double compute_ms = millisecondsSince(started);
     if (clock_ == Clock::Wall) max_reaction_ms_ = std::max(max_reaction_ms_, compute_ms);
     interruptions_.push_back({k, lead, compute_ms, 1000.0 * lead * scenario_.dt});
-    pending_reaction_ = std::move(reaction);
   }
+  pending_ = std::move(block);
+}
 
-  if (pending_reaction_ && pending_reaction_->record.start_step == k) {
-    current_ = std::move(*pending_reaction_);
-    pending_reaction_.reset();
+const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::SimulationState& live, double risk, RiskEvent event) {
+  block_join_ = false;
+  last_wait_ms_ = 0.0;
+  // A disturbance's onset drops the running job and the kinematic prediction from the state
+  // k steps ahead (reached by the current block's commands) gives the next block; its end likewise.
+  if (event != RiskEvent::None) replanAfter(k, live, risk, event);
+
+  if (pending_ && pending_->record.start_step == k) {
+    const bool reaction = pending_->record.reaction;
+    current_ = std::move(*pending_);
+    pending_.reset();
     block_join_ = true;
     current_.record.join_gap = (current_.q.col(0) - command_).cwiseAbs().maxCoeff();
     executed_.push_back(current_.record);
-    if (clock_ == Clock::Wall) interruptions_.back().latency_ms = millisecondsSince(detected_at_);
-  } else if (!pending_reaction_ && k == current_.record.start_step + block_steps) {
+    if (clock_ == Clock::Wall && reaction) interruptions_.back().latency_ms = millisecondsSince(detected_at_);
+  } else if (!pending_ && k == current_.record.start_step + current_.length) {
     current_ = takeResult(next_job_);
     next_job_.reset();
     block_join_ = true;
@@ -179,16 +192,15 @@ const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::S
 }
 
 void RecedingHorizonScheduler::launchSuccessor(const Block& block, predict::SimulationState from, double risk) {
-  const int block_steps = scenario_.block_steps;
   auto job = std::make_shared<Job>();
-  job->start_step = block.record.start_step + block_steps;
+  job->start_step = block.record.start_step + block.length;
   job->from = std::move(from);
   job->rollout_risk = block.risk;
   job->risk = risk;
   if (block.streamed)
-    job->predict_steps = block_steps;
+    job->predict_steps = block.length;
   else
-    job->rollout = block.q.middleCols(1, block_steps);
+    job->rollout = block.q.middleCols(1, block.length);
   if (block.record.source == BlockSource::Optimized) job->previous = block.states;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -235,6 +247,7 @@ void RecedingHorizonScheduler::runJob(Job& job) {
 
   Block& block = job.result;
   block.risk = job.risk;
+  block.length = scenario_.block_steps;
   ExecutedBlock& r = block.record;
   r.start_step = job.start_step;
   r.sweeps = plan.result.sweeps;

@@ -14,7 +14,10 @@
 /// When a disturbance starts (risk/disturbance.hpp) the optimization in progress is dropped, and
 /// the kinematic prediction alone (the risk held, as in every prediction) gives the next T_s
 /// steps, starting from the state k steps ahead: the steps until then are already on their way
-/// to the robot. k = 1 + floor(T_c / dt), where T_c is the time to compute the reaction's first
+/// to the robot. When it ends (the risk released), the same happens with the sensed risk: the
+/// reaction ends k steps later with a fresh prediction, which runs for the settings'
+/// resume_steps (T_r) while the worker optimizes the block after it (planned T_r dt ahead, not
+/// T_s dt: on the wall clock its deadline interrupts it as any job's). k = 1 + floor(T_c / dt), where T_c is the time to compute the reaction's first
 /// command (state copy, k-step rollout, one MP step): modeled under the simulated clock, the
 /// largest measured so far under the wall clock. The reacting block is computed one step per
 /// control step (so its first command costs one MP step, not T_s of them), while the worker
@@ -53,11 +56,15 @@ enum class Clock { Simulated, Wall };
 
 enum class BlockSource { Optimized, Predicted };
 
+/// A change of the disturbance state at a control step (risk/disturbance.hpp).
+enum class RiskEvent { None, Onset, Release };
+
 /// One executed block.
 struct ExecutedBlock {
   int start_step = 0;
   BlockSource source = BlockSource::Optimized;
   bool reaction = false;  ///< predicted because a disturbance started
+  bool resumed = false;   ///< predicted because a disturbance ended (T_r steps long)
   bool deadline_interrupted = false;  ///< wall clock: the EKS was stopped at its deadline
   double join_gap = 0.0;  ///< max_i |q_i(0) - the last command_i| where the block took over [rad]
   int sweeps = 0, accepted = 0;
@@ -89,9 +96,9 @@ class RecedingHorizonScheduler {
   /// the worker on the second.
   void start(const predict::SimulationState& initial, double risk);
 
-  /// Control step k (`live` is the state at step k, `risk` the risk sensed now, `disturbance`
-  /// true if a disturbance started now): the commanded joint positions for step k + 1.
-  const Eigen::VectorXd& command(int k, const predict::SimulationState& live, double risk, bool disturbance);
+  /// Control step k (`live` is the state at step k, `risk` the risk predictions hold from now on,
+  /// `event` whether a disturbance started or ended now): the commanded joint positions for step k + 1.
+  const Eigen::VectorXd& command(int k, const predict::SimulationState& live, double risk, RiskEvent event);
 
   /// The MP prediction's joint positions at the step of the last command (the prior the EKS
   /// started from; for predicted blocks the command itself), as in the paper's Fig. 6.
@@ -107,7 +114,7 @@ class RecedingHorizonScheduler {
   const std::vector<Interruption>& interruptions() const { return interruptions_; }
   /// Wall time the last command() waited for the worker [ms] (a block join whose job was still running).
   double lastWaitMs() const { return last_wait_ms_; }
-  /// Jobs dropped because a disturbance started while they ran.
+  /// Jobs dropped because a disturbance started or ended while they ran.
   int droppedJobs() const { return dropped_jobs_; }
 
  private:
@@ -116,6 +123,7 @@ class RecedingHorizonScheduler {
     Eigen::MatrixXd q;       ///< column j: the commanded q at step record.start_step + j
     Eigen::MatrixXd states;  ///< optimized blocks: the EKS states (q; a), for the next warm start
     Eigen::MatrixXd prior;   ///< optimized blocks: the MP prediction's q, like q
+    int length = 0;          ///< steps it executes before its successor starts: T_s, or T_r for a resumed block
     bool streamed = false;   ///< a reacting block: columns computed one per control step
     int computed = 0;        ///< streamed blocks: columns computed so far
     predict::SimulationState stream;  ///< streamed blocks: the prediction's state after `computed` steps
@@ -125,6 +133,9 @@ class RecedingHorizonScheduler {
 
   /// Column j of a block, computing predicted columns up to j on demand.
   Eigen::Ref<const Eigen::VectorXd> column(Block& block, int j);
+  /// Drops the running job and starts a predicted block k + lead from the current one's
+  /// commands, with `risk` held (a reaction, or the end of one).
+  void replanAfter(int k, const predict::SimulationState& live, double risk, RiskEvent event);
   /// Queues the job that plans the block following `block`, which starts in state `from`.
   void launchSuccessor(const Block& block, predict::SimulationState from, double risk);
   /// Waits for a job and turns its result into a block.
@@ -133,13 +144,14 @@ class RecedingHorizonScheduler {
   void workerLoop();
   void runJob(Job& job);
   int leadSteps() const;
+  int resumeSteps() const;
 
   const scenario::Scenario& scenario_;
   Clock clock_;
   predict::SimulatorWorkspace loop_workspace_;  ///< rollouts and reacting blocks in the control loop
 
   Block current_;
-  std::unique_ptr<Block> pending_reaction_;  ///< a reacting block that starts at a later step
+  std::unique_ptr<Block> pending_;  ///< a predicted block (reacting or resumed) that starts at a later step
   std::shared_ptr<Job> next_job_;            ///< plans the block after the current (or pending) one
   bool block_join_ = false;
   Eigen::VectorXd command_, prior_command_;

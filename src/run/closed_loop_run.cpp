@@ -134,7 +134,10 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     const double t = k * sc.dt;
     const double rho = hand.sense(t, state.world);  // the human hand, the tracker, eq. 12
     if (options.observe) options.observe(k, state, rho);
+    const bool was_disturbed = detector.active();
     const bool onset = detector.update(t, rho);
+    const horizon::RiskEvent event = onset ? horizon::RiskEvent::Onset
+                                     : (was_disturbed && !detector.active() ? horizon::RiskEvent::Release : horizon::RiskEvent::None);
     if (onset) {
       summary.reactions.push_back({"none", t, -1.0});
       reaction_step.push_back(k);
@@ -154,7 +157,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     }
     const auto started = std::chrono::steady_clock::now();
     if (scheduler) {
-      const Eigen::VectorXd& next = scheduler->command(k, state, detector.heldRisk(rho), onset);
+      const Eigen::VectorXd& next = scheduler->command(k, state, detector.heldRisk(rho), event);
       optimized = scheduler->source() == horizon::BlockSource::Optimized;
       block_join = k > 0 && scheduler->blockJoin();
       prior_command = &scheduler->priorCommand();
@@ -298,7 +301,9 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.tracking_error_rms_rad = steps > 0 ? std::sqrt(tracking_square_sum / steps) : 0.0;
   if (scheduler) {
     for (const horizon::ExecutedBlock& b : scheduler->blocks())
-      summary.blocks.push_back({b.start_step * sc.dt, b.reaction ? "reaction" : b.source == horizon::BlockSource::Optimized ? "optimized" : "predicted",
+      summary.blocks.push_back({b.start_step * sc.dt, b.reaction  ? "reaction"
+                                : b.resumed ? "resumed"
+                                : b.source == horizon::BlockSource::Optimized ? "optimized" : "predicted",
                                 b.sweeps, b.accepted, b.converged, b.warm_started, b.deadline_interrupted, b.prediction_ms,
                                 b.optimization_ms, b.prior_objective, b.initial_objective, b.objective, b.join_gap,
                                 b.intervention_rad, b.prior_touches_cost});
@@ -384,7 +389,7 @@ std::string summaryJson(const RunSummary& s) {
       }
       Json block = {{"t", b.t}, {"source", b.source}};
       if (s.mode == "rho") block["join_gap_rad"] = b.join_gap;
-      if (b.source != "reaction")
+      if (b.source != "reaction" && b.source != "resumed")  // streamed predictions: no worker job
         block.update({{"sweeps", b.sweeps}, {"accepted", b.accepted}, {"converged", b.converged},
                       {"warm_started", b.warm_started}, {"deadline_interrupted", b.deadline_interrupted},
                       {"prediction_ms", b.prediction_ms}, {"optimization_ms", b.optimization_ms},

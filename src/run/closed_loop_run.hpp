@@ -59,7 +59,9 @@ struct RunOptions {
 /// One executed block (optimized and rho modes).
 struct BlockRecord {
   double t = 0.0;                 ///< start time [s]
-  std::string source;             ///< "optimized", "predicted" (kinematic prediction) or "reaction"
+  /// "optimized", "predicted" (the kinematic prediction), "reaction" (predicted from a
+  /// disturbance's onset) or "resumed" (predicted from its release, T_r steps)
+  std::string source;
   int sweeps = 0, accepted = 0;
   bool converged = false, warm_started = false, deadline_interrupted = false;
   double prediction_ms = 0.0, optimization_ms = 0.0;

@@ -533,7 +533,7 @@ class Builder {
     if (r_.has(node, "receding_horizon")) {
       const YAML::Node n = node["receding_horizon"];
       const std::string k = key + ".receding_horizon";
-      r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps"});
+      r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps", "resume_steps"});
       r_.setEnclosing(n);
       horizon::RecedingHorizonSettings& h = s_.receding_horizon;
       if (r_.has(n, "modeled_reaction_ms")) h.modeled_reaction_ms = r_.nonNegative(n["modeled_reaction_ms"], k + ".modeled_reaction_ms");
@@ -541,6 +541,11 @@ class Builder {
         h.deadline_margin_steps = r_.integer(n["deadline_margin_steps"], k + ".deadline_margin_steps");
         if (h.deadline_margin_steps < 0 || h.deadline_margin_steps >= s_.block_steps)
           r_.fail(n["deadline_margin_steps"], k + ".deadline_margin_steps", "must be in [0, block_steps)");
+      }
+      if (r_.has(n, "resume_steps")) {
+        h.resume_steps = r_.integer(n["resume_steps"], k + ".resume_steps");
+        if (h.resume_steps < 0 || h.resume_steps > s_.block_steps)
+          r_.fail(n["resume_steps"], k + ".resume_steps", "must be in [0, block_steps] (0: block_steps / 4)");
       }
     }
     if (r_.has(node, "plant")) {

@@ -1,6 +1,6 @@
 /// The receding-horizon scheduler driven directly, with disturbances injected at chosen control
-/// steps: before a block join, at one, and inside a reacting block; the block planner's warm start
-/// and what counts as an optimized block.
+/// steps: before a block join, at one, and inside a reacting block, and released; the block
+/// planner's warm start and what counts as an optimized block.
 
 #include <limits>
 
@@ -19,22 +19,28 @@ namespace {
 struct Drive {
   std::vector<Eigen::VectorXd> commands;  ///< q_0, q_1, ...
   std::vector<horizon::BlockSource> sources;
+  std::vector<double> block_risks;  ///< per step: the risk the executing block was predicted with
 };
 
-/// Runs `steps` control steps of the MP layer executing the scheduler's commands; the risk is 1
-/// from the first disturbance on.
-Drive drive(const scenario::Scenario& s, horizon::RecedingHorizonScheduler& scheduler, int steps, const std::vector<int>& disturbances) {
+/// Runs `steps` control steps of the MP layer executing the scheduler's commands: disturbances
+/// start at the `onsets` (risk 1 from then on) and end at the `releases` (risk 0 from then on).
+Drive drive(const scenario::Scenario& s, horizon::RecedingHorizonScheduler& scheduler, int steps, const std::vector<int>& onsets,
+            const std::vector<int>& releases = {}) {
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
   scheduler.start(state, 0.0);
   Drive d;
   d.commands.push_back(state.q);
+  double risk = 0.0;
+  auto contains = [](const std::vector<int>& steps, int k) { return std::find(steps.begin(), steps.end(), k) != steps.end(); };
   for (int k = 0; k < steps; ++k) {
-    const bool disturbance = std::find(disturbances.begin(), disturbances.end(), k) != disturbances.end();
-    const double risk = !disturbances.empty() && k >= disturbances.front() ? 1.0 : 0.0;
-    const Eigen::VectorXd& command = scheduler.command(k, state, risk, disturbance);
+    horizon::RiskEvent event = horizon::RiskEvent::None;
+    if (contains(onsets, k)) event = horizon::RiskEvent::Onset, risk = 1.0;
+    if (contains(releases, k)) event = horizon::RiskEvent::Release, risk = 0.0;
+    const Eigen::VectorXd& command = scheduler.command(k, state, risk, event);
     d.commands.push_back(command);
     d.sources.push_back(scheduler.source());
+    d.block_risks.push_back(scheduler.blockRisk());
     s.simulator->stepTo(state, scheduler.blockRisk(), command, ws);
   }
   return d;
@@ -78,6 +84,37 @@ TEST(RecedingHorizon, BlocksJoinContinuouslyAndDisturbancesStartReactionsOneStep
   // Reacting steps are the kinematic prediction: steps 40..80 came from the first reaction.
   for (int k = 40; k < 81; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Predicted) << k;
   for (int k = 141; k < 200; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Optimized) << k;
+}
+
+TEST(RecedingHorizon, AReactionEndsOneStepAfterTheRiskFalls) {
+  const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
+  ASSERT_EQ(s.block_steps, 40);
+  ASSERT_EQ(s.receding_horizon.resume_steps, 0);  // the default: T_r = T_s / 4 = 10
+  horizon::RecedingHorizonScheduler scheduler(s, horizon::Clock::Simulated);
+  // The disturbance starts at 10 (reaction 11 .. 50, then a block planned with the risk held)
+  // and is released at 60, inside that block: the reaction ends at 61 with a fresh prediction
+  // under the new risk, and the worker's block follows it 10 steps later.
+  const Drive d = drive(s, scheduler, 120, {10}, {60});
+  const std::vector<std::pair<int, horizon::BlockSource>> expected = {{0, horizon::BlockSource::Optimized},
+                                                                      {11, horizon::BlockSource::Predicted},
+                                                                      {51, horizon::BlockSource::Optimized},
+                                                                      {61, horizon::BlockSource::Predicted},
+                                                                      {71, horizon::BlockSource::Optimized},
+                                                                      {111, horizon::BlockSource::Optimized}};
+  const std::vector<horizon::ExecutedBlock>& blocks = scheduler.blocks();
+  ASSERT_EQ(blocks.size(), expected.size());
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    EXPECT_EQ(blocks[b].start_step, expected[b].first) << b;
+    EXPECT_EQ(blocks[b].source, expected[b].second) << b;
+    EXPECT_EQ(blocks[b].reaction, b == 1) << b;
+    EXPECT_EQ(blocks[b].resumed, b == 3) << b;
+    EXPECT_LT(blocks[b].join_gap, 1e-4) << b;
+  }
+  EXPECT_EQ(scheduler.interruptions().size(), 1u);  // a release is not an interruption by the human
+  EXPECT_EQ(scheduler.droppedJobs(), 2);
+  // The risk 1 held until the resumed block starts at 61, the released risk from then on.
+  for (int k = 11; k < 61; ++k) EXPECT_DOUBLE_EQ(d.block_risks[k], 1.0) << k;
+  for (int k = 61; k < 120; ++k) EXPECT_DOUBLE_EQ(d.block_risks[k], 0.0) << k;
 }
 
 TEST(RecedingHorizon, ASlowerPredictionStartsTheReactionMoreStepsAhead) {
