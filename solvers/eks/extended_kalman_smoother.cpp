@@ -97,6 +97,8 @@ struct ExtendedKalmanSmoother::Workspace {
   std::atomic<int> linearized_transitions{0};
 
   void prepare(const problem::ChainProblem& p, int threads);
+  /// The transition precisions of this solve (a problem may change them with its data).
+  void readWeights();
   void linearizeStep(int worker, int t, double tolerance, const Curvature& curvature);
   /// Adds the positive part of the symmetric C (lower triangle; its eigenvalues clipped at 0) to D_t.
   void addPositivePart(int worker, int t, const Eigen::MatrixXd& C);
@@ -137,6 +139,14 @@ struct ExtendedKalmanSmoother::Workspace {
   double evaluateCandidate(problem::ThreadPool& pool);
 };
 
+void ExtendedKalmanSmoother::Workspace::readWeights() {
+  for (int t = 0; t + 1 < T; ++t) {
+    root_weight[t] = problem->transitionSqrtPrecision(t);
+    if (root_weight[t].size() != n) throw InputError("eks: transitionSqrtPrecision(" + std::to_string(t) + ") has the wrong size");
+    weight[t] = root_weight[t].cwiseAbs2();
+  }
+}
+
 void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, int threads) {
   if (problem == &p && problem_id == p.id() && static_cast<int>(data.size()) == threads && T == p.steps() &&
       n == p.stateDimension())
@@ -154,11 +164,6 @@ void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, 
   for (int w = 0; w < threads; ++w) data.push_back(p.createData());
   weight.assign(std::max(T - 1, 0), Eigen::VectorXd(n));
   root_weight = weight;
-  for (int t = 0; t + 1 < T; ++t) {
-    root_weight[t] = p.transitionSqrtPrecision(t);
-    if (root_weight[t].size() != n) throw InputError("eks: transitionSqrtPrecision(" + std::to_string(t) + ") has the wrong size");
-    weight[t] = root_weight[t].cwiseAbs2();
-  }
   lower.assign(T, Eigen::VectorXd(n));
   upper.assign(T, Eigen::VectorXd(n));
   for (int t = 0; t < T; ++t) p.stateDomain(t, lower[t], upper[t]);
@@ -585,6 +590,7 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
                                         const std::atomic<bool>* interrupt) {
   Workspace& ws = *workspace_;
   ws.prepare(problem, pool_->threads());
+  ws.readWeights();
   if (initial.rows() != ws.n || initial.cols() != ws.T)
     throw InputError("eks: the initial trajectory is " + std::to_string(initial.rows()) + " x " + std::to_string(initial.cols()) +
                      ", the problem needs " + std::to_string(ws.n) + " x " + std::to_string(ws.T));
@@ -702,6 +708,7 @@ Eigen::MatrixXd ExtendedKalmanSmoother::calcStep(const problem::ChainProblem& pr
                                                  double damping, double* predicted_decrease) {
   Workspace& ws = *workspace_;
   ws.prepare(problem, pool_->threads());
+  ws.readWeights();
   ws.states = states;
   std::fill(ws.cached.begin(), ws.cached.end(), 0);
   ws.linearizeAndFactorize(*pool_, damping, 0.0, {settings_.cost_curvature, settings_.transition_curvature});

@@ -26,7 +26,9 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
                                     const std::atomic<bool>* interrupt) {
   const scenario::Scenario& s = scenario_;
   auto started = std::chrono::steady_clock::now();
-  plan_.prior = s.simulator->predict(start, s.horizon_steps, risk, workspace_);
+  predict::SimulationState from = start;
+  predict::KinematicSimulator::startJoinBlend(from, s.receding_horizon.join_blend_steps);
+  plan_.prior = s.simulator->predict(from, s.horizon_steps, risk, workspace_);
   plan_.prediction_ms = millisecondsSince(started);
 
   started = std::chrono::steady_clock::now();

@@ -47,7 +47,8 @@ class BlockPlanner {
   /// `threads`: of the EKS, the caller's included (-1: the scenario's optimizer.eks.threads).
   explicit BlockPlanner(const scenario::Scenario& scenario, int threads = -1);
 
-  /// Predicts T_h steps from `start` with the risk held, optimizes, and returns the plan (valid
+  /// Predicts T_h steps from `start` with the risk held (its first steps blending from start's
+  /// last step: receding_horizon.join_blend_steps), optimizes, and returns the plan (valid
   /// until the next call). `previous`: the optimized states of the block before, which started
   /// T_s steps earlier (nullptr: none), for the warm start. `interrupt` is passed to the EKS.
   const BlockPlan& plan(const predict::SimulationState& start, double risk, const Eigen::MatrixXd* previous = nullptr,

@@ -145,6 +145,7 @@ void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState
   block->length = event == RiskEvent::Onset ? scenario_.block_steps : resumeSteps();
   block->streamed = true;
   block->risk = risk;
+  predict::KinematicSimulator::startJoinBlend(s, scenario_.receding_horizon.join_blend_steps);
   block->q.resize(live.q.size(), scenario_.horizon_steps);
   block->q.col(0) = s.q;
   launchSuccessor(*block, s, risk);

@@ -11,6 +11,9 @@ struct RecedingHorizonSettings {
   /// Steps of the predicted block that ends a reaction (0: block_steps / 4): the worker optimizes
   /// the block after it within this time, so the motion is optimal again soon after a release.
   int resume_steps = 0;
+  /// Steps over which a block's first steps blend from the velocity of the block before into
+  /// its own (KinematicSimulator::startJoinBlend; 0: off). Also --mode optimized.
+  int join_blend_steps = 8;
 };
 
 }  // namespace rhomp::horizon

@@ -79,6 +79,10 @@ void HorizonProblem::setPrior(const predict::Prediction& prior) {
       prior.states.size() != static_cast<std::size_t>(T) || prior.commands.size() != prior.states.size())
     throw InputError("horizon problem: the prior needs at least 2 steps with their states, commands and activations");
   prior_ = &prior;
+  const int blend = std::min(prior.join_steps, T - 1);
+  join_precision_.resize(static_cast<std::size_t>(std::max(blend, 0)), transition_precision_);
+  for (int t = 0; t < blend; ++t)
+    join_precision_[t].head(dof_) = transition_precision_.head(dof_) * std::sqrt(static_cast<double>(blend) / (t + 1));
   const robot::RobotModel& robot = simulator_.robot();
   robot::KinematicsData kinematics = robot.createData();
   prior_frames_.resize(T);
@@ -208,11 +212,17 @@ void HorizonProblem::reusePlacement(HorizonData& d, int t, const Eigen::Ref<cons
   d.placed_step = -1;  // the transition moves the workspace (finite differences) or recomputes the distances
 }
 
+/// The prediction's join blend at t (data of the prior: no derivative), and a_{t+1} = a_t.
+void HorizonProblem::addJoinBlend(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd& next) const {
+  if (prior_->join_offset.cols() > t) next.head(dof_) += prior_->join_offset.col(t);
+  next.tail(mps_) = x.tail(mps_);
+}
+
 void HorizonProblem::calcTransition(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
   HorizonData& d = static_cast<HorizonData&>(data);
   reusePlacement(d, t, x);
   transition_.calc(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_));
-  d.next.tail(mps_) = x.tail(mps_);
+  addJoinBlend(t, x, d.next);
 }
 
 void HorizonProblem::calcTransitionDiff(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
@@ -220,7 +230,7 @@ void HorizonProblem::calcTransitionDiff(problem::ChainData& data, int t, const E
   reusePlacement(d, t, x);
   transition_.calcDiff(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_),
                        d.transition_jacobian.leftCols(dof_), d.transition_jacobian.rightCols(mps_));
-  d.next.tail(mps_) = x.tail(mps_);
+  addJoinBlend(t, x, d.next);
 }
 
 void HorizonProblem::addCostCurvature(problem::ChainData& data, int, Eigen::Ref<Eigen::MatrixXd> hessian) const {

@@ -2,8 +2,11 @@
 /// @file
 /// The maximum-a-posteriori problem of eq. 11 over x_t = (q_t, a_t), t = 0 .. T_h - 1, around the
 /// prior of the kinematic prediction (Q, A):
-///  - transition q_{t+1} = f(q_t, a_t) (exactly the MP layer's RMRC step, optimize/transition.hpp)
-///    and a_{t+1} = a_t (the carried part of the state), with precisions sigma_q^-2, sigma_a^-2;
+///  - transition q_{t+1} = f(q_t, a_t) + b_t (exactly the MP layer's RMRC step,
+///    optimize/transition.hpp, and b_t the prior's join blend, Prediction::join_offset: the
+///    block's first steps continue the velocity of the block before, KinematicSimulator::
+///    startJoinBlend) and a_{t+1} = a_t (the carried part of the state), with precisions
+///    sigma_q^-2, sigma_a^-2;
 ///  - a named sum of state-cost terms (their residuals whitened by their precision schedules):
 ///      "similarity <link>"   6D pose of a frame against the prior's (position, then rotation log)
 ///      "similarity <joint>"  a joint against the prior's (the grasp joints)
@@ -112,7 +115,12 @@ class HorizonProblem final : public problem::ChainProblem {
   void calcCostDiff(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   void calcTransition(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   void calcTransitionDiff(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const override;
-  const Eigen::VectorXd& transitionSqrtPrecision(int) const override { return transition_precision_; }
+  /// sigma_q^-1, sigma_a^-1; over the prior's join blend (its first Prediction::join_steps = K
+  /// steps) sigma_q^-1 sqrt(K / (t + 1)): the EKS's departure from the blended MP step may grow
+  /// linearly over the blend instead of at once (continuity in velocity at the join).
+  const Eigen::VectorXd& transitionSqrtPrecision(int t) const override {
+    return t < static_cast<int>(join_precision_.size()) ? join_precision_[t] : transition_precision_;
+  }
   /// The exact curvature of f in the activations (their block of the Hessian): the RMRC step is
   /// rational in a (W = diag(a) inside N^-1), the part of f that Gauss-Newton models worst.
   /// The collision term's: sum_p w^2 c'(d_p) Hess d_p (CollisionModel::calcDistanceHessian).
@@ -147,6 +155,8 @@ class HorizonProblem final : public problem::ChainProblem {
   void evaluateCost(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x, bool derivatives) const;
   /// Kinematics at q and the object poses of step t, carried ones at the link poses.
   void placeRobotAndObjects(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& q) const;
+  /// next += the prior's join blend at t (Prediction::join_offset); next's activations = x's.
+  void addJoinBlend(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd& next) const;
   /// Tells the transition of (t, x) whether the last cost evaluation placed the robot there.
   void reusePlacement(HorizonData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const;
 
@@ -160,6 +170,7 @@ class HorizonProblem final : public problem::ChainProblem {
   int dof_, mps_, pairs_;
   std::vector<HorizonTerm> terms_;
   Eigen::VectorXd transition_precision_;
+  std::vector<Eigen::VectorXd> join_precision_;  ///< per t < the prior's join_steps
   std::vector<std::vector<Eigen::Isometry3d>> prior_frames_;  ///< per t, per frame: world pose of the prior
 };
 

@@ -55,10 +55,22 @@ void KinematicSimulator::advanceMotion(SimulationState& state, double risk, Simu
   motion_.calcActivations(state.motion, ws.motion);
 }
 
+void KinematicSimulator::startJoinBlend(SimulationState& state, int steps) {
+  state.join_step = 0;
+  state.join_steps = steps;
+  if (state.last_step.size() != state.q.size()) state.last_step = Eigen::VectorXd::Zero(state.q.size());
+}
+
 void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
   advanceMotion(state, risk, ws);
   rmrc_.calcStep(motion_, ws.motion, state.motion, ws.kinematics, ws.collision, dt_, ws.rmrc);
   rmrc_.applyStep(state.q, ws.rmrc, ws.next_q);
+  if (state.join_step < state.join_steps) {
+    if (state.join_step == 0) state.join_offset = state.last_step - (ws.next_q - state.q);
+    ws.next_q += (1.0 - static_cast<double>(state.join_step) / state.join_steps) * state.join_offset;
+    ++state.join_step;
+  }
+  state.last_step = ws.next_q - state.q;
   state.q = ws.next_q;
   state.t += dt_;
   robot_.calcKinematics(ws.kinematics, state.q);
@@ -68,6 +80,8 @@ void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWork
 void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q,
                                 SimulatorWorkspace& ws) const {
   advanceMotion(state, risk, ws);
+  state.last_step = next_q - state.q;
+  state.join_steps = 0;
   state.q = next_q;
   state.t += dt_;
   robot_.calcKinematics(ws.kinematics, state.q);
@@ -125,12 +139,16 @@ Prediction KinematicSimulator::predict(const SimulationState& start, int steps, 
   SimulationState state = start;
   prediction.states.reserve(steps);
   prediction.commands.reserve(steps);
+  prediction.join_offset = Eigen::MatrixXd::Zero(robot_.dof(), steps);
+  prediction.join_steps = std::max(0, start.join_steps - start.join_step);
   for (int t = 0; t < steps; ++t) {
     prediction.states.push_back(state);
     prediction.q.col(t) = state.q;
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
       prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
+    const bool blending = state.join_step < state.join_steps;
     step(state, risk, ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
+    if (blending) prediction.join_offset.col(t) = state.last_step - ws.rmrc.step;
     prediction.commands.push_back(state.motion);
     for (std::size_t i = 0; i < motion_.mps().size(); ++i) {
       prediction.activation(static_cast<Eigen::Index>(i), t) = ws.motion.mp_activation[i];

@@ -44,6 +44,10 @@ struct SimulationState {
   Eigen::VectorXd motion;                        ///< ODE state of the MotionModel
   motion::WorldState world;
   std::vector<Eigen::Isometry3d> grasp_offset;   ///< per object: its pose in the hand frame while grasped
+  /// Continuity in velocity where a block takes over (KinematicSimulator::startJoinBlend).
+  Eigen::VectorXd last_step;     ///< q_k - q_{k-1} of the last step (empty: none yet, at rest)
+  Eigen::VectorXd join_offset;   ///< the blend's Delta: the last step before the join - the MP step at it
+  int join_step = 0, join_steps = 0;  ///< the blend's next step and length (join_step >= join_steps: none)
 };
 
 /// Work memory of one simulator user (a run, a prediction thread).
@@ -67,6 +71,8 @@ struct Prediction {
   std::vector<Eigen::MatrixXd> offset;            ///< per MP: task offset e_i, dim x T
   std::vector<SimulationState> states;            ///< per t: the state before step t
   std::vector<Eigen::VectorXd> commands;          ///< per t: the ODE state RMRC used in step t (after its advance)
+  Eigen::MatrixXd join_offset;                    ///< dof x T: the join blend added to q_{t+1} in step t (0 after it)
+  int join_steps = 0;                             ///< the steps of the join blend left at the start
   SimulationState final_state;
 };
 
@@ -81,10 +87,18 @@ class KinematicSimulator {
   /// The start of a run: q, neurons at rest, MPs following the robot, objects where the
   /// collision model's environment puts them, nothing grasped.
   SimulationState initialState(const Eigen::VectorXd& q, SimulatorWorkspace& workspace) const;
-  /// One control step with the risk rho held.
+  /// One control step with the risk rho held: q_{t+1} = q_t + the RMRC step, plus the join
+  /// blend while one runs.
   void step(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
+  /// Starts the join blend of a block that takes over from `state` (the paper's Fig. 6, without
+  /// discontinuities: in velocity too). Its first `steps` steps add (1 - j / steps) Delta to the
+  /// RMRC step j, Delta = the state's last step - the RMRC step at the join: the first step
+  /// continues the executed velocity, and the difference fades linearly (Delta / steps per step),
+  /// each step a convex combination of the two, so within the velocity limits both respect.
+  /// 0 steps: none.
+  static void startJoinBlend(SimulationState& state, int steps);
   /// One control step executing a planned joint position: the ODE advances as in step(), RMRC is
-  /// not evaluated, q becomes `next_q`, and grasps follow the hand at `next_q`.
+  /// not evaluated, q becomes `next_q`, and grasps follow the hand at `next_q`. Ends a join blend.
   void stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q, SimulatorWorkspace& workspace) const;
   /// Puts the robot at `q` without a step (the ODE, t and the activations stay): grasped objects
   /// follow the hand, grasps and releases are evaluated there. For the measured state of a plant.

@@ -136,8 +136,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     if (options.observe) options.observe(k, state, rho);
     const bool was_disturbed = detector.active();
     const bool onset = detector.update(t, rho);
-    const horizon::RiskEvent event = onset ? horizon::RiskEvent::Onset
-                                     : (was_disturbed && !detector.active() ? horizon::RiskEvent::Release : horizon::RiskEvent::None);
+    const bool released = was_disturbed && !detector.active();
+    const horizon::RiskEvent event = onset ? horizon::RiskEvent::Onset : released ? horizon::RiskEvent::Release : horizon::RiskEvent::None;
     if (onset) {
       summary.reactions.push_back({"none", t, -1.0});
       reaction_step.push_back(k);

@@ -533,7 +533,7 @@ class Builder {
     if (r_.has(node, "receding_horizon")) {
       const YAML::Node n = node["receding_horizon"];
       const std::string k = key + ".receding_horizon";
-      r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps", "resume_steps"});
+      r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps", "resume_steps", "join_blend_steps"});
       r_.setEnclosing(n);
       horizon::RecedingHorizonSettings& h = s_.receding_horizon;
       if (r_.has(n, "modeled_reaction_ms")) h.modeled_reaction_ms = r_.nonNegative(n["modeled_reaction_ms"], k + ".modeled_reaction_ms");
@@ -546,6 +546,11 @@ class Builder {
         h.resume_steps = r_.integer(n["resume_steps"], k + ".resume_steps");
         if (h.resume_steps < 0 || h.resume_steps > s_.block_steps)
           r_.fail(n["resume_steps"], k + ".resume_steps", "must be in [0, block_steps] (0: block_steps / 4)");
+      }
+      if (r_.has(n, "join_blend_steps")) {
+        h.join_blend_steps = r_.integer(n["join_blend_steps"], k + ".join_blend_steps");
+        if (h.join_blend_steps < 0 || h.join_blend_steps > s_.horizon_steps)
+          r_.fail(n["join_blend_steps"], k + ".join_blend_steps", "must be in [0, horizon_steps] (0: no blend)");
       }
     }
     if (r_.has(node, "plant")) {

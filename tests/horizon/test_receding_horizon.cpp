@@ -81,6 +81,18 @@ TEST(RecedingHorizon, BlocksJoinContinuouslyAndDisturbancesStartReactionsOneStep
       if (v[j] > 0) {
         EXPECT_LE(std::abs(d.commands[k][j] - d.commands[k - 1][j]), v[j] * s.dt + 0.005) << "step " << k << " joint " << j;
       }
+  // ... and continuous in velocity at the joins: a block's first steps blend from the velocity of
+  // the block before (exactly for predicted blocks; the EKS may depart from the blend by a
+  // fraction of its transition's sigma per step).
+  for (const horizon::ExecutedBlock& b : blocks) {
+    const int k = b.start_step;
+    if (k == 0) continue;
+    const double change = ((d.commands[k + 1] - d.commands[k]) - (d.commands[k] - d.commands[k - 1])).cwiseAbs().maxCoeff() / s.dt;
+    if (b.source == horizon::BlockSource::Predicted)
+      EXPECT_LT(change, 1e-9) << "join at " << k;
+    else
+      EXPECT_LT(change, 0.25) << "join at " << k;
+  }
   // Reacting steps are the kinematic prediction: steps 40..80 came from the first reaction.
   for (int k = 40; k < 81; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Predicted) << k;
   for (int k = 141; k < 200; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Optimized) << k;
