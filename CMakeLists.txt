@@ -32,6 +32,17 @@ if(RHOMP_NATIVE_ARCH)
   endif()
 endif()
 
+# What code that includes rhomp's headers must be compiled with, rhomp's own and its users'
+# (exported as rhomp::abi): C++17, and the instruction set the libraries were built for. Eigen's
+# heap allocator follows the instruction set (with AVX it aligns to 32 bytes by hand, without it
+# uses malloc), so an Eigen vector allocated in rhomp and freed by its user must see the same one.
+add_library(rhomp_abi INTERFACE)
+target_compile_features(rhomp_abi INTERFACE cxx_std_17)
+if(RHOMP_NATIVE_ARCH AND RHOMP_COMPILER_HAS_MARCH_NATIVE)
+  target_compile_options(rhomp_abi INTERFACE -march=native)
+  target_compile_definitions(rhomp_abi INTERFACE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
@@ -43,6 +54,7 @@ include(cmake/RhompWarnings.cmake)
 add_subdirectory(solvers)
 add_subdirectory(src)
 add_subdirectory(validation)  # validation/CMakeLists.txt: the studies behind `rhomp validate`
+include(cmake/RhompInstall.cmake)
 
 if(BUILD_TESTING)
   enable_testing()

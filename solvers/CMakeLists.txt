@@ -3,8 +3,8 @@
 add_subdirectory(ode)
 
 add_library(rhomp_problem problem/chain_problem.cpp problem/thread_pool.cpp)
-target_include_directories(rhomp_problem PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rhomp_problem PUBLIC Eigen3::Eigen Threads::Threads)
+target_include_directories(rhomp_problem PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/rhomp>)
+target_link_libraries(rhomp_problem PUBLIC Eigen3::Eigen Threads::Threads rhomp_abi)
 rhomp_set_warnings(rhomp_problem)
 
 add_library(rhomp_eks eks/extended_kalman_smoother.cpp)

@@ -1,8 +1,9 @@
 # One library per layer; arrows point down (see ../shared/DESIGN.md).
 
 add_library(rhomp_common INTERFACE)
-target_include_directories(rhomp_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rhomp_common INTERFACE Eigen3::Eigen)
+target_include_directories(rhomp_common INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/rhomp>)
+target_link_libraries(rhomp_common INTERFACE Eigen3::Eigen rhomp_abi)
+
 # Lets tests forbid Eigen heap allocation in per-step code (Eigen::internal::set_is_malloc_allowed).
 # EIGEN_DONT_PARALLELIZE: Eigen stays single-threaded where OpenMP is on (rhomp parallelizes itself).
 target_compile_definitions(rhomp_common INTERFACE EIGEN_RUNTIME_NO_MALLOC EIGEN_DONT_PARALLELIZE)
@@ -64,7 +65,7 @@ rhomp_set_warnings(rhomp_horizon)
 # The replay page DIR/view.html (view/replay_page.hpp): its code is read from view/web, three.js
 # from the npm package pinned in view/web/package-lock.json, installed into the build tree by npm ci.
 set(RHOMP_VIEW_WEB_BUILD ${CMAKE_BINARY_DIR}/view-web)
-set(RHOMP_THREE_JS ${RHOMP_VIEW_WEB_BUILD}/node_modules/three/build/three.min.js)
+set(RHOMP_THREE_JS ${RHOMP_VIEW_WEB_BUILD}/node_modules/three/build/three.min.js CACHE INTERNAL "three.js of the replay page")
 file(MAKE_DIRECTORY ${RHOMP_VIEW_WEB_BUILD})
 find_program(RHOMP_NPM npm)
 if(RHOMP_NPM)
@@ -83,8 +84,13 @@ endif()
 add_custom_target(rhomp_view_web ALL DEPENDS ${RHOMP_THREE_JS})
 add_library(rhomp_view view/replay_page.cpp)
 target_link_libraries(rhomp_view PUBLIC rhomp_scenario PRIVATE nlohmann_json::nlohmann_json)
-target_compile_definitions(rhomp_view PRIVATE RHOMP_THREE_JS="${RHOMP_THREE_JS}"
-                                              RHOMP_VIEW_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/view/web")
+# rhomp's data folder in the build tree, laid out as the installed share/rhomp
+# (common/data_directory.hpp): links to the page's sources, three.js and the models.
+set(RHOMP_STAGED_DATA ${CMAKE_BINARY_DIR}/share/rhomp)
+file(MAKE_DIRECTORY ${RHOMP_STAGED_DATA})
+file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/view/web ${RHOMP_STAGED_DATA}/web SYMBOLIC)
+file(CREATE_LINK ${RHOMP_THREE_JS} ${RHOMP_STAGED_DATA}/three.min.js SYMBOLIC)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/models ${RHOMP_STAGED_DATA}/models SYMBOLIC)
 add_dependencies(rhomp_view rhomp_view_web)
 rhomp_set_warnings(rhomp_view)
 

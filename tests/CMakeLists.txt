@@ -71,3 +71,7 @@ set_tests_properties(test_replay_page_browser_meshes PROPERTIES SKIP_RETURN_CODE
 add_test(NAME test_notebooks
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/test_notebooks.py $<TARGET_FILE:rhomp> ${PROJECT_SOURCE_DIR})
 set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300)
+
+# The installed package (cmake --install): an outside project builds against it, and the
+# installed command runs from another folder.
+add_test(NAME test_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})

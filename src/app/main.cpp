@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   CLI::App* stiffness_command = validate_command->add_subcommand(
       "stiffness", "Integrators against the CTRNN and MP dynamics over tau and kappa: cells.csv, boundaries.csv, spectrum.csv, "
                    "summary.json, summary.md");
-  stiffness_command->add_option("scenario", stiffness.scenario, "Scenario file (YAML; default: the candy of the source tree)");
+  stiffness_command->add_option("scenario", stiffness.scenario, "Scenario file (YAML; default: models/scenarios/candy.yaml of rhomp's data folder)");
   stiffness_command->add_option("--out", stiffness.out, "Output folder (default results/<scenario name>/stiffness)");
   stiffness_command->add_option("--grid", stiffness.grid, "full, or small (the test suite's, seconds)")->capture_default_str();
   stiffness_command->add_option("--systems", stiffness.systems, "Any of neuron, network, hierarchy (default all)")->delimiter(',');

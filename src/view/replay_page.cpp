@@ -13,17 +13,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/data_directory.hpp"
 #include "common/input_error.hpp"
 #include "robot/collision_model.hpp"
 #include "robot/robot_model.hpp"
 #include "scenario/scenario.hpp"
 
-#ifndef RHOMP_THREE_JS
-#error "RHOMP_THREE_JS (path of three.min.js) must be defined"
-#endif
-#ifndef RHOMP_VIEW_WEB_DIR
-#error "RHOMP_VIEW_WEB_DIR (src/view/web) must be defined"
-#endif
 
 namespace rhomp::view {
 namespace {
@@ -280,9 +275,9 @@ ReplayPageInfo write(const std::string& run_dir, const scenario::Scenario* given
   data["timeline"] = {{"risk", risk}, {"skills", skill_series}, {"reaction", reaction}, {"reactions", reaction_names}};
 
   // The page: the template with the stylesheet, three.js, the data and the page's code.
-  const std::string web = RHOMP_VIEW_WEB_DIR;
+  const std::string web = dataPath("web");
   std::string page = readFile(web + "/replay.html", " (the replay page's template)");
-  const std::string three = readFile(RHOMP_THREE_JS, ": three.js not found there: run scripts/build.sh (it installs three with npm ci)");
+  const std::string three = readFile(dataPath("three.min.js"), ": three.js not found there: run scripts/build.sh (it installs three with npm ci)");
   std::string json = data.dump();
   for (std::size_t p = json.find("</"); p != std::string::npos; p = json.find("</", p + 2)) json.replace(p, 2, "<\\/");
   const std::string title = sc.name + " (" + data["mode"].get<std::string>() + ")";

@@ -4,9 +4,6 @@ target_include_directories(rhomp_validation_stiffness PUBLIC ${CMAKE_CURRENT_SOU
 target_link_libraries(rhomp_validation_stiffness
   PUBLIC rhomp_common rhomp_motion
   PRIVATE rhomp_scenario rhomp_risk nlohmann_json::nlohmann_json Threads::Threads)
-# The scenario of `rhomp validate stiffness` without one: the candy of this source tree.
-target_compile_definitions(rhomp_validation_stiffness
-  PRIVATE RHOMP_DEFAULT_STIFFNESS_SCENARIO="${PROJECT_SOURCE_DIR}/models/scenarios/candy.yaml")
 rhomp_set_warnings(rhomp_validation_stiffness)
 
 # The command lives in the rhomp executable (src/app/main.cpp calls app::runValidateStiffness).

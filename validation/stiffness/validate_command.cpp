@@ -4,13 +4,14 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "common/data_directory.hpp"
 #include "stiffness/stiffness.hpp"
 
 namespace rhomp::app {
 
 int runValidateStiffness(const ValidateStiffnessOptions& options) {
   validation::StiffnessOptions settings;
-  settings.scenario = options.scenario.empty() ? std::string(RHOMP_DEFAULT_STIFFNESS_SCENARIO) : options.scenario;
+  settings.scenario = options.scenario.empty() ? dataPath("models/scenarios/candy.yaml") : options.scenario;
   settings.out = options.out;
   settings.grid = options.grid;
   if (!options.systems.empty()) settings.systems = options.systems;

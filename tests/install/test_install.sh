@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The installed package, as another project and a user would meet it: installs the build tree
+# into a temporary prefix, builds tests/install/outside against it with find_package(rhomp),
+# runs that program and the installed `rhomp run` from an empty folder, and checks that the
+# installed command names no path of the source or build tree. Nothing outside the temporary
+# folder is written. Usage: test_install.sh BUILD_DIR SOURCE_DIR
+set -euo pipefail
+build=$(cd "$1" && pwd)
+source=$(cd "$2" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+echo "installed: $(du -sh "$work/prefix" | cut -f1) in $work/prefix"
+if grep -q -e "$source" -e "$build" "$work/prefix/bin/rhomp"; then
+  echo "error: the installed rhomp names a path of the source or build tree" >&2
+  exit 1
+fi
+
+cmake -S "$source/tests/install/outside" -B "$work/outside" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
+cmake --build "$work/outside" -j2 > "$work/build.log"
+
+mkdir "$work/elsewhere"
+cd "$work/elsewhere"
+"$work/outside/outside" "$work/prefix/share/rhomp"
+env -u RHOMP_DATA_DIR "$work/prefix/bin/rhomp" run "$work/prefix/share/rhomp/models/scenarios/candy.yaml" --mode reactive --plant kinematic
+for file in run.csv summary.json view.html; do
+  test -s "results/candy/$file" || { echo "error: the installed rhomp wrote no results/candy/$file" >&2; exit 1; }
+done
+echo "the installed package works from $work/elsewhere"
