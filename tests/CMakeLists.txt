@@ -32,6 +32,7 @@ rhomp_add_test(test_neuron_stability SOURCES motion/test_neuron_stability.cpp LI
 rhomp_add_test(test_rmrc SOURCES control/test_rmrc.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_closed_loop_run SOURCES run/test_closed_loop_run.cpp LIBS rhomp_run)
+rhomp_add_test(test_controller SOURCES run/test_controller.cpp LIBS rhomp_run rhomp_horizon)
 rhomp_add_test(test_receding_horizon SOURCES horizon/test_receding_horizon.cpp LIBS rhomp_horizon)
 rhomp_add_test(test_eks SOURCES solvers/test_eks.cpp LIBS rhomp_eks)
 rhomp_add_test(test_thread_pool SOURCES solvers/test_thread_pool.cpp LIBS rhomp_problem)

@@ -14,7 +14,6 @@
 #include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
 #include "plant/divergence.hpp"
-#include "risk/disturbance.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "view/replay_page.hpp"
 
@@ -41,47 +40,25 @@ double orderStatistic(std::vector<double> values, double fraction) {
   return values[index];
 }
 
-RunMode parseRunMode(const std::string& name) {
-  if (name == "reactive") return RunMode::Reactive;
-  if (name == "optimized") return RunMode::Optimized;
-  if (name == "rho") return RunMode::Rho;
-  throw InputError("--mode: '" + name + "' is not available (modes: reactive, optimized, rho)");
-}
-
-const char* toString(RunMode mode) {
-  switch (mode) {
-    case RunMode::Reactive: return "reactive";
-    case RunMode::Optimized: return "optimized";
-    case RunMode::Rho: return "rho";
-  }
-  return "?";
-}
-
 RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options, const std::string& out_dir) {
   const RunMode mode = options.mode;
-  if (mode == RunMode::Optimized && sc.horizon_steps <= sc.block_steps)
-    throw InputError(sc.file + ": parameters.horizon_steps (" + std::to_string(sc.horizon_steps) +
-                     ") must exceed parameters.block_steps (" + std::to_string(sc.block_steps) + ") for --mode optimized");
-  const predict::KinematicSimulator& simulator = *sc.simulator;
   const robot::RobotModel& robot = *sc.robot;
   const motion::MotionModel& motion = *sc.motion;
   const robot::CollisionModel& collision = *sc.collision;
-  std::unique_ptr<horizon::RecedingHorizonScheduler> scheduler;
-  if (mode == RunMode::Rho)
-    scheduler = std::make_unique<horizon::RecedingHorizonScheduler>(sc, options.realtime ? horizon::Clock::Wall : horizon::Clock::Simulated);
+  Controller controller(sc, {mode, options.realtime, options.observe});  // rho: plans the first block
+  const horizon::RecedingHorizonScheduler* scheduler = controller.scheduler();
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   std::ofstream csv(out_dir + "/run.csv");
   if (!csv) throw InputError(out_dir + ": cannot write run.csv there");
 
-  predict::SimulatorWorkspace workspace = simulator.createWorkspace();
-  predict::SimulationState state = simulator.initialState(sc.initial_q, workspace);
+  const predict::SimulationState& state = controller.state();
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
   plant->reset(state.q);
   plant::DivergenceMonitor divergence(robot, sc.plant.divergence);
+  robot::KinematicsData kinematics = robot.createData();
   robot::CollisionData distances = collision.createData();
-  scenario::HandSensor hand(sc);
-  risk::DisturbanceDetector detector(sc.disturbance);
+  scenario::HandSensor hand(sc);  // the scenario's human: the true hand and the tracker's samples
 
   // Header: named columns (DESIGN: every output names its columns).
   csv << "t";
@@ -109,77 +86,49 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.mode = toString(mode);
   summary.plant = plant::toString(options.plant);
   summary.realtime = options.realtime;
-  std::unique_ptr<horizon::BlockPlanner> planner;
-  if (mode == RunMode::Optimized) planner = std::make_unique<horizon::BlockPlanner>(sc);
-  const horizon::BlockPlan* plan = nullptr;
-  int block_start = 0;
   summary.min_distance_m = std::numeric_limits<double>::infinity();
   summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
   const int planned_steps = static_cast<int>(std::lround(sc.duration / sc.dt));
   int steps = planned_steps;  // fewer if the plant diverges
   // Grasp and release times are those of the target's object (else the first graspable's).
   const int tracked_object = sc.target ? sc.target->object
-                                       : (simulator.graspables().empty() ? -1 : simulator.graspables().front().object);
+                                       : (sc.simulator->graspables().empty() ? -1 : sc.simulator->graspables().front().object);
   std::vector<double> step_times;
   step_times.reserve(static_cast<std::size_t>(planned_steps));
   std::vector<int> reaction_step;  // per reaction: the control step it was detected at
   Eigen::VectorXd command = state.q, previous_command = state.q, velocity = Eigen::VectorXd::Zero(robot.dof()),
-                  new_velocity = velocity, prior_command_column = velocity;
+                  new_velocity = velocity;
   int optimized_steps = 0, quiet_steps = 0, quiet_optimized_steps = 0;
   double tracking_square_sum = 0.0;
-  // The first block is planned before the clock starts, with no disturbance known yet.
-  if (scheduler) scheduler->start(state, 0.0);
   const auto wall_start = std::chrono::steady_clock::now();
   for (int k = 0; k < planned_steps; ++k) {
     const double t = k * sc.dt;
-    const double rho = hand.sense(t, state.world);  // the human hand, the tracker, eq. 12
-    if (options.observe) options.observe(k, state, rho);
-    const bool was_disturbed = detector.active();
-    const bool onset = detector.update(t, rho);
-    const bool released = was_disturbed && !detector.active();
-    const horizon::RiskEvent event = onset ? horizon::RiskEvent::Onset : released ? horizon::RiskEvent::Release : horizon::RiskEvent::None;
+    // The human hand: where it is, and what the tracker gets; the controller senses the risk.
+    const scenario::HandSample sample = hand.observe(t);
+    if (sample.world_position) controller.setObjectPosition(sc.hand_object, *sample.world_position);
+    controller.step(t, plant->q(), sample.tracked);
+    const double rho = controller.risk();
+    const bool onset = controller.lastEvent() == DisturbanceEvent::Onset;
     if (onset) {
       summary.reactions.push_back({"none", t, -1.0});
       reaction_step.push_back(k);
     }
-
-    // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho).
-    bool optimized = false, block_join = false;
-    const Eigen::VectorXd* prior_command = nullptr;
-    if (planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
-      plan = &planner->plan(state, rho, plan ? &plan->result.states : nullptr);
-      block_start = k;
-      block_join = k > 0;
-      summary.blocks.push_back({state.t, plan->optimized ? "optimized" : "predicted", plan->result.sweeps,
+    const horizon::BlockPlan* plan = controller.plan();
+    if (controller.planStarted())
+      summary.blocks.push_back({plan->prior.states.front().t, plan->optimized ? "optimized" : "predicted", plan->result.sweeps,
                                 plan->result.accepted, plan->result.converged, plan->warm_started, false, plan->prediction_ms,
                                 plan->optimization_ms, plan->prior_objective, plan->result.initial_objective, plan->result.objective,
                                 0.0, plan->intervention_rad, plan->prior_touches_cost});
-    }
-    const auto started = std::chrono::steady_clock::now();
-    if (scheduler) {
-      const Eigen::VectorXd& next = scheduler->command(k, state, detector.heldRisk(rho), event);
-      optimized = scheduler->source() == horizon::BlockSource::Optimized;
-      block_join = k > 0 && scheduler->blockJoin();
-      prior_command = &scheduler->priorCommand();
-      simulator.stepTo(state, scheduler->blockRisk(), next, workspace);
-    } else if (plan) {
-      optimized = plan->optimized;
-      simulator.stepTo(state, rho, plan->q(k - block_start + 1), workspace);
-      prior_command_column = plan->prior.q.col(k - block_start + 1);
-      prior_command = &prior_command_column;
-    } else {
-      simulator.step(state, rho, workspace);
-    }
-    // The loop's computation: without a wait for the worker at a block join.
-    step_times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
-                         (scheduler ? 1000.0 * scheduler->lastWaitMs() : 0.0));
+    const bool optimized = controller.optimized(), block_join = controller.blockJoin();
+    const Eigen::VectorXd* prior_command = controller.priorCommand();
+    step_times.push_back(controller.computeMicroseconds());
     if (onset && mode == RunMode::Reactive) {  // the detecting tick's own command carries the risk
       summary.reactions.back().compute_ms = step_times.back() / 1000.0;
       summary.reactions.back().latency_ms = options.realtime ? summary.reactions.back().compute_ms : 0.0;
     }
     if (onset && mode == RunMode::Optimized)
       summary.reactions.back().latency_ms = 1000.0 * sc.dt * ((sc.block_steps - k % sc.block_steps) % sc.block_steps);
-    const ode::AdvanceStats& advance = workspace.last_advance;
+    const ode::AdvanceStats& advance = controller.lastAdvance();
     summary.ode_steps += advance.steps;
     summary.ode_rhs_evaluations += advance.rhs_evaluations;
     summary.ode_jacobian_evaluations += advance.jacobian_evaluations;
@@ -199,7 +148,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       steps = k;
       break;
     }
-    if (options.plant != plant::PlantKind::Kinematic) simulator.setJointPositions(state, plant->q(), workspace);
+    controller.measure(plant->q());
 
     // Evaluation (not timed): smoothness, tracking, exact distances below 0.2 m, limits, grasp
     // events, reactions.
@@ -217,13 +166,14 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     summary.peak_effort_ratio = std::max(summary.peak_effort_ratio, plant->peakEffortRatio());
     summary.max_limit_violation_rad = std::max(summary.max_limit_violation_rad, plant->limitViolation());
     optimized_steps += optimized;
-    if (!detector.active()) ++quiet_steps, quiet_optimized_steps += optimized;
+    if (!controller.disturbed()) ++quiet_steps, quiet_optimized_steps += optimized;
 
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
       distances.object_pose[o] = state.world.object_pose[o];
       distances.object_carrier[o] = state.world.carried_by[o];
     }
-    collision.calcDistances(workspace.kinematics, distances, 0.2);
+    robot.calcKinematics(kinematics, state.q);
+    collision.calcDistances(kinematics, distances, 0.2);
     double min_distance = std::numeric_limits<double>::infinity();
     int closest_pair = -1;
     for (std::size_t p = 0; p < distances.pair.size(); ++p) {
@@ -232,7 +182,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     }
     int margin_pairs = 0;
     summary.nondifferentiable_pair_steps +=
-        collision.countApproximateHessians(workspace.kinematics, distances, sc.rmrc->collisionParams().margin, &margin_pairs);
+        collision.countApproximateHessians(kinematics, distances, sc.rmrc->collisionParams().margin, &margin_pairs);
     summary.margin_pair_steps += margin_pairs;
     summary.min_distance_m = std::min(summary.min_distance_m, min_distance);
     summary.penetration_steps += min_distance < 0.0;
@@ -245,8 +195,8 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     std::string active = "none";
     double strongest = 0.5;
     for (const int skill : sc.reaction_skills)
-      if (workspace.motion.skill_activation[skill] > strongest)
-        strongest = workspace.motion.skill_activation[skill], active = motion.skills()[skill].name;
+      if (controller.signals().skill_activation[skill] > strongest)
+        strongest = controller.signals().skill_activation[skill], active = motion.skills()[skill].name;
     if (!summary.reactions.empty() && summary.reactions.back().t_start < 0 && active != "none") {
       summary.reactions.back().name = active;
       summary.reactions.back().t_start = state.t;
@@ -254,9 +204,9 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
 
     csv << state.t;
     for (int i = 0; i < robot.dof(); ++i) csv << "," << state.q[i];
-    for (const double a : workspace.motion.mp_activation) csv << "," << a;
-    for (const double a : workspace.motion.skill_activation) csv << "," << a;
-    for (const double g : workspace.motion.mp_g) csv << "," << g;
+    for (const double a : controller.signals().mp_activation) csv << "," << a;
+    for (const double a : controller.signals().skill_activation) csv << "," << a;
+    for (const double g : controller.signals().mp_g) csv << "," << g;
     for (int e = 0; e < motion.numNeurons(); ++e) csv << "," << state.motion[e];
     csv << "," << rho << "," << active;
     for (const auto& pose : state.world.object_pose) {
@@ -264,7 +214,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       csv << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z() << ","
           << rotation.w() << "," << rotation.x() << "," << rotation.y() << "," << rotation.z();
     }
-    const Eigen::Vector3d tracked = hand.tracker().initialized() ? hand.tracker().position() : Eigen::Vector3d::Constant(NAN);
+    const Eigen::Vector3d tracked = controller.tracker().initialized() ? controller.tracker().position() : Eigen::Vector3d::Constant(NAN);
     csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
         << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (optimized ? 1 : 0) << ","
         << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio();

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
-/// `rhomp run`: the closed loop, with the human hand tracked by the Kalman filter and the risk
-/// of eq. 12 fed into the CTRNNs (eq. 10). Modes:
+/// `rhomp run`: the closed loop of a Controller (run/controller.hpp) with the scenario's plant
+/// and its scripted human hand, tracked by the Kalman filter, the risk of eq. 12 fed into the
+/// CTRNNs (eq. 10). Modes:
 ///  - reactive: the MP layer alone (its RMRC step from the measured state gives the command);
 ///  - optimized: every T_s steps the horizon of T_h steps is predicted and optimized
 ///    (horizon/block_planner.hpp) with the clock stopped, and its first T_s joint positions are
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "plant/plant.hpp"
+#include "run/controller.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::run {
@@ -41,11 +43,6 @@ struct Reaction {
   double latency_ms = -1.0;
   double compute_ms = 0.0;  ///< reactive, rho: the computation of the reaction's first command [ms]
 };
-
-enum class RunMode { Reactive, Optimized, Rho };
-/// "reactive", "optimized" or "rho"; throws InputError naming the value otherwise.
-RunMode parseRunMode(const std::string& name);
-const char* toString(RunMode mode);
 
 struct RunOptions {
   RunMode mode = RunMode::Reactive;

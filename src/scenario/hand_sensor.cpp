@@ -8,22 +8,12 @@
 
 namespace rhomp::scenario {
 
-HandSensor::HandSensor(const Scenario& scenario)
-    : scenario_(scenario), tracker_(scenario.tracker), rng_(scenario.hand.seed), object_future_(scenario.risk_horizon_steps) {}
+HandRisk::HandRisk(const Scenario& scenario)
+    : scenario_(scenario), tracker_(scenario.tracker), object_future_(scenario.risk_horizon_steps) {}
 
-double HandSensor::sense(double t, motion::WorldState& world) {
+double HandRisk::update(const Eigen::Vector3d& sample, const motion::WorldState& world) {
   const Scenario& sc = scenario_;
   if (!sc.hand.present) return 0.0;
-  Eigen::Vector3d sample;
-  if (sc.hand.samples_are_tracked) {
-    sample = sc.hand.sampleAt(t);
-    if (sample.allFinite()) world.object_pose[sc.hand_object].translation() = sample;
-  } else {
-    const Eigen::Vector3d truth = sc.hand.positionAt(t);
-    world.object_pose[sc.hand_object].translation() = truth;
-    sample = truth + sc.hand.noise * Eigen::Vector3d(noise_(rng_), noise_(rng_), noise_(rng_));
-    if (sc.hand.inDropout(t)) sample.setConstant(std::numeric_limits<double>::quiet_NaN());
-  }
   tracker_.step(sc.dt, sample);
   if (!tracker_.initialized()) return 0.0;
   tracker_.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future_);
@@ -37,6 +27,31 @@ double HandSensor::sense(double t, motion::WorldState& world) {
   else
     for (const int object : sc.hand.risk_objects) riskTo(object);
   return rho;
+}
+
+HandSensor::HandSensor(const Scenario& scenario) : scenario_(scenario), risk_(scenario), rng_(scenario.hand.seed) {}
+
+HandSample HandSensor::observe(double t) {
+  const Scenario& sc = scenario_;
+  HandSample sample{std::nullopt, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())};
+  if (!sc.hand.present) return sample;
+  if (sc.hand.samples_are_tracked) {
+    sample.tracked = sc.hand.sampleAt(t);
+    if (sample.tracked.allFinite()) sample.world_position = sample.tracked;
+  } else {
+    const Eigen::Vector3d truth = sc.hand.positionAt(t);
+    sample.world_position = truth;
+    sample.tracked = truth + sc.hand.noise * Eigen::Vector3d(noise_(rng_), noise_(rng_), noise_(rng_));
+    if (sc.hand.inDropout(t)) sample.tracked.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+  return sample;
+}
+
+double HandSensor::sense(double t, motion::WorldState& world) {
+  if (!scenario_.hand.present) return 0.0;
+  const HandSample sample = observe(t);
+  if (sample.world_position) world.object_pose[scenario_.hand_object].translation() = *sample.world_position;
+  return risk_.update(sample.tracked, world);
 }
 
 }  // namespace rhomp::scenario

@@ -1,12 +1,15 @@
 #pragma once
 /// @file
-/// The human hand of a scenario as the closed loop senses it, step by step: its true path (or
-/// the tracked samples of a CSV) moves the hand object in the world, the Kalman filter gets a
-/// noisy or missing sample, and the risk of eq. 12 compares the filter's predicted hand
-/// trajectory over T_rho with each protected object (human_hand.risk_objects, default the
-/// graspables) held where it is. One run's sensor; the same noise
-/// sequence (the scenario's seed) in every run.
+/// The human hand as rhomp senses it.
+///  - HandRisk: the Kalman filter of the hand (risk/hand_tracker.hpp) fed with position samples
+///    (a missing or non-finite one is a dropout), and the risk of eq. 12 between the filter's
+///    predicted hand trajectory over T_rho and each protected object (human_hand.risk_objects,
+///    default the graspables) held where it is. What a controller has of the hand.
+///  - HandSensor: a scenario's scripted human: its true path (or the tracked samples of a CSV)
+///    places the hand object in the world, and the tracker gets a noisy or missing sample (the
+///    scenario's seed: the same noise sequence in every run); sense() feeds its HandRisk.
 
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -19,23 +22,47 @@ namespace rhomp::scenario {
 
 struct Scenario;
 
-class HandSensor {
+class HandRisk {
  public:
-  /// Keeps a reference to the scenario (it must outlive the sensor).
-  explicit HandSensor(const Scenario& scenario);
+  /// Keeps a reference to the scenario (it must outlive it).
+  explicit HandRisk(const Scenario& scenario);
 
-  /// At time t: moves the hand object in `world`, updates the tracker and returns the risk
-  /// (0 without a hand, or before the tracker has its first sample).
-  double sense(double t, motion::WorldState& world);
+  /// Advances the filter by dt with `sample` (non-finite: a dropout) and returns the risk against
+  /// the objects of `world` (0 without a hand in the scenario, or before the first sample).
+  double update(const Eigen::Vector3d& sample, const motion::WorldState& world);
 
   const risk::HandTracker& tracker() const { return tracker_; }
 
  private:
   const Scenario& scenario_;
   risk::HandTracker tracker_;
+  std::vector<Eigen::Vector3d> hand_future_, object_future_;
+};
+
+/// One sample of the scripted hand.
+struct HandSample {
+  std::optional<Eigen::Vector3d> world_position;  ///< where the hand object is (none: it stays)
+  Eigen::Vector3d tracked;                        ///< what the tracker gets (NaN: a dropout)
+};
+
+class HandSensor {
+ public:
+  /// Keeps a reference to the scenario (it must outlive the sensor).
+  explicit HandSensor(const Scenario& scenario);
+
+  /// The hand at time t: the true path's position and a noisy sample of it (NaN in a dropout);
+  /// a CSV of tracked samples gives the sample as both. Without a hand: nothing.
+  HandSample observe(double t);
+  /// observe(t), the hand object moved in `world`, and the risk of the sample.
+  double sense(double t, motion::WorldState& world);
+
+  const risk::HandTracker& tracker() const { return risk_.tracker(); }
+
+ private:
+  const Scenario& scenario_;
+  HandRisk risk_;
   std::mt19937 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};
-  std::vector<Eigen::Vector3d> hand_future_, object_future_;
 };
 
 }  // namespace rhomp::scenario

@@ -1,10 +1,11 @@
-// Uses installed rhomp as a library: forward kinematics of the humanoid, then 100 control steps
-// of the candy scenario's MP layer. Argument: rhomp's data folder (share/rhomp of the prefix).
+// Uses installed rhomp as a library: forward kinematics of the humanoid, then 100 steps of the
+// candy scenario's controller (reactive mode, the hand seen at a fixed place, the commands
+// executed exactly). Argument: rhomp's data folder (share/rhomp of the prefix).
 #include <iostream>
 
 #include "common/input_error.hpp"
-#include "predict/kinematic_simulator.hpp"
 #include "robot/robot_model.hpp"
+#include "run/controller.hpp"
 #include "scenario/scenario.hpp"
 
 int main(int argc, char** argv) {
@@ -21,11 +22,12 @@ int main(int argc, char** argv) {
     std::cout << "dof " << robot.dof() << ", r_hand_link at " << robot.linkPose(kinematics, hand).translation().transpose() << "\n";
 
     const rhomp::scenario::Scenario scenario = rhomp::scenario::loadScenario(data + "/models/scenarios/candy.yaml");
-    rhomp::predict::SimulatorWorkspace workspace = scenario.simulator->createWorkspace();
-    rhomp::predict::SimulationState state = scenario.simulator->initialState(scenario.initial_q, workspace);
-    for (int k = 0; k < 100; ++k) scenario.simulator->step(state, 0.0, workspace);
-    std::cout << "after 100 steps (t = " << state.t << " s): |q - q_0| = " << (state.q - scenario.initial_q).norm() << "\n";
-    return state.q.allFinite() && state.t > 2.4 ? 0 : 1;
+    rhomp::run::Controller controller(scenario, {rhomp::run::RunMode::Reactive});
+    Eigen::VectorXd q = scenario.initial_q;
+    for (int k = 0; k < 100; ++k) q = controller.step(k * scenario.dt, q, Eigen::Vector3d(1.4, -0.8, 1.0)).q;
+    std::cout << "after 100 controller steps: |q - q_0| = " << (q - scenario.initial_q).norm() << ", risk "
+              << controller.risk() << "\n";
+    return q.allFinite() && controller.steps() == 100 ? 0 : 1;
   } catch (const rhomp::InputError& error) {
     std::cerr << "outside: " << error.what() << "\n";
     return 1;

@@ -1,0 +1,136 @@
+#include "run/controller.hpp"
+
+#include <chrono>
+#include <limits>
+
+#include "common/input_error.hpp"
+#include "horizon/block_planner.hpp"
+#include "horizon/receding_horizon.hpp"
+#include "risk/disturbance.hpp"
+#include "scenario/hand_sensor.hpp"
+#include "scenario/scenario.hpp"
+
+namespace rhomp::run {
+
+RunMode parseRunMode(const std::string& name) {
+  if (name == "reactive") return RunMode::Reactive;
+  if (name == "optimized") return RunMode::Optimized;
+  if (name == "rho") return RunMode::Rho;
+  throw InputError("--mode: '" + name + "' is not available (modes: reactive, optimized, rho)");
+}
+
+const char* toString(RunMode mode) {
+  switch (mode) {
+    case RunMode::Reactive: return "reactive";
+    case RunMode::Optimized: return "optimized";
+    case RunMode::Rho: return "rho";
+  }
+  return "?";
+}
+
+struct Controller::Parts {
+  explicit Parts(const scenario::Scenario& scenario)
+      : workspace(scenario.simulator->createWorkspace()), hand(scenario), detector(scenario.disturbance) {}
+  predict::SimulatorWorkspace workspace;
+  scenario::HandRisk hand;
+  risk::DisturbanceDetector detector;
+  std::unique_ptr<horizon::BlockPlanner> planner;  ///< optimized mode
+  Eigen::VectorXd prior_column;                    ///< optimized mode: the plan's prior at the command's step
+};
+
+Controller::Controller(const scenario::Scenario& scenario, const Options& options) : scenario_(scenario), options_(options) {
+  const scenario::Scenario& sc = scenario;
+  if (options.mode == RunMode::Optimized && sc.horizon_steps <= sc.block_steps)
+    throw InputError(sc.file + ": parameters.horizon_steps (" + std::to_string(sc.horizon_steps) +
+                     ") must exceed parameters.block_steps (" + std::to_string(sc.block_steps) + ") for --mode optimized");
+  if (options.mode == RunMode::Rho)
+    scheduler_ = std::make_unique<horizon::RecedingHorizonScheduler>(sc, options.wall_clock ? horizon::Clock::Wall : horizon::Clock::Simulated);
+  parts_ = std::make_unique<Parts>(sc);
+  state_ = sc.simulator->initialState(sc.initial_q, parts_->workspace);
+  placed_.assign(state_.world.object_pose.size(), false);
+  command_.q = state_.q;
+  command_.qd = Eigen::VectorXd::Zero(state_.q.size());
+  if (options.mode == RunMode::Optimized) parts_->planner = std::make_unique<horizon::BlockPlanner>(sc);
+  // The first block is planned before the clock starts, with no disturbance known yet.
+  if (scheduler_) scheduler_->start(state_, 0.0);
+}
+
+Controller::~Controller() = default;
+
+const motion::MotionData& Controller::signals() const { return parts_->workspace.motion; }
+bool Controller::disturbed() const { return parts_->detector.active(); }
+const risk::HandTracker& Controller::tracker() const { return parts_->hand.tracker(); }
+const ode::AdvanceStats& Controller::lastAdvance() const { return parts_->workspace.last_advance; }
+
+void Controller::measure(const Eigen::Ref<const Eigen::VectorXd>& q_measured) {
+  if (q_measured.size() != state_.q.size() || !q_measured.allFinite()) {
+    ++rejected_measurements_;
+    return;
+  }
+  if (q_measured == state_.q) return;  // the command itself (a kinematic plant), or measured already
+  scenario_.simulator->setJointPositions(state_, q_measured, parts_->workspace);
+}
+
+void Controller::setObjectPosition(int object, const Eigen::Vector3d& position) {
+  if (object < 0 || object >= static_cast<int>(placed_.size()))
+    throw InputError("controller: no environment object " + std::to_string(object) + " (the scene has " +
+                     std::to_string(placed_.size()) + ")");
+  state_.world.object_pose[object].translation() = position;
+  placed_[object] = true;
+}
+
+const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd>& q_measured,
+                                const std::optional<Eigen::Vector3d>& hand) {
+  const scenario::Scenario& sc = scenario_;
+  const predict::KinematicSimulator& simulator = *sc.simulator;
+  Parts& p = *parts_;
+  const int k = steps_;
+  measure(q_measured);
+
+  // The hand: the tracker, eq. 12; a finite sample places the hand object unless the caller did.
+  const Eigen::Vector3d sample = hand ? *hand : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && sample.allFinite())
+    state_.world.object_pose[sc.hand_object].translation() = sample;
+  std::fill(placed_.begin(), placed_.end(), false);
+  risk_ = p.hand.update(sample, state_.world);
+  if (options_.observe) options_.observe(k, state_, risk_);
+  const bool was_disturbed = p.detector.active();
+  const bool onset = p.detector.update(t, risk_);
+  const bool released = was_disturbed && !p.detector.active();
+  event_ = onset ? DisturbanceEvent::Onset : released ? DisturbanceEvent::Release : DisturbanceEvent::None;
+
+  // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho).
+  optimized_ = block_join_ = plan_started_ = false;
+  prior_command_ = nullptr;
+  if (p.planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
+    plan_ = &p.planner->plan(state_, risk_, plan_ ? &plan_->result.states : nullptr);
+    block_start_ = k;
+    block_join_ = k > 0;
+    plan_started_ = true;
+  }
+  const auto started = std::chrono::steady_clock::now();
+  if (scheduler_) {
+    const horizon::RiskEvent risk_event = onset ? horizon::RiskEvent::Onset : released ? horizon::RiskEvent::Release : horizon::RiskEvent::None;
+    const Eigen::VectorXd& next = scheduler_->command(k, state_, p.detector.heldRisk(risk_), risk_event);
+    optimized_ = scheduler_->source() == horizon::BlockSource::Optimized;
+    block_join_ = k > 0 && scheduler_->blockJoin();
+    prior_command_ = &scheduler_->priorCommand();
+    simulator.stepTo(state_, scheduler_->blockRisk(), next, p.workspace);
+  } else if (plan_) {
+    optimized_ = plan_->optimized;
+    simulator.stepTo(state_, risk_, plan_->q(k - block_start_ + 1), p.workspace);
+    p.prior_column = plan_->prior.q.col(k - block_start_ + 1);
+    prior_command_ = &p.prior_column;
+  } else {
+    simulator.step(state_, risk_, p.workspace);
+  }
+  // The loop's computation: without a wait for the worker at a block join.
+  compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
+                (scheduler_ ? 1000.0 * scheduler_->lastWaitMs() : 0.0);
+  command_.qd = (state_.q - command_.q) / sc.dt;
+  command_.q = state_.q;
+  ++steps_;
+  return command_;
+}
+
+}  // namespace rhomp::run
