@@ -48,6 +48,7 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+include(GNUInstallDirs)
 include(cmake/RhompDependencies.cmake)
 include(cmake/RhompWarnings.cmake)
 

@@ -11,6 +11,8 @@ packages=(
   # test in headless Chromium; the notebooks (Debian's python3, /usr/bin/python3).
   nodejs chromium chromium-driver python3-selenium
   python3-numpy python3-matplotlib python3-nbformat python3-nbconvert python3-ipykernel
+  # The Python module (src/python) and its tests.
+  pybind11-dev python3-pybind11 python3-dev python3-pytest
 )
 
 # npm installs three.js into the build tree (src/CMakeLists.txt): a package of its own beside

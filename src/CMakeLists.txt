@@ -102,3 +102,21 @@ add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app
 target_link_libraries(rhomp PRIVATE rhomp_run rhomp_view rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(rhomp PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
 rhomp_set_warnings(rhomp)
+
+# The Python module `rhomp` (pybind11) for Debian's /usr/bin/python3: build/python/rhomp*.so,
+# installed into lib/python3/dist-packages. Built when pybind11-dev is installed.
+if(EXISTS /usr/bin/python3 AND NOT Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python of rhomp's module")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.6 CONFIG)
+if(Python3_FOUND AND pybind11_FOUND)
+  pybind11_add_module(rhomp_python NO_EXTRAS python/rhomp_module.cpp)
+  set_target_properties(rhomp_python PROPERTIES OUTPUT_NAME rhomp LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python
+                                                INSTALL_RPATH "$ORIGIN/../..")
+  target_link_libraries(rhomp_python PRIVATE rhomp_run rhomp_horizon rhomp_ipopt rhomp_eks rhomp_scenario rhomp_ode)
+  target_compile_definitions(rhomp_python PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
+  install(TARGETS rhomp_python LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
+else()
+  message(STATUS "pybind11 or Python 3 not found: no Python module (scripts/install_dependencies.sh installs them)")
+endif()

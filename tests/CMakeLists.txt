@@ -76,3 +76,12 @@ set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300)
 # The installed package (cmake --install): an outside project builds against it, and the
 # installed command runs from another folder.
 add_test(NAME test_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+
+# The Python module (src/python) against the C++ it wraps, in Debian's python3 with pytest.
+if(TARGET rhomp_python)
+  add_executable(eks_reference python/eks_reference.cpp)
+  target_link_libraries(eks_reference PRIVATE rhomp_scenario rhomp_eks nlohmann_json::nlohmann_json)
+  add_test(NAME test_python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(test_python PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;RHOMP_EXECUTABLE=$<TARGET_FILE:rhomp>;RHOMP_EKS_REFERENCE=$<TARGET_FILE:eks_reference>;RHOMP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()

@@ -27,4 +27,16 @@ env -u RHOMP_DATA_DIR "$work/prefix/bin/rhomp" run "$work/prefix/share/rhomp/mod
 for file in run.csv summary.json view.html; do
   test -s "results/candy/$file" || { echo "error: the installed rhomp wrote no results/candy/$file" >&2; exit 1; }
 done
+# The Python module of the prefix, its data found from where it is installed.
+if [ -d "$work/prefix/lib/python3/dist-packages" ]; then
+  env -u RHOMP_DATA_DIR PYTHONPATH="$work/prefix/lib/python3/dist-packages" /usr/bin/python3 - "$work/prefix" <<'PY'
+import os, sys
+import rhomp
+prefix = sys.argv[1]
+scenario = rhomp.load_scenario(os.path.join(prefix, "share/rhomp/models/scenarios/candy.yaml"))
+summary, columns = rhomp.run(scenario, mode="reactive", plant="kinematic", out="python-run")
+assert summary["steps"] == len(columns["t"]) and os.path.getsize("python-run/view.html") > 0
+print(f"python: rhomp {rhomp.__version__} from {os.path.dirname(rhomp.__file__)} ran {summary['steps']} steps")
+PY
+fi
 echo "the installed package works from $work/elsewhere"

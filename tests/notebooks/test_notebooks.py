@@ -61,7 +61,7 @@ def main():
         env = dict(os.environ, RHOMP_BIN=str(rhomp), RHOMP_SCENARIO=str(scenario),
                    RHOMP_EKS_ARGS="--cases 1 --horizon-steps 10 --ipopt-max-iterations 5 --hard-max-iterations 0",
                    RHOMP_STIFFNESS_GRID="small")
-        for key in ("RHOMP_STIFFNESS_ARGS", "RHOMP_RUN", "RHOMP_RUN_REACTIVE", "RHOMP_RUN_OPTIMIZED", "RHOMP_EKS_IPOPT", "RHOMP_STIFFNESS",
+        for key in ("RHOMP_STIFFNESS_ARGS", "RHOMP_RUN", "RHOMP_PYTHON", "RHOMP_EKS_IPOPT", "RHOMP_STIFFNESS",
                     "RHOMP_URDF", "RHOMP_FIGURES", "RHOMP_RESULTS"):
             env.pop(key, None)
         start = time.time()

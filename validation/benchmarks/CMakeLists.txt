@@ -6,7 +6,7 @@ target_compile_definitions(bench_robot PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURC
 rhomp_set_warnings(bench_robot)
 
 add_executable(bench_motion motion_benchmarks.cpp)
-target_link_libraries(bench_motion PRIVATE rhomp_scenario benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(bench_motion PRIVATE rhomp_scenario rhomp_run benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(bench_motion PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rhomp_set_warnings(bench_motion)
 

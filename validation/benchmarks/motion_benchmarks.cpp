@@ -1,10 +1,14 @@
 /// The MP layer on the candy scenario: one control step (ODE advance + RMRC + collision) and its
 /// parts, a kinematic prediction of 40 steps, and a reaction's first command. States are taken along the undisturbed run.
+/// BM_ControllerReactiveLoop: 1000 run::Controller steps of candy.yaml's reactive mode from its
+/// start, no hand seen, the commands executed exactly (validation/benchmarks/controller_step.py
+/// times the same loop from Python).
 /// Run: build/validation/benchmarks/bench_motion
 
 #include <benchmark/benchmark.h>
 
 #include "motion/hierarchy.hpp"
+#include "run/controller.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -41,6 +45,20 @@ void BM_CandyControlStep(benchmark::State& bench) {
   }
 }
 BENCHMARK(BM_CandyControlStep);
+
+void BM_ControllerReactiveLoop(benchmark::State& bench) {
+  const scenario::Scenario s = scenario::loadScenario(std::string(RHOMP_SOURCE_DIR) + "/models/scenarios/candy.yaml");
+  for (auto _ : bench) {
+    bench.PauseTiming();
+    run::Controller controller(s, {run::RunMode::Reactive});
+    Eigen::VectorXd q = s.initial_q;
+    bench.ResumeTiming();
+    for (int k = 0; k < 1000; ++k) q = controller.step(k * s.dt, q, std::nullopt).q;
+    benchmark::DoNotOptimize(q.data());
+  }
+  bench.counters["us_per_step"] = benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_ControllerReactiveLoop)->Unit(benchmark::kMillisecond);
 
 /// The parts of a step, at the same states.
 void BM_StepPart(benchmark::State& bench, int part) {
