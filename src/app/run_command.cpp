@@ -2,10 +2,14 @@
 /// `rhomp run SCENARIO [--mode reactive|optimized|rho] [--plant kinematic|dynamic] [--realtime] [--out DIR] [--json]`.
 
 #include <chrono>
+#include <cmath>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "app/commands.hpp"
 #include "common/input_error.hpp"
+#include "common/progress.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -20,8 +24,16 @@ int runScenario(const RunOptions& options) {
   printMessages(scenario.robot->description());
   for (const std::string& warning : scenario.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   const std::string out = options.out.empty() ? "results/" + scenario.name : options.out;
+  Progress progress(std::cerr, scenario.name + " " + options.mode, scenario.duration);
+  run_options.observe = [&](int k, const predict::SimulationState&, double) {
+    if (k % 20 != 0) return;  // every half second of simulated time (at dt = 25 ms)
+    std::ostringstream what;
+    what << "t = " << std::fixed << std::setprecision(1) << k * scenario.dt << " / " << scenario.duration << " s simulated";
+    progress.update(k * scenario.dt, what.str());
+  };
   const auto started = std::chrono::steady_clock::now();
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
+  progress.finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   std::cout << (options.json ? run::summaryJson(summary) + "\n" : run::summaryText(summary, wall_s));
   for (const std::string& warning : summary.warnings) std::cerr << "rhomp: warning: " << warning << "\n";

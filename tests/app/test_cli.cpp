@@ -6,11 +6,13 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/progress.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -63,6 +65,27 @@ TEST(Cli, RunPrintsAShortSummaryOrTheJson) {
   const CommandResult json = runRhomp("run " + scenario.path() + " --plant kinematic --json --out " + out);
   EXPECT_EQ(json.exit_code, 0) << json.err;
   EXPECT_EQ(nlohmann::json::parse(json.out)["steps"], 40);
+}
+
+TEST(Cli, ProgressIsOneLineOnATerminalAndATenthPerLineElsewhere) {
+  std::ostringstream log;
+  rhomp::Progress plain(log, "job", 100.0, false);
+  for (int done = 0; done <= 100; ++done) plain.update(done, "at " + std::to_string(done));
+  const std::string text = log.str();
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 10) << text;  // at 10, 20, ..., 100
+  EXPECT_NE(text.find("job: at 10, ETA "), std::string::npos) << text;
+  EXPECT_NE(text.find("job: at 100\n"), std::string::npos) << text;  // done: no ETA
+  EXPECT_EQ(text.find('\r'), std::string::npos);
+
+  std::ostringstream terminal;
+  rhomp::Progress line(terminal, "job", 10.0, true);
+  line.update(0.0, "start");
+  line.update(10.0, "done");  // the last update always shows
+  line.finish();
+  const std::string shown = terminal.str();
+  EXPECT_EQ(shown.find('\n'), std::string::npos) << shown;
+  EXPECT_NE(shown.find("\rjob: done\x1b[K"), std::string::npos) << shown;
+  EXPECT_EQ(shown.substr(shown.size() - 4), "\r\x1b[K");
 }
 
 TEST(Cli, VersionIsTheProjects) {

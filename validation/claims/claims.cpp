@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/progress.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
@@ -70,7 +71,13 @@ ClaimsRun runMode(const scenario::Scenario& s, run::RunMode mode, const std::str
   progress << "claims: " << run::toString(mode) << " (dynamic plant, simulated clock) ..." << std::flush;
   const auto started = std::chrono::steady_clock::now();
   ClaimsRun result;
-  result.summary = run::runClosedLoop(s, {mode, plant::PlantKind::Dynamic, false}, dir);
+  run::RunOptions options{mode, plant::PlantKind::Dynamic, false};
+  Progress pace(progress, std::string("claims: ") + run::toString(mode), s.duration);
+  options.observe = [&](int k, const predict::SimulationState&, double) {
+    if (k % 20 == 0) pace.update(k * s.dt, "t = " + number(k * s.dt) + " / " + number(s.duration) + " s simulated");
+  };
+  result.summary = run::runClosedLoop(s, options, dir);
+  pace.finish();
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   readClosestPair(dir + "/run.csv", result);
   const run::RunSummary& r = result.summary;

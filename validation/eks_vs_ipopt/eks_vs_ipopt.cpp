@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/progress.hpp"
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
 #include "eks/extended_kalman_smoother.hpp"
@@ -361,6 +362,9 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   summary.horizon_steps = options.horizon_steps > 0 ? options.horizon_steps : first.horizon_steps;
   summary.threads = threads;
   summary.hessian = ipopt::toString(options.hessian);
+  const int selected = options.only_cases.empty() ? options.cases : static_cast<int>(options.only_cases.size());
+  const Progress pace(progress, "eks-ipopt", selected);  // the ETA of each case's line
+  int solved = 0;
   std::mt19937 rng(options.seed);
   std::normal_distribution<double> offset_noise(0.0, 1.0);
   for (int i = 0; i < options.cases; ++i) {
@@ -441,7 +445,7 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     if (c.hard_solved)
       progress << "; hard J " << number(c.objective_hard, 6) << ", d_min " << number(c.min_distance_hard) << " m ("
                << c.hard_iterations << " iterations, " << number(c.time_hard_ms, 4) << " ms, " << c.hard_status << ")";
-    progress << std::endl;
+    progress << pace.eta(++solved) << std::endl;
     summary.cases.push_back(c);
   }
   computeStatistics(summary);

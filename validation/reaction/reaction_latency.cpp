@@ -14,6 +14,7 @@
 
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
+#include "common/progress.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -174,6 +175,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
   std::mt19937 rng(options.seed);
   std::uniform_real_distribution<double> shift(0.0, block_time);
   const std::string prepass = out + "/runs/prepass";
+  const Progress pace(progress, "reaction", options.trials);  // the ETA of each trial's line
   for (int i = 0; i < options.trials; ++i) {
     const auto trial_started = std::chrono::steady_clock::now();
     ReactionTrial trial;
@@ -212,7 +214,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
       progress << ", " << trial.reaction;
     }
     progress << ", " << trial.realtime_overruns << " overruns" << (trial.detected && !trial.on_time ? " (late at the detection)" : "")
-             << ", " << number(trial.wall_s) << " s wall" << std::endl;
+             << ", " << number(trial.wall_s) << " s wall" << pace.eta(i + 1) << std::endl;
     summary.trials.push_back(trial);
   }
   std::filesystem::remove_all(prepass, ec);

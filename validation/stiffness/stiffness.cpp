@@ -23,6 +23,7 @@
 
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
+#include "common/progress.hpp"
 #include "motion/neuron_stability.hpp"
 #include "scenario/scenario.hpp"
 #include "stiffness/replay.hpp"
@@ -342,6 +343,8 @@ ReplayOutcome runReplayJob(const ReplayJob& job, const KinematicRecord& record, 
 void runJobs(std::size_t count, int threads, const std::function<std::string(std::size_t)>& job, std::ostream& progress) {
   std::atomic<std::size_t> next{0};
   std::atomic<bool> stop{false};
+  const Progress pace(progress, "stiffness", static_cast<double>(count));  // the ETA of each job's line
+  std::size_t done = 0;
   std::mutex mutex;
   std::exception_ptr error;
   auto work = [&] {
@@ -350,7 +353,8 @@ void runJobs(std::size_t count, int threads, const std::function<std::string(std
       try {
         const std::string line = job(i);
         const std::lock_guard<std::mutex> lock(mutex);
-        progress << line << " (" << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2) << " s)\n";
+        progress << line << " (" << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2)
+                 << " s" << pace.eta(static_cast<double>(++done)) << ")\n";
       } catch (...) {
         const std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();
