@@ -109,6 +109,10 @@ class RecedingHorizonScheduler {
   /// risk, so that its state at the block's end is the state the next block was planned from.
   double blockRisk() const { return current_.risk; }
   bool blockJoin() const { return block_join_; }
+  /// The executing block's commanded q (dof x T_h; a streamed block's columns up to the last
+  /// command) and, for an optimized block, its MP prior (else empty).
+  const Eigen::MatrixXd& currentBlockQ() const { return current_.q; }
+  const Eigen::MatrixXd& currentBlockPrior() const { return current_.prior; }
 
   const std::vector<ExecutedBlock>& blocks() const { return executed_; }
   const std::vector<Interruption>& interruptions() const { return interruptions_; }

@@ -318,6 +318,11 @@ PYBIND11_MODULE(rhomp, m) {
                                const auto& a = c.signals().mp_activation;
                                return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.size())));
                              })
+      .def_property_readonly("active_reaction", &run::Controller::activeReaction)
+      .def_property_readonly("block_trajectory", [](const run::Controller& c) { return Eigen::MatrixXd(c.blockTrajectory()); },
+                             "The current block's commanded q (dof x T_h)")
+      .def_property_readonly("block_prior", [](const run::Controller& c) { return Eigen::MatrixXd(c.blockPrior()); },
+                             "The current block's MP prior (empty for a predicted block)")
       .def_property_readonly("compute_us", &run::Controller::computeMicroseconds);
 
   py::class_<scenario::HandSensor>(m, "HandSensor", "The scenario's scripted human hand (its true path and the tracker's noisy samples)")

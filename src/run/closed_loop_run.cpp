@@ -192,11 +192,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       if (!state.world.grasped[tracked_object] && summary.grasp_time_s >= 0 && summary.release_time_s < 0)
         summary.release_time_s = state.t;
     }
-    std::string active = "none";
-    double strongest = 0.5;
-    for (const int skill : sc.reaction_skills)
-      if (controller.signals().skill_activation[skill] > strongest)
-        strongest = controller.signals().skill_activation[skill], active = motion.skills()[skill].name;
+    const std::string& active = controller.activeReaction();
     if (!summary.reactions.empty() && summary.reactions.back().t_start < 0 && active != "none") {
       summary.reactions.back().name = active;
       summary.reactions.back().t_start = state.t;

@@ -36,6 +36,7 @@ struct Controller::Parts {
   risk::DisturbanceDetector detector;
   std::unique_ptr<horizon::BlockPlanner> planner;  ///< optimized mode
   Eigen::VectorXd prior_column;                    ///< optimized mode: the plan's prior at the command's step
+  Eigen::MatrixXd empty;                           ///< the block trajectories of the reactive mode
 };
 
 Controller::Controller(const scenario::Scenario& scenario, const Options& options) : scenario_(scenario), options_(options) {
@@ -61,6 +62,18 @@ const motion::MotionData& Controller::signals() const { return parts_->workspace
 bool Controller::disturbed() const { return parts_->detector.active(); }
 const risk::HandTracker& Controller::tracker() const { return parts_->hand.tracker(); }
 const ode::AdvanceStats& Controller::lastAdvance() const { return parts_->workspace.last_advance; }
+
+Eigen::Ref<const Eigen::MatrixXd> Controller::blockTrajectory() const {
+  if (scheduler_) return scheduler_->currentBlockQ();
+  if (plan_) return plan_->optimized ? plan_->result.states.topRows(plan_->prior.q.rows()) : plan_->prior.q;
+  return parts_->empty;
+}
+
+Eigen::Ref<const Eigen::MatrixXd> Controller::blockPrior() const {
+  if (scheduler_) return scheduler_->currentBlockPrior();
+  if (plan_) return plan_->prior.q;
+  return parts_->empty;
+}
 
 void Controller::measure(const Eigen::Ref<const Eigen::VectorXd>& q_measured) {
   if (q_measured.size() != state_.q.size() || !q_measured.allFinite()) {
@@ -127,6 +140,12 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   // The loop's computation: without a wait for the worker at a block join.
   compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
                 (scheduler_ ? 1000.0 * scheduler_->lastWaitMs() : 0.0);
+  const motion::MotionData& signals = p.workspace.motion;
+  const std::string* active = nullptr;
+  double strongest = 0.5;
+  for (const int skill : sc.reaction_skills)
+    if (signals.skill_activation[skill] > strongest) strongest = signals.skill_activation[skill], active = &sc.motion->skills()[skill].name;
+  active_reaction_ = active ? *active : "none";
   command_.qd = (state_.q - command_.q) / sc.dt;
   command_.q = state_.q;
   ++steps_;

@@ -86,6 +86,8 @@ class Controller {
   /// The MP layer's signals of the last step: activations, goal distances, task offsets.
   const motion::MotionData& signals() const;
   double risk() const { return risk_; }                  ///< eq. 12 at the last step
+  /// The reaction skill (scenario reactions) whose activation is above 0.5, the strongest; "none".
+  const std::string& activeReaction() const { return active_reaction_; }
   bool disturbed() const;                                 ///< a disturbance is active
   DisturbanceEvent lastEvent() const { return event_; }  ///< of the last step
   const risk::HandTracker& tracker() const;
@@ -94,6 +96,11 @@ class Controller {
   bool blockJoin() const { return block_join_; }
   /// The MP prediction's q at the command's step (optimized, rho: the block's prior), else null.
   const Eigen::VectorXd* priorCommand() const { return prior_command_; }
+  /// The current block's commanded joint positions and its MP prior (dof x T_h, column j for the
+  /// block's step j; empty prior for a predicted block; a streamed reaction's columns are
+  /// computed up to the current step). Empty in the reactive mode.
+  Eigen::Ref<const Eigen::MatrixXd> blockTrajectory() const;
+  Eigen::Ref<const Eigen::MatrixXd> blockPrior() const;
   /// optimized: the plan of the current block; rho: the scheduler (blocks, interruptions).
   const horizon::BlockPlan* plan() const { return plan_; }
   bool planStarted() const { return plan_started_; }  ///< optimized: the last step planned a block
@@ -117,6 +124,7 @@ class Controller {
   int steps_ = 0, block_start_ = 0, rejected_measurements_ = 0;
   double risk_ = 0.0, compute_us_ = 0.0;
   DisturbanceEvent event_ = DisturbanceEvent::None;
+  std::string active_reaction_ = "none";
   bool optimized_ = false, block_join_ = false, plan_started_ = false;
   const Eigen::VectorXd* prior_command_ = nullptr;
   const horizon::BlockPlan* plan_ = nullptr;

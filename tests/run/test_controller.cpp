@@ -78,8 +78,10 @@ TEST(Controller, AMissingOrNanHandIsADropoutAndASampleMovesTheHand) {
   EXPECT_TRUE(controller.state().world.object_pose[s.hand_object].translation().isApprox(near_cup));
   EXPECT_EQ(controller.lastEvent(), run::DisturbanceEvent::None);
   EXPECT_TRUE(controller.disturbed());  // since the first step over the onset risk
+  for (int k = 10; k < 40 && controller.activeReaction() == "none"; ++k) q = controller.step(k * s.dt, q, near_cup).q;
+  EXPECT_EQ(controller.activeReaction(), "cover_right");  // the cup on the right, not grasped
   // Dropouts: the filter predicts (the hand still at the cup), the hand object stays.
-  for (int k = 10; k < 14; ++k) {
+  for (int k = 40; k < 44; ++k) {
     q = controller.step(k * s.dt, q, k % 2 ? std::optional<Eigen::Vector3d>() : Eigen::Vector3d::Constant(NAN)).q;
     EXPECT_GT(controller.risk(), 0.9) << k;
     EXPECT_TRUE(controller.state().world.object_pose[s.hand_object].translation().isApprox(near_cup)) << k;
@@ -87,7 +89,7 @@ TEST(Controller, AMissingOrNanHandIsADropoutAndASampleMovesTheHand) {
   // The caller may place the hand (the truth) while the tracker gets another sample.
   const Eigen::Vector3d far(1.4, -0.8, 1.0);
   controller.setObjectPosition(s.hand_object, far);
-  controller.step(14 * s.dt, q, near_cup);
+  controller.step(44 * s.dt, q, near_cup);
   EXPECT_TRUE(controller.state().world.object_pose[s.hand_object].translation().isApprox(far));
   EXPECT_THROW(controller.setObjectPosition(99, far), InputError);
 }
@@ -112,6 +114,14 @@ TEST(Controller, ALoopOfStepsIsWhatRunExecutes) {
   ASSERT_NE(controller.scheduler(), nullptr);
   EXPECT_EQ(static_cast<int>(controller.scheduler()->interruptions().size()), summary.interruptions);
   EXPECT_EQ(controller.scheduler()->blocks().size(), summary.blocks.size());
+  // The last block: optimized, with its prior; the command is its column for the step reached.
+  EXPECT_TRUE(controller.optimized());
+  ASSERT_EQ(controller.blockTrajectory().cols(), s.horizon_steps);
+  ASSERT_EQ(controller.blockPrior().cols(), s.horizon_steps);
+  const int j = steps - controller.scheduler()->blocks().back().start_step;
+  EXPECT_EQ(controller.blockTrajectory().col(j), q);
+  EXPECT_EQ(*controller.priorCommand(), controller.blockPrior().col(j));
+  EXPECT_EQ(controller.activeReaction(), "none");  // the third reaction is over at the end
   // The last row of run.csv holds the run's last q (6 significant digits).
   std::istringstream rows(test::readFile(dir.dir() + "/run.csv"));
   std::string header, row, last;
