@@ -85,3 +85,27 @@ TEST(ClaimsValidation, BadInputIsAClearError) {
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--duration must be a non-negative time"), std::string::npos) << err;
 }
+
+TEST(ClaimsValidation, DisturbancesArePairedByTheirDetectionNotTheirOrder) {
+  validation::ClaimsResult result;
+  result.reactive.summary.mode = "reactive";
+  result.rho.summary.mode = "rho";
+  result.reactive.summary.reactions = {{"cover_right", 1.425, 1.8, 0.0}, {"retract", 11.975, 12.8, 0.0}, {"cover_left", 26.7, 27.0, 0.0}};
+  // rho detects the second reach again after its reaction ended (14.1 s), and reacts 25 ms later.
+  result.rho.summary.reactions = {
+      {"cover_right", 1.425, 1.7, 25.0}, {"retract", 11.975, 13.1, 25.0}, {"retract", 14.1, 14.3, 25.0}, {"cover_left", 26.7, 26.95, 25.0}};
+  std::vector<std::pair<std::string, std::string>> disturbances;  // (reactive, rho) of each disturbance row
+  for (const validation::ClaimsRow& row : validation::claimsRows(result))
+    if (row.quantity.rfind("disturbance ", 0) == 0 && row.quantity.find(": reaction") != std::string::npos) {
+      disturbances.emplace_back(row.reactive, row.rho);
+      if (row.reactive != "-" && row.rho != "-") EXPECT_EQ(row.better, "reactive") << row.quantity;  // 0 ms against 25 ms
+      else EXPECT_EQ(row.better, "n/a") << row.quantity;
+    }
+  ASSERT_EQ(disturbances.size(), 4u);
+  for (const std::size_t paired : {0u, 1u, 3u}) {
+    EXPECT_NE(disturbances[paired].first, "-") << paired;
+    EXPECT_EQ(disturbances[paired].first.substr(0, 8), disturbances[paired].second.substr(0, 8)) << paired;  // the same skill
+  }
+  EXPECT_EQ(disturbances[2].first, "-");
+  EXPECT_EQ(disturbances[2].second.substr(0, 7), "retract");
+}

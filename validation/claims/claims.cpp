@@ -67,6 +67,9 @@ void readClosestPair(const std::string& csv_path, ClaimsRun& run) {
   }
 }
 
+/// Disturbances of the two modes detected within this time [s] are the same reach.
+constexpr double kPairingWindow = 1.0;
+
 ClaimsRun runMode(const scenario::Scenario& s, run::RunMode mode, const std::string& dir, std::ostream& progress) {
   progress << "claims: " << run::toString(mode) << " (dynamic plant, simulated clock) ..." << std::flush;
   const auto started = std::chrono::steady_clock::now();
@@ -99,75 +102,6 @@ std::string velocityAt(double value, const run::RunSummary::Where& where) {
 std::string reactionText(const run::Reaction& r) {
   return r.name + ", detected " + fixed(r.t_risk, 3) + " s, latency " + (r.latency_ms >= 0 ? number(r.latency_ms, 3) + " ms" : std::string("-")) +
          " (computed in " + number(r.compute_ms, 3) + " ms)";
-}
-
-std::vector<ClaimsRow> makeRows(const ClaimsResult& c) {
-  const run::RunSummary& a = c.reactive.summary;
-  const run::RunSummary& b = c.rho.summary;
-  std::vector<ClaimsRow> rows;
-  const std::string p1 = "1 continuous optimization", p2 = "2 future horizon (collisions, limits)",
-                    p3 = "3 full movement optimized (task, smoothness)", p4 = "4 interruptible (reaction)";
-  const std::string collision_claim = "no collision: the optimization keeps the robot and the cup off the obstacle and itself (Fig. 7, images 6, 9, 10)";
-
-  rows.push_back({p2, "steps in penetration", std::to_string(a.penetration_steps), std::to_string(b.penetration_steps), collision_claim,
-                  better(a.penetration_steps, b.penetration_steps, false, 0.0)});
-  rows.push_back({p2, "minimum distance [m] (pair, time)",
-                  fixed(a.min_distance_m, 4) + " (" + c.reactive.closest_pair + ", " + fixed(c.reactive.closest_t, 3) + " s)",
-                  fixed(b.min_distance_m, 4) + " (" + c.rho.closest_pair + ", " + fixed(c.rho.closest_t, 3) + " s)", collision_claim,
-                  better(a.min_distance_m, b.min_distance_m, true, 1e-4)});
-  rows.push_back({p2, "minimum joint-limit margin [rad] (< 0: beyond a limit)", fixed(a.min_joint_limit_margin_rad, 4),
-                  fixed(b.min_joint_limit_margin_rad, 4), "joint limits avoided (a cost term of eq. 11)",
-                  better(a.min_joint_limit_margin_rad, b.min_joint_limit_margin_rad, true, 1e-4)});
-  rows.push_back({p2, "max joint-limit violation of the plant [rad]", fixed(a.max_limit_violation_rad, 4), fixed(b.max_limit_violation_rad, 4),
-                  "joint limits avoided", better(a.max_limit_violation_rad, b.max_limit_violation_rad, false, 1e-4)});
-
-  rows.push_back({p3, "max joint velocity change over all steps [rad/s] (joint, time)",
-                  velocityAt(a.max_joint_velocity_change, a.max_velocity_change_at), velocityAt(b.max_joint_velocity_change, b.max_velocity_change_at),
-                  "a smooth movement without discontinuities (Fig. 6)", better(a.max_joint_velocity_change, b.max_joint_velocity_change, false, 1e-3)});
-  rows.push_back({p3, "max joint velocity change at block joins [rad/s] (joint, time)", "- (no blocks)",
-                  b.max_joint_velocity_jump >= 0 ? velocityAt(b.max_joint_velocity_jump, b.max_velocity_jump_at) : std::string("- (no joins)"),
-                  "the next block starts from the optimal final state of the current one: seamless joins", "n/a"});
-  rows.push_back({p3, "max joint position gap at block joins [rad]", "- (no blocks)",
-                  c.rho.max_join_gap_rad >= 0 ? number(c.rho.max_join_gap_rad, 3) : std::string("- (no joins)"), "no discontinuities", "n/a"});
-  rows.push_back({p3, "cup grasped at (earlier: faster)", timeOrNever(a.grasp_time_s), timeOrNever(b.grasp_time_s), "pick and place completed despite the disturbances",
-                  a.grasp_time_s >= 0 && b.grasp_time_s >= 0 ? better(a.grasp_time_s, b.grasp_time_s, false, 1e-9)
-                                                             : (a.grasp_time_s >= 0 ? "reactive" : b.grasp_time_s >= 0 ? "rho" : "same")});
-  rows.push_back({p3, "cup released at (earlier: faster)", timeOrNever(a.release_time_s), timeOrNever(b.release_time_s), "pick and place completed",
-                  a.release_time_s >= 0 && b.release_time_s >= 0 ? better(a.release_time_s, b.release_time_s, false, 1e-9)
-                                                                 : (a.release_time_s >= 0 ? "reactive" : b.release_time_s >= 0 ? "rho" : "same")});
-  rows.push_back({p3, "place error [m]", a.place_error_m >= 0 ? fixed(a.place_error_m, 4) : "-", b.place_error_m >= 0 ? fixed(b.place_error_m, 4) : "-",
-                  "the cup put to the table's centre", better(a.place_error_m, b.place_error_m, false, 1e-4)});
-  rows.push_back({p3, "task success (grasped, released, place error < 2 cm)", c.reactive.task_success ? "yes" : "no", c.rho.task_success ? "yes" : "no",
-                  "yes", c.reactive.task_success == c.rho.task_success ? "same" : (c.rho.task_success ? "rho" : "reactive")});
-
-  rows.push_back({p4, "disturbances detected", std::to_string(a.reactions.size()), std::to_string(b.reactions.size()),
-                  "3, each answered by one of three reactions (cover left, cover right, retract)", "n/a"});
-  const std::size_t disturbances = std::max(a.reactions.size(), b.reactions.size());
-  for (std::size_t i = 0; i < disturbances; ++i) {
-    const bool in_a = i < a.reactions.size(), in_b = i < b.reactions.size();
-    std::string verdict = "n/a";
-    if (in_a && in_b && a.reactions[i].latency_ms >= 0 && b.reactions[i].latency_ms >= 0)
-      verdict = better(a.reactions[i].latency_ms, b.reactions[i].latency_ms, false, 1e-3);
-    if (in_a && in_b && a.reactions[i].name != b.reactions[i].name) verdict += " (different reactions)";
-    rows.push_back({p4, "disturbance " + std::to_string(i + 1) + ": reaction skill, detection, latency",
-                    in_a ? reactionText(a.reactions[i]) : "-", in_b ? reactionText(b.reactions[i]) : "-",
-                    "optimization interrupted, the kinematic prediction from 2 steps ahead: reaction after 50 ms", verdict});
-  }
-  rows.push_back({p4, "interruptions of the optimization", "- (no optimization)", std::to_string(b.interruptions),
-                  "one per disturbance", "n/a"});
-
-  // 0 for the MP layer by definition (it has no optimizer): shown, not counted.
-  rows.push_back({p1, "optimized fraction of the executed steps (at least one accepted EKS sweep)", fixed(a.optimized_fraction, 3),
-                  fixed(b.optimized_fraction, 3), "continuously optimized; one T_s after a reaction the movement is optimal again",
-                  "n/a (0 by definition for the MP layer)"});
-  rows.push_back({p1, "optimized fraction outside disturbances", fixed(a.optimized_fraction_outside_disturbances, 3),
-                  fixed(b.optimized_fraction_outside_disturbances, 3), "continuously optimized", "n/a (0 by definition for the MP layer)"});
-
-  rows.push_back({"context", "plant tracking error, max [rad]", fixed(a.tracking_error_rad, 4), fixed(b.tracking_error_rad, 4), "-",
-                  better(a.tracking_error_rad, b.tracking_error_rad, false, 1e-4)});
-  rows.push_back({"context", "peak effort ratio (max torque / effort limit)", fixed(a.peak_effort_ratio, 3), fixed(b.peak_effort_ratio, 3), "-",
-                  better(a.peak_effort_ratio, b.peak_effort_ratio, false, 1e-3)});
-  return rows;
 }
 
 void writeMarkdown(const std::string& path, const ClaimsResult& c) {
@@ -239,6 +173,82 @@ nlohmann::ordered_json runJson(const ClaimsRun& run) {
 
 }  // namespace
 
+std::vector<ClaimsRow> claimsRows(const ClaimsResult& c) {
+  const run::RunSummary& a = c.reactive.summary;
+  const run::RunSummary& b = c.rho.summary;
+  std::vector<ClaimsRow> rows;
+  const std::string p1 = "1 continuous optimization", p2 = "2 future horizon (collisions, limits)",
+                    p3 = "3 full movement optimized (task, smoothness)", p4 = "4 interruptible (reaction)";
+  const std::string collision_claim = "no collision: the optimization keeps the robot and the cup off the obstacle and itself (Fig. 7, images 6, 9, 10)";
+
+  rows.push_back({p2, "steps in penetration", std::to_string(a.penetration_steps), std::to_string(b.penetration_steps), collision_claim,
+                  better(a.penetration_steps, b.penetration_steps, false, 0.0)});
+  rows.push_back({p2, "minimum distance [m] (pair, time)",
+                  fixed(a.min_distance_m, 4) + " (" + c.reactive.closest_pair + ", " + fixed(c.reactive.closest_t, 3) + " s)",
+                  fixed(b.min_distance_m, 4) + " (" + c.rho.closest_pair + ", " + fixed(c.rho.closest_t, 3) + " s)", collision_claim,
+                  better(a.min_distance_m, b.min_distance_m, true, 1e-4)});
+  rows.push_back({p2, "minimum joint-limit margin [rad] (< 0: beyond a limit)", fixed(a.min_joint_limit_margin_rad, 4),
+                  fixed(b.min_joint_limit_margin_rad, 4), "joint limits avoided (a cost term of eq. 11)",
+                  better(a.min_joint_limit_margin_rad, b.min_joint_limit_margin_rad, true, 1e-4)});
+  rows.push_back({p2, "max joint-limit violation of the plant [rad]", fixed(a.max_limit_violation_rad, 4), fixed(b.max_limit_violation_rad, 4),
+                  "joint limits avoided", better(a.max_limit_violation_rad, b.max_limit_violation_rad, false, 1e-4)});
+
+  rows.push_back({p3, "max joint velocity change over all steps [rad/s] (joint, time)",
+                  velocityAt(a.max_joint_velocity_change, a.max_velocity_change_at), velocityAt(b.max_joint_velocity_change, b.max_velocity_change_at),
+                  "a smooth movement without discontinuities (Fig. 6)", better(a.max_joint_velocity_change, b.max_joint_velocity_change, false, 1e-3)});
+  rows.push_back({p3, "max joint velocity change at block joins [rad/s] (joint, time)", "- (no blocks)",
+                  b.max_joint_velocity_jump >= 0 ? velocityAt(b.max_joint_velocity_jump, b.max_velocity_jump_at) : std::string("- (no joins)"),
+                  "the next block starts from the optimal final state of the current one: seamless joins", "n/a"});
+  rows.push_back({p3, "max joint position gap at block joins [rad]", "- (no blocks)",
+                  c.rho.max_join_gap_rad >= 0 ? number(c.rho.max_join_gap_rad, 3) : std::string("- (no joins)"), "no discontinuities", "n/a"});
+  rows.push_back({p3, "cup grasped at (earlier: faster)", timeOrNever(a.grasp_time_s), timeOrNever(b.grasp_time_s), "pick and place completed despite the disturbances",
+                  a.grasp_time_s >= 0 && b.grasp_time_s >= 0 ? better(a.grasp_time_s, b.grasp_time_s, false, 1e-9)
+                                                             : (a.grasp_time_s >= 0 ? "reactive" : b.grasp_time_s >= 0 ? "rho" : "same")});
+  rows.push_back({p3, "cup released at (earlier: faster)", timeOrNever(a.release_time_s), timeOrNever(b.release_time_s), "pick and place completed",
+                  a.release_time_s >= 0 && b.release_time_s >= 0 ? better(a.release_time_s, b.release_time_s, false, 1e-9)
+                                                                 : (a.release_time_s >= 0 ? "reactive" : b.release_time_s >= 0 ? "rho" : "same")});
+  rows.push_back({p3, "place error [m]", a.place_error_m >= 0 ? fixed(a.place_error_m, 4) : "-", b.place_error_m >= 0 ? fixed(b.place_error_m, 4) : "-",
+                  "the cup put to the table's centre", better(a.place_error_m, b.place_error_m, false, 1e-4)});
+  rows.push_back({p3, "task success (grasped, released, place error < 2 cm)", c.reactive.task_success ? "yes" : "no", c.rho.task_success ? "yes" : "no",
+                  "yes", c.reactive.task_success == c.rho.task_success ? "same" : (c.rho.task_success ? "rho" : "reactive")});
+
+  rows.push_back({p4, "disturbances detected", std::to_string(a.reactions.size()), std::to_string(b.reactions.size()),
+                  "3, each answered by one of three reactions (cover left, cover right, retract)", "n/a"});
+  // Disturbances paired by their detection (within kPairingWindow: the same reach); one that has
+  // no partner in the other mode (a reach detected again after its reaction ended) stands alone.
+  std::size_t i = 0, j = 0, row = 0;
+  while (i < a.reactions.size() || j < b.reactions.size()) {
+    const bool in_a = i < a.reactions.size(), in_b = j < b.reactions.size();
+    const bool paired = in_a && in_b && std::abs(a.reactions[i].t_risk - b.reactions[j].t_risk) <= kPairingWindow;
+    const bool take_a = paired || (in_a && (!in_b || a.reactions[i].t_risk < b.reactions[j].t_risk));
+    const bool take_b = paired || !take_a;
+    std::string verdict = "n/a";
+    if (paired && a.reactions[i].latency_ms >= 0 && b.reactions[j].latency_ms >= 0)
+      verdict = better(a.reactions[i].latency_ms, b.reactions[j].latency_ms, false, 1e-3);
+    if (paired && a.reactions[i].name != b.reactions[j].name) verdict += " (different reactions)";
+    rows.push_back({p4, "disturbance " + std::to_string(++row) + ": reaction skill, detection, latency",
+                    take_a ? reactionText(a.reactions[i]) : "-", take_b ? reactionText(b.reactions[j]) : "-",
+                    "optimization interrupted, the kinematic prediction from 2 steps ahead: reaction after 50 ms", verdict});
+    i += take_a;
+    j += take_b;
+  }
+  rows.push_back({p4, "interruptions of the optimization", "- (no optimization)", std::to_string(b.interruptions),
+                  "one per disturbance", "n/a"});
+
+  // 0 for the MP layer by definition (it has no optimizer): shown, not counted.
+  rows.push_back({p1, "optimized fraction of the executed steps (at least one accepted EKS sweep)", fixed(a.optimized_fraction, 3),
+                  fixed(b.optimized_fraction, 3), "continuously optimized; one T_s after a reaction the movement is optimal again",
+                  "n/a (0 by definition for the MP layer)"});
+  rows.push_back({p1, "optimized fraction outside disturbances", fixed(a.optimized_fraction_outside_disturbances, 3),
+                  fixed(b.optimized_fraction_outside_disturbances, 3), "continuously optimized", "n/a (0 by definition for the MP layer)"});
+
+  rows.push_back({"context", "plant tracking error, max [rad]", fixed(a.tracking_error_rad, 4), fixed(b.tracking_error_rad, 4), "-",
+                  better(a.tracking_error_rad, b.tracking_error_rad, false, 1e-4)});
+  rows.push_back({"context", "peak effort ratio (max torque / effort limit)", fixed(a.peak_effort_ratio, 3), fixed(b.peak_effort_ratio, 3), "-",
+                  better(a.peak_effort_ratio, b.peak_effort_ratio, false, 1e-3)});
+  return rows;
+}
+
 void ClaimsOptions::validate() const {
   if (!(duration >= 0.0 && std::isfinite(duration)))
     throw InputError("--duration must be a non-negative time in s, 0 for the scenario's (got " + number(duration) + ")");
@@ -261,7 +271,7 @@ ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress) {
   result.duration_s = std::lround(s.duration / s.dt) * s.dt;
   result.reactive = runMode(s, run::RunMode::Reactive, out + "/reactive", progress);
   result.rho = runMode(s, run::RunMode::Rho, out + "/rho", progress);
-  result.rows = makeRows(result);
+  result.rows = claimsRows(result);
 
   std::ofstream(out + "/claims.json") << claimsJson(result) << "\n";
   writeMarkdown(out + "/claims.md", result);

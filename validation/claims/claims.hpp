@@ -64,6 +64,10 @@ constexpr double kPlaceTolerance = 0.02;  ///< [m] task success: the cup within 
 
 /// Runs both modes (a progress line per run on `progress`) and writes the outputs.
 ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress);
+/// The table of the two runs of `result` (its rows are these). Disturbances are paired by their
+/// detection time (within 1 s: the same reach), not by their order: a reach detected again
+/// after its reaction ended has its own row.
+std::vector<ClaimsRow> claimsRows(const ClaimsResult& result);
 
 /// claims.json's content: the scenario, both runs' figures and the rows of the table.
 std::string claimsJson(const ClaimsResult& result);
