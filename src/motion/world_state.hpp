@@ -14,6 +14,11 @@ struct WorldState {
   std::vector<Eigen::Isometry3d> object_pose;  ///< per environment object (CollisionModel order)
   std::vector<bool> grasped;                   ///< per object
   std::vector<int> carried_by;                 ///< per object: the link that holds it, -1 if none
+  /// Per object (empty: none moves): its linear velocity in the world [m/s], and for how much
+  /// longer a step moves it with that velocity [s] (a tracked hand: the Kalman filter's
+  /// estimate over T_rho, then held; KinematicSimulator::step).
+  std::vector<Eigen::Vector3d> object_velocity;
+  std::vector<double> object_motion_time;
 };
 
 /// One clause of a responsibility: the product of all clauses is r.

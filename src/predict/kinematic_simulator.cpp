@@ -1,5 +1,7 @@
 #include "predict/kinematic_simulator.hpp"
 
+#include <algorithm>
+
 #include "common/input_error.hpp"
 
 namespace rhomp::predict {
@@ -73,6 +75,7 @@ void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWork
   state.last_step = ws.next_q - state.q;
   state.q = ws.next_q;
   state.t += dt_;
+  moveObjects(state);
   robot_.calcKinematics(ws.kinematics, state.q);
   updateGrasps(state, ws.kinematics, ws.motion);
 }
@@ -84,8 +87,19 @@ void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen
   state.join_steps = 0;
   state.q = next_q;
   state.t += dt_;
+  moveObjects(state);
   robot_.calcKinematics(ws.kinematics, state.q);
   updateGrasps(state, ws.kinematics, ws.motion);
+}
+
+void KinematicSimulator::moveObjects(SimulationState& state) const {
+  motion::WorldState& world = state.world;
+  for (std::size_t o = 0; o < world.object_velocity.size() && o < world.object_motion_time.size(); ++o) {
+    const double time = std::min(dt_, world.object_motion_time[o]);
+    if (!(time > 0.0) || world.carried_by[o] >= 0) continue;
+    world.object_pose[o].translation() += time * world.object_velocity[o];
+    world.object_motion_time[o] -= time;
+  }
 }
 
 void KinematicSimulator::setJointPositions(SimulationState& state, const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -88,7 +88,9 @@ class KinematicSimulator {
   /// collision model's environment puts them, nothing grasped.
   SimulationState initialState(const Eigen::VectorXd& q, SimulatorWorkspace& workspace) const;
   /// One control step with the risk rho held: q_{t+1} = q_t + the RMRC step, plus the join
-  /// blend while one runs.
+  /// blend while one runs. Objects that are not carried move with their velocity while their
+  /// motion time lasts (WorldState::object_velocity), so that a prediction moves a tracked hand
+  /// as its filter predicts.
   void step(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
   /// Starts the join blend of a block that takes over from `state` (the paper's Fig. 6, without
   /// discontinuities: in velocity too). Its first `steps` steps add (1 - j / steps) Delta to the
@@ -120,6 +122,8 @@ class KinematicSimulator {
  private:
   /// `signals`: the MP activations of this step (attachment grasps).
   void updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics, const motion::MotionData& signals) const;
+  /// Moves the objects with a velocity and motion time left (not the carried ones) over dt.
+  void moveObjects(SimulationState& state) const;
   /// Signals at state.q and the ODE advanced over dt (the first half of a step).
   void advanceMotion(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
 

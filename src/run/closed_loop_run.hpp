@@ -15,8 +15,9 @@
 /// clock is simulated and a run repeats bit for bit.
 /// Writes DIR/run.csv (one row per control step), DIR/summary.json and DIR/view.html (view/replay_page.hpp).
 ///
-/// The object's predicted trajectory for the risk is its current position held over T_rho (the
-/// object moves only while grasped, slowly against a reaching hand). A row of run.csv is the
+/// The risk of eq. 12 predicts the hand with its Kalman filter and the protected object with its
+/// last step over T_rho (scenario/hand_sensor.hpp); predictions move the hand as its filter
+/// predicts (run/controller.hpp). A row of run.csv is the
 /// state at its time t, with the activations, goal distances and risk of the step that ended there;
 /// in the optimized and rho modes the columns prior_q_<joint> hold the MP prediction's joint
 /// positions for that step (the block's prior: the paper's Fig. 6 red wireframe).

@@ -106,6 +106,20 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
     state_.world.object_pose[sc.hand_object].translation() = sample;
   std::fill(placed_.begin(), placed_.end(), false);
   risk_ = p.hand.update(sample, state_.world);
+  // Predictions move the hand as the filter predicts, over T_rho (the live world keeps it where
+  // it was seen: restored after the MP step below).
+  motion::WorldState& world = state_.world;
+  if (sc.hand_object >= 0) {
+    if (world.object_velocity.size() != world.object_pose.size()) {
+      world.object_velocity.assign(world.object_pose.size(), Eigen::Vector3d::Zero());
+      world.object_motion_time.assign(world.object_pose.size(), 0.0);
+    }
+    const bool tracked = p.hand.tracker().initialized();
+    world.object_velocity[sc.hand_object] = tracked ? p.hand.tracker().velocity() : Eigen::Vector3d::Zero();
+    world.object_motion_time[sc.hand_object] = tracked ? sc.risk_horizon_steps * sc.dt : 0.0;
+  }
+  const Eigen::Vector3d hand_seen = sc.hand_object >= 0 ? Eigen::Vector3d(world.object_pose[sc.hand_object].translation()) : Eigen::Vector3d::Zero();
+  const double hand_motion_time = sc.hand_object >= 0 ? world.object_motion_time[sc.hand_object] : 0.0;
   if (options_.observe) options_.observe(k, state_, risk_);
   const bool was_disturbed = p.detector.active();
   const bool onset = p.detector.update(t, risk_);
@@ -136,6 +150,10 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
     prior_command_ = &p.prior_column;
   } else {
     simulator.step(state_, risk_, p.workspace);
+  }
+  if (sc.hand_object >= 0) {  // the live world: the hand where it was seen, its prediction ahead
+    world.object_pose[sc.hand_object].translation() = hand_seen;
+    world.object_motion_time[sc.hand_object] = hand_motion_time;
   }
   // The loop's computation: without a wait for the worker at a block join.
   compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -

@@ -18,14 +18,19 @@ double HandRisk::update(const Eigen::Vector3d& sample, const motion::WorldState&
   if (!tracker_.initialized()) return 0.0;
   tracker_.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future_);
   double rho = 0.0;
+  if (last_position_.size() != world.object_pose.size())
+    last_position_.assign(world.object_pose.size(), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
   auto riskTo = [&](int object) {
-    std::fill(object_future_.begin(), object_future_.end(), world.object_pose[object].translation());
+    const Eigen::Vector3d position = world.object_pose[object].translation();
+    const Eigen::Vector3d step = last_position_[object].allFinite() ? Eigen::Vector3d(position - last_position_[object]) : Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < object_future_.size(); ++k) object_future_[k] = position + static_cast<double>(k + 1) * step;
     rho = std::max(rho, risk::calcRisk(object_future_, hand_future_, sc.risk));
   };
   if (sc.hand.risk_objects.empty())
     for (const predict::Graspable& g : sc.simulator->graspables()) riskTo(g.object);
   else
     for (const int object : sc.hand.risk_objects) riskTo(object);
+  for (std::size_t o = 0; o < world.object_pose.size(); ++o) last_position_[o] = world.object_pose[o].translation();
   return rho;
 }
 

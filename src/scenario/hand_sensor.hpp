@@ -4,7 +4,8 @@
 ///  - HandRisk: the Kalman filter of the hand (risk/hand_tracker.hpp) fed with position samples
 ///    (a missing or non-finite one is a dropout), and the risk of eq. 12 between the filter's
 ///    predicted hand trajectory over T_rho and each protected object (human_hand.risk_objects,
-///    default the graspables) held where it is. What a controller has of the hand.
+///    default the graspables) predicted with its known motion: its velocity over the last step
+///    (a carried cup moves with the hand; one on the table is held). What a controller has of the hand.
 ///  - HandSensor: a scenario's scripted human: its true path (or the tracked samples of a CSV)
 ///    places the hand object in the world, and the tracker gets a noisy or missing sample (the
 ///    scenario's seed: the same noise sequence in every run); sense() feeds its HandRisk.
@@ -37,6 +38,7 @@ class HandRisk {
   const Scenario& scenario_;
   risk::HandTracker tracker_;
   std::vector<Eigen::Vector3d> hand_future_, object_future_;
+  std::vector<Eigen::Vector3d> last_position_;  ///< per object: at the last update (NaN: none yet)
 };
 
 /// One sample of the scripted hand.

@@ -11,6 +11,7 @@
 
 #include "common/input_error.hpp"
 #include "horizon/receding_horizon.hpp"
+#include "risk/risk.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "test_support.hpp"
@@ -135,4 +136,56 @@ TEST(Controller, ALoopOfStepsIsWhatRunExecutes) {
     ASSERT_TRUE(std::getline(fields, field, ','));
     EXPECT_NEAR(std::stod(field), q[i], 1e-5 * std::max(1.0, std::abs(q[i]))) << s.robot->jointNames()[i];
   }
+}
+
+TEST(Controller, PredictionsMoveTheTrackedHandAsTheFilterPredicts) {
+  const scenario::Scenario s = candy();
+  run::Controller controller(s, {run::RunMode::Reactive});
+  const Eigen::Vector3d start(1.4, -0.8, 1.0), velocity(-0.4, 0.3, 0.0);  // [m], [m/s]
+  Eigen::VectorXd q = s.initial_q;
+  for (int k = 0; k < 40; ++k) q = controller.step(k * s.dt, q, Eigen::Vector3d(start + k * s.dt * velocity)).q;
+  const motion::WorldState& world = controller.state().world;
+  // The live world keeps the hand where it was seen; it carries the filter's velocity estimate.
+  EXPECT_TRUE(world.object_pose[s.hand_object].translation().isApprox(start + 39 * s.dt * velocity, 1e-12));
+  const Eigen::Vector3d estimate = controller.tracker().velocity();
+  EXPECT_LT((estimate - velocity).norm(), 0.05);
+  EXPECT_EQ(world.object_velocity[s.hand_object], estimate);
+  EXPECT_DOUBLE_EQ(world.object_motion_time[s.hand_object], s.risk_horizon_steps * s.dt);
+
+  // A prediction from there moves it with that velocity over T_rho and holds it after; with the
+  // velocity removed (a held snapshot) it stays where it was seen.
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  const predict::Prediction moving = s.simulator->predict(controller.state(), 40, 0.0, ws);
+  predict::SimulationState held_state = controller.state();
+  held_state.world.object_motion_time.assign(held_state.world.object_motion_time.size(), 0.0);
+  const predict::Prediction held = s.simulator->predict(held_state, 40, 0.0, ws);
+  const Eigen::Vector3d seen = world.object_pose[s.hand_object].translation();
+  for (int t = 0; t < 40; ++t) {
+    const double moved = std::min(t, s.risk_horizon_steps) * s.dt;
+    EXPECT_TRUE(moving.object_position[s.hand_object].col(t).isApprox(seen + moved * estimate, 1e-12)) << t;
+    EXPECT_TRUE(held.object_position[s.hand_object].col(t).isApprox(seen, 1e-12)) << t;
+  }
+}
+
+TEST(Controller, TheRiskPredictsAMovingObjectWithItsLastStep) {
+  // A protected object that moved towards the hand over the last step is predicted to go on:
+  // more risk than the same object held where it is (eq. 12 over T_rho).
+  const scenario::Scenario s = candy();
+  const int cup = s.simulator->graspables().front().object;
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  motion::WorldState world = s.simulator->initialState(s.initial_q, ws).world;
+  const Eigen::Vector3d cup_at = world.object_pose[cup].translation(), hand = cup_at + Eigen::Vector3d(0.45, 0, 0);
+  scenario::HandRisk held(s), moving(s);
+  held.update(hand, world);
+  held.update(hand, world);
+  const double held_risk = held.update(hand, world);
+  world.object_pose[cup].translation() = cup_at - Eigen::Vector3d(0.01, 0, 0);
+  moving.update(hand, world);
+  world.object_pose[cup].translation() = cup_at;  // 1 cm per step (0.4 m/s) towards the hand
+  moving.update(hand, world);
+  world.object_pose[cup].translation() = cup_at + Eigen::Vector3d(0.01, 0, 0);
+  const double moving_risk = moving.update(hand, world);
+  EXPECT_LT(held_risk, 0.1);  // 0.45 m away
+  // 0.44 m now, T_rho = 20 steps of 1 cm more: the nearest predicted distance is 0.24 m.
+  EXPECT_NEAR(moving_risk, risk::riskAtDistance(0.24, s.risk), 1e-9);
 }
