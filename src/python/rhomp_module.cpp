@@ -349,8 +349,9 @@ PYBIND11_MODULE(rhomp, m) {
           "objective", [](PyHorizonProblem& p, const Eigen::MatrixXd& states) { return p.problem->calcObjective(*p.data, states); },
           py::arg("states"));
 
-  m.def(
-      "eks_solve",
+  py::module_ eks_module = m.def_submodule("eks", "The iterated extended Kalman smoother (solvers/eks)");
+  eks_module.def(
+      "solve",
       [](const PyHorizonProblem& p, const std::optional<Eigen::MatrixXd>& initial, int max_sweeps, int threads) {
         eks::EksSettings settings;
         if (max_sweeps > 0) settings.max_sweeps = max_sweeps;
@@ -373,8 +374,9 @@ PYBIND11_MODULE(rhomp, m) {
       },
       py::arg("problem"), py::arg("initial") = std::nullopt, py::arg("max_sweeps") = 0, py::arg("threads") = 1,
       "The EKS from `initial` (default the prior): states, objective, sweeps, converged");
-  m.def(
-      "ipopt_solve",
+  py::module_ ipopt_module = m.def_submodule("ipopt", "The Ipopt reference (solvers/ipopt)");
+  ipopt_module.def(
+      "solve",
       [](const PyHorizonProblem& p, const std::optional<Eigen::MatrixXd>& initial, int max_iterations, int threads) {
         ipopt::IpoptSettings settings;
         settings.hessian = ipopt::HessianMode::Exact;

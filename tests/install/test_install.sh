@@ -20,9 +20,23 @@ fi
 cmake -S "$source/tests/install/outside" -B "$work/outside" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
 cmake --build "$work/outside" -j2 > "$work/build.log"
 
+# The README's C++ block ("Install, and use it from C++"), as a project of its own.
+mkdir "$work/readme"
+awk '/^```cpp/{code=1; next} /^```/{if (code) exit} code' "$source/README.md" > "$work/readme/readme_controller.cpp"
+cat > "$work/readme/CMakeLists.txt" <<'CMAKE'
+cmake_minimum_required(VERSION 3.22)
+project(rhomp_readme LANGUAGES CXX)
+find_package(rhomp 0.1 CONFIG REQUIRED)
+add_executable(readme_controller readme_controller.cpp)
+target_link_libraries(readme_controller PRIVATE rhomp::rhomp)
+CMAKE
+cmake -S "$work/readme" -B "$work/readme/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure-readme.log"
+cmake --build "$work/readme/build" -j2 > "$work/build-readme.log"
+
 mkdir "$work/elsewhere"
 cd "$work/elsewhere"
 "$work/outside/outside" "$work/prefix/share/rhomp"
+"$work/readme/build/readme_controller" "$work/prefix/share/rhomp/models/scenarios/candy.yaml"
 env -u RHOMP_DATA_DIR "$work/prefix/bin/rhomp" run "$work/prefix/share/rhomp/models/scenarios/candy.yaml" --mode reactive --plant kinematic
 for file in run.csv summary.json view.html; do
   test -s "results/candy/$file" || { echo "error: the installed rhomp wrote no results/candy/$file" >&2; exit 1; }

@@ -64,7 +64,7 @@ def test_a_controller_loop_reproduces_the_reactive_run(candy):
 
 def test_an_eks_solve_equals_the_one_in_cpp(candy):
     problem = rhomp.HorizonProblem(candy, steps=40)
-    result = rhomp.eks_solve(problem, threads=1)
+    result = rhomp.eks.solve(problem, threads=1)
     out = subprocess.run([os.environ["RHOMP_EKS_REFERENCE"], CANDY], check=True, capture_output=True, text=True)
     reference = json.loads(out.stdout)
     assert result["sweeps"] == reference["sweeps"]
@@ -77,7 +77,7 @@ def test_an_eks_solve_equals_the_one_in_cpp(candy):
 
 def test_ipopt_and_the_integrators_run():
     problem = rhomp.HorizonProblem(rhomp.load_scenario(CANDY), steps=10)
-    result = rhomp.ipopt_solve(problem, max_iterations=200)
+    result = rhomp.ipopt.solve(problem, max_iterations=200)
     assert result["success"], result["status"]
     assert result["objective"] <= problem.objective(problem.prior_states())
     for method in ["euler", "rk4", "cvode_bdf", "cvode_adams"]:
@@ -99,3 +99,17 @@ def test_errors_raise_with_the_command_lines_messages(candy):
         rhomp.Integrator("leapfrog", 2)
     with pytest.raises(ZeroDivisionError):  # an exception in f reaches the caller
         rhomp.Integrator("cvode_bdf", 1).advance(lambda t, y: 1 / 0, 0.0, 0.1, np.array([1.0]))
+
+
+def test_the_readmes_python_block_runs(tmp_path, monkeypatch):
+    """README.md's "Use it from Python" block, run in the source tree with its outputs in tmp_path."""
+    with open(os.path.join(SOURCE, "README.md")) as f:
+        readme = f.read()
+    start = readme.index("```python", readme.index("## Use it from Python")) + len("```python")
+    block = readme[start:readme.index("```", start)]
+    monkeypatch.chdir(SOURCE)
+    block = block.replace('out="results/candy-py"', f'out="{tmp_path}/candy-py"')
+    scope = {}
+    exec(compile(block, "README.md", "exec"), scope)
+    assert scope["summary"]["steps"] == len(scope["columns"]["t"])
+    assert scope["eks"]["objective"] <= scope["problem"].objective(scope["problem"].prior_states())
