@@ -1,8 +1,8 @@
 /// @file
 /// The Python module `rhomp` (pybind11): the robot model, scenarios, `rhomp run`, the step-wise
 /// controller, the horizon problem of eq. 11 with the EKS and Ipopt, and the ODE integrators.
-/// numpy arrays in and out (Eigen's pybind11 casters: vectors and matrices by reference where
-/// the C++ side holds them, copies of results). rhomp::InputError raises rhomp.InputError (a
+/// numpy arrays in and out (Eigen's pybind11 casters): float64 inputs are read in place
+/// (Eigen::Ref, a copy only for another dtype or layout), results are moved into new arrays. rhomp::InputError raises rhomp.InputError (a
 /// ValueError) with the message of the command line; integrator failures raise rhomp.IntegrationError.
 
 #include <dlfcn.h>
@@ -41,14 +41,14 @@ namespace {
 
 Eigen::Vector3d toPoint(const std::optional<Eigen::Vector3d>& point) { return point ? *point : Eigen::Vector3d::Zero(); }
 
-void checkConfiguration(const robot::RobotModel& robot, const Eigen::VectorXd& q) {
+void checkConfiguration(const robot::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (q.size() != robot.dof())
     throw InputError("q: expected " + std::to_string(robot.dof()) + " values (the movable joints), got " + std::to_string(q.size()));
   if (!q.allFinite()) throw InputError("q: a value is not finite");
 }
 
 /// `rhomp fk` as a dict: position, quaternion (w, x, y, z), 6 x dof Jacobian.
-py::dict forwardKinematics(const robot::RobotModel& robot, const Eigen::VectorXd& q, const std::string& link_name,
+py::dict forwardKinematics(const robot::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q, const std::string& link_name,
                            const std::optional<Eigen::Vector3d>& point) {
   checkConfiguration(robot, q);
   const int link = robot.linkIndex(link_name);
@@ -66,7 +66,7 @@ py::dict forwardKinematics(const robot::RobotModel& robot, const Eigen::VectorXd
 }
 
 /// Signed distances of every pair at q (exact within `cutoff`, else a lower bound).
-py::list distances(const robot::CollisionModel& collision, const Eigen::VectorXd& q, double cutoff,
+py::list distances(const robot::CollisionModel& collision, const Eigen::Ref<const Eigen::VectorXd>& q, double cutoff,
                    const std::vector<Eigen::Isometry3d>* object_poses) {
   const robot::RobotModel& robot = collision.robot();
   checkConfiguration(robot, q);
@@ -232,7 +232,7 @@ PYBIND11_MODULE(rhomp, m) {
            "World position and orientation (w, x, y, z) of a point on a link, and its 6 x dof Jacobian (linear; angular)")
       .def(
           "link_pose",
-          [](const robot::RobotModel& robot, const Eigen::VectorXd& q, const std::string& link) {
+          [](const robot::RobotModel& robot, const Eigen::Ref<const Eigen::VectorXd>& q, const std::string& link) {
             checkConfiguration(robot, q);
             robot::KinematicsData data = robot.createData();
             robot.calcKinematics(data, q);
@@ -251,7 +251,7 @@ PYBIND11_MODULE(rhomp, m) {
                              })
       .def(
           "distances",
-          [](const robot::CollisionModel& c, const Eigen::VectorXd& q, double cutoff) { return distances(c, q, cutoff, nullptr); },
+          [](const robot::CollisionModel& c, const Eigen::Ref<const Eigen::VectorXd>& q, double cutoff) { return distances(c, q, cutoff, nullptr); },
           py::arg("q"), py::arg("cutoff") = std::numeric_limits<double>::infinity(),
           "Per pair: signed distance, nearest points (world), normal, and whether it is exact (else a lower bound beyond cutoff)");
 
@@ -277,7 +277,7 @@ PYBIND11_MODULE(rhomp, m) {
                              })
       .def(
           "distances",
-          [](const scenario::Scenario& s, const Eigen::VectorXd& q, double cutoff) {
+          [](const scenario::Scenario& s, const Eigen::Ref<const Eigen::VectorXd>& q, double cutoff) {
             std::vector<Eigen::Isometry3d> poses;
             for (const robot::EnvironmentObject& object : s.collision->environment()) poses.push_back(object.pose);
             return distances(*s.collision, q, cutoff, &poses);
@@ -299,13 +299,13 @@ PYBIND11_MODULE(rhomp, m) {
            py::arg("scenario"), py::arg("mode") = "reactive", py::arg("wall_clock") = false, py::keep_alive<1, 2>())
       .def(
           "step",
-          [](run::Controller& c, double t, const Eigen::VectorXd& q, const std::optional<Eigen::Vector3d>& hand) {
+          [](run::Controller& c, double t, const Eigen::Ref<const Eigen::VectorXd>& q, const std::optional<Eigen::Vector3d>& hand) {
             const run::Command& command = c.step(t, q, hand);
             return py::make_tuple(command.q, command.qd);
           },
           py::arg("t"), py::arg("q_measured"), py::arg("hand") = std::nullopt,
           "Control step: (q, qd) of the next step; hand None or NaN is a dropout")
-      .def("measure", [](run::Controller& c, const Eigen::VectorXd& q) { c.measure(q); }, py::arg("q_measured"))
+      .def("measure", [](run::Controller& c, const Eigen::Ref<const Eigen::VectorXd>& q) { c.measure(q); }, py::arg("q_measured"))
       .def("set_object_position", &run::Controller::setObjectPosition, py::arg("object"), py::arg("position"))
       .def_property_readonly("steps", &run::Controller::steps)
       .def_property_readonly("risk", &run::Controller::risk)
@@ -346,7 +346,7 @@ PYBIND11_MODULE(rhomp, m) {
       .def_property_readonly("state_dimension", [](const PyHorizonProblem& p) { return p.problem->stateDimension(); })
       .def("prior_states", [](const PyHorizonProblem& p) { return p.problem->priorStates(); })
       .def(
-          "objective", [](PyHorizonProblem& p, const Eigen::MatrixXd& states) { return p.problem->calcObjective(*p.data, states); },
+          "objective", [](PyHorizonProblem& p, const Eigen::Ref<const Eigen::MatrixXd>& states) { return p.problem->calcObjective(*p.data, states); },
           py::arg("states"));
 
   py::module_ eks_module = m.def_submodule("eks", "The iterated extended Kalman smoother (solvers/eks)");
