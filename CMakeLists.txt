@@ -32,6 +32,15 @@ if(RHOMP_NATIVE_ARCH)
   endif()
 endif()
 
+# Sanitizer builds (scripts/test.sh --sanitize): RHOMP_SANITIZE=address,undefined or thread.
+# Every target is instrumented, and rhomp::abi hands the flags to the code built against rhomp.
+set(RHOMP_SANITIZE "" CACHE STRING "Sanitizers to build with: address,undefined or thread (empty: none)")
+if(RHOMP_SANITIZE)
+  set(RHOMP_SANITIZER_FLAGS -fsanitize=${RHOMP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_compile_options(${RHOMP_SANITIZER_FLAGS})
+  add_link_options(-fsanitize=${RHOMP_SANITIZE})
+endif()
+
 # What code that includes rhomp's headers must be compiled with, rhomp's own and its users'
 # (exported as rhomp::abi): C++17, and the instruction set the libraries were built for. Eigen's
 # heap allocator follows the instruction set (with AVX it aligns to 32 bytes by hand, without it
@@ -41,6 +50,10 @@ target_compile_features(rhomp_abi INTERFACE cxx_std_17)
 if(RHOMP_NATIVE_ARCH AND RHOMP_COMPILER_HAS_MARCH_NATIVE)
   target_compile_options(rhomp_abi INTERFACE -march=native)
   target_compile_definitions(rhomp_abi INTERFACE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+endif()
+if(RHOMP_SANITIZE)
+  target_compile_options(rhomp_abi INTERFACE ${RHOMP_SANITIZER_FLAGS})
+  target_link_options(rhomp_abi INTERFACE -fsanitize=${RHOMP_SANITIZE})
 endif()
 
 find_program(CCACHE_PROGRAM ccache)

@@ -54,9 +54,12 @@ produce "$RESULTS/candy/stiffness" cells.csv "$RHOMP" validate stiffness "$SCENA
 KERNELS="$(mktemp -d)"
 trap 'rm -rf "$KERNELS"' EXIT
 mkdir -p "$KERNELS/kernels/python3"
+# A sanitizer build's module needs its runtimes preloaded into the kernel (RHOMP_PYTHON_PRELOAD).
+KERNEL_ENV=""
+[[ -n "${RHOMP_PYTHON_PRELOAD:-}" ]] && KERNEL_ENV=", \"env\": {\"LD_PRELOAD\": \"$RHOMP_PYTHON_PRELOAD\", \"ASAN_OPTIONS\": \"detect_leaks=0\"}"
 cat > "$KERNELS/kernels/python3/kernel.json" <<JSON
 {"argv": ["$PYTHON", "-m", "ipykernel_launcher", "-f", "{connection_file}"],
- "display_name": "Python 3 (Debian)", "language": "python"}
+ "display_name": "Python 3 (Debian)", "language": "python"$KERNEL_ENV}
 JSON
 export JUPYTER_PATH="$KERNELS${JUPYTER_PATH:+:$JUPYTER_PATH}"
 export PATH="/usr/bin:$PATH"

@@ -1,6 +1,21 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# A sanitizer build: Python (not instrumented) loads the instrumented module only with the
+# sanitizer runtimes preloaded; CPython's own allocations at exit are not leaks of ours.
+set(RHOMP_PYTHON_PRELOAD "")
+if(RHOMP_SANITIZE)
+  foreach(runtime IN ITEMS asan ubsan tsan)
+    if(RHOMP_SANITIZE MATCHES "${runtime}" OR (runtime STREQUAL "asan" AND RHOMP_SANITIZE MATCHES "address")
+       OR (runtime STREQUAL "ubsan" AND RHOMP_SANITIZE MATCHES "undefined") OR (runtime STREQUAL "tsan" AND RHOMP_SANITIZE MATCHES "thread"))
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${runtime}.so OUTPUT_VARIABLE library OUTPUT_STRIP_TRAILING_WHITESPACE)
+      list(APPEND RHOMP_PYTHON_PRELOAD ${library})
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES RHOMP_PYTHON_PRELOAD)
+  string(REPLACE ";" ":" RHOMP_PYTHON_PRELOAD "${RHOMP_PYTHON_PRELOAD}")
+endif()
+
 # rhomp_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest binary, its cases registered with ctest.
 function(rhomp_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
@@ -71,11 +86,12 @@ set_tests_properties(test_replay_page_browser_meshes PROPERTIES SKIP_RETURN_CODE
 # scripts/export_notebooks.sh on small outputs the test produces (a 3 s candy run, eks-ipopt, stiffness).
 add_test(NAME test_notebooks
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/test_notebooks.py $<TARGET_FILE:rhomp> ${PROJECT_SOURCE_DIR})
-set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300)
+set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300 ENVIRONMENT "RHOMP_PYTHON_PRELOAD=${RHOMP_PYTHON_PRELOAD}")
 
 # The installed package (cmake --install): an outside project builds against it, and the
 # installed command runs from another folder.
 add_test(NAME test_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_install PROPERTIES ENVIRONMENT "RHOMP_PYTHON_PRELOAD=${RHOMP_PYTHON_PRELOAD}")
 
 # The Python module (src/python) against the C++ it wraps, in Debian's python3 with pytest.
 if(TARGET rhomp_python)
@@ -84,4 +100,7 @@ if(TARGET rhomp_python)
   add_test(NAME test_python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(test_python PROPERTIES ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;RHOMP_EXECUTABLE=$<TARGET_FILE:rhomp>;RHOMP_EKS_REFERENCE=$<TARGET_FILE:eks_reference>;RHOMP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(RHOMP_PYTHON_PRELOAD)
+    set_property(TEST test_python APPEND PROPERTY ENVIRONMENT "LD_PRELOAD=${RHOMP_PYTHON_PRELOAD}" "ASAN_OPTIONS=detect_leaks=0")
+  endif()
 endif()

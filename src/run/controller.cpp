@@ -92,6 +92,28 @@ void Controller::setObjectPosition(int object, const Eigen::Vector3d& position) 
   placed_[object] = true;
 }
 
+void Controller::senseHand(const std::optional<Eigen::Vector3d>& hand) {
+  const scenario::Scenario& sc = scenario_;
+  motion::WorldState& world = state_.world;
+  // A finite sample places the hand object unless the caller did; the tracker, eq. 12.
+  const Eigen::Vector3d sample = hand ? *hand : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && sample.allFinite()) world.object_pose[sc.hand_object].translation() = sample;
+  std::fill(placed_.begin(), placed_.end(), false);
+  risk_ = parts_->hand.update(sample, world);
+  if (sc.hand_object < 0) return;
+  // Predictions move the hand as the filter predicts, over T_rho; the live world keeps it where
+  // it was seen (restored after the MP step).
+  if (world.object_velocity.size() != world.object_pose.size()) {
+    world.object_velocity.assign(world.object_pose.size(), Eigen::Vector3d::Zero());
+    world.object_motion_time.assign(world.object_pose.size(), 0.0);
+  }
+  const risk::HandTracker& tracker = parts_->hand.tracker();
+  world.object_velocity[sc.hand_object] = tracker.initialized() ? tracker.velocity() : Eigen::Vector3d::Zero();
+  world.object_motion_time[sc.hand_object] = tracker.initialized() ? sc.risk_horizon_steps * sc.dt : 0.0;
+  hand_seen_ = world.object_pose[sc.hand_object].translation();
+  hand_motion_time_ = world.object_motion_time[sc.hand_object];
+}
+
 const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd>& q_measured,
                                 const std::optional<Eigen::Vector3d>& hand) {
   const scenario::Scenario& sc = scenario_;
@@ -100,26 +122,7 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   const int k = steps_;
   measure(q_measured);
 
-  // The hand: the tracker, eq. 12; a finite sample places the hand object unless the caller did.
-  const Eigen::Vector3d sample = hand ? *hand : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && sample.allFinite())
-    state_.world.object_pose[sc.hand_object].translation() = sample;
-  std::fill(placed_.begin(), placed_.end(), false);
-  risk_ = p.hand.update(sample, state_.world);
-  // Predictions move the hand as the filter predicts, over T_rho (the live world keeps it where
-  // it was seen: restored after the MP step below).
-  motion::WorldState& world = state_.world;
-  if (sc.hand_object >= 0) {
-    if (world.object_velocity.size() != world.object_pose.size()) {
-      world.object_velocity.assign(world.object_pose.size(), Eigen::Vector3d::Zero());
-      world.object_motion_time.assign(world.object_pose.size(), 0.0);
-    }
-    const bool tracked = p.hand.tracker().initialized();
-    world.object_velocity[sc.hand_object] = tracked ? p.hand.tracker().velocity() : Eigen::Vector3d::Zero();
-    world.object_motion_time[sc.hand_object] = tracked ? sc.risk_horizon_steps * sc.dt : 0.0;
-  }
-  const Eigen::Vector3d hand_seen = sc.hand_object >= 0 ? Eigen::Vector3d(world.object_pose[sc.hand_object].translation()) : Eigen::Vector3d::Zero();
-  const double hand_motion_time = sc.hand_object >= 0 ? world.object_motion_time[sc.hand_object] : 0.0;
+  senseHand(hand);
   if (options_.observe) options_.observe(k, state_, risk_);
   const bool was_disturbed = p.detector.active();
   const bool onset = p.detector.update(t, risk_);
@@ -152,8 +155,8 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
     simulator.step(state_, risk_, p.workspace);
   }
   if (sc.hand_object >= 0) {  // the live world: the hand where it was seen, its prediction ahead
-    world.object_pose[sc.hand_object].translation() = hand_seen;
-    world.object_motion_time[sc.hand_object] = hand_motion_time;
+    state_.world.object_pose[sc.hand_object].translation() = hand_seen_;
+    state_.world.object_motion_time[sc.hand_object] = hand_motion_time_;
   }
   // The loop's computation: without a wait for the worker at a block join.
   compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -

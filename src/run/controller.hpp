@@ -114,6 +114,8 @@ class Controller {
 
  private:
   struct Parts;
+  /// The hand observation into the world and the tracker (risk_), and its prediction's motion.
+  void senseHand(const std::optional<Eigen::Vector3d>& hand);
   const scenario::Scenario& scenario_;
   Options options_;
   std::unique_ptr<Parts> parts_;
@@ -125,6 +127,8 @@ class Controller {
   double risk_ = 0.0, compute_us_ = 0.0;
   DisturbanceEvent event_ = DisturbanceEvent::None;
   std::string active_reaction_ = "none";
+  Eigen::Vector3d hand_seen_ = Eigen::Vector3d::Zero();  ///< where the hand was seen this step
+  double hand_motion_time_ = 0.0;
   bool optimized_ = false, block_join_ = false, plan_started_ = false;
   const Eigen::VectorXd* prior_command_ = nullptr;
   const horizon::BlockPlan* plan_ = nullptr;

@@ -43,7 +43,9 @@ for file in run.csv summary.json view.html; do
 done
 # The Python module of the prefix, its data found from where it is installed.
 if [ -d "$work/prefix/lib/python3/dist-packages" ]; then
-  env -u RHOMP_DATA_DIR PYTHONPATH="$work/prefix/lib/python3/dist-packages" /usr/bin/python3 - "$work/prefix" <<'PY'
+  # (A sanitizer build: the instrumented module needs its runtimes preloaded, RHOMP_PYTHON_PRELOAD.)
+  env -u RHOMP_DATA_DIR PYTHONPATH="$work/prefix/lib/python3/dist-packages" \
+    ${RHOMP_PYTHON_PRELOAD:+LD_PRELOAD="$RHOMP_PYTHON_PRELOAD" ASAN_OPTIONS=detect_leaks=0} /usr/bin/python3 - "$work/prefix" <<'PY'
 import os, sys
 import rhomp
 prefix = sys.argv[1]
