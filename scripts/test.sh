@@ -19,7 +19,8 @@ case "$mode" in
     cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRHOMP_SANITIZE=address,undefined -DBUILD_TESTING=ON -DBUILD_BENCHMARKS=OFF
     cmake --build build-sanitize -j2
     cd build-sanitize
-    UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j2 --timeout 1800
+    LSAN_OPTIONS="suppressions=$PWD/../tests/sanitizers/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1 \
+      ctest --output-on-failure -j2 --timeout 1800
     ;;
   --tsan)
     cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRHOMP_SANITIZE=thread -DBUILD_TESTING=ON -DBUILD_BENCHMARKS=OFF

@@ -91,7 +91,7 @@ set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300 ENVIRONMENT "RHOMP_PY
 # The installed package (cmake --install): an outside project builds against it, and the
 # installed command runs from another folder.
 add_test(NAME test_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(test_install PROPERTIES ENVIRONMENT "RHOMP_PYTHON_PRELOAD=${RHOMP_PYTHON_PRELOAD}")
+set_tests_properties(test_install PROPERTIES ENVIRONMENT "RHOMP_PYTHON_PRELOAD=${RHOMP_PYTHON_PRELOAD};RHOMP_SANITIZED=${RHOMP_SANITIZE}")
 
 # The Python module (src/python) against the C++ it wraps, in Debian's python3 with pytest.
 if(TARGET rhomp_python)

@@ -12,9 +12,16 @@ trap 'rm -rf "$work"' EXIT
 
 cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 echo "installed: $(du -sh "$work/prefix" | cut -f1) in $work/prefix"
-if grep -q -e "$source" -e "$build" "$work/prefix/bin/rhomp"; then
-  echo "error: the installed rhomp names a path of the source or build tree" >&2
-  exit 1
+# (Debug information names the sources by design: the check reads the binary without it. A
+# sanitizer build's instrumentation names them too: RHOMP_SANITIZED says so.)
+if [ -z "${RHOMP_SANITIZED:-}" ]; then
+  objcopy --strip-debug "$work/prefix/bin/rhomp" "$work/rhomp-stripped"
+  if grep -q -e "$source" -e "$build" "$work/rhomp-stripped"; then
+    echo "error: the installed rhomp names a path of the source or build tree" >&2
+    exit 1
+  fi
+else
+  echo "a sanitizer build: its instrumentation names the sources, the path check does not apply"
 fi
 
 cmake -S "$source/tests/install/outside" -B "$work/outside" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"

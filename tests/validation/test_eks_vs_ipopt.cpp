@@ -205,9 +205,13 @@ TEST(EksIpoptValidation, OnlyCasesSolvesTheSameProblemsAsTheFullStudy) {
   std::ostringstream progress;
   const validation::EksIpoptSummary all = validation::runEksIpoptValidation(options, progress);
   ASSERT_EQ(all.failures.size(), 3u);
-  EXPECT_NE(test::readFile(options.out + "/summary.md").find("- case 0, ipopt from prior: maximum iterations exceeded after 2 iterations ("),
-            std::string::npos)
-      << "a failure line names the non-smooth pair-steps at its iterate";
+  {  // (whether Ipopt returned its last or its best feasible iterate depends on rounding)
+    const std::string md = test::readFile(options.out + "/summary.md");
+    const std::size_t line = md.find("- case 0, ipopt from prior: maximum iterations exceeded");
+    ASSERT_NE(line, std::string::npos) << md;
+    EXPECT_NE(md.substr(line, md.find('\n', line) - line).find("after 2 iterations ("), std::string::npos)
+        << "a failure line names the non-smooth pair-steps at its iterate:\n" << md;
+  }
   options.out = folder.dir() + "/some";
   options.only_cases = {2, 0};
   const validation::EksIpoptSummary some = validation::runEksIpoptValidation(options, progress);
