@@ -91,6 +91,13 @@ py::list distances(const robot::CollisionModel& collision, const Eigen::Ref<cons
   return out;
 }
 
+/// solve() with the GIL released (other Python threads run meanwhile).
+template <class Solve>
+auto withoutGil(Solve&& solve) {
+  py::gil_scoped_release release;
+  return solve();
+}
+
 /// run.csv as columns: numpy arrays of the numeric ones, lists of strings for the others.
 py::dict readColumns(const std::string& path) {
   std::ifstream in(path);
@@ -138,11 +145,7 @@ py::tuple runScenario(const scenario::Scenario& scenario, const std::string& mod
   options.mode = run::parseRunMode(mode);
   options.plant = plant::parsePlantKind(plant);
   options.realtime = realtime;
-  run::RunSummary summary;
-  {
-    py::gil_scoped_release release;
-    summary = run::runClosedLoop(scenario, options, out);
-  }
+  const run::RunSummary summary = withoutGil([&] { return run::runClosedLoop(scenario, options, out); });
   const py::object json = py::module_::import("json");
   return py::make_tuple(json.attr("loads")(run::summaryJson(summary)), readColumns(out + "/run.csv"));
 }
@@ -358,11 +361,7 @@ PYBIND11_MODULE(rhomp, m) {
         settings.threads = threads;
         eks::ExtendedKalmanSmoother smoother(settings);
         const Eigen::MatrixXd start = initialOrPrior(p, initial);
-        eks::EksResult result;
-        {
-          py::gil_scoped_release release;
-          result = smoother.solve(*p.problem, start);
-        }
+        const eks::EksResult result = withoutGil([&] { return smoother.solve(*p.problem, start); });
         py::dict out;
         out["states"] = result.states;
         out["objective"] = result.objective;
@@ -384,11 +383,7 @@ PYBIND11_MODULE(rhomp, m) {
         settings.threads = threads;
         const ipopt::IpoptSolver solver(settings);
         const Eigen::MatrixXd start = initialOrPrior(p, initial);
-        ipopt::IpoptResult result;
-        {
-          py::gil_scoped_release release;
-          result = solver.solve(*p.problem, start);
-        }
+        const ipopt::IpoptResult result = withoutGil([&] { return solver.solve(*p.problem, start); });
         py::dict out;
         out["states"] = result.states;
         out["objective"] = result.objective;

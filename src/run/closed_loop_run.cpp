@@ -56,7 +56,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
   plant->reset(state.q);
   plant::DivergenceMonitor divergence(robot, sc.plant.divergence);
-  robot::KinematicsData kinematics = robot.createData();
   robot::CollisionData distances = collision.createData();
   scenario::HandSensor hand(sc);  // the scenario's human: the true hand and the tracker's samples
 
@@ -172,7 +171,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       distances.object_pose[o] = state.world.object_pose[o];
       distances.object_carrier[o] = state.world.carried_by[o];
     }
-    robot.calcKinematics(kinematics, state.q);
+    const robot::KinematicsData& kinematics = controller.kinematics();  // at state.q
     collision.calcDistances(kinematics, distances, 0.2);
     double min_distance = std::numeric_limits<double>::infinity();
     int closest_pair = -1;

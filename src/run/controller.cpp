@@ -28,6 +28,8 @@ const char* toString(RunMode mode) {
   return "?";
 }
 
+const std::string Controller::kNoReaction = "none";
+
 struct Controller::Parts {
   explicit Parts(const scenario::Scenario& scenario)
       : workspace(scenario.simulator->createWorkspace()), hand(scenario), detector(scenario.disturbance) {}
@@ -58,6 +60,7 @@ Controller::Controller(const scenario::Scenario& scenario, const Options& option
 
 Controller::~Controller() = default;
 
+const robot::KinematicsData& Controller::kinematics() const { return parts_->workspace.kinematics; }
 const motion::MotionData& Controller::signals() const { return parts_->workspace.motion; }
 bool Controller::disturbed() const { return parts_->detector.active(); }
 const risk::HandTracker& Controller::tracker() const { return parts_->hand.tracker(); }
@@ -162,11 +165,11 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
                 (scheduler_ ? 1000.0 * scheduler_->lastWaitMs() : 0.0);
   const motion::MotionData& signals = p.workspace.motion;
-  const std::string* active = nullptr;
+  active_reaction_ = &kNoReaction;
   double strongest = 0.5;
   for (const int skill : sc.reaction_skills)
-    if (signals.skill_activation[skill] > strongest) strongest = signals.skill_activation[skill], active = &sc.motion->skills()[skill].name;
-  active_reaction_ = active ? *active : "none";
+    if (signals.skill_activation[skill] > strongest)
+      strongest = signals.skill_activation[skill], active_reaction_ = &sc.motion->skills()[skill].name;
   command_.qd = (state_.q - command_.q) / sc.dt;
   command_.q = state_.q;
   ++steps_;

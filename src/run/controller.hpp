@@ -83,11 +83,13 @@ class Controller {
   int steps() const { return steps_; }
   /// The MP layer's state after the last step (the command's q, or the measured q after measure()).
   const predict::SimulationState& state() const { return state_; }
+  /// The robot's kinematics at state().q.
+  const robot::KinematicsData& kinematics() const;
   /// The MP layer's signals of the last step: activations, goal distances, task offsets.
   const motion::MotionData& signals() const;
   double risk() const { return risk_; }                  ///< eq. 12 at the last step
   /// The reaction skill (scenario reactions) whose activation is above 0.5, the strongest; "none".
-  const std::string& activeReaction() const { return active_reaction_; }
+  const std::string& activeReaction() const { return *active_reaction_; }
   bool disturbed() const;                                 ///< a disturbance is active
   DisturbanceEvent lastEvent() const { return event_; }  ///< of the last step
   const risk::HandTracker& tracker() const;
@@ -126,7 +128,8 @@ class Controller {
   int steps_ = 0, block_start_ = 0, rejected_measurements_ = 0;
   double risk_ = 0.0, compute_us_ = 0.0;
   DisturbanceEvent event_ = DisturbanceEvent::None;
-  std::string active_reaction_ = "none";
+  static const std::string kNoReaction;
+  const std::string* active_reaction_ = &kNoReaction;  ///< a skill's name in the scenario
   Eigen::Vector3d hand_seen_ = Eigen::Vector3d::Zero();  ///< where the hand was seen this step
   double hand_motion_time_ = 0.0;
   bool optimized_ = false, block_join_ = false, plan_started_ = false;
