@@ -87,6 +87,7 @@ struct ExtendedKalmanSmoother::Workspace {
   Eigen::VectorXd rhs, product;
   Eigen::MatrixXd delta, candidate;
   std::vector<double> candidate_objective;
+  std::vector<double> candidate_transition;  ///< per t: the transition term of a rolled-out candidate
   // The pipeline of one linearization: the forward side takes the steps 0, 1, ... as they are
   // linearized, the backward side T - 1, T - 2, ... (each one thread at a time: its token).
   std::unique_ptr<std::atomic<bool>[]> ready;
@@ -135,8 +136,15 @@ struct ExtendedKalmanSmoother::Workspace {
   /// The decrease of the undamped Gauss-Newton model along delta.
   double predictedDecrease();
   /// J(candidate), the steps evaluated in parallel and summed in order (the same sum for any
-  /// number of threads).
-  double evaluateCandidate(problem::ThreadPool& pool);
+  /// number of threads). `rolled_out`: the transition terms are candidate_transition's.
+  double evaluateCandidate(problem::ThreadPool& pool, bool rolled_out = false);
+  /// candidate = x + alpha delta, projected onto the domain.
+  void stepCandidate(double alpha);
+  /// candidate = x + alpha delta rolled out through the transition with the model's residuals:
+  /// x'_{t+1} = f_t(x'_t) + r_t, r_t = e_t + alpha (delta_{t+1} - F_t delta_t) in the rows that
+  /// are not carried (the carried ones are linear: x + alpha delta), then projected onto the
+  /// domain; the transition terms go to candidate_transition.
+  void rolloutCandidate(double alpha);
 };
 
 void ExtendedKalmanSmoother::Workspace::readWeights() {
@@ -204,6 +212,7 @@ void ExtendedKalmanSmoother::Workspace::prepare(const problem::ChainProblem& p, 
   delta.resize(n, T);
   candidate.resize(n, T);
   candidate_objective.assign(T, 0.0);
+  candidate_transition.assign(T, 0.0);
   ready.reset(new std::atomic<bool>[T]);
 }
 
@@ -567,14 +576,38 @@ void ExtendedKalmanSmoother::Workspace::refactorize(problem::ThreadPool& pool, d
   solveMiddle();
 }
 
-double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool& pool) {
+void ExtendedKalmanSmoother::Workspace::stepCandidate(double alpha) {
+  for (int t = 0; t < T; ++t)
+    candidate.col(t) = (states.col(t) + alpha * delta.col(t)).cwiseMax(lower[t]).cwiseMin(upper[t]);
+}
+
+void ExtendedKalmanSmoother::Workspace::rolloutCandidate(double alpha) {
+  const problem::ChainProblem& p = *problem;
+  problem::ChainData& d = *data[0];
+  const int nq = n - carried;
+  candidate.col(0) = (states.col(0) + alpha * delta.col(0)).cwiseMax(lower[0]).cwiseMin(upper[0]);
+  for (int t = 0; t + 1 < T; ++t) {
+    p.calcTransition(d, t, candidate.col(t));
+    auto next = candidate.col(t + 1);
+    next = states.col(t + 1) + alpha * delta.col(t + 1);
+    product.head(nq).noalias() = F[t] * delta.col(t);
+    next.head(nq) = d.next.head(nq) + e[t].head(nq) + alpha * (delta.col(t + 1).head(nq) - product.head(nq));
+    next = next.cwiseMax(lower[t + 1]).cwiseMin(upper[t + 1]);
+    const auto error = next - d.next;
+    candidate_transition[t] = 0.5 * error.dot(weight[t].cwiseProduct(error));
+  }
+}
+
+double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool& pool, bool rolled_out) {
   const problem::ChainProblem& p = *problem;
   pool.run(T, [&](int worker, int t) {
     problem::ChainData& d = *data[worker];
     const auto x = candidate.col(t);
     p.calcCost(d, t, x);
     double value = p.costValue(d);
-    if (t + 1 < T) {
+    if (rolled_out) {
+      if (t + 1 < T) value += candidate_transition[t];
+    } else if (t + 1 < T) {
       p.calcTransition(d, t, x);
       const auto error = candidate.col(t + 1) - d.next;
       value += 0.5 * error.dot(weight[t].cwiseProduct(error));
@@ -651,8 +684,6 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
       }
       rejected = !ws.factorization_ok;
       predicted = ws.predictedDecrease();
-      for (int t = 0; t < ws.T; ++t)  // x_t in the problem's domain (activations in [0, 1])
-        ws.candidate.col(t) = (ws.states.col(t) + ws.delta.col(t)).cwiseMax(ws.lower[t]).cwiseMin(ws.upper[t]);
     }
     result.times.factorize += millisecondsSince(started);
     if (!rejected && ws.delta.cwiseAbs().maxCoeff() < settings_.step_tolerance) {  // at a stationary point of the model
@@ -661,15 +692,23 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
     }
     double decrease = -1.0, objective = 0.0;
     bool halved = false;  // the full step raised J, half of it lowers it
+    // The candidate in the problem's domain (activations in [0, 1]), rolled out through the
+    // transition where the settings say so.
+    auto evaluate = [&](double alpha) {
+      if (settings_.rollout) {
+        ws.rolloutCandidate(alpha);
+        return ws.evaluateCandidate(*pool_, true);
+      }
+      ws.stepCandidate(alpha);
+      return ws.evaluateCandidate(*pool_);
+    };
     if (!rejected) {
       started = std::chrono::steady_clock::now();
-      objective = ws.evaluateCandidate(*pool_);
+      objective = evaluate(1.0);
       decrease = result.objective - objective;
       rejected = !(std::isfinite(objective) && decrease >= 0.0);
       if (rejected) {  // the half step costs one evaluation where a rejection costs a refactorization too
-        for (int t = 0; t < ws.T; ++t)
-          ws.candidate.col(t) = (ws.states.col(t) + 0.5 * ws.delta.col(t)).cwiseMax(ws.lower[t]).cwiseMin(ws.upper[t]);
-        objective = ws.evaluateCandidate(*pool_);
+        objective = evaluate(0.5);
         decrease = result.objective - objective;
         halved = std::isfinite(objective) && decrease >= 0.0;
         rejected = !halved;

@@ -21,7 +21,8 @@
 ///
 /// Transition Jacobians may be reused while a state stays within `relinearization_tolerance` of
 /// where they were taken (AICO's relocation rule); values and cost Jacobians are always exact.
-/// Each candidate is projected onto the problem's stateDomain (the activations onto [0, 1]),
+/// Each candidate is rolled out through the transition (EksSettings::rollout) and projected onto
+/// the problem's stateDomain (the activations onto [0, 1]),
 /// and variables on a face of it whose descent leaves it are held. Stops on a small step, a small
 /// relative decrease, a small decrease against the progress so far or the sweep limit; an interruption flag, checked between sweeps, returns
 /// the best trajectory found so far.
@@ -55,6 +56,16 @@ struct EksSettings {
   double progress_tolerance = 1e-3;
   double relinearization_tolerance = 0.0;      ///< max |x_t - x_lin,t| to reuse df/dx (0: always relinearize)
   int threads = 0;  ///< threads in all, the caller's included (0: one per core)
+  /// Roll each candidate out through the transition, keeping the model's transition residuals
+  /// (x'_{t+1} = f_t(x'_t) + e_t + delta_{t+1} - F_t delta_t; the gaps of Crocoddyl's FDDP are
+  /// kept the same way) instead of adding the step to every state. The stiff transition term
+  /// (on the candy blocks sigma_q = 1/300 per step) is then what the model predicts, and the
+  /// costs see states that follow f: without it the second-order error of f, weighted by the
+  /// transition precision, rejects or damps the steps where f bends (the carrying phase). On
+  /// `rhomp validate eks-ipopt` of candy (20 cases, seed 1, the online budget) it lowered the
+  /// largest gap to the converged Ipopt reference from 10.1 % to 3.4 % and the p90 from 5.8 % to
+  /// 2.4 %. The rollout runs over t in order (serial); the costs are then evaluated in parallel.
+  bool rollout = true;
   /// Add the positive part of the problem's exact transition curvature
   /// (ChainProblem::addTransitionCurvature) to the Gauss-Newton model. Off by default: on the candy
   /// blocks it changed the sweeps to converge by -35 % .. +45 % (no gain on the whole) at about a

@@ -652,7 +652,7 @@ class Builder {
       const YAML::Node n = node["eks"];
       const std::string k = key + ".eks";
       r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "progress_tolerance",
-                          "relinearization_tolerance", "threads", "transition_curvature", "cost_curvature"});
+                          "relinearization_tolerance", "threads", "transition_curvature", "cost_curvature", "rollout"});
       r_.setEnclosing(n);
       if (r_.has(n, "max_sweeps")) {
         o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
@@ -669,6 +669,7 @@ class Builder {
       if (r_.has(n, "transition_curvature"))
         o.eks.transition_curvature = r_.boolean(n["transition_curvature"], k + ".transition_curvature");
       if (r_.has(n, "cost_curvature")) o.eks.cost_curvature = r_.boolean(n["cost_curvature"], k + ".cost_curvature");
+      if (r_.has(n, "rollout")) o.eks.rollout = r_.boolean(n["rollout"], k + ".rollout");
       if (r_.has(n, "threads")) {
         o.eks.threads = r_.integer(n["threads"], k + ".threads");
         if (o.eks.threads < 0) r_.fail(n["threads"], k + ".threads", "must be 0 (one per core) or positive");

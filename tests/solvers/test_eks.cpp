@@ -104,3 +104,52 @@ TEST(Eks, WarmStartShift) {
   const Eigen::MatrixXd shifted = eks::ExtendedKalmanSmoother::shifted(states, 2);
   EXPECT_EQ(shifted, (Eigen::MatrixXd(1, 5) << 2, 3, 4, 4, 4).finished());
 }
+
+TEST(Eks, ACandidateIsRolledOutThroughTheTransitionWithTheModelsResiduals) {
+  // One undamped sweep (its full or its half step alpha delta):
+  // x'_{t+1} - f(x'_t) = e_t + alpha (delta_{t+1} - F_t delta_t), the linearized transition
+  // residual, where adding the step to every state leaves f's second-order error.
+  const Pendulum pendulum;
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(3, 40);
+  eks::EksSettings settings;
+  settings.initial_damping = 0.0;
+  settings.max_sweeps = 1;
+  const Eigen::MatrixXd delta = eks::ExtendedKalmanSmoother(settings).calcStep(pendulum, start, 0.0);
+  const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
+  ASSERT_EQ(result.accepted, 1);
+  const double alpha = (result.states.col(0) - start.col(0)).dot(delta.col(0)) / delta.col(0).squaredNorm();
+  ASSERT_TRUE(std::abs(alpha - 1.0) < 1e-12 || std::abs(alpha - 0.5) < 1e-12) << alpha;
+  double model_gap = 0.0, step_gap = 0.0;  // against the rolled-out states and against start + alpha delta
+  for (int t = 0; t + 1 < 40; ++t) {
+    Eigen::Vector3d f, f_rolled, f_stepped;
+    Eigen::MatrixXd F(3, 3);
+    pendulum.transition(t, start.col(t), f, &F);
+    pendulum.transition(t, result.states.col(t), f_rolled, nullptr);
+    pendulum.transition(t, start.col(t) + alpha * delta.col(t), f_stepped, nullptr);
+    const Eigen::Vector3d model = start.col(t + 1) - f + alpha * (delta.col(t + 1) - F * delta.col(t));
+    model_gap = std::max(model_gap, (result.states.col(t + 1) - f_rolled - model).cwiseAbs().maxCoeff());
+    step_gap = std::max(step_gap, (start.col(t + 1) + alpha * delta.col(t + 1) - f_stepped - model).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(model_gap, 1e-12);
+  EXPECT_GT(step_gap, 1e-4);  // the pendulum's sin bends: the plain step would not keep the residuals
+}
+
+TEST(Eks, RollingOutConvergesFasterOnAStiffNonlinearChain) {
+  // Transitions 30x stiffer than the costs' scale: the plain step's second-order error of f,
+  // weighted by the transition precision, is what rejects and damps its sweeps.
+  Pendulum pendulum;
+  pendulum.L.assign(40, Eigen::Vector3d(3000.0, 3000.0, 1.0));
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(3, 40);
+  eks::EksSettings settings;
+  settings.max_sweeps = 8;
+  settings.progress_tolerance = 0.0;
+  settings.relative_decrease_tolerance = 0.0;
+  settings.rollout = true;
+  const eks::EksResult rolled = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
+  settings.rollout = false;
+  const eks::EksResult stepped = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
+  std::printf("J after 8 sweeps: rolled out %.6g (%d accepted), stepped %.6g (%d accepted), from %.6g\n", rolled.objective,
+              rolled.accepted, stepped.objective, stepped.accepted, rolled.initial_objective);
+  EXPECT_LT(rolled.objective, stepped.objective);
+  EXPECT_NEAR(rolled.objective, pendulum.objective(rolled.states), 1e-9 * rolled.objective);
+}

@@ -7,8 +7,11 @@
 /// optimized candy run at 2, 6, 10 and 14 s (reaching, grasping, carrying, placing); each
 /// benchmark cycles through them.
 /// Run: build/validation/benchmarks/bench_optimizer; 1 against 2 threads beside a busy process or
-/// a running `rhomp run --mode rho`: validation/benchmarks/contention.sh [busy|rho|none]
+/// a running `rhomp run --mode rho`: validation/benchmarks/contention.sh [busy|rho|none].
+/// RHOMP_BENCH_EKS_SCENARIO=FILE solves the same problems (always candy.yaml's) with FILE's
+/// optimizer.eks settings: an A/B of EKS settings on identical problems.
 
+#include <cstdlib>
 #include <memory>
 
 #include <benchmark/benchmark.h>
@@ -52,6 +55,11 @@ struct Fixture {
       if (block % 4 == 1) block_starts.push_back(state);
     }
   }
+  /// The settings the benchmarks solve with (RHOMP_BENCH_EKS_SCENARIO, else the scenario's).
+  eks::EksSettings eks = [this] {
+    const char* file = std::getenv("RHOMP_BENCH_EKS_SCENARIO");
+    return file && *file ? scenario::loadScenario(file).optimizer.eks : scenario.optimizer.eks;
+  }();
   static Fixture& get() {
     static Fixture fixture;
     return fixture;
@@ -81,7 +89,7 @@ void BM_Eks(benchmark::State& bench, int horizon_steps, bool warm) {
   Fixture& f = Fixture::get();
   std::vector<std::unique_ptr<Case>> cases;
   for (std::size_t i = 0; i < f.block_starts.size(); ++i) cases.push_back(f.makeCase(i, horizon_steps));
-  eks::EksSettings settings = f.scenario.optimizer.eks;
+  eks::EksSettings settings = f.eks;
   settings.threads = static_cast<int>(bench.range(0));
   eks::ExtendedKalmanSmoother smoother(settings);
   std::size_t i = 0;
@@ -123,7 +131,7 @@ void BM_EksSweep(benchmark::State& bench, int horizon_steps) {
   Fixture& f = Fixture::get();
   const std::unique_ptr<Case> c = f.makeCase(0, horizon_steps);
   const Eigen::MatrixXd x = c->problem->priorStates();
-  eks::EksSettings settings = f.scenario.optimizer.eks;
+  eks::EksSettings settings = f.eks;
   settings.threads = static_cast<int>(bench.range(0));
   eks::ExtendedKalmanSmoother smoother(settings);
   for (auto _ : bench) benchmark::DoNotOptimize(smoother.calcStep(*c->problem, x, 1e-3));
@@ -191,7 +199,7 @@ void BM_Ipopt(benchmark::State& bench, int horizon_steps, ipopt::HessianMode hes
   ipopt::IpoptSettings settings;
   settings.hessian = hessian;
   const ipopt::IpoptSolver solver(settings);
-  eks::ExtendedKalmanSmoother smoother(f.scenario.optimizer.eks);
+  eks::ExtendedKalmanSmoother smoother(f.eks);
   std::size_t i = 0;
   double iterations = 0, gap = 0, converged = 0;
   for (auto _ : bench) {
