@@ -41,6 +41,17 @@ if(RHOMP_SANITIZE)
   add_link_options(-fsanitize=${RHOMP_SANITIZE})
 endif()
 
+# libFuzzer targets (scripts/test.sh --fuzz, with clang): every target instrumented for coverage
+# and built with AddressSanitizer + UndefinedBehaviorSanitizer; tests/fuzz adds the fuzzers.
+option(RHOMP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
+if(RHOMP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "RHOMP_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # What code that includes rhomp's headers must be compiled with, rhomp's own and its users'
 # (exported as rhomp::abi): C++17, and the instruction set the libraries were built for. Eigen's
 # heap allocator follows the instruction set (with AVX it aligns to 32 bytes by hand, without it
@@ -73,6 +84,9 @@ include(cmake/RhompInstall.cmake)
 if(BUILD_TESTING)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(BUILD_TESTING OR RHOMP_FUZZ)
+  add_subdirectory(tests/fuzz)  # the fuzz targets: replayed over their corpora by ctest, or libFuzzer
 endif()
 if(BUILD_BENCHMARKS)
   add_subdirectory(validation/benchmarks)

@@ -13,6 +13,8 @@ packages=(
   python3-numpy python3-matplotlib python3-nbformat python3-nbconvert python3-ipykernel
   # The Python module (src/python) and its tests.
   pybind11-dev python3-pybind11 python3-dev python3-pytest
+  # The fuzz targets (scripts/test.sh --fuzz): clang with libFuzzer.
+  clang libclang-rt-dev
 )
 
 # npm installs three.js into the build tree (src/CMakeLists.txt): a package of its own beside

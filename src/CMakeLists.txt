@@ -98,9 +98,14 @@ add_library(rhomp_run run/controller.cpp run/closed_loop_run.cpp run/summary_tex
 target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant rhomp_view nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_run)
 
+# The command line alone (CLI11), for the executable and the command-line fuzz target.
+add_library(rhomp_command_line app/command_line.cpp)
+target_link_libraries(rhomp_command_line PUBLIC rhomp_common PRIVATE CLI11::CLI11)
+target_compile_definitions(rhomp_command_line PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
+rhomp_set_warnings(rhomp_command_line)
+
 add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp)
-target_link_libraries(rhomp PRIVATE rhomp_run rhomp_view rhomp_scenario rhomp_robot CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(rhomp PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
+target_link_libraries(rhomp PRIVATE rhomp_command_line rhomp_run rhomp_view rhomp_scenario rhomp_robot nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)
 
 # The Python module `rhomp` (pybind11) for Debian's /usr/bin/python3: build/python/rhomp*.so,

@@ -1,0 +1,160 @@
+#include "app/command_line.hpp"
+
+#include <ostream>
+
+#include <CLI/CLI.hpp>
+
+namespace rhomp::app {
+
+namespace {
+constexpr const char* kPackagePathHelp =
+    "Folder searched first for package://NAME/... meshes: it holds NAME/ or is NAME (repeatable; then "
+    "ROS_PACKAGE_PATH, AMENT_PREFIX_PATH/share, the URDF's folder and its parents)";
+}
+
+CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CommandLine line;
+  CLI::App app{"rhomp: receding-horizon optimized movement primitives"};
+  app.set_version_flag("--version", std::string("rhomp ") + RHOMP_VERSION);
+  app.require_subcommand(1);
+
+  CLI::App* inspect_command = app.add_subcommand("inspect", "Degrees of freedom, joints, links, masses and collision pairs of a URDF");
+  inspect_command->add_option("urdf", line.inspect.urdf, "URDF file")->required();
+  inspect_command->add_option("--scene", line.inspect.scene, "Scene file whose objects add robot-environment pairs");
+  inspect_command->add_flag("--json", line.inspect.json, "Print JSON instead of a table");
+  inspect_command->add_flag("--pairs", line.inspect.pairs, "List the collision pairs with their distance at the home pose");
+  inspect_command->add_option("--package-path", line.inspect.package_paths, kPackagePathHelp);
+  inspect_command->add_option("--prune", line.inspect.prune_beyond,
+                              "[m] leave out the self pairs that cannot come this close anywhere in the joint ranges "
+                              "(as a run does with its collision margin)")
+      ->check(CLI::PositiveNumber);
+  inspect_command->add_option("--write-hulls", line.inspect.write_hulls,
+                              "Write each collision mesh's convex hull to DIR/<mesh name>.obj (a light stand-in for heavy meshes)");
+  inspect_command->add_option("--hull-tolerance", line.inspect.hull_tolerance,
+                              "[m] hull points less than this outside are left out of the written hulls (0: the full hull)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+
+  CLI::App* fk_command = app.add_subcommand("fk", "World pose and 6D Jacobian of a link (base at the origin)");
+  fk_command->add_option("urdf", line.fk.urdf, "URDF file")->required();
+  fk_command->add_option("--q", line.fk.q, "Joint values v1,v2,... in the order `inspect` lists the movable joints")->required();
+  fk_command->add_option("--link", line.fk.link, "Link name")->required();
+  fk_command->add_option("--point", line.fk.point, "Point x,y,z in the link frame (default: its origin)");
+  fk_command->add_option("--package-path", line.fk.package_paths, kPackagePathHelp);
+
+  CLI::App* run_command = app.add_subcommand("run", "Run a scenario closed loop and write run.csv and summary.json");
+  run_command->add_option("scenario", line.run.scenario, "Scenario file (YAML)")->required();
+  run_command->add_option("--mode", line.run.mode,
+                          "reactive: the MP layer alone; optimized: blocks of T_s steps from the EKS-optimized horizon, "
+                          "sequentially; rho: the interruptible receding horizon (the full system)")->capture_default_str();
+  run_command->add_option("--plant", line.run.plant, "kinematic: commands executed exactly; dynamic: Simbody forward dynamics under computed torque")
+      ->capture_default_str();
+  run_command->add_flag("--realtime", line.run.realtime, "Pace the loop at dt on the wall clock (default: a simulated clock, runs repeat bit for bit)");
+  run_command->add_option("--out", line.run.out, "Output folder (default results/<scenario name>)");
+  run_command->add_flag("--json", line.run.json, "Print summary.json instead of the short summary");
+  run_command->add_option("--package-path", line.run.package_paths, kPackagePathHelp);
+
+  CLI::App* view_command = app.add_subcommand("view", "(Re)write DIR/view.html, the run's 3D replay page (one self-contained file)");
+  view_command->add_option("dir", line.view.dir, "Run folder (run.csv, summary.json) of rhomp run")->required();
+
+  CLI::App* validate_command = app.add_subcommand("validate", "Validation studies; results under results/<scenario name>/");
+  validate_command->require_subcommand(1);
+  CLI::App* eks_ipopt_command =
+      validate_command->add_subcommand("eks-ipopt", "EKS against Ipopt on sampled horizon problems: cases.csv, summary.json, summary.md");
+  eks_ipopt_command->add_option("scenarios", line.eks_ipopt.scenarios, "Scenario files (YAML); the cases are dealt to them in turn")
+      ->required();
+  eks_ipopt_command
+      ->add_option("--sources", line.eks_ipopt.sources,
+                   "Runs the start states come from: kinematic (the MP layer, risk 0), reactive, rho (closed loop, with the human)")
+      ->delimiter(',')
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--cases", line.eks_ipopt.cases, "Number of horizon problems")->capture_default_str();
+  eks_ipopt_command->add_option("--seed", line.eks_ipopt.seed, "Seed of the object offsets")->capture_default_str();
+  eks_ipopt_command->add_option("--out", line.eks_ipopt.out, "Output folder (default results/<scenario name>/eks-ipopt)");
+  eks_ipopt_command->add_option("--object", line.eks_ipopt.object, "Environment object that is moved")->capture_default_str();
+  eks_ipopt_command->add_option("--perturbation", line.eks_ipopt.perturbation, "Standard deviation of its offset per axis [m]")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--horizon-steps", line.eks_ipopt.horizon_steps, "Horizon length T_h (0: the scenario's)")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--ipopt-max-iterations", line.eks_ipopt.ipopt_max_iterations,
+                                "Ipopt iteration limit of the soft (ground-truth) solve")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--hard-max-iterations", line.eks_ipopt.hard_max_iterations,
+                                "Ipopt iteration limit of the hard-constraint form (0: skip it)")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--ipopt-hessian", line.eks_ipopt.ipopt_hessian, "Hessian of the soft Ipopt solves")
+      ->check(CLI::IsMember({"exact", "convexified", "gauss-newton", "limited-memory"}))
+      ->capture_default_str();
+  eks_ipopt_command->add_flag("--no-polish", line.eks_ipopt.no_polish, "Do not start Ipopt from the EKS's solution as well");
+  eks_ipopt_command->add_option("--eks-max-sweeps", line.eks_ipopt.eks_max_sweeps, "EKS sweep budget (0: the scenario's)")
+      ->capture_default_str();
+  eks_ipopt_command->add_option("--only-cases", line.eks_ipopt.only_cases,
+                                "Solve only these cases (0-based) of the --cases sampled from --seed: the same problems as in the full study")
+      ->delimiter(',');
+  eks_ipopt_command->add_option("--threads", line.eks_ipopt.threads, "Threads of both solvers, the caller's included (0: one per core)")
+      ->capture_default_str();
+
+  CLI::App* reaction_command = validate_command->add_subcommand(
+      "reaction", "Wall-clock reaction latency of --mode rho over disturbances at random phases: trials.csv, summary.json, summary.md");
+  reaction_command->add_option("scenario", line.reaction.scenario, "Scenario file (YAML) with a human hand")->required();
+  reaction_command->add_option("--trials", line.reaction.trials, "Number of disturbance onsets (a few seconds of wall time each)")
+      ->capture_default_str();
+  reaction_command->add_option("--seed", line.reaction.seed, "Seed of the phase offsets")->capture_default_str();
+  reaction_command->add_option("--out", line.reaction.out, "Output folder (default results/<scenario name>/reaction)");
+  reaction_command->add_option("--margin", line.reaction.margin, "How long each trial runs on after the expected detection [s]")
+      ->capture_default_str();
+
+  CLI::App* claims_command = validate_command->add_subcommand(
+      "claims", "The paper's claims: --mode reactive against --mode rho (dynamic plant, simulated clock): claims.md, claims.json");
+  claims_command->add_option("scenario", line.claims.scenario, "Scenario file (YAML)")->required();
+  claims_command->add_option("--out", line.claims.out, "Output folder (default results/<scenario name>/claims)");
+  claims_command->add_option("--duration", line.claims.duration, "Run length [s] (0: the scenario's)")->capture_default_str();
+
+  CLI::App* stiffness_command = validate_command->add_subcommand(
+      "stiffness", "Integrators against the CTRNN and MP dynamics over tau and kappa: cells.csv, boundaries.csv, spectrum.csv, "
+                   "summary.json, summary.md");
+  stiffness_command->add_option("scenario", line.stiffness.scenario, "Scenario file (YAML; default: models/scenarios/candy.yaml of rhomp's data folder)");
+  stiffness_command->add_option("--out", line.stiffness.out, "Output folder (default results/<scenario name>/stiffness)");
+  stiffness_command->add_option("--grid", line.stiffness.grid, "full, or small (the test suite's, seconds)")->capture_default_str();
+  stiffness_command->add_option("--systems", line.stiffness.systems, "Any of neuron, network, hierarchy (default all)")->delimiter(',');
+  stiffness_command->add_option("--network-skill", line.stiffness.network_skill,
+                                "Skill whose network is the 'network' system (default: the one with the most neurons driving only MPs)");
+  stiffness_command->add_option("--duration", line.stiffness.duration, "Replayed part of the scenario's run [s] (0: all of it)")
+      ->capture_default_str();
+  stiffness_command->add_option("--tolerances", line.stiffness.tolerances, "CVODE relative tolerances (absolute: 1/100 of each; default 1e-4,1e-6)")
+      ->delimiter(',');
+  stiffness_command->add_option("--activation-tolerance", line.stiffness.activation_tolerance,
+                                "Largest activation error of an accurate cell (and of the recommendation)")
+      ->capture_default_str();
+  stiffness_command->add_option("--threads", line.stiffness.threads, "Replay cells run on this many threads")->capture_default_str();
+
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& help) {
+    line.exit_code = app.exit(help, out, err);
+    return line;
+  } catch (const CLI::CallForAllHelp& help) {
+    line.exit_code = app.exit(help, out, err);
+    return line;
+  } catch (const CLI::CallForVersion& version) {
+    line.exit_code = app.exit(version, out, err);
+    return line;
+  } catch (const CLI::ParseError& error) {
+    err << "rhomp: error: " << error.what() << " (see rhomp --help)\n";
+    line.exit_code = 2;
+    return line;
+  }
+  using Command = CommandLine::Command;
+  if (*inspect_command) line.command = Command::Inspect;
+  if (*fk_command) line.command = Command::Fk;
+  if (*run_command) line.command = Command::Run;
+  if (*view_command) line.command = Command::View;
+  if (*eks_ipopt_command) line.command = Command::ValidateEksIpopt;
+  if (*reaction_command) line.command = Command::ValidateReaction;
+  if (*claims_command) line.command = Command::ValidateClaims;
+  if (*stiffness_command) line.command = Command::ValidateStiffness;
+  return line;
+}
+
+}  // namespace rhomp::app
