@@ -4,6 +4,7 @@
 /// inertias, joint limits and collision shapes. `readUrdfFile` fills it from a URDF; `RobotModel`
 /// builds the Simbody system from it.
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -68,6 +69,10 @@ struct RobotDescription {
   int findLink(const std::string& name) const;   ///< -1 if absent
   int findJoint(const std::string& name) const;  ///< -1 if absent
 };
+
+/// The most links a URDF may have (a humanoid has 30 to 60; the state of the horizon problem
+/// and its collision pairs grow with them): more is an InputError before the file is parsed.
+constexpr std::size_t kMaxUrdfLinks = 1000;
 
 /// Options for reading a URDF.
 struct UrdfReadOptions {

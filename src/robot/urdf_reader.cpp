@@ -17,6 +17,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "common/input_error.hpp"
+#include "common/input_file.hpp"
 #include "robot/robot_description.hpp"
 
 namespace fs = std::filesystem;
@@ -464,6 +465,13 @@ class DescriptionBuilder {
 
 RobotDescription readUrdfString(const std::string& xml, const std::string& source_name,
                                 const std::string& base_directory, const UrdfReadOptions& options) {
+  // Counted before any parsing: a chain of 10^6 links would take urdfdom and the n^2 pair list
+  // minutes and gigabytes.
+  std::size_t links = 0;
+  for (std::size_t at = xml.find("<link"); at != std::string::npos; at = xml.find("<link", at + 5)) ++links;
+  if (links > kMaxUrdfLinks)
+    throw InputError(source_name + ": " + std::to_string(links) + " <link> elements; rhomp reads robots of up to " +
+                     std::to_string(kMaxUrdfLinks) + " links");
   PrePass pre_pass = prePass(xml, source_name);
   std::vector<std::string> errors;
   const urdf::ModelInterfaceSharedPtr model = parseWithUrdfdom(pre_pass.xml_for_urdfdom, errors);
@@ -478,6 +486,7 @@ RobotDescription readUrdfString(const std::string& xml, const std::string& sourc
 RobotDescription readUrdfFile(const std::string& path, const UrdfReadOptions& options) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError(path + ": URDF file not found");
+  checkInputFileSize(path, "URDF file");
   std::ifstream stream(path, std::ios::binary);
   if (!stream) throw InputError(path + ": cannot open URDF file");
   std::ostringstream content;

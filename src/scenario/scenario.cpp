@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/input_error.hpp"
+#include "common/input_file.hpp"
 #include "common/pose.hpp"
 #include "motion/neuron_stability.hpp"
 #include "scenario/scene_file.hpp"
@@ -274,6 +275,7 @@ class Builder {
   }
 
   void readHandCsv(const std::string& path) {
+    checkInputFileSize(path, "human-hand CSV");
     std::ifstream stream(path);
     if (!stream) throw InputError(path + ": cannot read the human-hand CSV");
     std::string line;

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "common/input_error.hpp"
+#include "common/input_file.hpp"
 
 namespace rhomp::scenario {
 
@@ -58,6 +59,7 @@ YamlReader::YamlReader(const std::string& path, int include_depth)
     : path_(path), file_(path), directory_(std::filesystem::path(path).parent_path().string()) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path + ": file not found");
+  checkInputFileSize(path, "YAML file");
   try {
     root_ = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {

@@ -1,3 +1,6 @@
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
@@ -268,13 +271,41 @@ TEST(UrdfReader, RejectsLoopsAndSecondParentsNamingTheJoint) {
   EXPECT_NE(two_parents.find("link 'b': reached a second time"), std::string::npos) << two_parents;
 }
 
-TEST(UrdfReader, LongChainsDoNotOverflowTheStack) {
+/// A chain of `links` links joined by fixed joints.
+std::string chainXml(int links) {
   std::string body = linkXml("l0");
-  for (int i = 1; i <= 20000; ++i) {
+  body.reserve(static_cast<std::size_t>(links) * 110);
+  for (int i = 1; i < links; ++i) {
     body += linkXml("l" + std::to_string(i));
     body += jointXml("j" + std::to_string(i), "fixed", "l" + std::to_string(i - 1), "l" + std::to_string(i), "");
   }
-  EXPECT_EQ(readUrdfString(robotXml(body), "chain.urdf").links.size(), 20001u);
+  return robotXml(body);
+}
+
+TEST(UrdfReader, LongChainsDoNotOverflowTheStack) {
+  EXPECT_EQ(readUrdfString(chainXml(static_cast<int>(kMaxUrdfLinks)), "chain.urdf").links.size(), kMaxUrdfLinks);
+}
+
+TEST(UrdfReader, AbsurdSizesAreOneErrorBeforeParsing) {
+  // One link too many, and a chain of 10^6 (130 MB of XML; refused by counting, not parsing).
+  EXPECT_NE(readError(chainXml(static_cast<int>(kMaxUrdfLinks) + 1)).find("1001 <link> elements; rhomp reads robots of up to 1000 links"),
+            std::string::npos);
+  const std::string million = readError(chainXml(1000000));
+  EXPECT_NE(million.find("test.urdf: 1000000 <link> elements"), std::string::npos) << million;
+  // A 1 GB file (sparse: no disk used) is refused by its size.
+  const std::filesystem::path path = std::filesystem::temp_directory_path() / "rhomp-test-1gb.urdf";
+  std::filesystem::remove(path);
+  { std::ofstream(path).put('<'); }
+  std::filesystem::resize_file(path, std::uintmax_t{1} << 30);
+  std::string message;
+  try {
+    readUrdfFile(path.string());
+  } catch (const InputError& error) {
+    message = error.what();
+  }
+  std::filesystem::remove(path);
+  EXPECT_NE(message.find("rhomp-test-1gb.urdf: the URDF file is 1024 MB; rhomp reads input files of up to 64 MB"), std::string::npos)
+      << message;
 }
 
 TEST(UrdfReader, ElementsUrdfdomDropsAreErrors) {

@@ -146,6 +146,18 @@ TEST(ScenarioFile, IncludeCyclesAreReported) {
   EXPECT_NE(message.find("includes nest deeper than 8 files"), std::string::npos) << message;
 }
 
+TEST(ScenarioFile, AGigabyteFileIsRefusedByItsSize) {
+  // Included or not, a scenario, scene or CSV file beyond 64 MB is one error before it is read.
+  const rhomp::test::TempFile huge("huge.yaml", "name: x\n");
+  std::filesystem::resize_file(huge.path(), std::uintmax_t{1} << 30);  // sparse: no disk used
+  const std::string direct = loadErrorOfFile(huge.path());
+  EXPECT_NE(direct.find("huge.yaml: the YAML file is 1024 MB; rhomp reads input files of up to 64 MB"), std::string::npos) << direct;
+  std::ofstream(std::filesystem::path(huge.dir()) / "top.yaml") << "include: huge.yaml\n";
+  const std::string included = loadErrorOfFile((std::filesystem::path(huge.dir()) / "top.yaml").string());
+  EXPECT_NE(included.find("top.yaml:1: include:"), std::string::npos) << included;
+  EXPECT_NE(included.find("the YAML file is 1024 MB"), std::string::npos) << included;
+}
+
 TEST(ScenarioFile, IncludeMergesMapsAndNamesWhereItFailed) {
   const rhomp::test::TempFile base("base.yaml", scenarioText());
   std::ofstream(std::filesystem::path(base.dir()) / "over.yaml") << "include: base.yaml\nparameters:\n  duration: 3.5\n";
