@@ -129,6 +129,14 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   stiffness_command->add_option("--threads", line.stiffness.threads, "Replay cells run on this many threads")->capture_default_str();
 
 
+  CLI::App* soak_command = validate_command->add_subcommand(
+      "soak", "The full system (rho, dynamic plant, simulated clock) for an hour of the task repeated with a randomized human: "
+              "minutes.csv, reaches.csv, summary.json, summary.md");
+  soak_command->add_option("scenario", line.soak.scenario, "Scenario file (YAML) with a human hand and an object it reaches for")->required();
+  soak_command->add_option("--duration", line.soak.duration, "Simulated time [s]")->capture_default_str()->check(CLI::PositiveNumber);
+  soak_command->add_option("--seed", line.soak.seed, "Seed of the randomized human")->capture_default_str();
+  soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -154,6 +162,7 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   if (*reaction_command) line.command = Command::ValidateReaction;
   if (*claims_command) line.command = Command::ValidateClaims;
   if (*stiffness_command) line.command = Command::ValidateStiffness;
+  if (*soak_command) line.command = Command::ValidateSoak;
   return line;
 }
 

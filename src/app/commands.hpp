@@ -100,11 +100,20 @@ struct ValidateStiffnessOptions {
   int threads = 2;
 };
 
+/// `rhomp validate soak` (validation/soak).
+struct ValidateSoakOptions {
+  std::string scenario;
+  double duration = 3600.0;  ///< [s] simulated
+  unsigned seed = 1;
+  std::string out;           ///< default results/<scenario name>/soak
+};
+
 int runInspect(const InspectOptions& options);
 int runValidateEksIpopt(const ValidateEksIpoptOptions& options);
 int runValidateReaction(const ValidateReactionOptions& options);
 int runValidateClaims(const ValidateClaimsOptions& options);
 int runValidateStiffness(const ValidateStiffnessOptions& options);
+int runValidateSoak(const ValidateSoakOptions& options);
 int runScenario(const RunOptions& options);
 int runView(const ViewOptions& options);
 int runFk(const FkOptions& options);

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
       case Command::ValidateReaction: return rhomp::app::runValidateReaction(line.reaction);
       case Command::ValidateClaims: return rhomp::app::runValidateClaims(line.claims);
       case Command::ValidateStiffness: return rhomp::app::runValidateStiffness(line.stiffness);
+      case Command::ValidateSoak: return rhomp::app::runValidateSoak(line.soak);
       case Command::None: break;
     }
   } catch (const rhomp::InputError& error) {

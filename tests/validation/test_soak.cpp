@@ -1,0 +1,61 @@
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.hpp"
+#include "soak/soak.hpp"
+
+using namespace rhomp;
+
+TEST(SoakValidation, TwoMinutesOfTheCandyTaskWithARandomHumanStayFiniteAnswerEveryReachAndDoNotGrow) {
+  // The CI version of the hour-long soak: 120 s, every figure of summary.json.
+  const std::string out = (std::filesystem::temp_directory_path() / "rhomp-test-soak").string();
+  std::filesystem::remove_all(out);
+  std::ostringstream progress;
+  const validation::SoakResult result =
+      validation::runSoak({RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 120.0, 1, out}, progress);
+  EXPECT_EQ(result.steps, 4800);
+  EXPECT_EQ(result.episodes, 4);  // 36 s each: the task restarted three times
+  EXPECT_EQ(result.nan_values, 0);
+  EXPECT_GT(result.reaches_in_risk_zone, 0);
+  EXPECT_EQ(result.reactions_answered, result.reaches_in_risk_zone);
+  EXPECT_GT(result.block_time.blocks, 0);
+  EXPECT_EQ(result.plant_divergences, 0);
+  EXPECT_LE(result.rss_growth_mb, 1.0);  // memory after the first minute (not a time)
+  ASSERT_EQ(result.minutes.size(), 2u);
+  EXPECT_EQ(result.minutes[0].steps + result.minutes[1].steps, 4800);
+
+  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(out + "/summary.json"));
+  for (const char* key : {"duration_s", "steps", "nan_values", "reaches_in_risk_zone", "reactions_answered", "penetration_steps",
+                          "rss_growth_mb", "block_time_ms"})
+    EXPECT_TRUE(summary.contains(key)) << key;
+  EXPECT_EQ(summary["block_time_ms"]["p99"].get<double>(), result.block_time.p99);
+  std::ifstream minutes(out + "/minutes.csv");
+  std::string header, line;
+  std::getline(minutes, header);
+  int rows = 0;
+  while (std::getline(minutes, line)) ++rows;
+  EXPECT_EQ(rows, 2);
+  EXPECT_TRUE(std::filesystem::exists(out + "/reaches.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/summary.md"));
+}
+
+TEST(SoakValidation, RefusesAScenarioWithoutAHumanAndADurationBelowAStep) {
+  std::ostringstream progress;
+  try {  // the behaviour without a human
+    validation::runSoak({RHOMP_SOURCE_DIR "/models/scenarios/reach-iiwa.yaml", 60.0, 1, "/tmp/x"}, progress);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("reach-iiwa.yaml: validate soak needs a human_hand"), std::string::npos) << error.what();
+  }
+  try {
+    validation::runSoak({RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 0.001, 1, "/tmp/x"}, progress);
+    FAIL();
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("shorter than the scenario's step"), std::string::npos) << error.what();
+  }
+}

@@ -1,0 +1,370 @@
+#include "soak/soak.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <random>
+#include <sstream>
+
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.hpp"
+#include "common/percentile.hpp"
+#include "common/progress.hpp"
+#include "horizon/receding_horizon.hpp"
+#include "plant/divergence.hpp"
+#include "run/controller.hpp"
+#include "scenario/scenario.hpp"
+
+namespace rhomp::validation {
+
+namespace {
+
+constexpr double kRiskZone = 0.3;  ///< [m] a reach in the risk zone comes this close to the protected object
+
+/// Resident memory of this process [MB] (/proc/self/statm; 0 where it cannot be read).
+double residentMegabytes() {
+  std::ifstream statm("/proc/self/statm");
+  long total = 0, resident = 0;
+  if (!(statm >> total >> resident)) return 0.0;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
+BlockTimes blockTimes(const std::vector<double>& milliseconds) {
+  if (milliseconds.empty()) return {};
+  return {static_cast<int>(milliseconds.size()), percentile(milliseconds, 0.5), percentile(milliseconds, 0.99),
+          *std::max_element(milliseconds.begin(), milliseconds.end())};
+}
+
+/// The randomized human of one episode: a state machine of rest, approach, hold and withdraw,
+/// and what the tracker gets of it.
+class RandomHuman {
+ public:
+  RandomHuman(unsigned seed, int episode, const Eigen::Vector3d& rest, double noise, double dt)
+      : rest_(rest), position_(rest), noise_(noise), dt_(dt) {
+    std::seed_seq seeds{seed, static_cast<unsigned>(episode), 0x50a4u};
+    rng_.seed(seeds);
+    next_reach_ = uniform(1.0, 4.0);
+  }
+
+  /// Moves the hand to episode time t (called once per step, t increasing); `object`: where the
+  /// protected object is now. Returns true when a reach starts at this step.
+  bool advance(double t, const Eigen::Vector3d& object) {
+    bool started = false;
+    switch (phase_) {
+      case Phase::Rest:
+        moveTowards(rest_);
+        if (t >= next_reach_) {
+          // From a random direction on the far side (+x: the human's side of the table), stopping
+          // 0 .. 0.35 m short of the object.
+          const double angle = uniform(-1.2, 1.2), elevation = uniform(0.0, 0.6);
+          const Eigen::Vector3d direction(std::cos(angle) * std::cos(elevation), std::sin(angle) * std::cos(elevation), std::sin(elevation));
+          target_ = object + uniform(0.0, 0.35) * direction;
+          target_.z() = std::max(target_.z(), object.z() - 0.02);
+          rest_reach_ = object + 0.7 * direction + Eigen::Vector3d(0, 0, 0.1);
+          speed_ = uniform(0.25, 1.0);
+          phase_ = Phase::Approach;
+          started = true;
+        }
+        break;
+      case Phase::Approach:
+        if (moveTowards(target_)) phase_ = Phase::Hold, hold_until_ = t + uniform(0.3, 2.5);
+        break;
+      case Phase::Hold:
+        if (t >= hold_until_) phase_ = Phase::Withdraw, speed_ = uniform(0.25, 1.0);
+        break;
+      case Phase::Withdraw:
+        if (moveTowards(rest_reach_)) phase_ = Phase::Rest, rest_ = rest_reach_, next_reach_ = t + uniform(1.5, 8.0);
+        break;
+    }
+    return started;
+  }
+  bool reaching() const { return phase_ != Phase::Rest; }
+  const Eigen::Vector3d& position() const { return position_; }
+
+  /// The tracker's sample at this step: noisy, missing (a dropout) or NaN (a burst).
+  std::optional<Eigen::Vector3d> sample(double t) {
+    if (t >= dropout_until_ && t >= nan_until_) {
+      if (uniform(0.0, 1.0) < dt_ / 8.0) dropout_until_ = t + uniform(0.05, 0.5);
+      else if (uniform(0.0, 1.0) < dt_ / 15.0) nan_until_ = t + uniform(0.05, 0.3);
+    }
+    if (t < dropout_until_) return std::nullopt;
+    if (t < nan_until_) return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    return position_ + noise_ * Eigen::Vector3d(gauss_(rng_), gauss_(rng_), gauss_(rng_));
+  }
+
+  /// Whether the obstacle jumps at this step, and its offset from where it started.
+  std::optional<Eigen::Vector3d> obstacleJump(double t) {
+    if (t < next_jump_) return std::nullopt;
+    next_jump_ = t + uniform(8.0, 20.0);
+    return Eigen::Vector3d(uniform(-0.05, 0.05), uniform(-0.05, 0.05), 0.0);
+  }
+
+ private:
+  enum class Phase { Rest, Approach, Hold, Withdraw };
+  double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
+  /// One step at speed_ towards `goal`; true when there.
+  bool moveTowards(const Eigen::Vector3d& goal) {
+    const Eigen::Vector3d gap = goal - position_;
+    const double step = speed_ * dt_;
+    if (gap.norm() <= step) {
+      position_ = goal;
+      return true;
+    }
+    position_ += step * gap.normalized();
+    return false;
+  }
+
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> gauss_{0.0, 1.0};
+  Eigen::Vector3d rest_, position_, target_ = Eigen::Vector3d::Zero(), rest_reach_ = Eigen::Vector3d::Zero();
+  double noise_, dt_, speed_ = 0.5;
+  Phase phase_ = Phase::Rest;
+  double next_reach_ = 0.0, hold_until_ = 0.0, dropout_until_ = -1.0, nan_until_ = -1.0, next_jump_ = 8.0;
+};
+
+int nonFinite(const Eigen::Ref<const Eigen::VectorXd>& values) {
+  return static_cast<int>((!values.array().isFinite()).count());
+}
+
+}  // namespace
+
+SoakResult runSoak(const SoakOptions& options, std::ostream& progress_out) {
+  const scenario::Scenario sc = scenario::loadScenario(options.scenario);
+  if (!sc.hand.present || sc.hand_object < 0) throw InputError(sc.file + ": validate soak needs a human_hand in the scenario");
+  const int object = !sc.hand.risk_objects.empty() ? sc.hand.risk_objects.front()
+                     : !sc.simulator->graspables().empty() ? sc.simulator->graspables().front().object
+                                                           : -1;
+  if (object < 0) throw InputError(sc.file + ": validate soak needs an object the human reaches for (a graspable or human_hand.risk_objects)");
+  const int episode_steps = static_cast<int>(std::lround(sc.duration / sc.dt));
+  const int total_steps = static_cast<int>(std::lround(options.duration / sc.dt));
+  if (total_steps < 1 || episode_steps < 1)
+    throw InputError("validate soak: --duration " + std::to_string(options.duration) + " s is shorter than the scenario's step of " +
+                     std::to_string(sc.dt) + " s");
+  const robot::CollisionModel& collision = *sc.collision;
+  int obstacle = -1;
+  for (std::size_t o = 0; o < collision.environment().size(); ++o)
+    if (collision.environment()[o].name == "obstacle") obstacle = static_cast<int>(o);
+  const Eigen::Vector3d rest = sc.hand.positions.empty() || !sc.hand.positions.front().allFinite()
+                                   ? Eigen::Vector3d(1.4, -0.8, 1.0)
+                                   : sc.hand.positions.front();
+
+  SoakResult result;
+  result.out = options.out.empty() ? "results/" + sc.name + "/soak" : options.out;
+  std::error_code ec;
+  std::filesystem::create_directories(result.out, ec);
+  std::ofstream minutes_csv(result.out + "/minutes.csv"), reaches_csv(result.out + "/reaches.csv");
+  if (!minutes_csv || !reaches_csv) throw InputError(result.out + ": cannot write the soak's files there");
+  minutes_csv << "minute,steps,episodes,reaches_in_risk_zone,reactions_answered,disturbances,penetration_steps,min_distance_m,"
+                 "nan_values,blocks,block_ms_p50,block_ms_p99,block_ms_max,rss_mb\n";
+  reaches_csv << "episode,t_start_s,closest_m,in_risk_zone,answered\n";
+
+  const int steps_per_minute = static_cast<int>(std::lround(60.0 / sc.dt));
+  const int minutes = (total_steps + steps_per_minute - 1) / steps_per_minute;
+  result.minutes.resize(static_cast<std::size_t>(minutes));
+  for (int m = 0; m < minutes; ++m) result.minutes[m].minute = m, result.minutes[m].min_distance_m = std::numeric_limits<double>::infinity();
+  std::vector<std::vector<double>> minute_blocks(static_cast<std::size_t>(minutes));
+  std::vector<double> all_blocks;
+  result.min_distance_m = std::numeric_limits<double>::infinity();
+  robot::CollisionData distances = collision.createData();
+  Progress progress(progress_out, sc.name + " soak", options.duration);
+  const auto wall_start = std::chrono::steady_clock::now();
+  int global = 0;  // the soak's step
+  auto minuteOf = [&](int step) { return std::min(step / steps_per_minute, minutes - 1); };
+  // Writes minute m's row (after its last step, or at the end).
+  int written_minutes = 0;
+  auto closeMinutesUpTo = [&](int last) {
+    for (; written_minutes <= last && written_minutes < minutes; ++written_minutes) {
+      SoakMinute& row = result.minutes[written_minutes];
+      row.rss_mb = residentMegabytes();
+      if (written_minutes == 0) result.rss_after_first_minute_mb = row.rss_mb;
+    }
+  };
+
+  for (int episode = 0; global < total_steps; ++episode) {
+    const int episode_start = global;
+    ++result.episodes;
+    ++result.minutes[minuteOf(global)].episodes;
+    run::Controller controller(sc, {run::RunMode::Rho, false, nullptr});
+    const predict::SimulationState& state = controller.state();
+    const std::unique_ptr<plant::Plant> plant = plant::makePlant(plant::PlantKind::Dynamic, *sc.robot, sc.plant);
+    plant->reset(state.q);
+    plant::DivergenceMonitor divergence(*sc.robot, sc.plant.divergence);
+    RandomHuman human(options.seed, episode, rest, sc.hand.noise, sc.dt);
+    const Eigen::Vector3d obstacle_start =
+        obstacle >= 0 ? Eigen::Vector3d(state.world.object_pose[obstacle].translation()) : Eigen::Vector3d::Zero();
+    std::optional<SoakReach> reach;  // the reach under way
+    double reach_end = 0.0;          // when the last reach ended (answers count until the release time after it)
+    auto closeReach = [&] {
+      if (!reach) return;
+      reach->in_risk_zone = reach->closest_m < kRiskZone;
+      SoakMinute& row = result.minutes[minuteOf(episode_start + static_cast<int>(std::lround(reach->t_start / sc.dt)))];
+      row.reaches_in_risk_zone += reach->in_risk_zone;
+      row.reactions_answered += reach->in_risk_zone && reach->answered;
+      ++result.reaches;
+      result.reaches_in_risk_zone += reach->in_risk_zone;
+      result.reactions_answered += reach->in_risk_zone && reach->answered;
+      reaches_csv << reach->episode << "," << reach->t_start << "," << reach->closest_m << "," << reach->in_risk_zone << ","
+                  << reach->answered << "\n";
+      result.reach_list.push_back(*reach);
+      reach.reset();
+    };
+    for (int k = 0; k < episode_steps && global < total_steps; ++k, ++global) {
+      const double t = k * sc.dt;
+      SoakMinute& row = result.minutes[minuteOf(global)];
+      const Eigen::Vector3d object_position = state.world.object_pose[object].translation();
+      if (human.advance(t, object_position)) {
+        closeReach();
+        reach = SoakReach{episode, t, std::numeric_limits<double>::infinity(), false, false};
+      }
+      if (reach) {
+        reach->closest_m = std::min(reach->closest_m, (human.position() - object_position).norm());
+        if (human.reaching()) reach_end = t;
+        if (controller.activeReaction() != "none") reach->answered = true;
+        if (!human.reaching() && t - reach_end > sc.disturbance.release_time + 0.5) closeReach();
+      }
+      if (obstacle >= 0)
+        if (const std::optional<Eigen::Vector3d> jump = human.obstacleJump(t)) controller.setObjectPosition(obstacle, obstacle_start + *jump);
+      controller.setObjectPosition(sc.hand_object, human.position());
+      controller.step(t, plant->q(), human.sample(t));
+      row.disturbances += controller.lastEvent() == run::DisturbanceEvent::Onset;
+      const Eigen::VectorXd command = state.q;
+      const int bad = nonFinite(command) + !std::isfinite(controller.risk());
+      std::string divergence_message;
+      try {
+        plant->advance(command, sc.dt);
+        if (!divergence.check(state.t, command, *plant)) divergence_message = divergence.message();
+      } catch (const std::runtime_error& error) {
+        divergence_message = std::string("the plant's integration failed: ") + error.what();
+      }
+      const bool diverged = !divergence_message.empty();
+      if (diverged) result.divergences.push_back("episode " + std::to_string(episode) + ": " + divergence_message);
+      row.nan_values += bad + nonFinite(plant->q());
+      controller.measure(plant->q());
+      ++row.steps;
+
+      for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
+        distances.object_pose[o] = state.world.object_pose[o];
+        distances.object_carrier[o] = state.world.carried_by[o];
+      }
+      collision.calcDistances(controller.kinematics(), distances, 0.2);
+      double min_distance = std::numeric_limits<double>::infinity();
+      for (const robot::PairDistance& pair : distances.pair) min_distance = std::min(min_distance, pair.distance);
+      row.min_distance_m = std::min(row.min_distance_m, min_distance);
+      row.penetration_steps += min_distance < 0.0;
+      if ((global + 1) % steps_per_minute == 0) closeMinutesUpTo(minuteOf(global));
+      if (global % 400 == 0)
+        progress.update(global * sc.dt, "t = " + std::to_string(static_cast<int>(global * sc.dt)) + " / " +
+                                            std::to_string(static_cast<int>(options.duration)) + " s simulated, episode " +
+                                            std::to_string(episode + 1));
+      if (diverged) {
+        ++result.plant_divergences;
+        global += 1;  // the episode ends here; the next starts afresh
+        break;
+      }
+    }
+    closeReach();
+    // The episode's blocks, at the minute they started.
+    for (const horizon::ExecutedBlock& block : controller.scheduler()->blocks())
+      if (block.source == horizon::BlockSource::Optimized) {
+        minute_blocks[minuteOf(episode_start + block.start_step)].push_back(block.optimization_ms);
+        all_blocks.push_back(block.optimization_ms);
+      }
+    const bool completed = global - episode_start == episode_steps;
+    result.episodes_completed += completed;
+    if (sc.target && completed) {
+      const Eigen::Vector3d placed = state.world.object_pose[sc.target->object].translation();
+      result.tasks_succeeded += !state.world.grasped[sc.target->object] && (placed - sc.target->position).norm() < 0.02;
+    }
+  }
+  closeMinutesUpTo(minutes - 1);
+  progress.finish();
+  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.duration_s = global * sc.dt;
+  result.steps = global;
+  for (int m = 0; m < minutes; ++m) {
+    SoakMinute& row = result.minutes[m];
+    row.block_time = blockTimes(minute_blocks[m]);
+    result.nan_values += row.nan_values;
+    result.disturbances += row.disturbances;
+    result.penetration_steps += row.penetration_steps;
+    result.min_distance_m = std::min(result.min_distance_m, row.min_distance_m);
+    minutes_csv << row.minute << "," << row.steps << "," << row.episodes << "," << row.reaches_in_risk_zone << ","
+                << row.reactions_answered << "," << row.disturbances << "," << row.penetration_steps << "," << row.min_distance_m << ","
+                << row.nan_values << "," << row.block_time.blocks << "," << row.block_time.p50 << "," << row.block_time.p99 << ","
+                << row.block_time.max << "," << row.rss_mb << "\n";
+  }
+  result.block_time = blockTimes(all_blocks);
+  result.rss_end_mb = result.minutes.back().rss_mb;
+  result.rss_growth_mb = minutes > 1 ? result.rss_end_mb - result.rss_after_first_minute_mb : 0.0;
+
+  std::ofstream(result.out + "/summary.json") << soakJson(result) << "\n";
+  std::ofstream md(result.out + "/summary.md");
+  md << "# Soak: " << sc.name << ", " << result.duration_s << " s simulated (rho, dynamic plant, simulated clock), seed "
+     << options.seed << "\n\n"
+     << "| figure | value |\n|---|---|\n"
+     << "| episodes (task restarts) | " << result.episodes << " (" << result.episodes_completed << " ran their whole "
+     << sc.duration << " s; of them " << result.tasks_succeeded << " placed the cup within 2 cm) |\n"
+     << "| steps | " << result.steps << " |\n"
+     << "| non-finite values (commands, measured joints, risk) | " << result.nan_values << " |\n"
+     << "| reaches in the risk zone (< " << kRiskZone << " m) / answered by a reaction | " << result.reaches_in_risk_zone << " / "
+     << result.reactions_answered << " (of " << result.reaches << " reaches) |\n"
+     << "| disturbances detected | " << result.disturbances << " |\n"
+     << "| penetration steps | " << result.penetration_steps << " |\n"
+     << "| min distance [m] | " << result.min_distance_m << " |\n"
+     << "| block optimization [ms] p50 / p99 / max | " << result.block_time.p50 << " / " << result.block_time.p99 << " / "
+     << result.block_time.max << " (" << result.block_time.blocks << " blocks) |\n"
+     << "| resident memory [MB] after the first minute / at the end (growth) | " << result.rss_after_first_minute_mb << " / "
+     << result.rss_end_mb << " (" << result.rss_growth_mb << ") |\n"
+     << "| plant divergences | " << result.plant_divergences << " |\n"
+     << "| wall time [s] | " << result.wall_s << " |\n\n"
+     << "A reach is in the risk zone when the true hand comes within " << kRiskZone
+     << " m of the protected object, answered when a reaction skill is active while it lasts or within the release time after it.\n";
+  int unanswered = 0;
+  for (const SoakReach& r : result.reach_list)
+    if (r.in_risk_zone && !r.answered) {
+      if (unanswered++ == 0) md << "\nUnanswered reaches in the risk zone (episode, start, closest):\n\n";
+      md << "- episode " << r.episode << ", t = " << r.t_start << " s, " << r.closest_m << " m\n";
+    }
+  for (const std::string& message : result.divergences) md << "\nPlant divergence: " << message << "\n";
+  return result;
+}
+
+std::string soakJson(const SoakResult& r) {
+  using Json = nlohmann::ordered_json;
+  auto times = [](const BlockTimes& b) { return Json{{"blocks", b.blocks}, {"p50", b.p50}, {"p99", b.p99}, {"max", b.max}}; };
+  Json minutes = Json::array();
+  for (const SoakMinute& m : r.minutes)
+    minutes.push_back({{"minute", m.minute}, {"steps", m.steps}, {"reaches_in_risk_zone", m.reaches_in_risk_zone},
+                       {"reactions_answered", m.reactions_answered}, {"penetration_steps", m.penetration_steps},
+                       {"nan_values", m.nan_values}, {"block_time_ms", times(m.block_time)}, {"rss_mb", m.rss_mb}});
+  const Json out = {{"duration_s", r.duration_s},
+                    {"steps", r.steps},
+                    {"episodes", r.episodes},
+                    {"episodes_completed", r.episodes_completed},
+                    {"tasks_succeeded", r.tasks_succeeded},
+                    {"nan_values", r.nan_values},
+                    {"reaches", r.reaches},
+                    {"reaches_in_risk_zone", r.reaches_in_risk_zone},
+                    {"reactions_answered", r.reactions_answered},
+                    {"disturbances", r.disturbances},
+                    {"penetration_steps", r.penetration_steps},
+                    {"min_distance_m", r.min_distance_m},
+                    {"rss_after_first_minute_mb", r.rss_after_first_minute_mb},
+                    {"rss_end_mb", r.rss_end_mb},
+                    {"rss_growth_mb", r.rss_growth_mb},
+                    {"block_time_ms", times(r.block_time)},
+                    {"plant_divergences", r.plant_divergences},
+                    {"wall_s", r.wall_s},
+                    {"minutes", minutes}};
+  return out.dump(2);
+}
+
+}  // namespace rhomp::validation
