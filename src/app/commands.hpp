@@ -12,8 +12,11 @@ struct RobotDescription;
 
 namespace rhomp::app {
 
-/// Exit codes besides 0: 2 bad input, 3 internal error, 4 an integration failed, 5 the plant diverged.
+/// Exit codes besides 0: 2 bad input, 3 internal error, 4 an integration failed, 5 the plant
+/// diverged, 130 interrupted (SIGINT; a run keeps its results so far).
+constexpr int kExitIntegrationFailed = 4;
 constexpr int kExitPlantDiverged = 5;
+constexpr int kExitInterrupted = 130;
 
 /// The URDF reader's notes and warnings, on stderr ("rhomp: note: ...", "rhomp: warning: ...").
 void printMessages(const robot::RobotDescription& description);

@@ -1,7 +1,9 @@
 /// @file
 /// `rhomp run SCENARIO [--mode reactive|optimized|rho] [--plant kinematic|dynamic] [--realtime] [--out DIR] [--json]`.
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -14,6 +16,12 @@
 #include "scenario/scenario.hpp"
 
 namespace rhomp::app {
+
+namespace {
+/// Set by SIGINT (Ctrl-C) during a run: the loop stops between steps and writes what it has.
+std::atomic<bool> interrupted{false};
+extern "C" void onInterrupt(int) { interrupted = true; }
+}  // namespace
 
 int runScenario(const RunOptions& options) {
   run::RunOptions run_options;
@@ -32,7 +40,11 @@ int runScenario(const RunOptions& options) {
     progress.update(k * scenario.dt, what.str());
   };
   const auto started = std::chrono::steady_clock::now();
+  interrupted = false;
+  run_options.stop = &interrupted;
+  void (*previous_handler)(int) = std::signal(SIGINT, onInterrupt);
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
+  std::signal(SIGINT, previous_handler);
   progress.finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   std::cout << (options.json ? run::summaryJson(summary) + "\n" : run::summaryText(summary, wall_s));
@@ -41,6 +53,11 @@ int runScenario(const RunOptions& options) {
     std::cerr << "rhomp: error: " << summary.plant_divergence << "; the run stopped, its results so far are in " << out
               << "/ (summary.json: plant_diverged)\n";
     return kExitPlantDiverged;
+  }
+  if (!summary.stopped.empty()) {
+    std::cerr << "rhomp: " << (summary.integration_failed ? "integration failed: " : "") << summary.stopped
+              << "; the run stopped, its results so far are in " << out << "/ (summary.json: stopped)\n";
+    return summary.integration_failed ? kExitIntegrationFailed : kExitInterrupted;
   }
   std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json, view.html)\n";
   return 0;

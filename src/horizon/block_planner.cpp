@@ -1,6 +1,11 @@
 #include "horizon/block_planner.hpp"
 
 #include <chrono>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+
+#include "common/fault_injection.hpp"
 
 namespace rhomp::horizon {
 
@@ -41,7 +46,21 @@ const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, doubl
     warm = warmStart(*problem_, *data_, *previous, s.block_steps);
     plan_.warm_started = problem_->calcObjective(*data_, warm) < plan_.prior_objective;
   }
-  plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
+  // A failing optimizer costs the block its optimization, never the run: the block is then the
+  // MP prediction (optimizedBy is false for no accepted sweep or a non-finite result).
+  plan_.optimizer_error.clear();
+  try {
+    fault_injection::Faults& faults = fault_injection::faults();
+    if (faults.optimizer_throws) throw std::runtime_error("injected optimizer failure (fault injection)");
+    if (faults.optimizer_delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(faults.optimizer_delay_ms.load()));
+    plan_.result = smoother_.solve(*problem_, plan_.warm_started ? warm : prior_states, interrupt);
+    if (faults.optimizer_nan) plan_.result.states.setConstant(std::numeric_limits<double>::quiet_NaN());
+  } catch (const std::exception& error) {
+    plan_.result = eks::EksResult{};
+    plan_.result.states = prior_states;
+    plan_.result.initial_objective = plan_.result.objective = plan_.prior_objective;
+    plan_.optimizer_error = error.what();
+  }
   plan_.optimized = BlockPlan::optimizedBy(plan_.result);
   plan_.intervention_rad =
       plan_.optimized ? (plan_.result.states.topRows(plan_.prior.q.rows()) - plan_.prior.q).cwiseAbs().maxCoeff() : 0.0;

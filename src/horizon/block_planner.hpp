@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -31,6 +32,8 @@ struct BlockPlan {
   double intervention_rad = 0.0;
   bool prior_touches_cost = false;
   double prediction_ms = 0.0, optimization_ms = 0.0;
+  /// Non-empty: the optimizer threw this (the block is the MP prediction).
+  std::string optimizer_error;
 
   /// q_t of the block: the optimized horizon's, or the prediction's when not optimized.
   Eigen::Ref<const Eigen::VectorXd> q(int t) const {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <thread>
 
 #include "common/input_error.hpp"
@@ -37,6 +38,9 @@ struct RecedingHorizonScheduler::Job {
   std::atomic<bool> interrupt{false};
   bool done = false;  ///< guarded by mutex_
   Block result;
+  /// What the prediction threw (the MP layer's ODE failed): rethrown on the control thread when
+  /// the block is taken, so that the run stops with it instead of the worker terminating the process.
+  std::exception_ptr error;
 };
 
 struct RecedingHorizonScheduler::WorkerState {
@@ -142,7 +146,7 @@ void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState
   block->record.source = BlockSource::Predicted;
   block->record.reaction = event == RiskEvent::Onset;
   block->record.resumed = event == RiskEvent::Release;
-  block->length = event == RiskEvent::Onset ? scenario_.block_steps : resumeSteps();
+  block->length = event == RiskEvent::Release ? resumeSteps() : scenario_.block_steps;
   block->streamed = true;
   block->risk = risk;
   predict::KinematicSimulator::startJoinBlend(s, scenario_.receding_horizon.join_blend_steps);
@@ -173,6 +177,12 @@ const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::S
     current_.record.join_gap = (current_.q.col(0) - command_).cwiseAbs().maxCoeff();
     executed_.push_back(current_.record);
     if (clock_ == Clock::Wall && reaction) interruptions_.back().latency_ms = millisecondsSince(detected_at_);
+  } else if (!pending_ && k == current_.record.start_step + current_.length && clock_ == Clock::Wall && !finished(next_job_)) {
+    // The worker is past its deadline (it was interrupted deadline_margin_steps ago and has not
+    // returned): on the wall clock the loop never waits. The current block's horizon goes on for
+    // the lead steps, then the MP prediction streams from there (as after a disturbance).
+    replanAfter(k, live, risk, RiskEvent::None);
+    pending_->record.late = true;
   } else if (!pending_ && k == current_.record.start_step + current_.length) {
     current_ = takeResult(next_job_);
     next_job_.reset();
@@ -211,11 +221,17 @@ void RecedingHorizonScheduler::launchSuccessor(const Block& block, predict::Simu
   next_job_ = std::move(job);
 }
 
+bool RecedingHorizonScheduler::finished(const std::shared_ptr<Job>& job) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return job->done;
+}
+
 RecedingHorizonScheduler::Block RecedingHorizonScheduler::takeResult(const std::shared_ptr<Job>& job) {
   const auto started = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   job_done_.wait(lock, [&] { return job->done; });
   last_wait_ms_ = millisecondsSince(started);
+  if (job->error) std::rethrow_exception(job->error);
   return std::move(job->result);
 }
 
@@ -229,7 +245,11 @@ void RecedingHorizonScheduler::workerLoop() {
       job = queue_.front();
       queue_.pop_front();
     }
-    runJob(*job);
+    try {
+      runJob(*job);
+    } catch (...) {
+      job->error = std::current_exception();
+    }
     {
       std::lock_guard<std::mutex> lock(mutex_);
       job->done = true;
@@ -263,6 +283,7 @@ void RecedingHorizonScheduler::runJob(Job& job) {
   r.objective = plan.result.objective;
   r.intervention_rad = plan.intervention_rad;
   r.prior_touches_cost = plan.prior_touches_cost;
+  r.optimizer_error = plan.optimizer_error;
   // Without one accepted sweep (or with a non-finite result) the block is the kinematic prediction.
   r.source = plan.optimized ? BlockSource::Optimized : BlockSource::Predicted;
   if (r.source == BlockSource::Optimized) {

@@ -73,6 +73,10 @@ struct ExecutedBlock {
   double prior_objective = 0.0, initial_objective = 0.0, objective = 0.0;  ///< J of eq. 11 (optimized blocks)
   double intervention_rad = 0.0;  ///< BlockPlan's
   bool prior_touches_cost = false;
+  /// Wall clock: the worker's block was not ready when it was due (the optimizer past its
+  /// deadline); the control loop did not wait, the MP prediction streamed instead.
+  bool late = false;
+  std::string optimizer_error;  ///< BlockPlan's: the optimizer threw, the block is the prediction
 };
 
 /// One interruption.
@@ -144,7 +148,8 @@ class RecedingHorizonScheduler {
   void launchSuccessor(const Block& block, predict::SimulationState from, double risk);
   /// Waits for a job and turns its result into a block.
   Block takeResult(const std::shared_ptr<Job>& job);
-  void dropRunningJobs();
+  /// The job has returned (its result can be taken without waiting).
+  bool finished(const std::shared_ptr<Job>& job);
   void workerLoop();
   void runJob(Job& job);
   int leadSteps() const;

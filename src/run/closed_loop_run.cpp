@@ -102,10 +102,22 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const auto wall_start = std::chrono::steady_clock::now();
   for (int k = 0; k < planned_steps; ++k) {
     const double t = k * sc.dt;
+    if (options.stop && options.stop->load()) {
+      summary.stopped = "interrupted at t = " + std::to_string(t) + " s";
+      steps = k;
+      break;
+    }
     // The human hand: where it is, and what the tracker gets; the controller senses the risk.
     const scenario::HandSample sample = hand.observe(t);
     if (sample.world_position) controller.setObjectPosition(sc.hand_object, *sample.world_position);
-    controller.step(t, plant->q(), sample.tracked);
+    try {
+      controller.step(t, plant->q(), sample.tracked);
+    } catch (const ode::IntegrationError& error) {  // the MP layer cannot go on: stop, keep what is written
+      summary.stopped = "the MP layer's integration failed at t = " + std::to_string(t) + " s: " + error.what();
+      summary.integration_failed = true;
+      steps = k;
+      break;
+    }
     const double rho = controller.risk();
     const bool onset = controller.lastEvent() == DisturbanceEvent::Onset;
     if (onset) {
@@ -117,7 +129,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       summary.blocks.push_back({plan->prior.states.front().t, plan->optimized ? "optimized" : "predicted", plan->result.sweeps,
                                 plan->result.accepted, plan->result.converged, plan->warm_started, false, plan->prediction_ms,
                                 plan->optimization_ms, plan->prior_objective, plan->result.initial_objective, plan->result.objective,
-                                0.0, plan->intervention_rad, plan->prior_touches_cost});
+                                0.0, plan->intervention_rad, plan->prior_touches_cost, plan->optimizer_error});
     const bool optimized = controller.optimized(), block_join = controller.blockJoin();
     const Eigen::VectorXd* prior_command = controller.priorCommand();
     step_times.push_back(controller.computeMicroseconds());
@@ -248,10 +260,11 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     for (const horizon::ExecutedBlock& b : scheduler->blocks())
       summary.blocks.push_back({b.start_step * sc.dt, b.reaction  ? "reaction"
                                 : b.resumed ? "resumed"
+                                : b.late ? "late"
                                 : b.source == horizon::BlockSource::Optimized ? "optimized" : "predicted",
                                 b.sweeps, b.accepted, b.converged, b.warm_started, b.deadline_interrupted, b.prediction_ms,
                                 b.optimization_ms, b.prior_objective, b.initial_objective, b.objective, b.join_gap,
-                                b.intervention_rad, b.prior_touches_cost});
+                                b.intervention_rad, b.prior_touches_cost, b.optimizer_error});
     summary.interruptions = static_cast<int>(scheduler->interruptions().size());
     for (const horizon::Interruption& interruption : scheduler->interruptions())
       for (std::size_t r = 0; r < reaction_step.size(); ++r)
@@ -300,6 +313,7 @@ std::string summaryJson(const RunSummary& s) {
   out["peak_effort_ratio"] = s.peak_effort_ratio;
   out["max_limit_violation_rad"] = s.max_limit_violation_rad;
   out["plant_diverged"] = s.plant_diverged;
+  out["stopped"] = s.stopped.empty() ? Json(nullptr) : Json(s.stopped);
   out["plant_divergence"] = s.plant_diverged ? Json(s.plant_divergence) : Json(nullptr);
   out["saturation_stretches"] = s.saturation_stretches;
   out["warnings"] = s.warnings;
@@ -323,8 +337,10 @@ std::string summaryJson(const RunSummary& s) {
   if (!s.blocks.empty()) {
     std::vector<double> times, sweeps, decrease, intervention_touching, intervention_free;
     Json blocks = Json::array();
-    int optimized = 0;
+    int optimized = 0, failures = 0, late = 0;
     for (const BlockRecord& b : s.blocks) {
+      failures += !b.optimizer_error.empty();
+      late += b.source == "late";
       if (b.source == "optimized") {
         ++optimized;
         times.push_back(b.optimization_ms);
@@ -334,7 +350,8 @@ std::string summaryJson(const RunSummary& s) {
       }
       Json block = {{"t", b.t}, {"source", b.source}};
       if (s.mode == "rho") block["join_gap_rad"] = b.join_gap;
-      if (b.source != "reaction" && b.source != "resumed")  // streamed predictions: no worker job
+      if (!b.optimizer_error.empty()) block["optimizer_error"] = b.optimizer_error;
+      if (b.source != "reaction" && b.source != "resumed" && b.source != "late")  // streamed predictions: no worker job
         block.update({{"sweeps", b.sweeps}, {"accepted", b.accepted}, {"converged", b.converged},
                       {"warm_started", b.warm_started}, {"deadline_interrupted", b.deadline_interrupted},
                       {"prediction_ms", b.prediction_ms}, {"optimization_ms", b.optimization_ms},
@@ -344,6 +361,8 @@ std::string summaryJson(const RunSummary& s) {
     }
     out["optimizer"] = {{"blocks", s.blocks.size()},
                         {"optimized_blocks", optimized},
+                        {"optimizer_failures", failures},  // blocks whose optimizer threw: they executed their prediction
+                        {"late_blocks", late},
                         {"sweeps_median", orderStatistic(sweeps, 0.5)},
                         {"optimization_ms_median", orderStatistic(times, 0.5)},
                         {"optimization_ms_max", orderStatistic(times, 1.0)},

@@ -22,6 +22,7 @@
 /// in the optimized and rho modes the columns prior_q_<joint> hold the MP prediction's joint
 /// positions for that step (the block's prior: the paper's Fig. 6 red wireframe).
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -52,13 +53,17 @@ struct RunOptions {
   /// Called at the start of every control step k with the MP layer's state and the risk the step
   /// senses (e.g. to take start states for a study); optional.
   std::function<void(int k, const predict::SimulationState& state, double risk)> observe = nullptr;
+  /// Becomes true to stop the run between steps (e.g. SIGINT): run.csv and summary.json keep the
+  /// steps so far, summary `stopped` says why; optional.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// One executed block (optimized and rho modes).
 struct BlockRecord {
   double t = 0.0;                 ///< start time [s]
   /// "optimized", "predicted" (the kinematic prediction), "reaction" (predicted from a
-  /// disturbance's onset) or "resumed" (predicted from its release, T_r steps)
+  /// disturbance's onset), "resumed" (predicted from its release, T_r steps) or "late" (wall
+  /// clock: the worker's block was not ready at its start, the prediction streamed instead)
   std::string source;
   int sweeps = 0, accepted = 0;
   bool converged = false, warm_started = false, deadline_interrupted = false;
@@ -69,6 +74,7 @@ struct BlockRecord {
   double join_gap = 0.0;          ///< rho: max_i |q_i| jump where the block took over [rad]
   double intervention_rad = 0.0;  ///< max |q* - q_prior| over the block's horizon (optimized blocks)
   bool prior_touches_cost = false;  ///< the prior had a pair inside the collision margin or a joint inside its limit margin
+  std::string optimizer_error;      ///< the optimizer threw this; the block executed its MP prediction
 };
 
 struct RunSummary {
@@ -108,6 +114,11 @@ struct RunSummary {
   /// `plant_divergence` says where and why.
   bool plant_diverged = false;
   std::string plant_divergence;
+  /// Why the run stopped before its duration other than a divergence ("" it did not): the MP
+  /// layer's integration failed (integration_failed), or RunOptions::stop. run.csv and
+  /// summary.json hold the steps so far.
+  std::string stopped;
+  bool integration_failed = false;
   std::vector<std::string> warnings;  ///< e.g. a joint saturated at its effort limit for a while
   int saturation_stretches = 0;       ///< times a joint stayed saturated for saturation_warning_steps
   int realtime_overruns = 0;        ///< wall clock: control steps that ended after their deadline

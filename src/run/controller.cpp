@@ -98,9 +98,10 @@ void Controller::setObjectPosition(int object, const Eigen::Vector3d& position) 
 void Controller::senseHand(const std::optional<Eigen::Vector3d>& hand) {
   const scenario::Scenario& sc = scenario_;
   motion::WorldState& world = state_.world;
-  // A finite sample places the hand object unless the caller did; the tracker, eq. 12.
+  // A plausible sample places the hand object unless the caller did; the tracker, eq. 12.
   const Eigen::Vector3d sample = hand ? *hand : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && sample.allFinite()) world.object_pose[sc.hand_object].translation() = sample;
+  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && scenario::plausibleHandSample(sample))
+    world.object_pose[sc.hand_object].translation() = sample;
   std::fill(placed_.begin(), placed_.end(), false);
   risk_ = parts_->hand.update(sample, world);
   if (sc.hand_object < 0) return;

@@ -13,7 +13,8 @@
 ///    pulls back towards its commands, the blocks of the optimized and rho modes are executed as
 ///    planned. A non-finite measurement (or one of the wrong size) is not used: the MP layer
 ///    goes on from the last command, and rejectedMeasurements() counts it.
-///  - hand: a position sample of the tracked hand. None or non-finite: a dropout, the Kalman
+///  - hand: a position sample of the tracked hand. None, non-finite or farther than 100 m
+///    (scenario::kMaxHandDistance: a tracker fault): a dropout, the Kalman
 ///    filter predicts and the risk follows its prediction. A finite sample also places the hand
 ///    object of the scene (the gaze and collision targets) unless setObjectPosition placed it
 ///    for this step.

@@ -14,7 +14,7 @@ HandRisk::HandRisk(const Scenario& scenario)
 double HandRisk::update(const Eigen::Vector3d& sample, const motion::WorldState& world) {
   const Scenario& sc = scenario_;
   if (!sc.hand.present) return 0.0;
-  tracker_.step(sc.dt, sample);
+  tracker_.step(sc.dt, plausibleHandSample(sample) ? sample : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
   if (!tracker_.initialized()) return 0.0;
   tracker_.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future_);
   double rho = 0.0;

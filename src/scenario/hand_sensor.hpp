@@ -23,12 +23,18 @@ namespace rhomp::scenario {
 
 struct Scenario;
 
+/// A tracked hand farther than this from the world origin [m] is a tracker fault (inf, 1e300,
+/// a jump of a kilometre), not a hand: such a sample counts as a dropout.
+constexpr double kMaxHandDistance = 100.0;
+/// Finite and within kMaxHandDistance.
+inline bool plausibleHandSample(const Eigen::Vector3d& sample) { return sample.allFinite() && sample.norm() <= kMaxHandDistance; }
+
 class HandRisk {
  public:
   /// Keeps a reference to the scenario (it must outlive it).
   explicit HandRisk(const Scenario& scenario);
 
-  /// Advances the filter by dt with `sample` (non-finite: a dropout) and returns the risk against
+  /// Advances the filter by dt with `sample` (not plausibleHandSample: a dropout) and returns the risk against
   /// the objects of `world` (0 without a hand in the scenario, or before the first sample).
   double update(const Eigen::Vector3d& sample, const motion::WorldState& world);
 
