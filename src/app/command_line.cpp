@@ -50,6 +50,11 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   run_command->add_option("--plant", line.run.plant, "kinematic: commands executed exactly; dynamic: Simbody forward dynamics under computed torque")
       ->capture_default_str();
   run_command->add_flag("--realtime", line.run.realtime, "Pace the loop at dt on the wall clock (default: a simulated clock, runs repeat bit for bit)");
+  run_command->add_option("--load", line.run.load,
+                          "With --realtime: a competing process beside the run, busy (one core spinning) or alloc (memory "
+                          "mapped, touched and unmapped as fast as it can)")
+      ->check(CLI::IsMember({"none", "busy", "alloc"}))
+      ->capture_default_str();
   run_command->add_option("--out", line.run.out, "Output folder (default results/<scenario name>)");
   run_command->add_flag("--json", line.run.json, "Print summary.json instead of the short summary");
   run_command->add_option("--package-path", line.run.package_paths, kPackagePathHelp);
@@ -101,6 +106,9 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
       ->capture_default_str();
   reaction_command->add_option("--seed", line.reaction.seed, "Seed of the phase offsets")->capture_default_str();
   reaction_command->add_option("--out", line.reaction.out, "Output folder (default results/<scenario name>/reaction)");
+  reaction_command->add_option("--load", line.reaction.load, "A competing process beside each measured run: none, busy, alloc")
+      ->check(CLI::IsMember({"none", "busy", "alloc"}))
+      ->capture_default_str();
   reaction_command->add_option("--margin", line.reaction.margin, "How long each trial runs on after the expected detection [s]")
       ->capture_default_str();
 

@@ -45,6 +45,7 @@ struct RunOptions {
   std::string mode = "reactive";
   std::string plant = "dynamic";
   bool realtime = false;
+  std::string load = "none";  ///< with realtime: a competing process beside the run (none, busy, alloc)
   bool json = false;  ///< print summary.json instead of the short summary
   std::string out;  ///< default results/<scenario name>
   std::vector<std::string> package_paths;
@@ -81,6 +82,7 @@ struct ValidateReactionOptions {
   unsigned seed = 1;
   std::string out;      ///< default results/<scenario name>/reaction
   double margin = 1.0;  ///< [s] each trial runs on this long after the expected detection
+  std::string load = "none";  ///< a competing process beside each measured run: none, busy, alloc
 };
 
 /// `rhomp validate claims` (validation/claims).

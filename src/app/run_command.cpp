@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "app/commands.hpp"
+#include "common/competing_load.hpp"
 #include "common/input_error.hpp"
 #include "common/progress.hpp"
 #include "run/closed_loop_run.hpp"
@@ -39,6 +40,8 @@ int runScenario(const RunOptions& options) {
     what << "t = " << std::fixed << std::setprecision(1) << k * scenario.dt << " / " << scenario.duration << " s simulated";
     progress.update(k * scenario.dt, what.str());
   };
+  if (options.load != "none" && !options.realtime) throw InputError("--load " + options.load + ": needs --realtime (a simulated clock does not feel a load)");
+  const CompetingLoad load(options.load, "--load");
   const auto started = std::chrono::steady_clock::now();
   interrupted = false;
   run_options.stop = &interrupted;

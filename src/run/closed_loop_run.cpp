@@ -76,6 +76,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const bool has_prior = mode != RunMode::Reactive;  // the MP prediction beside the executed motion (Fig. 6)
   if (has_prior)
     for (const std::string& joint : robot.jointNames()) csv << ",prior_q_" << joint;
+  if (options.realtime) csv << ",lateness_ms";
   csv << "\n";
   csv << std::setprecision(6);
 
@@ -92,8 +93,9 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   // Grasp and release times are those of the target's object (else the first graspable's).
   const int tracked_object = sc.target ? sc.target->object
                                        : (sc.simulator->graspables().empty() ? -1 : sc.simulator->graspables().front().object);
-  std::vector<double> step_times;
+  std::vector<double> step_times, lateness;
   step_times.reserve(static_cast<std::size_t>(planned_steps));
+  if (options.realtime) lateness.reserve(static_cast<std::size_t>(planned_steps));
   std::vector<int> reaction_step;  // per reaction: the control step it was detected at
   Eigen::VectorXd command = state.q, previous_command = state.q, velocity = Eigen::VectorXd::Zero(robot.dof()),
                   new_velocity = velocity;
@@ -227,17 +229,19 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
         << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio();
     if (has_prior)
       for (int i = 0; i < robot.dof(); ++i) csv << "," << (*prior_command)[i];
-    csv << "\n";
-
-    if (options.realtime) {  // paced at dt
+    if (options.realtime) {  // paced at dt: how late the step's work ended (< 0: early), then the wait
       const auto deadline = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                              std::chrono::duration<double>((k + 1) * sc.dt));
       const double lateness_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - deadline).count();
+      csv << "," << lateness_ms << "\n";
+      lateness.push_back(lateness_ms);
       if (lateness_ms > 0.0) {
         ++summary.realtime_overruns;
         summary.realtime_max_lateness_ms = std::max(summary.realtime_max_lateness_ms, lateness_ms);
       }
       std::this_thread::sleep_until(deadline);
+    } else {
+      csv << "\n";
     }
     if (summary.plant_diverged) {  // the rows so far stay, the run stops
       steps = k + 1;
@@ -253,6 +257,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
   summary.step_time_median_us = orderStatistic(step_times, 0.5);
   summary.step_time_p99_us = orderStatistic(step_times, 0.99);
+  summary.realtime_lateness_p99_ms = orderStatistic(lateness, 0.99);
   summary.optimized_fraction = steps > 0 ? static_cast<double>(optimized_steps) / steps : 0.0;
   summary.optimized_fraction_outside_disturbances = quiet_steps > 0 ? static_cast<double>(quiet_optimized_steps) / quiet_steps : 0.0;
   summary.tracking_error_rms_rad = steps > 0 ? std::sqrt(tracking_square_sum / steps) : 0.0;
@@ -325,7 +330,9 @@ std::string summaryJson(const RunSummary& s) {
   out["margin_pair_steps"] = s.margin_pair_steps;
   out["nondifferentiable_pair_steps"] = s.nondifferentiable_pair_steps;
   out["step_time_us"] = {{"median", s.step_time_median_us}, {"p99", s.step_time_p99_us}};
-  if (s.realtime) out["realtime"] = {{"overruns", s.realtime_overruns}, {"max_lateness_ms", s.realtime_max_lateness_ms}};
+  if (s.realtime)
+    out["realtime"] = {{"overruns", s.realtime_overruns}, {"max_lateness_ms", s.realtime_max_lateness_ms},
+                       {"lateness_p99_ms", s.realtime_lateness_p99_ms}};
   out["grasp_time_s"] = optional(s.grasp_time_s);
   out["release_time_s"] = optional(s.release_time_s);
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};

@@ -20,7 +20,8 @@
 /// predicts (run/controller.hpp). A row of run.csv is the
 /// state at its time t, with the activations, goal distances and risk of the step that ended there;
 /// in the optimized and rho modes the columns prior_q_<joint> hold the MP prediction's joint
-/// positions for that step (the block's prior: the paper's Fig. 6 red wireframe).
+/// positions for that step (the block's prior: the paper's Fig. 6 red wireframe); on the wall
+/// clock lateness_ms says how late the step's work ended against its deadline (< 0: early).
 
 #include <atomic>
 #include <functional>
@@ -123,6 +124,7 @@ struct RunSummary {
   int saturation_stretches = 0;       ///< times a joint stayed saturated for saturation_warning_steps
   int realtime_overruns = 0;        ///< wall clock: control steps that ended after their deadline
   double realtime_max_lateness_ms = 0.0;  ///< wall clock: the latest a step ended after its deadline
+  double realtime_lateness_p99_ms = 0.0;  ///< wall clock: 99th percentile of every step's lateness (run.csv lateness_ms)
 };
 
 /// Runs the scenario for its duration; writes run.csv and summary.json into `out_dir` (created).

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/competing_load.hpp"
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
@@ -75,7 +76,8 @@ void writeMarkdown(const std::string& path, const ReactionSummary& s, const Reac
       << "On time: all the trial's overrun steps can lie before the detection (overruns <= detected step); in a late loop steps "
       << "run back to back and the measured \"latency\" is only a step's computation, so the first column is over the on-time "
       << "trials. Wall-clock figures vary with the machine and its load (1-minute load average " << number(s.load_average_start)
-      << " at the start, " << number(s.load_average_end) << " at the end).\n\n"
+      << " at the start, " << number(s.load_average_end) << " at the end; competing process beside each measured run: " << s.load
+      << ").\n\n"
       << "| quantity | on-time trials | all trials | paper (sec. V) | goal |\n|---|---|---|---|---|\n"
       << "| trials | " << s.on_time << " | " << s.with_latency << " of " << s.trials.size() << " with a latency | | |\n"
       << "| reaction latency, median [ms] | " << number(s.median_latency_ms, 4) << " | " << number(s.all_median_latency_ms, 4)
@@ -169,6 +171,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
 
   summary.out = out;
   summary.load_average_start = loadAverage();
+  summary.load = options.load;
   summary.scenario = s.name;
   summary.dt = s.dt;
   summary.block_steps = s.block_steps;
@@ -194,6 +197,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
       const double until = std::ceil((trial.expected_detection_s + options.margin) / s.dt - 1e-9) * s.dt;
       s.duration = std::min(duration, until);
       trial.duration_s = s.duration;
+      const CompetingLoad load(options.load, "--load");  // beside the measured run only
       const run::RunSummary measured =
           run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Dynamic, true}, out + "/runs/" + twoDigits(i));
       readFirstReaction(measured, s.dt, s.block_steps, trial);
@@ -295,6 +299,7 @@ std::string reactionSummaryJson(const ReactionSummary& s, const ReactionOptions&
   j["margin_s"] = options.margin;
   j["wall_s"] = s.wall_s;
   j["load_average"] = {{"start", optional(s.load_average_start)}, {"end", optional(s.load_average_end)}};
+  j["competing_load"] = s.load;
   j["paper"] = {{"latency_ms", 50}, {"lead_steps", 2}, {"prediction_ms", 20}};
   j["goal"] = {{"latency_ms_max", 25}, {"compute_ms_max", 2}};
   return j.dump(2);

@@ -37,6 +37,8 @@ struct ReactionOptions {
   unsigned seed = 1;
   std::string out;      ///< default results/<scenario name>/reaction
   double margin = 1.0;  ///< [s] the run goes on this long after the expected detection
+  /// A competing process during each measured run (common/competing_load.hpp): none, busy, alloc.
+  std::string load = "none";
   /// Throws InputError for trials <= 0 or a margin that is not a positive time.
   void validate() const;
 };
@@ -78,6 +80,7 @@ struct ReactionSummary {
   /// Over all trials with a latency.
   double all_median_latency_ms = 0, all_p90_latency_ms = 0, all_max_latency_ms = 0, all_min_latency_ms = 0;
   double all_median_compute_ms = 0, all_max_compute_ms = 0;
+  std::string load = "none";  ///< the competing process of the measured runs
   double load_average_start = -1, load_average_end = -1;  ///< 1-minute load (/proc/loadavg), -1 if unknown
   int min_lead_steps = 0, max_lead_steps = 0;
   int min_phase_steps = 0, max_phase_steps = 0;

@@ -1,5 +1,5 @@
 /// @file
-/// `rhomp validate reaction SCENARIO [--trials N] [--seed S] [--out DIR] [--margin SECONDS]`.
+/// `rhomp validate reaction SCENARIO [--trials N] [--seed S] [--out DIR] [--margin SECONDS] [--load none|busy|alloc]`.
 
 #include <iostream>
 
@@ -15,6 +15,7 @@ int runValidateReaction(const ValidateReactionOptions& options) {
   settings.seed = options.seed;
   settings.out = options.out;
   settings.margin = options.margin;
+  settings.load = options.load;
   const validation::ReactionSummary summary = validation::runReactionValidation(settings, std::cerr);
   std::cout << validation::reactionSummaryJson(summary, settings) << "\n";
   std::cerr << "rhomp: results are in " << summary.out << "/ (trials.csv, summary.json, summary.md, runs/)\n";
