@@ -130,6 +130,13 @@ class RandomHuman {
   double next_reach_ = 0.0, hold_until_ = 0.0, dropout_until_ = -1.0, nan_until_ = -1.0, next_jump_ = 8.0;
 };
 
+/// " (pair: steps, ...)", or "" without penetrations.
+std::string penetrationPairs(const std::map<std::string, int>& pairs) {
+  std::string text;
+  for (const auto& [name, steps] : pairs) text += (text.empty() ? " (" : ", ") + name + ": " + std::to_string(steps);
+  return text.empty() ? text : text + ")";
+}
+
 int nonFinite(const Eigen::Ref<const Eigen::VectorXd>& values) {
   return static_cast<int>((!values.array().isFinite()).count());
 }
@@ -256,9 +263,12 @@ SoakResult runSoak(const SoakOptions& options, std::ostream& progress_out) {
       }
       collision.calcDistances(controller.kinematics(), distances, 0.2);
       double min_distance = std::numeric_limits<double>::infinity();
-      for (const robot::PairDistance& pair : distances.pair) min_distance = std::min(min_distance, pair.distance);
+      std::size_t closest = 0;
+      for (std::size_t p = 0; p < distances.pair.size(); ++p)
+        if (distances.pair[p].distance < min_distance) min_distance = distances.pair[p].distance, closest = p;
       row.min_distance_m = std::min(row.min_distance_m, min_distance);
       row.penetration_steps += min_distance < 0.0;
+      if (min_distance < 0.0) ++result.penetration_pairs[collision.pairName(static_cast<int>(closest))];
       if ((global + 1) % steps_per_minute == 0) closeMinutesUpTo(minuteOf(global));
       if (global % 400 == 0)
         progress.update(global * sc.dt, "t = " + std::to_string(static_cast<int>(global * sc.dt)) + " / " +
@@ -317,7 +327,7 @@ SoakResult runSoak(const SoakOptions& options, std::ostream& progress_out) {
      << "| reaches in the risk zone (< " << kRiskZone << " m) / answered by a reaction | " << result.reaches_in_risk_zone << " / "
      << result.reactions_answered << " (of " << result.reaches << " reaches) |\n"
      << "| disturbances detected | " << result.disturbances << " |\n"
-     << "| penetration steps | " << result.penetration_steps << " |\n"
+     << "| penetration steps | " << result.penetration_steps << penetrationPairs(result.penetration_pairs) << " |\n"
      << "| min distance [m] | " << result.min_distance_m << " |\n"
      << "| block optimization [ms] p50 / p99 / max | " << result.block_time.p50 << " / " << result.block_time.p99 << " / "
      << result.block_time.max << " (" << result.block_time.blocks << " blocks) |\n"
@@ -357,6 +367,7 @@ std::string soakJson(const SoakResult& r) {
                     {"disturbances", r.disturbances},
                     {"penetration_steps", r.penetration_steps},
                     {"min_distance_m", r.min_distance_m},
+                    {"penetration_pairs", r.penetration_pairs},
                     {"rss_after_first_minute_mb", r.rss_after_first_minute_mb},
                     {"rss_end_mb", r.rss_end_mb},
                     {"rss_growth_mb", r.rss_growth_mb},

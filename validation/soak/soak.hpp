@@ -22,6 +22,7 @@
 /// Outputs in `out`: minutes.csv (one row per simulated minute), reaches.csv (every reach),
 /// summary.json and summary.md.
 
+#include <map>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -72,6 +73,7 @@ struct SoakResult {
   int reaches = 0, reaches_in_risk_zone = 0, reactions_answered = 0, disturbances = 0;
   int penetration_steps = 0;
   double min_distance_m = 0.0;
+  std::map<std::string, int> penetration_pairs;  ///< the penetrating pair of each penetration step, counted
   double rss_after_first_minute_mb = 0.0, rss_end_mb = 0.0, rss_growth_mb = 0.0;
   BlockTimes block_time;
   std::vector<SoakMinute> minutes;
