@@ -4,7 +4,7 @@
 #   --sanitize  instead: AddressSanitizer + UndefinedBehaviorSanitizer (-fno-sanitize-recover=all)
 #               in build-sanitize/ (RelWithDebInfo, no benchmarks), the whole suite
 #   --tsan      instead: ThreadSanitizer in build-tsan/, the tests of the threads (the receding
-#               horizon's worker, interruptions, the scheduler, the controller, rho and wall-clock runs)
+#               horizon's worker, interruptions, the scheduler, the controller, faults, rho and wall-clock runs)
 #   --fuzz [S]  instead: the libFuzzer targets of tests/fuzz (clang, ASan + UBSan) in build-fuzz/,
 #               each S seconds (default 60) from its corpus; a finding is written to
 #               build-fuzz/findings/ and fails the run
@@ -27,10 +27,10 @@ case "$mode" in
     ;;
   --tsan)
     cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRHOMP_SANITIZE=thread -DBUILD_TESTING=ON -DBUILD_BENCHMARKS=OFF
-    cmake --build build-tsan -j2 --target test_receding_horizon test_controller test_closed_loop_run test_reaction_validation test_thread_pool test_eks
+    cmake --build build-tsan -j2 --target test_receding_horizon test_controller test_faults test_closed_loop_run test_reaction_validation test_thread_pool test_eks
     cd build-tsan
     TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-      ctest --output-on-failure -j2 --timeout 1800 -R "RecedingHorizon|BlockPlanner|Controller|RhoRun|ReactionValidation|ThreadPool|Eks\\."
+      ctest --output-on-failure -j2 --timeout 1800 -R "RecedingHorizon|BlockPlanner|Controller|Faults|RhoRun|ReactionValidation|ThreadPool|Eks\\."
     ;;
   --fuzz)
     seconds="${2:-60}"
