@@ -150,7 +150,8 @@ std::string YamlReader::text(const YAML::Node& node) {
 void YamlReader::expectMap(const YAML::Node& node, const std::string& key, const std::set<std::string>& allowed) const {
   if (!node.IsDefined() || !node.IsMap()) fail(node, key, "expected a map, got " + text(node));
   for (const auto& entry : node) {
-    const std::string name = entry.first.as<std::string>();
+    if (!entry.first.IsScalar()) fail(entry.first, key, "a key must be a plain name, got " + text(entry.first));
+    const std::string name = entry.first.Scalar();
     if (!allowed.count(name)) {
       std::string list;
       for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
