@@ -53,6 +53,8 @@ TEST(SceneFile, ErrorsNameFileKeyAndValue) {
   };
   expectError("objects: [\n", "malformed YAML");
   expectError("things: []\n", "things: unknown key");
+  // A key that is a sequence (found by fuzzing: it escaped as yaml-cpp's bad conversion).
+  expectError("objects:\n  - name: t\n    ? [1, 2]\n    : box\n", "objects[0]: a key must be a plain name, got '[1, 2]'");
   expectError("objects: 3\n", "objects: expected a list of objects");
   expectError("- 1\n- 2\n", "(top level): expected a map");
   expectError("", "(top level): expected a map");
