@@ -32,24 +32,35 @@ if(RHOMP_NATIVE_ARCH)
   endif()
 endif()
 
-# Sanitizer builds (scripts/test.sh --sanitize): RHOMP_SANITIZE=address,undefined or thread.
+# Sanitizer builds (scripts/test.sh): RHOMP_SANITIZE=address,undefined or thread.
 # Every target is instrumented, and rhomp::abi hands the flags to the code built against rhomp.
 set(RHOMP_SANITIZE "" CACHE STRING "Sanitizers to build with: address,undefined or thread (empty: none)")
-if(RHOMP_SANITIZE)
-  set(RHOMP_SANITIZER_FLAGS -fsanitize=${RHOMP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_compile_options(${RHOMP_SANITIZER_FLAGS})
-  add_link_options(-fsanitize=${RHOMP_SANITIZE})
-endif()
-
-# libFuzzer targets (scripts/test.sh --fuzz, with clang): every target instrumented for coverage
-# and built with AddressSanitizer + UndefinedBehaviorSanitizer; tests/fuzz adds the fuzzers.
+# libFuzzer targets (clang): tests/fuzz adds the fuzzers, the sanitizers default to
+# AddressSanitizer + UndefinedBehaviorSanitizer, so that one build serves the sanitized test suite
+# and the fuzzers. Coverage instrumentation only where the fuzzers' inputs are read (below): in the
+# numerical loops it made the sanitized suite about 3x slower.
 option(RHOMP_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
 if(RHOMP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "RHOMP_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  if(NOT RHOMP_SANITIZE)
+    set(RHOMP_SANITIZE address,undefined CACHE STRING "" FORCE)
+  endif()
+endif()
+if(RHOMP_SANITIZE)
+  set(RHOMP_SANITIZER_FLAGS -fsanitize=${RHOMP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  set(RHOMP_SANITIZER_LINK_FLAGS -fsanitize=${RHOMP_SANITIZE})
+  # clang links its AddressSanitizer runtime statically into executables: the executables that the
+  # Python tests start would then meet the shared runtime Python preloads. All use the shared one.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND RHOMP_SANITIZE MATCHES "address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so
+                    OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+    get_filename_component(asan_runtime_dir "${asan_runtime}" DIRECTORY)
+    add_link_options(-shared-libasan -Wl,-rpath,${asan_runtime_dir})
+  endif()
+  add_compile_options(${RHOMP_SANITIZER_FLAGS})
+  add_link_options(${RHOMP_SANITIZER_LINK_FLAGS})
 endif()
 
 # What code that includes rhomp's headers must be compiled with, rhomp's own and its users'
@@ -64,7 +75,7 @@ if(RHOMP_NATIVE_ARCH AND RHOMP_COMPILER_HAS_MARCH_NATIVE)
 endif()
 if(RHOMP_SANITIZE)
   target_compile_options(rhomp_abi INTERFACE ${RHOMP_SANITIZER_FLAGS})
-  target_link_options(rhomp_abi INTERFACE -fsanitize=${RHOMP_SANITIZE})
+  target_link_options(rhomp_abi INTERFACE ${RHOMP_SANITIZER_LINK_FLAGS})
 endif()
 
 find_program(CCACHE_PROGRAM ccache)
@@ -79,6 +90,11 @@ include(cmake/RhompWarnings.cmake)
 add_subdirectory(solvers)
 add_subdirectory(src)
 add_subdirectory(validation)  # validation/CMakeLists.txt: the studies behind `rhomp validate`
+if(RHOMP_FUZZ)  # the readers of URDFs, meshes, scenarios, scenes and command lines
+  foreach(reader IN ITEMS rhomp_robot rhomp_scenario rhomp_command_line)
+    target_compile_options(${reader} PRIVATE -fsanitize=fuzzer-no-link)
+  endforeach()
+endif()
 include(cmake/RhompInstall.cmake)
 
 if(BUILD_TESTING)

@@ -13,7 +13,7 @@ packages=(
   python3-numpy python3-matplotlib python3-nbformat python3-nbconvert python3-ipykernel
   # The Python module (src/python) and its tests.
   pybind11-dev python3-pybind11 python3-dev python3-pytest
-  # The fuzz targets (scripts/test.sh --fuzz): clang with libFuzzer.
+  # The sanitized build and the fuzz targets of scripts/test.sh: clang with libFuzzer.
   clang libclang-rt-dev
 )
 

@@ -9,6 +9,8 @@
 #include <atomic>
 #include <cstddef>
 
+#include "address_sanitizer.hpp"
+
 namespace rhomp::test {
 inline std::atomic<bool> counting{false};
 inline std::atomic<long> allocations{0};
@@ -17,7 +19,7 @@ inline void countAllocation() {
 }
 }  // namespace rhomp::test
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(RHOMP_TEST_ASAN)
 // sanitizer/allocator_interface.h (clang ships it, GCC 12 does not; libasan has the function).
 extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
                                                          void (*free_hook)(const volatile void*));

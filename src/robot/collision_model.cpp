@@ -380,9 +380,10 @@ Polish polishFrom(const Shape& shape_a, const Eigen::Isometry3d& pose_a, const S
     if (!converged) return Polish::Failed;
     const bool cone_a = fa.inNormalCone(sa, -r), cone_b = fb.inNormalCone(sb, r);
     if (!cone_a || !cone_b) {
-      const bool released = (!cone_a && releaseViolatedFace(shape_a, pose_a, fa, sa, -r, released_a)) |
-                            (!cone_b && releaseViolatedFace(shape_b, pose_b, fb, sb, r, released_b));
-      if (!released) return Polish::Failed;
+      // Both sides release their violated faces (no short circuit).
+      const bool released_face_a = !cone_a && releaseViolatedFace(shape_a, pose_a, fa, sa, -r, released_a);
+      const bool released_face_b = !cone_b && releaseViolatedFace(shape_b, pose_b, fb, sb, r, released_b);
+      if (!released_face_a && !released_face_b) return Polish::Failed;
       const Eigen::Vector3d n = r.normalized();  // the surface points, where the next features are taken
       start_a = fa.at(sa) - fa.inflation * n, start_b = fb.at(sb) + fb.inflation * n;
       continue;

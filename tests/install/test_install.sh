@@ -24,7 +24,10 @@ else
   echo "a sanitizer build: its instrumentation names the sources, the path check does not apply"
 fi
 
-cmake -S "$source/tests/install/outside" -B "$work/outside" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure.log"
+# The outside projects use the build's compiler: rhomp::abi hands them its flags (a sanitizer's too).
+compiler=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build/CMakeCache.txt")
+cmake -S "$source/tests/install/outside" -B "$work/outside" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_COMPILER="$compiler" > "$work/configure.log"
 cmake --build "$work/outside" -j2 > "$work/build.log"
 
 # The README's C++ block ("Install, and use it from C++"), as a project of its own.
@@ -37,7 +40,8 @@ find_package(rhomp 0.1 CONFIG REQUIRED)
 add_executable(readme_controller readme_controller.cpp)
 target_link_libraries(readme_controller PRIVATE rhomp::rhomp)
 CMAKE
-cmake -S "$work/readme" -B "$work/readme/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release > "$work/configure-readme.log"
+cmake -S "$work/readme" -B "$work/readme/build" -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_COMPILER="$compiler" > "$work/configure-readme.log"
 cmake --build "$work/readme/build" -j2 > "$work/build-readme.log"
 
 mkdir "$work/elsewhere"

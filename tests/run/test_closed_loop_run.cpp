@@ -380,10 +380,13 @@ TEST(RhoRun, WallClockInterruptsALateOptimizationAtItsDeadline) {
   s.duration = 1.0;
   const test::TempFile dir("keep", "");
   const run::RunSummary summary = run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Kinematic, true}, dir.dir());
-  ASSERT_EQ(summary.blocks.size(), 10u);
+  // Ten blocks of 4 steps; fewer where a worker missed even its deadline (a slow machine, a
+  // sanitizer build): then the block before runs the lead steps longer and a "late" one follows.
+  ASSERT_GE(summary.blocks.size(), 2u);
+  ASSERT_LE(summary.blocks.size(), 10u);
   int late = 0;
   for (const run::BlockRecord& block : summary.blocks) {
-    late += block.deadline_interrupted || block.source == "predicted";
+    late += block.deadline_interrupted || block.source == "predicted" || block.source == "late";
     EXPECT_LT(block.join_gap, 1e-4) << block.t;
   }
   EXPECT_GT(late, 0);

@@ -97,7 +97,9 @@ TEST(Controller, AMissingOrNanHandIsADropoutAndASampleMovesTheHand) {
 
 TEST(Controller, ALoopOfStepsIsWhatRunExecutes) {
   // rho on the simulated clock: the closed loop of `rhomp run` is this controller with a plant.
-  const scenario::Scenario s = candy();
+  // The first 10 s: the first reaction (the hand at the cup from 2 to 4 s) and the task after it.
+  scenario::Scenario s = candy();
+  s.duration = 10.0;
   const test::TempFile dir("keep", "");
   const run::RunSummary summary = run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Kinematic, false}, dir.dir());
   run::Controller controller(s, {run::RunMode::Rho});
@@ -113,6 +115,7 @@ TEST(Controller, ALoopOfStepsIsWhatRunExecutes) {
   }
   EXPECT_NEAR(static_cast<double>(optimized) / steps, summary.optimized_fraction, 1e-12);
   ASSERT_NE(controller.scheduler(), nullptr);
+  EXPECT_GT(summary.interruptions, 0) << "the first reaction interrupts a block";
   EXPECT_EQ(static_cast<int>(controller.scheduler()->interruptions().size()), summary.interruptions);
   EXPECT_EQ(controller.scheduler()->blocks().size(), summary.blocks.size());
   // The last block: optimized, with its prior; the command is its column for the step reached.
@@ -122,7 +125,7 @@ TEST(Controller, ALoopOfStepsIsWhatRunExecutes) {
   const int j = steps - controller.scheduler()->blocks().back().start_step;
   EXPECT_EQ(controller.blockTrajectory().col(j), q);
   EXPECT_EQ(*controller.priorCommand(), controller.blockPrior().col(j));
-  EXPECT_EQ(controller.activeReaction(), "none");  // the third reaction is over at the end
+  EXPECT_EQ(controller.activeReaction(), "none");  // the reaction is over at the end
   // The last row of run.csv holds the run's last q (6 significant digits).
   std::istringstream rows(test::readFile(dir.dir() + "/run.csv"));
   std::string header, row, last;

@@ -164,9 +164,15 @@ TEST(EksIpoptValidation, WritesCasesAndSummary) {
 // Cases from the closed-loop runs and from a second scenario, dealt in turn; the same seed gives
 // the same cases.
 TEST(EksIpoptValidation, SamplesTheClosedLoopRunsAndMoreScenariosReproducibly) {
-  const test::TempFile folder("unused", "");
+  // The first 6 s of each scenario: where the cases come from is what is checked.
+  const auto shortened = [](const std::string& name) {
+    return "include: " + test::sourcePath("models/scenarios/" + name) + "\nparameters: {duration: 6.0}\n";
+  };
+  const test::TempFile folder("candy-undisturbed.yaml", shortened("candy-undisturbed.yaml"));
+  std::ofstream(folder.dir() + "/candy-obstacle.yaml") << shortened("candy-obstacle.yaml");
   validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/a");
-  options.more_scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
+  options.scenario = folder.path();
+  options.more_scenarios = {folder.dir() + "/candy-obstacle.yaml"};
   options.sources = {"kinematic", "reactive", "rho"};
   options.cases = 7;
   options.polish = false;

@@ -6,10 +6,17 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "address_sanitizer.hpp"
 #include "common/input_error.hpp"
 #include "soak/soak.hpp"
 
 using namespace rhomp;
+
+#if defined(RHOMP_TEST_ASAN)
+// AddressSanitizer keeps freed blocks in a quarantine of 256 MB, whose filling grows the RSS for
+// minutes by design; a small one still catches uses of recent frees, and the RSS shows rhomp's.
+extern "C" const char* __asan_default_options() { return "quarantine_size_mb=4"; }
+#endif
 
 TEST(SoakValidation, TwoMinutesOfTheCandyTaskWithARandomHumanStayFiniteAnswerEveryReachAndDoNotGrow) {
   // The CI version of the hour-long soak: 120 s, every figure of summary.json.
