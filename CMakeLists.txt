@@ -52,12 +52,13 @@ if(RHOMP_SANITIZE)
   set(RHOMP_SANITIZER_FLAGS -fsanitize=${RHOMP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
   set(RHOMP_SANITIZER_LINK_FLAGS -fsanitize=${RHOMP_SANITIZE})
   # clang links its AddressSanitizer runtime statically into executables: the executables that the
-  # Python tests start would then meet the shared runtime Python preloads. All use the shared one.
+  # Python tests start would then meet the shared runtime Python preloads, and code built against
+  # rhomp (rhomp::abi) the one librhomp_ode.so needs. All use the shared one.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND RHOMP_SANITIZE MATCHES "address")
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so
                     OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
     get_filename_component(asan_runtime_dir "${asan_runtime}" DIRECTORY)
-    add_link_options(-shared-libasan -Wl,-rpath,${asan_runtime_dir})
+    list(APPEND RHOMP_SANITIZER_LINK_FLAGS -shared-libasan -Wl,-rpath,${asan_runtime_dir})
   endif()
   add_compile_options(${RHOMP_SANITIZER_FLAGS})
   add_link_options(${RHOMP_SANITIZER_LINK_FLAGS})

@@ -13,8 +13,10 @@ cd "$(dirname "$0")/.."
 mode="${1:-}"
 fuzz_seconds="${FUZZ_SECONDS:-60}"
 # Line tables are enough for the sanitizers' stack traces, and build far faster than full -g.
-sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG"
-  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DBUILD_BENCHMARKS=OFF)
+# AddressSanitizer with clang (its libFuzzer serves the same build), ThreadSanitizer with GCC.
+sanitizer_flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DBUILD_TESTING=ON -DBUILD_BENCHMARKS=OFF)
+clang_flags=(-DCMAKE_CXX_COMPILER=clang++ "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG")
+gcc_flags=("-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG")
 export LSAN_OPTIONS="suppressions=$PWD/tests/sanitizers/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1
 
 stage() { echo "rhomp test: $1 ($(date -u +%H:%M:%S))"; }
@@ -26,7 +28,7 @@ normal() {
 }
 
 configure_sanitized() {
-  cmake -S . -B build-sanitize "${sanitizer_flags[@]}" -DRHOMP_FUZZ=ON -DBUILD_TESTING=ON > /dev/null
+  cmake -S . -B build-sanitize "${sanitizer_flags[@]}" "${clang_flags[@]}" -DRHOMP_FUZZ=ON > /dev/null
 }
 
 sanitized() {
@@ -57,7 +59,7 @@ fuzz() {
 
 tsan() {
   stage "ThreadSanitizer: the tests of the threads"
-  cmake -S . -B build-tsan "${sanitizer_flags[@]}" -DRHOMP_SANITIZE=thread -DBUILD_TESTING=ON > /dev/null
+  cmake -S . -B build-tsan "${sanitizer_flags[@]}" "${gcc_flags[@]}" -DRHOMP_SANITIZE=thread > /dev/null
   cmake --build build-tsan -j2 --target test_receding_horizon test_controller test_faults test_closed_loop_run \
     test_reaction_validation test_thread_pool test_eks
   (cd build-tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
