@@ -54,7 +54,7 @@ void KinematicSimulator::advanceMotion(SimulationState& state, double risk, Simu
   const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose, state.world.carried_by};
   motion_.calcSignals(context, state.world, state.motion, risk, ws.motion);
   motion::HierarchyDynamics dynamics(motion_, ws.motion);
-  if (fault_injection::faults().integrator_fails_after > 0 && fault_injection::faults().integrator_fails_after.fetch_sub(1) == 1)
+  if (state.t >= fault_injection::faults().integrator_fails_at)
     throw ode::IntegrationError("injected integrator failure (fault injection)");
   ws.last_advance = ws.integrator->advance(dynamics, state.t, dt_, state.motion);
   motion_.calcActivations(state.motion, ws.motion);

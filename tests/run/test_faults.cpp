@@ -119,17 +119,15 @@ TEST(Faults, AFailingIntegratorStopsTheRunAndKeepsWhatItWrote) {
   const FaultGuard guard;
   const ShortCandy candy(3.0);
   for (const run::RunMode mode : {run::RunMode::Reactive, run::RunMode::Rho}) {
-    // The 41st advance of the MP layer's ODE; rho: the 400th (its first block's prediction, 80
-    // advances, is made before the run starts; then the worker's predictions and the loop's steps).
-    fault_injection::faults().integrator_fails_after = mode == run::RunMode::Reactive ? 41 : 400;
+    // Reactive: the advance of step 40 (t = 1 s) fails. Rho: the first block's prediction ends at
+    // t = 2 s; its successor's (the block of step 40, predicted to t = 3 s) fails, and the failure
+    // is rethrown on the control thread when that block is taken at step 40.
+    fault_injection::faults().integrator_fails_at = mode == run::RunMode::Reactive ? 0.99 : 2.5;
     const test::TempFile out("x", "");
     const run::RunSummary summary = run::runClosedLoop(candy.scenario, {mode, plant::PlantKind::Kinematic}, out.dir());
     EXPECT_TRUE(summary.integration_failed);
     EXPECT_NE(summary.stopped.find("injected integrator failure"), std::string::npos) << summary.stopped;
-    EXPECT_LT(summary.steps, 120);
-    if (mode == run::RunMode::Reactive) {
-      EXPECT_EQ(summary.steps, 40);  // one advance per step
-    }
+    EXPECT_EQ(summary.steps, 40);
     EXPECT_EQ(completeRows(out.dir() + "/run.csv"), summary.steps);
     const nlohmann::json json = nlohmann::json::parse(test::readFile(out.dir() + "/summary.json"));
     EXPECT_EQ(json["steps"].get<int>(), summary.steps);
