@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds and runs the whole test suite, stages 1-3 of:
+# Installs what is missing, builds and runs the whole test suite, in four stages:
 #   1. the normal build (build/: Release, tests and benchmarks), its ctest suite;
 #   2. the sanitized build (build-sanitize/: clang, AddressSanitizer + UndefinedBehaviorSanitizer
 #      with -fno-sanitize-recover=all, libFuzzer's coverage, no benchmarks), the same ctest suite;
@@ -68,9 +68,7 @@ tsan() {
 
 bash scripts/install_dependencies.sh
 case "$mode" in
-  # (--tsan is not yet a default stage: Faults.AFailingIntegratorStopsTheRunAndKeepsWhatItWrote
-  # fails under ThreadSanitizer, the injected failure never reached; open in issue 17.)
-  "") normal; sanitized; fuzz "$fuzz_seconds"; stage "all stages passed" ;;
+  "") normal; sanitized; fuzz "$fuzz_seconds"; tsan; stage "all stages passed" ;;
   --quick) normal ;;
   --sanitize) sanitized ;;
   --fuzz) fuzz "${2:-$fuzz_seconds}" ;;

@@ -33,15 +33,20 @@ if(RHOMP_SANITIZE)
   string(REPLACE ";" ":" RHOMP_PYTHON_PRELOAD "${RHOMP_PYTHON_PRELOAD}")
 endif()
 
-# rhomp_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest binary, its cases registered with ctest.
+# rhomp_add_test(NAME SOURCES... [LIBS ...] [COST SECONDS]): one GoogleTest binary, its cases
+# registered with ctest. COST (about its slowest case's seconds in the sanitized build) makes
+# `ctest -j` start the long cases first on a fresh build, which has no timings of its own yet.
 function(rhomp_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   rhomp_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(NOT ARG_COST)
+    set(ARG_COST 0)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES COST ${ARG_COST})
 endfunction()
 
 rhomp_add_test(test_urdf_reader SOURCES robot/test_urdf_reader.cpp LIBS rhomp_robot)
@@ -63,7 +68,7 @@ rhomp_add_test(test_hierarchy SOURCES motion/test_hierarchy.cpp LIBS rhomp_scena
 rhomp_add_test(test_neuron_stability SOURCES motion/test_neuron_stability.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_rmrc SOURCES control/test_rmrc.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_scenario_file SOURCES scenario/test_scenario_file.cpp LIBS rhomp_scenario)
-rhomp_add_test(test_closed_loop_run SOURCES run/test_closed_loop_run.cpp LIBS rhomp_run)
+rhomp_add_test(test_closed_loop_run SOURCES run/test_closed_loop_run.cpp LIBS rhomp_run COST 80)
 rhomp_add_test(test_controller SOURCES run/test_controller.cpp LIBS rhomp_run rhomp_horizon)
 rhomp_add_test(test_faults SOURCES run/test_faults.cpp LIBS rhomp_run rhomp_horizon nlohmann_json::nlohmann_json)
 target_compile_definitions(test_faults PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
@@ -74,7 +79,7 @@ rhomp_add_test(test_thread_pool SOURCES solvers/test_thread_pool.cpp LIBS rhomp_
 rhomp_add_test(test_transition SOURCES optimize/test_transition.cpp LIBS rhomp_scenario)
 rhomp_add_test(test_horizon_problem SOURCES optimize/test_horizon_problem.cpp LIBS rhomp_optimize rhomp_eks rhomp_scenario)
 rhomp_add_test(test_ipopt SOURCES solvers/test_ipopt.cpp LIBS rhomp_ipopt rhomp_eks rhomp_optimize rhomp_scenario)
-rhomp_add_test(test_eks_vs_ipopt SOURCES validation/test_eks_vs_ipopt.cpp LIBS rhomp_validation_eks_ipopt rhomp_eks nlohmann_json::nlohmann_json)
+rhomp_add_test(test_eks_vs_ipopt SOURCES validation/test_eks_vs_ipopt.cpp LIBS rhomp_validation_eks_ipopt rhomp_eks nlohmann_json::nlohmann_json COST 300)
 target_compile_definitions(test_eks_vs_ipopt PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_eks_vs_ipopt rhomp)
 rhomp_add_test(test_reaction_validation SOURCES validation/test_reaction.cpp LIBS rhomp_validation_reaction nlohmann_json::nlohmann_json)
@@ -83,7 +88,7 @@ add_dependencies(test_reaction_validation rhomp)
 rhomp_add_test(test_claims_validation SOURCES validation/test_claims.cpp LIBS rhomp_validation_claims nlohmann_json::nlohmann_json)
 target_compile_definitions(test_claims_validation PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_claims_validation rhomp)
-rhomp_add_test(test_soak_validation SOURCES validation/test_soak.cpp LIBS rhomp_validation_soak nlohmann_json::nlohmann_json)
+rhomp_add_test(test_soak_validation SOURCES validation/test_soak.cpp LIBS rhomp_validation_soak nlohmann_json::nlohmann_json COST 220)
 rhomp_add_test(test_stiffness_validation SOURCES validation/test_stiffness.cpp LIBS rhomp_validation_stiffness rhomp_run rhomp_scenario nlohmann_json::nlohmann_json)
 target_compile_definitions(test_stiffness_validation PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_stiffness_validation rhomp)
@@ -107,7 +112,7 @@ set_tests_properties(test_replay_page_browser_meshes PROPERTIES SKIP_RETURN_CODE
 # scripts/export_notebooks.sh on small outputs the test produces (a 3 s candy run, eks-ipopt, stiffness).
 add_test(NAME test_notebooks
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/notebooks/test_notebooks.py $<TARGET_FILE:rhomp> ${PROJECT_SOURCE_DIR})
-set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300 ENVIRONMENT "RHOMP_PYTHON_PRELOAD=${RHOMP_PYTHON_PRELOAD}")
+set_tests_properties(test_notebooks PROPERTIES TIMEOUT 300 COST 70 ENVIRONMENT "RHOMP_PYTHON_PRELOAD=${RHOMP_PYTHON_PRELOAD}")
 
 # The installed package (cmake --install): an outside project builds against it, and the
 # installed command runs from another folder.
@@ -119,7 +124,7 @@ if(TARGET rhomp_python)
   add_executable(eks_reference python/eks_reference.cpp)
   target_link_libraries(eks_reference PRIVATE rhomp_scenario rhomp_eks nlohmann_json::nlohmann_json)
   add_test(NAME test_python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties(test_python PROPERTIES ENVIRONMENT
+  set_tests_properties(test_python PROPERTIES COST 240 ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;RHOMP_EXECUTABLE=$<TARGET_FILE:rhomp>;RHOMP_EKS_REFERENCE=$<TARGET_FILE:eks_reference>;RHOMP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   if(RHOMP_PYTHON_PRELOAD)
     set_property(TEST test_python APPEND PROPERTY ENVIRONMENT "LD_PRELOAD=${RHOMP_PYTHON_PRELOAD}" "ASAN_OPTIONS=detect_leaks=0")
