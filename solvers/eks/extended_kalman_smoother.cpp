@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -18,6 +20,9 @@ namespace {
 /// Forward and backward passes per step at most: the first and the re-solves with the variables
 /// that leave the domain fixed onto its faces.
 constexpr int kBoundPasses = 4;
+/// A thread evaluating the costs of a rollout that has caught up with it sleeps until this many
+/// more columns are rolled out (one wake-up per batch, not per column).
+constexpr int kRolloutWakeBatch = 8;
 
 double millisecondsSince(std::chrono::steady_clock::time_point started) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
@@ -136,15 +141,30 @@ struct ExtendedKalmanSmoother::Workspace {
   /// The decrease of the undamped Gauss-Newton model along delta.
   double predictedDecrease();
   /// J(candidate), the steps evaluated in parallel and summed in order (the same sum for any
-  /// number of threads). `rolled_out`: the transition terms are candidate_transition's.
-  double evaluateCandidate(problem::ThreadPool& pool, bool rolled_out = false);
+  /// number of threads).
+  double evaluateCandidate(problem::ThreadPool& pool);
   /// candidate = x + alpha delta, projected onto the domain.
   void stepCandidate(double alpha);
   /// candidate = x + alpha delta rolled out through the transition with the model's residuals:
   /// x'_{t+1} = f_t(x'_t) + r_t, r_t = e_t + alpha (delta_{t+1} - F_t delta_t) in the rows that
   /// are not carried (the carried ones are linear: x + alpha delta), then projected onto the
-  /// domain; the transition terms go to candidate_transition.
-  void rolloutCandidate(double alpha);
+  /// domain; returns J(candidate). The rollout is serial in t: one thread rolls out while the
+  /// others evaluate the costs of the columns already rolled out, then all share the rest.
+  double rolloutCandidate(problem::ThreadPool& pool, double alpha);
+  /// The rollout itself on data[worker]: the transition terms go to candidate_transition, each
+  /// finished column is published to the cost evaluation (rolled_columns).
+  void rollOut(int worker, double alpha);
+  /// The costs of the candidate's columns (next_cost_column hands them out), each once its
+  /// column is rolled out; the transition terms are candidate_transition's.
+  void evaluateRolledOutCosts(int worker);
+  /// Publishes that columns [0, columns) of the candidate are final.
+  void publishRolledOut(int columns);
+  // The rollout's progress (guarded by rollout_mutex): the columns rolled out, and the fewest
+  // that a sleeping cost evaluation waits for (0: none sleeps).
+  std::mutex rollout_mutex;
+  std::condition_variable rollout_advanced;
+  int rolled_columns = 0, awaited_columns = 0;
+  std::atomic<int> rollout_claimed{0}, next_cost_column{0};
 };
 
 void ExtendedKalmanSmoother::Workspace::readWeights() {
@@ -581,11 +601,46 @@ void ExtendedKalmanSmoother::Workspace::stepCandidate(double alpha) {
     candidate.col(t) = (states.col(t) + alpha * delta.col(t)).cwiseMax(lower[t]).cwiseMin(upper[t]);
 }
 
-void ExtendedKalmanSmoother::Workspace::rolloutCandidate(double alpha) {
+double ExtendedKalmanSmoother::Workspace::rolloutCandidate(problem::ThreadPool& pool, double alpha) {
+  rolled_columns = awaited_columns = 0;
+  rollout_claimed.store(0);
+  next_cost_column.store(0);
+  // The first thread to arrive rolls out (it never waits); a thread that arrives later evaluates
+  // costs behind it and sleeps when it has caught up: nothing spins, and any order of arrival
+  // (a solo run's caller playing every slot in turn included) completes.
+  pool.run(pool.threads(), [&](int worker, int) {
+    if (rollout_claimed.fetch_add(1) == 0) {
+      try {
+        rollOut(worker, alpha);
+      } catch (...) {
+        publishRolledOut(T);  // the others stop waiting; the pool rethrows this
+        throw;
+      }
+    }
+    evaluateRolledOutCosts(worker);
+  });
+  double objective = 0.0;
+  for (const double value : candidate_objective) objective += value;
+  return objective;
+}
+
+void ExtendedKalmanSmoother::Workspace::publishRolledOut(int columns) {
+  bool wake = false;
+  {
+    std::lock_guard<std::mutex> lock(rollout_mutex);
+    rolled_columns = columns;
+    wake = awaited_columns > 0 && columns >= awaited_columns;
+    if (wake) awaited_columns = 0;
+  }
+  if (wake) rollout_advanced.notify_all();
+}
+
+void ExtendedKalmanSmoother::Workspace::rollOut(int worker, double alpha) {
   const problem::ChainProblem& p = *problem;
-  problem::ChainData& d = *data[0];
+  problem::ChainData& d = *data[worker];
   const int nq = n - carried;
   candidate.col(0) = (states.col(0) + alpha * delta.col(0)).cwiseMax(lower[0]).cwiseMin(upper[0]);
+  publishRolledOut(1);
   for (int t = 0; t + 1 < T; ++t) {
     p.calcTransition(d, t, candidate.col(t));
     auto next = candidate.col(t + 1);
@@ -595,19 +650,37 @@ void ExtendedKalmanSmoother::Workspace::rolloutCandidate(double alpha) {
     next = next.cwiseMax(lower[t + 1]).cwiseMin(upper[t + 1]);
     const auto error = next - d.next;
     candidate_transition[t] = 0.5 * error.dot(weight[t].cwiseProduct(error));
+    publishRolledOut(t + 2);
   }
 }
 
-double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool& pool, bool rolled_out) {
+void ExtendedKalmanSmoother::Workspace::evaluateRolledOutCosts(int worker) {
+  const problem::ChainProblem& p = *problem;
+  problem::ChainData& d = *data[worker];
+  for (int t; (t = next_cost_column.fetch_add(1)) < T;) {
+    // Step t's objective needs columns t and t + 1 (its transition term).
+    std::unique_lock<std::mutex> lock(rollout_mutex);
+    if (rolled_columns < std::min(T, t + 2)) {
+      const int needed = std::min(T, t + 1 + kRolloutWakeBatch);
+      while (rolled_columns < needed) {
+        awaited_columns = awaited_columns > 0 ? std::min(awaited_columns, needed) : needed;
+        rollout_advanced.wait(lock);
+      }
+    }
+    lock.unlock();
+    p.calcCost(d, t, candidate.col(t));
+    candidate_objective[t] = p.costValue(d) + (t + 1 < T ? candidate_transition[t] : 0.0);
+  }
+}
+
+double ExtendedKalmanSmoother::Workspace::evaluateCandidate(problem::ThreadPool& pool) {
   const problem::ChainProblem& p = *problem;
   pool.run(T, [&](int worker, int t) {
     problem::ChainData& d = *data[worker];
     const auto x = candidate.col(t);
     p.calcCost(d, t, x);
     double value = p.costValue(d);
-    if (rolled_out) {
-      if (t + 1 < T) value += candidate_transition[t];
-    } else if (t + 1 < T) {
+    if (t + 1 < T) {
       p.calcTransition(d, t, x);
       const auto error = candidate.col(t + 1) - d.next;
       value += 0.5 * error.dot(weight[t].cwiseProduct(error));
@@ -695,10 +768,7 @@ EksResult ExtendedKalmanSmoother::solve(const problem::ChainProblem& problem, co
     // The candidate in the problem's domain (activations in [0, 1]), rolled out through the
     // transition where the settings say so.
     auto evaluate = [&](double alpha) {
-      if (settings_.rollout) {
-        ws.rolloutCandidate(alpha);
-        return ws.evaluateCandidate(*pool_, true);
-      }
+      if (settings_.rollout) return ws.rolloutCandidate(*pool_, alpha);
       ws.stepCandidate(alpha);
       return ws.evaluateCandidate(*pool_);
     };

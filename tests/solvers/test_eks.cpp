@@ -1,6 +1,7 @@
 #include <atomic>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
@@ -152,4 +153,44 @@ TEST(Eks, RollingOutConvergesFasterOnAStiffNonlinearChain) {
               rolled.accepted, stepped.objective, stepped.accepted, rolled.initial_objective);
   EXPECT_LT(rolled.objective, stepped.objective);
   EXPECT_NEAR(rolled.objective, pendulum.objective(rolled.states), 1e-9 * rolled.objective);
+}
+
+TEST(Eks, ARolledOutSolveIsTheSameOnAnyNumberOfThreads) {
+  // One thread rolls out while the others evaluate the costs behind it: the same states and J,
+  // bit for bit, for 1, 2 and 3 threads (more than the cores: the waiting ones sleep).
+  Pendulum pendulum;
+  pendulum.L.assign(40, Eigen::Vector3d(3000.0, 3000.0, 1.0));
+  const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(3, 40);
+  eks::EksSettings settings;
+  settings.max_sweeps = 8;
+  settings.rollout = true;
+  settings.threads = 1;
+  const eks::EksResult one = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
+  ASSERT_GT(one.accepted, 0);
+  for (const int threads : {2, 3}) {
+    settings.threads = threads;
+    const eks::EksResult many = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
+    EXPECT_EQ(many.objective, one.objective) << threads << " threads";
+    EXPECT_EQ(many.accepted, one.accepted) << threads << " threads";
+    EXPECT_TRUE(many.states == one.states) << threads << " threads";
+  }
+}
+
+TEST(Eks, ATransitionThatThrowsDuringTheRolloutReachesTheCaller) {
+  // The threads evaluating costs behind the rollout stop waiting; the solve rethrows.
+  class ThrowingPendulum : public Pendulum {
+   public:
+    void transition(int t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> next, Eigen::MatrixXd* J) const override {
+      if (!J && t == 20) throw std::runtime_error("transition failed");  // values only: the rollout's calls
+      Pendulum::transition(t, x, next, J);
+    }
+  };
+  const ThrowingPendulum pendulum;
+  eks::EksSettings settings;
+  settings.rollout = true;
+  for (const int threads : {1, 2, 3}) {
+    settings.threads = threads;
+    eks::ExtendedKalmanSmoother smoother(settings);
+    EXPECT_THROW(smoother.solve(pendulum, Eigen::MatrixXd::Zero(3, 40)), std::runtime_error) << threads << " threads";
+  }
 }
