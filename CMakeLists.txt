@@ -29,6 +29,11 @@ if(RHOMP_NATIVE_ARCH)
     # GCC 12 flags the dead 4-wide packet branch of Eigen's Vector3d -> VectorXd copies under AVX
     # (-Warray-bounds false positives in Eigen's own headers); the sanitizer builds check bounds.
     add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
+    # On AVX-512 machines GCC 12 warns about the deliberately undefined registers of its own
+    # avx512fintrin.h (_mm512_undefined_pd), thousands of times through Eigen: false positives,
+    # GCC bug 105593, fixed in GCC 12.3. (The clang build of scripts/test.sh still checks ours.)
+    set(gcc_before_12_3 $<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,12.3>>)
+    add_compile_options($<${gcc_before_12_3}:-Wno-maybe-uninitialized> $<${gcc_before_12_3}:-Wno-uninitialized>)
   endif()
 endif()
 
