@@ -142,7 +142,8 @@ class RecedingHorizonScheduler {
   /// Column j of a block, computing predicted columns up to j on demand.
   Eigen::Ref<const Eigen::VectorXd> column(Block& block, int j);
   /// Drops the running job and starts a predicted block k + lead from the current one's
-  /// commands, with `risk` held (a reaction, or the end of one).
+  /// commands, with `risk` held: a reaction (Onset), the end of one (Release), or on the wall
+  /// clock a worker past its deadline (None: the block is marked late).
   void replanAfter(int k, const predict::SimulationState& live, double risk, RiskEvent event);
   /// Queues the job that plans the block following `block`, which starts in state `from`.
   void launchSuccessor(const Block& block, predict::SimulationState from, double risk);

@@ -14,8 +14,13 @@ using namespace rhomp;
 
 #if defined(RHOMP_TEST_ASAN)
 // AddressSanitizer keeps freed blocks in a quarantine of 256 MB, whose filling grows the RSS for
-// minutes by design; a small one still catches uses of recent frees, and the RSS shows rhomp's.
+// minutes by design; a small one still catches uses of recent frees. Its filling (with its
+// shadow, 1/8 more) may still show in the RSS after the first minute: the bound allows for it
+// there (LeakSanitizer checks for leaks at exit in that build).
 extern "C" const char* __asan_default_options() { return "quarantine_size_mb=4"; }
+constexpr double kRssGrowthBoundMb = 1.0 + 4.0 * 9.0 / 8.0;
+#else
+constexpr double kRssGrowthBoundMb = 1.0;
 #endif
 
 TEST(SoakValidation, TwoMinutesOfTheCandyTaskWithARandomHumanStayFiniteAnswerEveryReachAndDoNotGrow) {
@@ -32,7 +37,7 @@ TEST(SoakValidation, TwoMinutesOfTheCandyTaskWithARandomHumanStayFiniteAnswerEve
   EXPECT_EQ(result.reactions_answered, result.reaches_in_risk_zone);
   EXPECT_GT(result.block_time.blocks, 0);
   EXPECT_EQ(result.plant_divergences, 0);
-  EXPECT_LE(result.rss_growth_mb, 1.0);  // memory after the first minute (not a time)
+  EXPECT_LE(result.rss_growth_mb, kRssGrowthBoundMb);  // memory after the first minute (not a time)
   ASSERT_EQ(result.minutes.size(), 2u);
   EXPECT_EQ(result.minutes[0].steps + result.minutes[1].steps, 4800);
 
