@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "common/input_error.hpp"
+#include "common/stopwatch.hpp"
 #include "problem/thread_pool.hpp"
 
 namespace rhomp::eks {
@@ -24,9 +25,6 @@ constexpr int kBoundPasses = 4;
 /// more columns are rolled out (one wake-up per batch, not per column).
 constexpr int kRolloutWakeBatch = 8;
 
-double millisecondsSince(std::chrono::steady_clock::time_point started) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-}
 }  // namespace
 
 void EksSettings::validate() const {

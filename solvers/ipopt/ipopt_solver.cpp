@@ -13,6 +13,7 @@
 #include <IpTNLP.hpp>
 
 #include "common/input_error.hpp"
+#include "common/stopwatch.hpp"
 #include "ipopt/chain_evaluation.hpp"
 
 namespace rhomp::ipopt {
@@ -294,7 +295,7 @@ IpoptResult IpoptSolver::solve(const problem::ChainProblem& problem, const Eigen
   Ipopt::ApplicationReturnStatus status = options_ok ? app->Initialize() : Ipopt::Invalid_Option;
   const auto started = std::chrono::steady_clock::now();
   if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(Ipopt::GetRawPtr(nlp));
-  result.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  result.solve_seconds = secondsSince(started);
 
   result.success = status == Ipopt::Solve_Succeeded || status == Ipopt::Solved_To_Acceptable_Level;
   result.status = statusText(status);

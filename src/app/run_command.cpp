@@ -13,6 +13,7 @@
 #include "common/competing_load.hpp"
 #include "common/input_error.hpp"
 #include "common/progress.hpp"
+#include "common/stopwatch.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
 
@@ -49,7 +50,7 @@ int runScenario(const RunOptions& options) {
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
   std::signal(SIGINT, previous_handler);
   progress.finish();
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const double wall_s = secondsSince(started);
   std::cout << (options.json ? run::summaryJson(summary) + "\n" : run::summaryText(summary, wall_s));
   for (const std::string& warning : summary.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
   if (summary.plant_diverged) {

@@ -6,14 +6,9 @@
 #include <thread>
 
 #include "common/fault_injection.hpp"
+#include "common/stopwatch.hpp"
 
 namespace rhomp::horizon {
-
-namespace {
-double millisecondsSince(std::chrono::steady_clock::time_point started) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-}
-}  // namespace
 
 namespace {
 eks::EksSettings withThreads(eks::EksSettings settings, int threads) {

@@ -6,16 +6,13 @@
 #include <thread>
 
 #include "common/input_error.hpp"
+#include "common/stopwatch.hpp"
 #include "horizon/block_planner.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::horizon {
 
 namespace {
-double millisecondsSince(std::chrono::steady_clock::time_point started) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-}
-
 /// On the wall clock the control loop needs a core of its own: the optimization gets the others
 /// (the scenario's optimizer.eks.threads where it sets them).
 int optimizerThreads(const scenario::Scenario& scenario, Clock clock) {

@@ -183,7 +183,7 @@ void MotionModel::calcRhs(const Eigen::Ref<const Eigen::VectorXd>& state, Motion
                n.prediction_error * p_child - n.risk * data.risk;
     for (const auto& [k, w] : n.inhibition) s -= w * data.neuron_output[k];
     for (const auto& [node, w] : n.goal_distance) s -= w * nodeG(node, data);
-    rhs[e] = (-u - c.kappa * u * u * u + c.h + c.w0 * data.neuron_output[e] + s) / c.tau;
+    rhs[e] = neuronDrive(c, u, data.neuron_output[e], s) / c.tau;  // eq. 4
   }
   for (std::size_t i = 0; i < mps_.size(); ++i) {
     const MovementPrimitive& mp = mps_[i];
@@ -203,7 +203,7 @@ void MotionModel::calcJacobian(const Eigen::Ref<const Eigen::VectorXd>& state, M
   for (int e = 0; e < E; ++e) {
     const Neuron& n = neurons_[e];
     const double u = state[e];
-    jacobian(e, e) += (-1.0 - 3.0 * c.kappa * u * u + c.w0 * sigmoidDerivative(u, c.slope)) / c.tau;
+    jacobian(e, e) += neuronDriveSlope(c, u, sigmoidDerivative(u, c.slope)) / c.tau;
     jacobian.row(e).head(E) += (n.excitation / c.tau) * data.skill_activation_gradient.row(n.parent);
     for (const auto& [k, w] : n.inhibition) jacobian(e, k) -= w * sigmoidDerivative(state[k], c.slope) / c.tau;
   }

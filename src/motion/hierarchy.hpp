@@ -45,6 +45,15 @@ struct NeuronParams {
 double sigmoid(double u, double slope);
 double sigmoidDerivative(double u, double slope);
 
+/// Eq. 4's drive tau du/dt = F(u) = -u - kappa u^3 + h + w0 f(u) + s of a neuron with input s,
+/// given its output f(u); and F'(u) = -1 - 3 kappa u^2 + w0 f'(u), given f'(u).
+inline double neuronDrive(const NeuronParams& p, double u, double output, double stimulus) {
+  return -u - p.kappa * u * u * u + p.h + p.w0 * output + stimulus;
+}
+inline double neuronDriveSlope(const NeuronParams& p, double u, double output_slope) {
+  return -1.0 - 3.0 * p.kappa * u * u + p.w0 * output_slope;
+}
+
 struct NodeRef {
   enum class Kind { Mp, Skill };
   Kind kind = Kind::Mp;

@@ -1,4 +1,5 @@
 #include "motion/neuron_stability.hpp"
+#include "common/report_format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,13 +8,9 @@
 
 namespace rhomp::motion {
 
-double neuronDrive(const NeuronParams& p, double u, double s) {
-  return -u - p.kappa * u * u * u + p.h + p.w0 * sigmoid(u, p.slope) + s;
-}
+double neuronDrive(const NeuronParams& p, double u, double s) { return neuronDrive(p, u, sigmoid(u, p.slope), s); }
 
-double neuronDriveDerivative(const NeuronParams& p, double u) {
-  return -1.0 - 3.0 * p.kappa * u * u + p.w0 * sigmoidDerivative(u, p.slope);
-}
+double neuronDriveDerivative(const NeuronParams& p, double u) { return neuronDriveSlope(p, u, sigmoidDerivative(u, p.slope)); }
 
 std::vector<NeuronFixedPoint> neuronFixedPoints(const NeuronParams& p, double s) {
   std::vector<NeuronFixedPoint> points;
@@ -65,12 +62,6 @@ double rk4Interval() {
     (g(mid) < 0.0 ? lo : hi) = mid;
   }
   return -0.5 * (lo + hi);
-}
-
-std::string format(const char* pattern, double value) {
-  char text[64];
-  std::snprintf(text, sizeof text, pattern, value);
-  return text;
 }
 
 }  // namespace

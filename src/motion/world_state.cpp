@@ -1,8 +1,16 @@
 #include "motion/world_state.hpp"
 
 #include "common/logistic.hpp"
+#include "robot/collision_model.hpp"
 
 namespace rhomp::motion {
+
+void placeObjects(const WorldState& world, robot::CollisionData& collision) {
+  for (std::size_t o = 0; o < world.object_pose.size(); ++o) {
+    collision.object_pose[o] = world.object_pose[o];
+    collision.object_carrier[o] = world.carried_by[o];
+  }
+}
 
 double evaluateCondition(const std::vector<ConditionClause>& clauses, const WorldState& world) {
   double r = 1.0;

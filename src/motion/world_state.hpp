@@ -8,6 +8,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+namespace rhomp::robot {
+struct CollisionData;
+}
+
 namespace rhomp::motion {
 
 struct WorldState {
@@ -32,6 +36,9 @@ struct ConditionClause {
   /// smoothly when an object crosses a region boundary.
   double softness = 0.01;
 };
+
+/// The collision model's objects where the world has them: poses and carrying links (sized alike).
+void placeObjects(const WorldState& world, robot::CollisionData& collision);
 
 /// r = product of the clauses, in [0, 1]; 1 for no clauses.
 double evaluateCondition(const std::vector<ConditionClause>& clauses, const WorldState& world);

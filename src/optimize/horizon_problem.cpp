@@ -4,6 +4,7 @@
 
 #include "common/input_error.hpp"
 #include "motion/task_map.hpp"
+#include "motion/world_state.hpp"
 
 namespace rhomp::optimize {
 
@@ -113,10 +114,7 @@ std::unique_ptr<problem::ChainData> HorizonProblem::createData() const {
 void HorizonProblem::placeRobotAndObjects(HorizonData& d, int t, const Eigen::Ref<const Eigen::VectorXd>& q) const {
   simulator_.robot().calcKinematics(d.kinematics, q);
   const predict::SimulationState& held = prior_->states[t];
-  for (std::size_t o = 0; o < held.world.object_pose.size(); ++o) {
-    d.collision.object_pose[o] = held.world.object_pose[o];
-    d.collision.object_carrier[o] = held.world.carried_by[o];
-  }
+  motion::placeObjects(held.world, d.collision);
   Transition::placeCarriedObjects(d.kinematics, held, d.collision.object_pose);
 }
 

@@ -24,10 +24,7 @@ void Transition::calc(TransitionData& data, const predict::SimulationState& held
   data.kinematics_ready = data.distances_ready = false;
   data.world = held.world;
   placeCarriedObjects(ws.kinematics, held, data.world.object_pose);
-  for (std::size_t o = 0; o < data.world.object_pose.size(); ++o) {
-    ws.collision.object_pose[o] = data.world.object_pose[o];
-    ws.collision.object_carrier[o] = data.world.carried_by[o];
-  }
+  motion::placeObjects(data.world, ws.collision);
   const motion::TaskContext context{robot, ws.kinematics, data.world.object_pose, data.world.carried_by};
   motion.calcSignals(context, data.world, commands, 0.0, ws.motion);
   for (std::size_t i = 0; i < motion.mps().size(); ++i) ws.motion.mp_activation[i] = a[static_cast<Eigen::Index>(i)];

@@ -23,18 +23,6 @@ struct Coupling {
   double multiplier = 1.0;
 };
 
-/// Follows mimic chains to the independent joint: returns its description index and the
-/// accumulated multiplier.
-std::pair<int, double> resolveMaster(const robot::RobotDescription& d, int joint) {
-  double multiplier = 1.0;
-  for (std::size_t guard = 0; d.joints[static_cast<std::size_t>(joint)].mimic && guard <= d.joints.size(); ++guard) {
-    const robot::Mimic& mimic = *d.joints[static_cast<std::size_t>(joint)].mimic;
-    multiplier *= mimic.multiplier;
-    joint = d.findJoint(mimic.joint);
-  }
-  return {joint, multiplier};
-}
-
 class DynamicPlant final : public Plant {
  public:
   DynamicPlant(const robot::RobotModel& robot, const PlantSettings& settings)
@@ -45,8 +33,9 @@ class DynamicPlant final : public Plant {
     int k = 0;
     for (std::size_t j = 0; j < d.joints.size(); ++j) {
       if (d.joints[j].type == robot::JointType::Fixed) continue;
-      const auto [master, multiplier] = resolveMaster(d, static_cast<int>(j));
-      couplings_.push_back({sb_.movable_u[static_cast<std::size_t>(k)], robot.jointIndex(d.joints[static_cast<std::size_t>(master)].name), multiplier});
+      const robot::RobotDescription::MimicMaster master = d.resolveMimic(static_cast<int>(j));
+      couplings_.push_back({sb_.movable_u[static_cast<std::size_t>(k)], robot.jointIndex(d.joints[static_cast<std::size_t>(master.joint)].name),
+                            master.multiplier});
       ++k;
     }
     q_index_.resize(static_cast<std::size_t>(n));

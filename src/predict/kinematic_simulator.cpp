@@ -47,10 +47,7 @@ void KinematicSimulator::evaluate(const SimulationState& state, double risk, Sim
 
 void KinematicSimulator::advanceMotion(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
   robot_.calcKinematics(ws.kinematics, state.q);
-  for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
-    ws.collision.object_pose[o] = state.world.object_pose[o];
-    ws.collision.object_carrier[o] = state.world.carried_by[o];
-  }
+  motion::placeObjects(state.world, ws.collision);
   const motion::TaskContext context{robot_, ws.kinematics, state.world.object_pose, state.world.carried_by};
   motion_.calcSignals(context, state.world, state.motion, risk, ws.motion);
   motion::HierarchyDynamics dynamics(motion_, ws.motion);

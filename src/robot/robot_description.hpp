@@ -68,6 +68,13 @@ struct RobotDescription {
 
   int findLink(const std::string& name) const;   ///< -1 if absent
   int findJoint(const std::string& name) const;  ///< -1 if absent
+  /// The independent joint that drives `joint` through its chain of mimic masters (checked
+  /// acyclic by the reader), q_joint = multiplier q_master + offset; the joint itself if it mimics none.
+  struct MimicMaster {
+    int joint = -1;
+    double multiplier = 1.0, offset = 0.0;
+  };
+  MimicMaster resolveMimic(int joint) const;
 };
 
 /// The most links a URDF may have (a humanoid has 30 to 60; the state of the horizon problem

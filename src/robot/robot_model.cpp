@@ -44,18 +44,12 @@ RobotModel::RobotModel(RobotDescription description, const Eigen::Isometry3d& ba
     }
     m.movable.push_back(entry);
   }
-  // Mimic joints: follow the chain of masters (checked acyclic by the reader).
+  // Mimic joints: driven by the independent joint at the end of their chain of masters.
   for (Impl::Movable& entry : m.movable) {
-    const JointDescription* joint = &d.joints[entry.joint];
-    double multiplier = 1.0, offset = 0.0;
-    while (joint->mimic) {
-      offset += multiplier * joint->mimic->offset;
-      multiplier *= joint->mimic->multiplier;
-      joint = &d.joints[d.findJoint(joint->mimic->joint)];
-    }
-    entry.owner = m.movable[movable_of_joint[d.findJoint(joint->name)]].owner;
-    entry.multiplier = multiplier;
-    entry.offset = offset;
+    const RobotDescription::MimicMaster master = d.resolveMimic(entry.joint);
+    entry.owner = m.movable[movable_of_joint[master.joint]].owner;
+    entry.multiplier = master.multiplier;
+    entry.offset = master.offset;
   }
 
   const int n = static_cast<int>(m.independent.size());

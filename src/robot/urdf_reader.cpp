@@ -57,6 +57,16 @@ int RobotDescription::findJoint(const std::string& joint_name) const {
   return -1;
 }
 
+RobotDescription::MimicMaster RobotDescription::resolveMimic(int joint) const {
+  MimicMaster master{joint};
+  while (const std::optional<Mimic>& mimic = joints[static_cast<std::size_t>(master.joint)].mimic) {
+    master.offset += master.multiplier * mimic->offset;
+    master.multiplier *= mimic->multiplier;
+    master.joint = findJoint(mimic->joint);
+  }
+  return master;
+}
+
 namespace {
 
 /// Collects what urdfdom says through console_bridge, so that a rejection becomes one message.

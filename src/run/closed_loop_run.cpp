@@ -11,8 +11,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/stopwatch.hpp"
 #include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
+#include "motion/world_state.hpp"
 #include "plant/divergence.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "view/replay_page.hpp"
@@ -181,10 +183,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     optimized_steps += optimized;
     if (!controller.disturbed()) ++quiet_steps, quiet_optimized_steps += optimized;
 
-    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
-      distances.object_pose[o] = state.world.object_pose[o];
-      distances.object_carrier[o] = state.world.carried_by[o];
-    }
+    motion::placeObjects(state.world, distances);
     const robot::KinematicsData& kinematics = controller.kinematics();  // at state.q
     collision.calcDistances(kinematics, distances, 0.2);
     double min_distance = std::numeric_limits<double>::infinity();
@@ -232,7 +231,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     if (options.realtime) {  // paced at dt: how late the step's work ended (< 0: early), then the wait
       const auto deadline = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                              std::chrono::duration<double>((k + 1) * sc.dt));
-      const double lateness_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - deadline).count();
+      const double lateness_ms = millisecondsSince(deadline);
       csv << "," << lateness_ms << "\n";
       lateness.push_back(lateness_ms);
       if (lateness_ms > 0.0) {

@@ -4,16 +4,11 @@
 #include <vector>
 
 #include "run/closed_loop_run.hpp"
+#include "common/report_format.hpp"
 
 namespace rhomp::run {
 
 namespace {
-
-std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0) {
-  char line[256];
-  std::snprintf(line, sizeof line, pattern, a, b, c);
-  return line;
-}
 
 std::string timeOrNever(double t) { return t >= 0 ? format("%.2f s", t) : "never"; }
 

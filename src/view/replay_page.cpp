@@ -15,6 +15,7 @@
 
 #include "common/data_directory.hpp"
 #include "common/input_error.hpp"
+#include "common/stopwatch.hpp"
 #include "robot/collision_model.hpp"
 #include "robot/robot_model.hpp"
 #include "scenario/scenario.hpp"
@@ -306,7 +307,7 @@ ReplayPageInfo write(const std::string& run_dir, const scenario::Scenario* given
     if (!file) throw InputError(tmp + ": cannot write");
   }
   std::filesystem::rename(tmp, info.path);
-  info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  info.seconds = secondsSince(start);
   return info;
 }
 

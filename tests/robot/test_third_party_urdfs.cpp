@@ -27,15 +27,9 @@ std::vector<Eigen::Isometry3d> referencePoses(const RobotModel& robot, const Eig
   std::vector<double> joint_value(d.joints.size(), 0.0);
   for (int i = 0; i < robot.dof(); ++i) joint_value[robot.jointDescriptionIndex(i)] = q[i];
   for (std::size_t j = 0; j < d.joints.size(); ++j) {  // mimic chains: compose down to an independent joint
-    double multiplier = 1.0, offset = 0.0;
-    const JointDescription* joint = &d.joints[j];
-    if (!joint->mimic) continue;
-    while (joint->mimic) {
-      offset += multiplier * joint->mimic->offset;
-      multiplier *= joint->mimic->multiplier;
-      joint = &d.joints[d.findJoint(joint->mimic->joint)];
-    }
-    joint_value[j] = multiplier * joint_value[d.findJoint(joint->name)] + offset;
+    if (!d.joints[j].mimic) continue;
+    const RobotDescription::MimicMaster master = d.resolveMimic(static_cast<int>(j));
+    joint_value[j] = master.multiplier * joint_value[static_cast<std::size_t>(master.joint)] + master.offset;
   }
   std::vector<Eigen::Isometry3d> pose(d.links.size(), robot.basePose());
   for (std::size_t l = 1; l < d.links.size(); ++l) {

@@ -71,7 +71,7 @@ void BM_StepPart(benchmark::State& bench, int part) {
     for (const robot::PairDistance& pair : ws.collision.pair) narrow_phase += pair.exact;
     predict::SimulationState state = f.states[i++ % f.states.size()];
     sim.evaluate(state, 0.0, ws);
-    for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) ws.collision.object_pose[o] = state.world.object_pose[o];
+    motion::placeObjects(state.world, ws.collision);
     const motion::TaskContext context{*f.scenario.robot, ws.kinematics, state.world.object_pose, state.world.carried_by};
     bench.ResumeTiming();
     switch (part) {

@@ -12,23 +12,14 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/json_number.hpp"
 #include "common/progress.hpp"
+#include "common/report_format.hpp"
+#include "common/stopwatch.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
 namespace {
-
-std::string number(double value, int precision = 3) {
-  std::ostringstream text;
-  text << std::setprecision(precision) << value;
-  return text.str();
-}
-
-std::string fixed(double value, int decimals) {
-  std::ostringstream text;
-  text << std::fixed << std::setprecision(decimals) << value;
-  return text.str();
-}
 
 /// "rho", "reactive" or "same": which value is better, within `tolerance`.
 std::string better(double reactive, double rho, bool larger_is_better, double tolerance) {
@@ -81,7 +72,7 @@ ClaimsRun runMode(const scenario::Scenario& s, run::RunMode mode, const std::str
   };
   result.summary = run::runClosedLoop(s, options, dir);
   pace.finish();
-  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  result.wall_s = secondsSince(started);
   readClosestPair(dir + "/run.csv", result);
   const run::RunSummary& r = result.summary;
   for (const run::BlockRecord& block : r.blocks)
@@ -140,7 +131,6 @@ void writeMarkdown(const std::string& path, const ClaimsResult& c) {
 
 nlohmann::ordered_json runJson(const ClaimsRun& run) {
   const run::RunSummary& r = run.summary;
-  const auto optional = [](double value) { return value >= 0 ? nlohmann::ordered_json(value) : nlohmann::ordered_json(nullptr); };
   nlohmann::ordered_json j;
   j["penetration_steps"] = r.penetration_steps;
   j["min_distance_m"] = r.min_distance_m;
@@ -153,15 +143,15 @@ nlohmann::ordered_json runJson(const ClaimsRun& run) {
     j["max_joint_velocity_jump"] = {{"value", r.max_joint_velocity_jump}, {"joint", r.max_velocity_jump_at.joint}, {"t", r.max_velocity_jump_at.t}};
   else
     j["max_joint_velocity_jump"] = nullptr;
-  j["max_join_gap_rad"] = optional(run.max_join_gap_rad);
+  j["max_join_gap_rad"] = jsonNonNegativeOrNull(run.max_join_gap_rad);
   j["reactions"] = nlohmann::ordered_json::array();
   for (const run::Reaction& reaction : r.reactions)
-    j["reactions"].push_back({{"name", reaction.name}, {"t_risk", reaction.t_risk}, {"t_start", optional(reaction.t_start)},
-                              {"latency_ms", optional(reaction.latency_ms)}});
+    j["reactions"].push_back({{"name", reaction.name}, {"t_risk", reaction.t_risk}, {"t_start", jsonNonNegativeOrNull(reaction.t_start)},
+                              {"latency_ms", jsonNonNegativeOrNull(reaction.latency_ms)}});
   j["interruptions"] = r.interruptions;
-  j["grasp_time_s"] = optional(r.grasp_time_s);
-  j["release_time_s"] = optional(r.release_time_s);
-  j["place_error_m"] = optional(r.place_error_m);
+  j["grasp_time_s"] = jsonNonNegativeOrNull(r.grasp_time_s);
+  j["release_time_s"] = jsonNonNegativeOrNull(r.release_time_s);
+  j["place_error_m"] = jsonNonNegativeOrNull(r.place_error_m);
   j["task_success"] = run.task_success;
   j["optimized_fraction"] = r.optimized_fraction;
   j["optimized_fraction_outside_disturbances"] = r.optimized_fraction_outside_disturbances;

@@ -15,7 +15,10 @@
 
 #include "common/progress.hpp"
 #include "common/input_error.hpp"
+#include "common/json_number.hpp"
 #include "common/percentile.hpp"
+#include "common/report_format.hpp"
+#include "common/stopwatch.hpp"
 #include "eks/extended_kalman_smoother.hpp"
 #include "ipopt/chain_evaluation.hpp"
 #include "ipopt/ipopt_solver.hpp"
@@ -57,10 +60,6 @@ double limitViolation(const robot::RobotModel& robot, const Eigen::MatrixXd& sta
   const double below = (q.colwise() - robot.lowerLimits()).minCoeff();  // -inf for continuous joints: no violation
   const double above = (q.colwise() - robot.upperLimits()).maxCoeff();
   return std::max({0.0, -below, above});
-}
-
-double millisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
 std::string csvField(const std::string& text) {
@@ -150,12 +149,6 @@ void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
     out << ',' << csvField(c.scenario) << ',' << c.risk << ',' << c.nonsmooth_pair_steps_eks << ',' << c.nonsmooth_pair_steps_ipopt
         << '\n';
   }
-}
-
-std::string number(double value, int precision = 3) {
-  std::ostringstream text;
-  text << std::setprecision(precision) << value;
-  return text.str();
 }
 
 void writeMarkdown(const std::string& path, const EksIpoptSummary& s, const EksIpoptOptions& options) {
@@ -516,25 +509,24 @@ void computeStatistics(EksIpoptSummary& summary) {
 
 std::string summaryJson(const EksIpoptSummary& s, const EksIpoptOptions& options) {
   // NaN (a statistic over no case) is written as null.
-  auto value = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(nullptr); };
   nlohmann::ordered_json j;
   j["cases"] = s.cases.size();
   j["reference_converged"] = s.reference_converged;
   j["ipopt_failures"] = s.ipopt_failures;
-  j["median_gap"] = value(s.median_gap);
-  j["p90_gap"] = value(s.p90_gap);
-  j["max_gap"] = value(s.max_gap);
-  j["min_gap"] = value(s.min_gap);
-  j["median_polish_gap"] = value(s.median_polish_gap);
-  j["p90_polish_gap"] = value(s.p90_polish_gap);
-  j["max_polish_gap"] = value(s.max_polish_gap);
+  j["median_gap"] = jsonNumberOrNull(s.median_gap);
+  j["p90_gap"] = jsonNumberOrNull(s.p90_gap);
+  j["max_gap"] = jsonNumberOrNull(s.max_gap);
+  j["min_gap"] = jsonNumberOrNull(s.min_gap);
+  j["median_polish_gap"] = jsonNumberOrNull(s.median_polish_gap);
+  j["p90_polish_gap"] = jsonNumberOrNull(s.p90_polish_gap);
+  j["max_polish_gap"] = jsonNumberOrNull(s.max_polish_gap);
   j["eks_not_local_optimum"] = s.eks_not_local_optimum;
-  j["median_optimality_eks"] = value(s.median_optimality_eks);
-  j["median_optimality_ipopt"] = value(s.median_optimality_ipopt);
-  j["median_time_eks_ms"] = value(s.median_time_eks_ms);
-  j["median_time_ipopt_ms"] = value(s.median_time_ipopt_ms);
-  j["median_speedup"] = value(s.median_speedup);
-  j["median_ipopt_iterations"] = value(s.median_ipopt_iterations);
+  j["median_optimality_eks"] = jsonNumberOrNull(s.median_optimality_eks);
+  j["median_optimality_ipopt"] = jsonNumberOrNull(s.median_optimality_ipopt);
+  j["median_time_eks_ms"] = jsonNumberOrNull(s.median_time_eks_ms);
+  j["median_time_ipopt_ms"] = jsonNumberOrNull(s.median_time_ipopt_ms);
+  j["median_speedup"] = jsonNumberOrNull(s.median_speedup);
+  j["median_ipopt_iterations"] = jsonNumberOrNull(s.median_ipopt_iterations);
   j["eks_infeasible_where_ipopt_feasible"] = s.eks_infeasible_where_ipopt_feasible;
   j["threads"] = s.threads;
   j["ipopt_hessian"] = s.hessian;
@@ -542,7 +534,7 @@ std::string summaryJson(const EksIpoptSummary& s, const EksIpoptOptions& options
   j["polish_failures"] = s.polish_failures;
   j["hard_converged"] = s.hard_converged;
   j["hard_failures"] = s.hard_failures;
-  j["median_time_hard_ms"] = value(s.median_time_hard_ms);
+  j["median_time_hard_ms"] = jsonNumberOrNull(s.median_time_hard_ms);
   nlohmann::ordered_json failures = nlohmann::ordered_json::array();
   for (const EksIpoptFailure& f : s.failures)
     failures.push_back({{"case", f.index}, {"solve", f.solve}, {"status", f.status}, {"iterations", f.iterations}});

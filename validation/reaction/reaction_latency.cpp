@@ -14,29 +14,21 @@
 
 #include "common/competing_load.hpp"
 #include "common/input_error.hpp"
+#include "common/json_number.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
+#include "common/report_format.hpp"
+#include "common/stopwatch.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::validation {
 namespace {
 
-std::string number(double value, int precision = 3) {
-  std::ostringstream text;
-  text << std::setprecision(precision) << value;
-  return text.str();
-}
-
 std::string twoDigits(int i) {
   std::ostringstream text;
   text << std::setw(2) << std::setfill('0') << i;
   return text.str();
-}
-
-/// JSON number, null for a value marked missing (negative) or not finite.
-nlohmann::ordered_json optional(double value) {
-  return value >= 0 && std::isfinite(value) ? nlohmann::ordered_json(value) : nlohmann::ordered_json(nullptr);
 }
 
 void writeCsv(const std::string& path, const std::vector<ReactionTrial>& trials) {
@@ -202,7 +194,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
           run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Dynamic, true}, out + "/runs/" + twoDigits(i));
       readFirstReaction(measured, s.dt, s.block_steps, trial);
     }
-    trial.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - trial_started).count();
+    trial.wall_s = secondsSince(trial_started);
 
     progress << "reaction: trial " << i + 1 << "/" << options.trials << " (offset " << number(trial.offset_s) << " s): ";
     if (!trial.detected) {
@@ -263,7 +255,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
   summary.all_median_compute_ms = percentile(all_compute, 0.5);
   summary.all_max_compute_ms = percentile(all_compute, 1.0);
   summary.load_average_end = loadAverage();
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.wall_s = secondsSince(started);
 
   writeCsv(out + "/trials.csv", summary.trials);
   std::ofstream(out + "/summary.json") << reactionSummaryJson(summary, options) << "\n";
@@ -282,15 +274,15 @@ std::string reactionSummaryJson(const ReactionSummary& s, const ReactionOptions&
   j["trials_on_time"] = s.on_time;
   j["without_disturbance"] = s.without_disturbance;
   j["without_reacting_step"] = s.without_reacting_step;
-  j["median_latency_ms"] = optional(s.median_latency_ms);
-  j["p90_latency_ms"] = optional(s.p90_latency_ms);
-  j["max_latency_ms"] = optional(s.max_latency_ms);
-  j["min_latency_ms"] = optional(s.min_latency_ms);
-  j["median_compute_ms"] = optional(s.median_compute_ms);
-  j["max_compute_ms"] = optional(s.max_compute_ms);
-  j["all_trials"] = {{"median_latency_ms", optional(s.all_median_latency_ms)}, {"p90_latency_ms", optional(s.all_p90_latency_ms)},
-                     {"max_latency_ms", optional(s.all_max_latency_ms)}, {"min_latency_ms", optional(s.all_min_latency_ms)},
-                     {"median_compute_ms", optional(s.all_median_compute_ms)}, {"max_compute_ms", optional(s.all_max_compute_ms)}};
+  j["median_latency_ms"] = jsonNonNegativeOrNull(s.median_latency_ms);
+  j["p90_latency_ms"] = jsonNonNegativeOrNull(s.p90_latency_ms);
+  j["max_latency_ms"] = jsonNonNegativeOrNull(s.max_latency_ms);
+  j["min_latency_ms"] = jsonNonNegativeOrNull(s.min_latency_ms);
+  j["median_compute_ms"] = jsonNonNegativeOrNull(s.median_compute_ms);
+  j["max_compute_ms"] = jsonNonNegativeOrNull(s.max_compute_ms);
+  j["all_trials"] = {{"median_latency_ms", jsonNonNegativeOrNull(s.all_median_latency_ms)}, {"p90_latency_ms", jsonNonNegativeOrNull(s.all_p90_latency_ms)},
+                     {"max_latency_ms", jsonNonNegativeOrNull(s.all_max_latency_ms)}, {"min_latency_ms", jsonNonNegativeOrNull(s.all_min_latency_ms)},
+                     {"median_compute_ms", jsonNonNegativeOrNull(s.all_median_compute_ms)}, {"max_compute_ms", jsonNonNegativeOrNull(s.all_max_compute_ms)}};
   j["lead_steps"] = {{"min", s.min_lead_steps}, {"max", s.max_lead_steps}};
   j["phase_steps"] = {{"min", s.min_phase_steps}, {"max", s.max_phase_steps}, {"block_steps", s.block_steps}};
   j["trials_with_overruns"] = s.trials_with_overruns;
@@ -298,7 +290,7 @@ std::string reactionSummaryJson(const ReactionSummary& s, const ReactionOptions&
   j["seed"] = options.seed;
   j["margin_s"] = options.margin;
   j["wall_s"] = s.wall_s;
-  j["load_average"] = {{"start", optional(s.load_average_start)}, {"end", optional(s.load_average_end)}};
+  j["load_average"] = {{"start", jsonNonNegativeOrNull(s.load_average_start)}, {"end", jsonNonNegativeOrNull(s.load_average_end)}};
   j["competing_load"] = s.load;
   j["paper"] = {{"latency_ms", 50}, {"lead_steps", 2}, {"prediction_ms", 20}};
   j["goal"] = {{"latency_ms_max", 25}, {"compute_ms_max", 2}};

@@ -18,6 +18,7 @@
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
+#include "common/stopwatch.hpp"
 #include "horizon/receding_horizon.hpp"
 #include "plant/divergence.hpp"
 #include "run/controller.hpp"
@@ -257,10 +258,7 @@ SoakResult runSoak(const SoakOptions& options, std::ostream& progress_out) {
       controller.measure(plant->q());
       ++row.steps;
 
-      for (std::size_t o = 0; o < state.world.object_pose.size(); ++o) {
-        distances.object_pose[o] = state.world.object_pose[o];
-        distances.object_carrier[o] = state.world.carried_by[o];
-      }
+      motion::placeObjects(state.world, distances);
       collision.calcDistances(controller.kinematics(), distances, 0.2);
       double min_distance = std::numeric_limits<double>::infinity();
       std::size_t closest = 0;
@@ -296,7 +294,7 @@ SoakResult runSoak(const SoakOptions& options, std::ostream& progress_out) {
   }
   closeMinutesUpTo(minutes - 1);
   progress.finish();
-  result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.wall_s = secondsSince(wall_start);
   result.duration_s = global * sc.dt;
   result.steps = global;
   for (int m = 0; m < minutes; ++m) {

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "common/input_error.hpp"
+#include "common/stopwatch.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "scenario/scenario.hpp"
 
@@ -51,7 +52,7 @@ bool Replay::advance(ode::Integrator& integrator, ode::OdeSystem& system, double
     message = error.what();
     non_finite = message.find("non-finite") != std::string::npos;
   }
-  time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+  time_ms += millisecondsSince(started);
   return !failed;
 }
 

@@ -24,6 +24,8 @@
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
+#include "common/report_format.hpp"
+#include "common/stopwatch.hpp"
 #include "motion/neuron_stability.hpp"
 #include "scenario/scenario.hpp"
 #include "stiffness/replay.hpp"
@@ -44,13 +46,8 @@ struct IntegratorSpec {
   bool isExplicit() const { return settings.method == ode::Method::ExplicitEuler || settings.method == ode::Method::Rk4; }
 };
 
-std::string shortNumber(double value, int digits = 3) {
-  if (std::isnan(value)) return "-";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  std::ostringstream text;
-  text << std::setprecision(digits) << value;
-  return text.str();
-}
+/// `digits` significant digits, "-" for NaN.
+std::string shortNumber(double value, int digits = 3) { return std::isnan(value) ? "-" : number(value, digits); }
 
 std::vector<IntegratorSpec> integratorsOf(const StiffnessOptions& options) {
   std::vector<IntegratorSpec> list;
@@ -353,7 +350,7 @@ void runJobs(std::size_t count, int threads, const std::function<std::string(std
       try {
         const std::string line = job(i);
         const std::lock_guard<std::mutex> lock(mutex);
-        progress << line << " (" << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2)
+        progress << line << " (" << shortNumber(secondsSince(started), 2)
                  << " s" << pace.eta(static_cast<double>(++done)) << ")\n";
       } catch (...) {
         const std::lock_guard<std::mutex> lock(mutex);
@@ -525,7 +522,7 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
       }
       progress << "stiffness: neuron kappa " << shortNumber(kappa) << ": " << taus.size() * summary.stimulus_grid.size() << " cells x "
                << integrators.size() << " integrators, explicit bounded in " << bounded_explicit << "/" << explicit_cells << " ("
-               << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2) << " s)\n";
+               << shortNumber(secondsSince(started), 2) << " s)\n";
     }
   }
 
@@ -537,7 +534,7 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
     const KinematicRecord record = recordKinematicRun(sc, steps);
     summary.replay_steps = steps;
     progress << "stiffness: recorded " << steps << " control steps of the reactive kinematic run ("
-             << shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), 2) << " s)\n";
+             << shortNumber(secondsSince(started), 2) << " s)\n";
     std::vector<std::pair<std::string, std::unique_ptr<motion::MotionModel>>> systems;
     if (wanted("network")) {
       summary.network_skill = options.network_skill.empty() ? defaultNetworkSkill(model) : options.network_skill;
@@ -653,7 +650,7 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
     }
   }
 
-  summary.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count();
+  summary.run_time_s = secondsSince(study_start);
   writeCells(out + "/cells.csv", summary.cells);
   writeBoundaries(out + "/boundaries.csv", summary);
   std::ofstream(out + "/summary.json") << summaryJson(summary) << "\n";
