@@ -53,14 +53,15 @@ add_library(rhomp_optimize optimize/transition.cpp optimize/horizon_problem.cpp)
 target_link_libraries(rhomp_optimize PUBLIC rhomp_predict rhomp_problem)
 rhomp_set_warnings(rhomp_optimize)
 
-add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/hand_sensor.cpp)
-target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_optimize yaml-cpp)
-rhomp_set_warnings(rhomp_scenario)
-
-# The receding horizon: a block's prediction and optimization, and the interruptible scheduler.
-add_library(rhomp_horizon horizon/block_planner.cpp horizon/receding_horizon.cpp)
-target_link_libraries(rhomp_horizon PUBLIC rhomp_scenario rhomp_optimize rhomp_eks Threads::Threads)
+# The receding horizon: a block's prediction and optimization, and the interruptible scheduler,
+# configured by a HorizonConfig (the scenario builds it).
+add_library(rhomp_horizon horizon/horizon_config.cpp horizon/block_planner.cpp horizon/receding_horizon.cpp)
+target_link_libraries(rhomp_horizon PUBLIC rhomp_optimize rhomp_predict rhomp_eks Threads::Threads)
 rhomp_set_warnings(rhomp_horizon)
+
+add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/hand_sensor.cpp)
+target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_optimize rhomp_horizon yaml-cpp)
+rhomp_set_warnings(rhomp_scenario)
 
 # The replay page DIR/view.html (view/replay_page.hpp): its code is read from view/web, three.js
 # from the npm package pinned in view/web/package-lock.json, installed into the build tree by npm ci.
@@ -95,17 +96,21 @@ add_dependencies(rhomp_view rhomp_view_web)
 rhomp_set_warnings(rhomp_view)
 
 add_library(rhomp_run run/controller.cpp run/closed_loop_run.cpp run/summary_text.cpp)
-target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant rhomp_view nlohmann_json::nlohmann_json)
+target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_run)
 
 # The command line alone (CLI11), for the executable and the command-line fuzz target.
+# The studies' option structs are the validation libraries' own (validation/*/).
+set(RHOMP_STUDIES rhomp_validation_eks_ipopt rhomp_validation_reaction rhomp_validation_claims rhomp_validation_stiffness
+                  rhomp_validation_soak)
 add_library(rhomp_command_line app/command_line.cpp)
-target_link_libraries(rhomp_command_line PUBLIC rhomp_common PRIVATE CLI11::CLI11)
+target_link_libraries(rhomp_command_line PUBLIC rhomp_common ${RHOMP_STUDIES} PRIVATE CLI11::CLI11)
 target_compile_definitions(rhomp_command_line PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
 rhomp_set_warnings(rhomp_command_line)
 
-add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp)
-target_link_libraries(rhomp PRIVATE rhomp_command_line rhomp_run rhomp_view rhomp_scenario rhomp_robot nlohmann_json::nlohmann_json)
+add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp app/validate_commands.cpp)
+target_link_libraries(rhomp PRIVATE rhomp_command_line ${RHOMP_STUDIES} rhomp_run rhomp_view rhomp_scenario rhomp_robot
+                                    nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)
 
 # The Python module `rhomp` (pybind11) for Debian's /usr/bin/python3: build/python/rhomp*.so,
@@ -119,7 +124,7 @@ if(Python3_FOUND AND pybind11_FOUND)
   pybind11_add_module(rhomp_python NO_EXTRAS python/rhomp_module.cpp)
   set_target_properties(rhomp_python PROPERTIES OUTPUT_NAME rhomp LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python
                                                 INSTALL_RPATH "$ORIGIN/../..")
-  target_link_libraries(rhomp_python PRIVATE rhomp_run rhomp_horizon rhomp_ipopt rhomp_eks rhomp_scenario rhomp_ode)
+  target_link_libraries(rhomp_python PRIVATE rhomp_run rhomp_view rhomp_horizon rhomp_ipopt rhomp_eks rhomp_scenario rhomp_ode)
   target_compile_definitions(rhomp_python PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
   install(TARGETS rhomp_python LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
 else()

@@ -73,7 +73,7 @@ rhomp_add_test(test_controller SOURCES run/test_controller.cpp LIBS rhomp_run rh
 rhomp_add_test(test_faults SOURCES run/test_faults.cpp LIBS rhomp_run rhomp_horizon nlohmann_json::nlohmann_json)
 target_compile_definitions(test_faults PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
 add_dependencies(test_faults rhomp)
-rhomp_add_test(test_receding_horizon SOURCES horizon/test_receding_horizon.cpp LIBS rhomp_horizon)
+rhomp_add_test(test_receding_horizon SOURCES horizon/test_receding_horizon.cpp LIBS rhomp_horizon rhomp_scenario)
 rhomp_add_test(test_eks SOURCES solvers/test_eks.cpp LIBS rhomp_eks)
 rhomp_add_test(test_thread_pool SOURCES solvers/test_thread_pool.cpp LIBS rhomp_problem)
 rhomp_add_test(test_transition SOURCES optimize/test_transition.cpp LIBS rhomp_scenario)
@@ -130,3 +130,8 @@ if(TARGET rhomp_python)
     set_property(TEST test_python APPEND PROPERTY ENVIRONMENT "LD_PRELOAD=${RHOMP_PYTHON_PRELOAD}" "ASAN_OPTIONS=detect_leaks=0")
   endif()
 endif()
+
+# The layers of README.md's Layers table against every #include of src/, solvers/, validation/
+# (and the check itself on a made-up tree with arrows up and within a layer).
+add_test(NAME Layers.IncludesPointDown COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
+add_test(NAME Layers.TheCheckFindsWrongArrows COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py --self-test)

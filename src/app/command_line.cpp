@@ -66,7 +66,14 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   validate_command->require_subcommand(1);
   CLI::App* eks_ipopt_command =
       validate_command->add_subcommand("eks-ipopt", "EKS against Ipopt on sampled horizon problems: cases.csv, summary.json, summary.md");
-  eks_ipopt_command->add_option("scenarios", line.eks_ipopt.scenarios, "Scenario files (YAML); the cases are dealt to them in turn")
+  eks_ipopt_command
+      ->add_option_function<std::vector<std::string>>(
+          "scenarios",
+          [&line](const std::vector<std::string>& files) {  // the first names the output folder
+            line.eks_ipopt.scenario = files.front();
+            line.eks_ipopt.more_scenarios.assign(files.begin() + 1, files.end());
+          },
+          "Scenario files (YAML); the cases are dealt to them in turn")
       ->required();
   eks_ipopt_command
       ->add_option("--sources", line.eks_ipopt.sources,
@@ -87,10 +94,19 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   eks_ipopt_command->add_option("--hard-max-iterations", line.eks_ipopt.hard_max_iterations,
                                 "Ipopt iteration limit of the hard-constraint form (0: skip it)")
       ->capture_default_str();
-  eks_ipopt_command->add_option("--ipopt-hessian", line.eks_ipopt.ipopt_hessian, "Hessian of the soft Ipopt solves")
+  eks_ipopt_command
+      ->add_option_function<std::string>(
+          "--ipopt-hessian",
+          [&line](const std::string& name) {
+            for (const ipopt::HessianMode mode : {ipopt::HessianMode::Exact, ipopt::HessianMode::Convexified,
+                                                  ipopt::HessianMode::GaussNewton, ipopt::HessianMode::LimitedMemory})
+              if (ipopt::toString(mode) == name) line.eks_ipopt.hessian = mode;
+          },
+          "Hessian of the soft Ipopt solves")
       ->check(CLI::IsMember({"exact", "convexified", "gauss-newton", "limited-memory"}))
-      ->capture_default_str();
-  eks_ipopt_command->add_flag("--no-polish", line.eks_ipopt.no_polish, "Do not start Ipopt from the EKS's solution as well");
+      ->default_str(ipopt::toString(line.eks_ipopt.hessian));
+  eks_ipopt_command->add_flag_callback("--no-polish", [&line] { line.eks_ipopt.polish = false; },
+                                       "Do not start Ipopt from the EKS's solution as well");
   eks_ipopt_command->add_option("--eks-max-sweeps", line.eks_ipopt.eks_max_sweeps, "EKS sweep budget (0: the scenario's)")
       ->capture_default_str();
   eks_ipopt_command->add_option("--only-cases", line.eks_ipopt.only_cases,

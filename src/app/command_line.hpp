@@ -19,11 +19,11 @@ struct CommandLine {
   FkOptions fk;
   RunOptions run;
   ViewOptions view;
-  ValidateEksIpoptOptions eks_ipopt;
-  ValidateReactionOptions reaction;
-  ValidateClaimsOptions claims;
-  ValidateStiffnessOptions stiffness;
-  ValidateSoakOptions soak;
+  validation::EksIpoptOptions eks_ipopt;
+  validation::ReactionOptions reaction;
+  validation::ClaimsOptions claims;
+  validation::StiffnessOptions stiffness;
+  validation::SoakOptions soak;
 };
 
 /// Parses argv (argv[0] the program). Help and the version go to `out`, a parse error as one

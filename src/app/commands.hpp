@@ -1,10 +1,16 @@
 #pragma once
 /// @file
-/// The subcommands of `rhomp`, as plain functions of plain options (CLI11 stays in main.cpp).
+/// The subcommands of `rhomp`, as plain functions of plain options (CLI11 stays in command_line.cpp).
 /// Each returns the process exit code and throws InputError for bad input.
 
 #include <string>
 #include <vector>
+
+#include "claims/claims_options.hpp"
+#include "eks_vs_ipopt/eks_vs_ipopt.hpp"
+#include "reaction/reaction_latency.hpp"
+#include "soak/soak.hpp"
+#include "stiffness/stiffness.hpp"
 
 namespace rhomp::robot {
 struct RobotDescription;
@@ -56,69 +62,13 @@ struct ViewOptions {
   std::string dir;  ///< a run folder: run.csv and summary.json
 };
 
-/// `rhomp validate eks-ipopt` (validation/eks_vs_ipopt).
-struct ValidateEksIpoptOptions {
-  std::vector<std::string> scenarios;  ///< the first names the output folder
-  std::vector<std::string> sources = {"kinematic"};  ///< kinematic, reactive, rho
-  int cases = 20;
-  unsigned seed = 1;
-  std::string out;  ///< default results/<scenario name>/eks-ipopt
-  std::string object = "obstacle";
-  double perturbation = 0.02;  ///< [m] per axis
-  int horizon_steps = 0;       ///< 0: the scenario's
-  int ipopt_max_iterations = 3000;  ///< Ipopt's default
-  int hard_max_iterations = 3000;
-  std::string ipopt_hessian = "exact";  ///< exact, convexified, gauss-newton or limited-memory
-  bool no_polish = false;
-  int threads = 0;  ///< of both solvers (0: one per core)
-  int eks_max_sweeps = 0;  ///< 0: the scenario's
-  std::vector<int> only_cases;  ///< empty: all
-};
-
-/// `rhomp validate reaction` (validation/reaction).
-struct ValidateReactionOptions {
-  std::string scenario;
-  int trials = 20;
-  unsigned seed = 1;
-  std::string out;      ///< default results/<scenario name>/reaction
-  double margin = 1.0;  ///< [s] each trial runs on this long after the expected detection
-  std::string load = "none";  ///< a competing process beside each measured run: none, busy, alloc
-};
-
-/// `rhomp validate claims` (validation/claims).
-struct ValidateClaimsOptions {
-  std::string scenario;
-  std::string out;        ///< default results/<scenario name>/claims
-  double duration = 0.0;  ///< [s] 0: the scenario's
-};
-
-/// `rhomp validate stiffness` (validation/stiffness).
-struct ValidateStiffnessOptions {
-  std::string scenario;               ///< empty: models/scenarios/candy.yaml of the source tree
-  std::string out;                    ///< default results/<scenario name>/stiffness
-  std::string grid = "full";          ///< full or small
-  std::vector<std::string> systems;   ///< empty: neuron, network, hierarchy
-  std::string network_skill;          ///< empty: the skill with the most neurons driving only MPs
-  double duration = 0.0;              ///< [s] of the replayed run, 0: the scenario's
-  std::vector<double> tolerances;     ///< CVODE relative tolerances, empty: 1e-4, 1e-6
-  double activation_tolerance = 0.01;
-  int threads = 2;
-};
-
-/// `rhomp validate soak` (validation/soak).
-struct ValidateSoakOptions {
-  std::string scenario;
-  double duration = 3600.0;  ///< [s] simulated
-  unsigned seed = 1;
-  std::string out;           ///< default results/<scenario name>/soak
-};
-
 int runInspect(const InspectOptions& options);
-int runValidateEksIpopt(const ValidateEksIpoptOptions& options);
-int runValidateReaction(const ValidateReactionOptions& options);
-int runValidateClaims(const ValidateClaimsOptions& options);
-int runValidateStiffness(const ValidateStiffnessOptions& options);
-int runValidateSoak(const ValidateSoakOptions& options);
+/// The studies of validation/ (their options structs are theirs: the command line fills them).
+int runValidateEksIpopt(const validation::EksIpoptOptions& options);
+int runValidateReaction(const validation::ReactionOptions& options);
+int runValidateClaims(const validation::ClaimsOptions& options);
+int runValidateStiffness(const validation::StiffnessOptions& options);
+int runValidateSoak(const validation::SoakOptions& options);
 int runScenario(const RunOptions& options);
 int runView(const ViewOptions& options);
 int runFk(const FkOptions& options);

@@ -16,6 +16,7 @@
 #include "common/stopwatch.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
+#include "view/replay_page.hpp"
 
 namespace rhomp::app {
 
@@ -50,6 +51,7 @@ int runScenario(const RunOptions& options) {
   const run::RunSummary summary = run::runClosedLoop(scenario, run_options, out);
   std::signal(SIGINT, previous_handler);
   progress.finish();
+  const bool page = view::writeReplayPageOrWarn(out, scenario);  // also for a stopped run; a failure is a warning
   const double wall_s = secondsSince(started);
   std::cout << (options.json ? run::summaryJson(summary) + "\n" : run::summaryText(summary, wall_s));
   for (const std::string& warning : summary.warnings) std::cerr << "rhomp: warning: " << warning << "\n";
@@ -63,7 +65,7 @@ int runScenario(const RunOptions& options) {
               << "; the run stopped, its results so far are in " << out << "/ (summary.json: stopped)\n";
     return summary.integration_failed ? kExitIntegrationFailed : kExitInterrupted;
   }
-  std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json, view.html)\n";
+  std::cerr << "rhomp: results are in " << out << "/ (run.csv, summary.json" << (page ? ", view.html" : "") << ")\n";
   return 0;
 }
 

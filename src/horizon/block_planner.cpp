@@ -17,14 +17,13 @@ eks::EksSettings withThreads(eks::EksSettings settings, int threads) {
 }
 }  // namespace
 
-BlockPlanner::BlockPlanner(const scenario::Scenario& scenario, int threads)
-    : scenario_(scenario), workspace_(scenario.simulator->createWorkspace()),
-      smoother_(withThreads(scenario.optimizer.eks, threads)), problem_(scenario::makeHorizonProblem(scenario)),
-      data_(problem_->createData()) {}
+BlockPlanner::BlockPlanner(const HorizonConfig& config, int threads)
+    : config_(config), workspace_(config.simulator->createWorkspace()), smoother_(withThreads(config.optimizer.eks, threads)),
+      problem_(makeHorizonProblem(config)), data_(problem_->createData()) {}
 
 const BlockPlan& BlockPlanner::plan(const predict::SimulationState& start, double risk, const Eigen::MatrixXd* previous,
                                     const std::atomic<bool>* interrupt) {
-  const scenario::Scenario& s = scenario_;
+  const HorizonConfig& s = config_;
   auto started = std::chrono::steady_clock::now();
   predict::SimulationState from = start;
   predict::KinematicSimulator::startJoinBlend(from, s.receding_horizon.join_blend_steps);

@@ -13,9 +13,9 @@
 #include <Eigen/Core>
 
 #include "eks/extended_kalman_smoother.hpp"
-#include "predict/kinematic_simulator.hpp"
+#include "horizon/horizon_config.hpp"
 #include "optimize/horizon_problem.hpp"
-#include "scenario/scenario.hpp"
+#include "predict/kinematic_simulator.hpp"
 
 namespace rhomp::horizon {
 
@@ -46,9 +46,9 @@ struct BlockPlan {
 
 class BlockPlanner {
  public:
-  /// Keeps a reference to the scenario (it must outlive the planner).
-  /// `threads`: of the EKS, the caller's included (-1: the scenario's optimizer.eks.threads).
-  explicit BlockPlanner(const scenario::Scenario& scenario, int threads = -1);
+  /// Keeps a copy of the config (its simulator must outlive the planner).
+  /// `threads`: of the EKS, the caller's included (-1: the config's optimizer.eks.threads).
+  explicit BlockPlanner(const HorizonConfig& config, int threads = -1);
 
   /// Predicts T_h steps from `start` with the risk held (its first steps blending from start's
   /// last step: receding_horizon.join_blend_steps), optimizes, and returns the plan (valid
@@ -67,7 +67,7 @@ class BlockPlanner {
                                    const Eigen::Ref<const Eigen::MatrixXd>& previous, int block_steps);
 
  private:
-  const scenario::Scenario& scenario_;
+  HorizonConfig config_;
   predict::SimulatorWorkspace workspace_;
   eks::ExtendedKalmanSmoother smoother_;
   BlockPlan plan_;

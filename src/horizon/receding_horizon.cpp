@@ -8,15 +8,14 @@
 #include "common/input_error.hpp"
 #include "common/stopwatch.hpp"
 #include "horizon/block_planner.hpp"
-#include "scenario/scenario.hpp"
 
 namespace rhomp::horizon {
 
 namespace {
 /// On the wall clock the control loop needs a core of its own: the optimization gets the others
-/// (the scenario's optimizer.eks.threads where it sets them).
-int optimizerThreads(const scenario::Scenario& scenario, Clock clock) {
-  if (clock != Clock::Wall || scenario.optimizer.eks.threads > 0) return -1;
+/// (the config's optimizer.eks.threads where it sets them).
+int optimizerThreads(const HorizonConfig& config, Clock clock) {
+  if (clock != Clock::Wall || config.optimizer.eks.threads > 0) return -1;
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) - 1);
 }
 }  // namespace
@@ -41,20 +40,19 @@ struct RecedingHorizonScheduler::Job {
 };
 
 struct RecedingHorizonScheduler::WorkerState {
-  WorkerState(const scenario::Scenario& scenario, int threads)
-      : planner(scenario, threads), workspace(scenario.simulator->createWorkspace()) {}
+  WorkerState(const HorizonConfig& config, int threads) : planner(config, threads), workspace(config.simulator->createWorkspace()) {}
   BlockPlanner planner;
   predict::SimulatorWorkspace workspace;
 };
 
-RecedingHorizonScheduler::RecedingHorizonScheduler(const scenario::Scenario& scenario, Clock clock)
-    : scenario_(scenario),
+RecedingHorizonScheduler::RecedingHorizonScheduler(const HorizonConfig& config, Clock clock)
+    : config_(config),
       clock_(clock),
-      loop_workspace_(scenario.simulator->createWorkspace()),
-      worker_state_(std::make_unique<WorkerState>(scenario, optimizerThreads(scenario, clock))) {
-  const int needed = scenario.block_steps + 2;  // a lead of at least one step
-  if (scenario.horizon_steps < needed)
-    throw InputError(scenario.file + ": parameters.horizon_steps (" + std::to_string(scenario.horizon_steps) +
+      loop_workspace_(config.simulator->createWorkspace()),
+      worker_state_(std::make_unique<WorkerState>(config, optimizerThreads(config, clock))) {
+  const int needed = config.block_steps + 2;  // a lead of at least one step
+  if (config.horizon_steps < needed)
+    throw InputError(config.source + ": parameters.horizon_steps (" + std::to_string(config.horizon_steps) +
                      ") must be at least block_steps + 2 (" + std::to_string(needed) +
                      ") for --mode rho");
   worker_ = std::thread([this] { workerLoop(); });
@@ -72,17 +70,17 @@ RecedingHorizonScheduler::~RecedingHorizonScheduler() {
 }
 
 int RecedingHorizonScheduler::leadSteps() const {
-  const double compute_ms = clock_ == Clock::Simulated ? scenario_.receding_horizon.modeled_reaction_ms : max_reaction_ms_;
-  const double lead = 1.0 + std::floor(compute_ms / (1000.0 * scenario_.dt));
+  const double compute_ms = clock_ == Clock::Simulated ? config_.receding_horizon.modeled_reaction_ms : max_reaction_ms_;
+  const double lead = 1.0 + std::floor(compute_ms / (1000.0 * config_.dt));
   // The blocks hold T_h columns: a slower reaction than that allows still starts T_h - T_s - 1 steps ahead.
-  return static_cast<int>(std::min<double>(lead, scenario_.horizon_steps - scenario_.block_steps - 1));
+  return static_cast<int>(std::min<double>(lead, config_.horizon_steps - config_.block_steps - 1));
 }
 
 void RecedingHorizonScheduler::start(const predict::SimulationState& initial, double risk) {
   if (clock_ == Clock::Wall) {  // calibration of T_c: a state copy and one MP step
     const auto started = std::chrono::steady_clock::now();
     predict::SimulationState copy = initial;
-    scenario_.simulator->step(copy, risk, loop_workspace_);
+    config_.simulator->step(copy, risk, loop_workspace_);
     max_reaction_ms_ = millisecondsSince(started);
   }
   auto first = std::make_shared<Job>();
@@ -98,22 +96,22 @@ void RecedingHorizonScheduler::start(const predict::SimulationState& initial, do
   executed_.push_back(current_.record);
   command_ = current_.q.col(0);
   predict::SimulationState from = initial;
-  scenario_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
+  config_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
   launchSuccessor(current_, std::move(from), risk);
 }
 
 Eigen::Ref<const Eigen::VectorXd> RecedingHorizonScheduler::column(Block& block, int j) {
   if (j >= block.q.cols()) throw std::logic_error("RecedingHorizonScheduler: a block has no column " + std::to_string(j));
   for (; block.streamed && block.computed < j; ++block.computed) {
-    scenario_.simulator->step(block.stream, block.risk, loop_workspace_);
+    config_.simulator->step(block.stream, block.risk, loop_workspace_);
     block.q.col(block.computed + 1) = block.stream.q;
   }
   return block.q.col(j);
 }
 
 int RecedingHorizonScheduler::resumeSteps() const {
-  const int steps = scenario_.receding_horizon.resume_steps;
-  return steps > 0 ? steps : std::max(1, scenario_.block_steps / 4);
+  const int steps = config_.receding_horizon.resume_steps;
+  return steps > 0 ? steps : std::max(1, config_.block_steps / 4);
 }
 
 void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState& live, double risk, RiskEvent event) {
@@ -137,24 +135,24 @@ void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState
   predict::SimulationState& s = block->stream;
   s = live;
   const int offset = k - current_.record.start_step;
-  scenario_.simulator->setJointPositions(s, column(current_, offset), loop_workspace_);
-  for (int j = 1; j <= lead; ++j) scenario_.simulator->stepTo(s, current_.risk, column(current_, offset + j), loop_workspace_);
+  config_.simulator->setJointPositions(s, column(current_, offset), loop_workspace_);
+  for (int j = 1; j <= lead; ++j) config_.simulator->stepTo(s, current_.risk, column(current_, offset + j), loop_workspace_);
   block->record.start_step = k + lead;
   block->record.source = BlockSource::Predicted;
   block->record.reaction = event == RiskEvent::Onset;
   block->record.resumed = event == RiskEvent::Release;
-  block->length = event == RiskEvent::Release ? resumeSteps() : scenario_.block_steps;
+  block->length = event == RiskEvent::Release ? resumeSteps() : config_.block_steps;
   block->streamed = true;
   block->risk = risk;
-  predict::KinematicSimulator::startJoinBlend(s, scenario_.receding_horizon.join_blend_steps);
-  block->q.resize(live.q.size(), scenario_.horizon_steps);
+  predict::KinematicSimulator::startJoinBlend(s, config_.receding_horizon.join_blend_steps);
+  block->q.resize(live.q.size(), config_.horizon_steps);
   block->q.col(0) = s.q;
   launchSuccessor(*block, s, risk);
   column(*block, 1);  // its first command, ready before its step starts
   if (event == RiskEvent::Onset) {
     const double compute_ms = millisecondsSince(started);
     if (clock_ == Clock::Wall) max_reaction_ms_ = std::max(max_reaction_ms_, compute_ms);
-    interruptions_.push_back({k, lead, compute_ms, 1000.0 * lead * scenario_.dt});
+    interruptions_.push_back({k, lead, compute_ms, 1000.0 * lead * config_.dt});
   }
   pending_ = std::move(block);
 }
@@ -187,10 +185,10 @@ const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::S
     current_.record.join_gap = (current_.q.col(0) - command_).cwiseAbs().maxCoeff();
     executed_.push_back(current_.record);
     predict::SimulationState from = live;
-    scenario_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
+    config_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
     launchSuccessor(current_, std::move(from), risk);
   }
-  if (clock_ == Clock::Wall && next_job_ && k == next_job_->start_step - scenario_.receding_horizon.deadline_margin_steps)
+  if (clock_ == Clock::Wall && next_job_ && k == next_job_->start_step - config_.receding_horizon.deadline_margin_steps)
     next_job_->interrupt = true;
 
   const int j = k + 1 - current_.record.start_step;
@@ -256,7 +254,7 @@ void RecedingHorizonScheduler::workerLoop() {
 }
 
 void RecedingHorizonScheduler::runJob(Job& job) {
-  const predict::KinematicSimulator& simulator = *scenario_.simulator;
+  const predict::KinematicSimulator& simulator = *config_.simulator;
   WorkerState& w = *worker_state_;
   predict::SimulationState state = job.from;
   for (Eigen::Index j = 0; j < job.rollout.cols(); ++j) simulator.stepTo(state, job.rollout_risk, job.rollout.col(j), w.workspace);
@@ -265,7 +263,7 @@ void RecedingHorizonScheduler::runJob(Job& job) {
 
   Block& block = job.result;
   block.risk = job.risk;
-  block.length = scenario_.block_steps;
+  block.length = config_.block_steps;
   ExecutedBlock& r = block.record;
   r.start_step = job.start_step;
   r.sweeps = plan.result.sweeps;

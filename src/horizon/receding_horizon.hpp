@@ -43,12 +43,8 @@
 
 #include <Eigen/Core>
 
-#include "horizon/receding_horizon_settings.hpp"
+#include "horizon/horizon_config.hpp"
 #include "predict/kinematic_simulator.hpp"
-
-namespace rhomp::scenario {
-struct Scenario;
-}
 
 namespace rhomp::horizon {
 
@@ -89,9 +85,9 @@ struct Interruption {
 
 class RecedingHorizonScheduler {
  public:
-  /// Keeps a reference to the scenario (it must outlive the scheduler). Throws InputError unless
-  /// T_h >= T_s + 2 (room for a reaction's lead steps; the lead is capped at T_h - T_s - 1).
-  RecedingHorizonScheduler(const scenario::Scenario& scenario, Clock clock);
+  /// Keeps a copy of the config (its simulator must outlive the scheduler). Throws InputError
+  /// unless T_h >= T_s + 2 (room for a reaction's lead steps; the lead is capped at T_h - T_s - 1).
+  RecedingHorizonScheduler(const HorizonConfig& config, Clock clock);
   ~RecedingHorizonScheduler();  // drops the running job and joins the worker
   RecedingHorizonScheduler(const RecedingHorizonScheduler&) = delete;
   RecedingHorizonScheduler& operator=(const RecedingHorizonScheduler&) = delete;
@@ -156,7 +152,7 @@ class RecedingHorizonScheduler {
   int leadSteps() const;
   int resumeSteps() const;
 
-  const scenario::Scenario& scenario_;
+  HorizonConfig config_;
   Clock clock_;
   predict::SimulatorWorkspace loop_workspace_;  ///< rollouts and reacting blocks in the control loop
 

@@ -33,6 +33,7 @@
 #include "run/controller.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "scenario/scenario.hpp"
+#include "view/replay_page.hpp"
 
 namespace py = pybind11;
 using namespace rhomp;
@@ -145,7 +146,11 @@ py::tuple runScenario(const scenario::Scenario& scenario, const std::string& mod
   options.mode = run::parseRunMode(mode);
   options.plant = plant::parsePlantKind(plant);
   options.realtime = realtime;
-  const run::RunSummary summary = withoutGil([&] { return run::runClosedLoop(scenario, options, out); });
+  const run::RunSummary summary = withoutGil([&] {
+    const run::RunSummary result = run::runClosedLoop(scenario, options, out);
+    view::writeReplayPageOrWarn(out, scenario);
+    return result;
+  });
   const py::object json = py::module_::import("json");
   return py::make_tuple(json.attr("loads")(run::summaryJson(summary)), readColumns(out + "/run.csv"));
 }

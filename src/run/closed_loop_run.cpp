@@ -17,7 +17,6 @@
 #include "motion/world_state.hpp"
 #include "plant/divergence.hpp"
 #include "scenario/hand_sensor.hpp"
-#include "view/replay_page.hpp"
 
 namespace rhomp::run {
 
@@ -279,7 +278,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   }
   std::ofstream(out_dir + "/summary.json") << summaryJson(summary) << "\n";
   csv.close();
-  view::writeReplayPageOrWarn(out_dir, sc);  // view.html; a failure is a warning, not a failed run
   return summary;
 }
 

@@ -13,7 +13,8 @@
 /// dynamic one (Simbody, computed torque) tracks it; the MP layer sees the plant's joint positions.
 /// With `realtime` the loop is paced at dt on the wall clock (rho: real latencies); otherwise the
 /// clock is simulated and a run repeats bit for bit.
-/// Writes DIR/run.csv (one row per control step), DIR/summary.json and DIR/view.html (view/replay_page.hpp).
+/// Writes DIR/run.csv (one row per control step) and DIR/summary.json (the replay page, view.html, is
+/// the application's: view/replay_page.hpp).
 ///
 /// The risk of eq. 12 predicts the hand with its Kalman filter and the protected object with its
 /// last step over T_rho (scenario/hand_sensor.hpp); predictions move the hand as its filter

@@ -47,13 +47,13 @@ Controller::Controller(const scenario::Scenario& scenario, const Options& option
     throw InputError(sc.file + ": parameters.horizon_steps (" + std::to_string(sc.horizon_steps) +
                      ") must exceed parameters.block_steps (" + std::to_string(sc.block_steps) + ") for --mode optimized");
   if (options.mode == RunMode::Rho)
-    scheduler_ = std::make_unique<horizon::RecedingHorizonScheduler>(sc, options.wall_clock ? horizon::Clock::Wall : horizon::Clock::Simulated);
+    scheduler_ = std::make_unique<horizon::RecedingHorizonScheduler>(scenario::horizonConfig(sc), options.wall_clock ? horizon::Clock::Wall : horizon::Clock::Simulated);
   parts_ = std::make_unique<Parts>(sc);
   state_ = sc.simulator->initialState(sc.initial_q, parts_->workspace);
   placed_.assign(state_.world.object_pose.size(), false);
   command_.q = state_.q;
   command_.qd = Eigen::VectorXd::Zero(state_.q.size());
-  if (options.mode == RunMode::Optimized) parts_->planner = std::make_unique<horizon::BlockPlanner>(sc);
+  if (options.mode == RunMode::Optimized) parts_->planner = std::make_unique<horizon::BlockPlanner>(scenario::horizonConfig(sc));
   // The first block is planned before the clock starts, with no disturbance known yet.
   if (scheduler_) scheduler_->start(state_, 0.0);
 }

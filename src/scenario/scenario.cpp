@@ -977,10 +977,21 @@ Scenario loadScenario(const std::string& path, const LoadOptions& options) {
   return scenario;
 }
 
+horizon::HorizonConfig horizonConfig(const Scenario& scenario) {
+  horizon::HorizonConfig config;
+  config.simulator = scenario.simulator.get();
+  config.collision = scenario.rmrc->collisionParams();
+  config.optimizer = scenario.optimizer;
+  config.receding_horizon = scenario.receding_horizon;
+  config.horizon_steps = scenario.horizon_steps;
+  config.block_steps = scenario.block_steps;
+  config.dt = scenario.dt;
+  config.source = scenario.file;
+  return config;
+}
+
 std::unique_ptr<optimize::HorizonProblem> makeHorizonProblem(const Scenario& scenario, bool hard) {
-  const OptimizerSettings& o = scenario.optimizer;
-  return std::make_unique<optimize::HorizonProblem>(*scenario.simulator, o.similarity, hard ? o.precision.withoutCosts() : o.precision,
-                                                    scenario.rmrc->collisionParams(), o.joint_limits, o.transition_derivative);
+  return horizon::makeHorizonProblem(horizonConfig(scenario), hard);
 }
 
 std::unique_ptr<optimize::HorizonProblem> makeHorizonProblem(const Scenario& scenario, const predict::Prediction& prior, bool hard) {

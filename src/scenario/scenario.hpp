@@ -16,7 +16,7 @@
 
 #include "control/rmrc.hpp"
 #include "eks/extended_kalman_smoother.hpp"
-#include "horizon/receding_horizon_settings.hpp"
+#include "horizon/horizon_config.hpp"
 #include "motion/hierarchy.hpp"
 #include "optimize/horizon_problem.hpp"
 #include "ode/integrator.hpp"
@@ -56,16 +56,7 @@ struct PlaceTarget {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
 };
 
-/// The optimizer of the horizon problem (eq. 11, section `optimizer`).
-struct OptimizerSettings {
-  optimize::PrecisionSchedule precision;
-  /// Default: the hands of the graspables at their grasp points, and their grasp joints.
-  optimize::SimilarityTasks similarity;
-  /// optimizer.transition_derivative: exact (default) or finite_differences (for checking).
-  optimize::TransitionDerivative transition_derivative = optimize::TransitionDerivative::Exact;
-  robot::JointLimitCostParams joint_limits;  ///< the problem's joint-limit cost: parameters.joint_limits
-  eks::EksSettings eks;
-};
+using horizon::OptimizerSettings;
 
 struct Scenario {
   std::string name;
@@ -108,6 +99,9 @@ struct LoadOptions {
 
 /// Throws InputError naming the file, key path and value for anything wrong.
 Scenario loadScenario(const std::string& path, const LoadOptions& options = {});
+
+/// What the receding horizon takes of the scenario (it must outlive the config's use).
+horizon::HorizonConfig horizonConfig(const Scenario& scenario);
 
 /// The horizon problem of eq. 11 around `prior` with the scenario's optimizer settings and
 /// collision cost; `hard`: the hard-constraint form (collision and joint-limit costs off, see

@@ -62,6 +62,8 @@ TEST(Cli, RunPrintsAShortSummaryOrTheJson) {
     EXPECT_NE(text.out.find(line), std::string::npos) << line << " in\n" << text.out;
   EXPECT_LE(std::count(text.out.begin(), text.out.end(), '\n'), 10);
   EXPECT_NE(text.err.find("rhomp: results are in " + out + "/"), std::string::npos) << text.err;
+  for (const char* file : {"/run.csv", "/summary.json", "/view.html"})
+    EXPECT_TRUE(std::filesystem::exists(out + file)) << "rhomp run wrote no " << file;
   const CommandResult json = runRhomp("run " + scenario.path() + " --plant kinematic --json --out " + out);
   EXPECT_EQ(json.exit_code, 0) << json.err;
   EXPECT_EQ(nlohmann::json::parse(json.out)["steps"], 40);

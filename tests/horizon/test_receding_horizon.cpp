@@ -51,7 +51,7 @@ Drive drive(const scenario::Scenario& s, horizon::RecedingHorizonScheduler& sche
 TEST(RecedingHorizon, BlocksJoinContinuouslyAndDisturbancesStartReactionsOneStepAhead) {
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   ASSERT_EQ(s.block_steps, 40);
-  horizon::RecedingHorizonScheduler scheduler(s, horizon::Clock::Simulated);
+  horizon::RecedingHorizonScheduler scheduler(scenario::horizonConfig(s), horizon::Clock::Simulated);
   // 39: just before the first join; 80: at the join that ends the first reaction; 100: inside
   // the second reaction.
   const Drive d = drive(s, scheduler, 200, {39, 80, 100});
@@ -102,7 +102,7 @@ TEST(RecedingHorizon, AReactionEndsOneStepAfterTheRiskFalls) {
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   ASSERT_EQ(s.block_steps, 40);
   ASSERT_EQ(s.receding_horizon.resume_steps, 0);  // the default: T_r = T_s / 4 = 10
-  horizon::RecedingHorizonScheduler scheduler(s, horizon::Clock::Simulated);
+  horizon::RecedingHorizonScheduler scheduler(scenario::horizonConfig(s), horizon::Clock::Simulated);
   // The disturbance starts at 10 (reaction 11 .. 50, then a block planned with the risk held)
   // and is released at 60, inside that block: the reaction ends at 61 with a fresh prediction
   // under the new risk, and the worker's block follows it 10 steps later.
@@ -134,7 +134,7 @@ TEST(RecedingHorizon, ASlowerPredictionStartsTheReactionMoreStepsAhead) {
   // 30 ms of computation does not fit into one 25 ms step: k = 2.
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   s.receding_horizon.modeled_reaction_ms = 30.0;
-  horizon::RecedingHorizonScheduler scheduler(s, horizon::Clock::Simulated);
+  horizon::RecedingHorizonScheduler scheduler(scenario::horizonConfig(s), horizon::Clock::Simulated);
   drive(s, scheduler, 60, {10});
   ASSERT_EQ(scheduler.interruptions().size(), 1u);
   EXPECT_EQ(scheduler.interruptions()[0].lead_steps, 2);
@@ -147,7 +147,7 @@ TEST(RecedingHorizon, ASlowerPredictionStartsTheReactionMoreStepsAhead) {
 TEST(RecedingHorizon, NeedsRoomForTheLeadSteps) {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   s.horizon_steps = s.block_steps + 1;
-  EXPECT_THROW(horizon::RecedingHorizonScheduler(s, horizon::Clock::Simulated), InputError);
+  EXPECT_THROW(horizon::RecedingHorizonScheduler(scenario::horizonConfig(s), horizon::Clock::Simulated), InputError);
 }
 
 TEST(BlockPlanner, WarmStartShiftsTheActivationsAndSimulatesTheJointsUnderTheNewPrior) {
@@ -157,7 +157,7 @@ TEST(BlockPlanner, WarmStartShiftsTheActivationsAndSimulatesTheJointsUnderTheNew
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
   for (int k = 0; k < 60; ++k) s.simulator->step(state, 0.0, ws);  // reaching: MPs are blending
-  horizon::BlockPlanner planner(s, 1);
+  horizon::BlockPlanner planner(scenario::horizonConfig(s), 1);
   const Eigen::MatrixXd previous = planner.plan(state, 0.0).result.states;
   for (int k = 1; k <= s.block_steps; ++k) s.simulator->stepTo(state, 0.0, previous.col(k).head(s.robot->dof()), ws);
 

@@ -42,11 +42,12 @@ int rhompExit(const std::string& arguments, std::string& err) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-TEST(ReplayPage, EveryRunWritesASelfContainedPageWithItsShapesFramesAndPrior) {
+TEST(ReplayPage, ARunsPageIsSelfContainedWithItsShapesFramesAndPrior) {
   scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   s.duration = 2.0;
   const test::TempFile dir("keep", "");
   run::runClosedLoop(s, {run::RunMode::Optimized, plant::PlantKind::Kinematic, false}, dir.dir());
+  ASSERT_TRUE(view::writeReplayPageOrWarn(dir.dir(), s));  // as rhomp run does after a run
   const std::string page = fileText(dir.dir() + "/view.html");
   ASSERT_FALSE(page.empty()) << "the run wrote no view.html";
   EXPECT_EQ(page.find("<script src"), std::string::npos) << "the page loads a script from outside";

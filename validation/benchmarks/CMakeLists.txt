@@ -11,7 +11,7 @@ target_compile_definitions(bench_motion PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOUR
 rhomp_set_warnings(bench_motion)
 
 add_executable(bench_optimizer optimizer_benchmarks.cpp)
-target_link_libraries(bench_optimizer PRIVATE rhomp_horizon rhomp_ipopt benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(bench_optimizer PRIVATE rhomp_scenario rhomp_horizon rhomp_ipopt benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(bench_optimizer PRIVATE RHOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rhomp_set_warnings(bench_optimizer)
 

@@ -47,7 +47,7 @@ struct Fixture {
     const scenario::Scenario& s = scenario;
     predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
-    horizon::BlockPlanner planner(s);
+    horizon::BlockPlanner planner(scenario::horizonConfig(s));
     for (int block = 0; block <= 14; ++block) {
       const horizon::BlockPlan& plan = planner.plan(state, 0.0, block > 0 ? &previous_plans.back().result.states : nullptr);
       previous_plans.push_back(plan);

@@ -17,6 +17,7 @@
 #include "common/report_format.hpp"
 #include "common/stopwatch.hpp"
 #include "scenario/scenario.hpp"
+#include "view/replay_page.hpp"
 
 namespace rhomp::validation {
 namespace {
@@ -71,6 +72,7 @@ ClaimsRun runMode(const scenario::Scenario& s, run::RunMode mode, const std::str
     if (k % 20 == 0) pace.update(k * s.dt, "t = " + number(k * s.dt) + " / " + number(s.duration) + " s simulated");
   };
   result.summary = run::runClosedLoop(s, options, dir);
+  view::writeReplayPageOrWarn(dir, s);
   pace.finish();
   result.wall_s = secondsSince(started);
   readClosestPair(dir + "/run.csv", result);

@@ -22,17 +22,10 @@
 #include <string>
 #include <vector>
 
+#include "claims/claims_options.hpp"
 #include "run/closed_loop_run.hpp"
 
 namespace rhomp::validation {
-
-struct ClaimsOptions {
-  std::string scenario;
-  std::string out;        ///< default results/<scenario name>/claims
-  double duration = 0.0;  ///< [s] 0: the scenario's
-  /// Throws InputError for a negative or non-finite duration.
-  void validate() const;
-};
 
 /// One run of the comparison.
 struct ClaimsRun {

@@ -21,6 +21,7 @@
 #include "common/stopwatch.hpp"
 #include "run/closed_loop_run.hpp"
 #include "scenario/scenario.hpp"
+#include "view/replay_page.hpp"
 
 namespace rhomp::validation {
 namespace {
@@ -192,6 +193,7 @@ ReactionSummary runReactionValidation(const ReactionOptions& options, std::ostre
       const CompetingLoad load(options.load, "--load");  // beside the measured run only
       const run::RunSummary measured =
           run::runClosedLoop(s, {run::RunMode::Rho, plant::PlantKind::Dynamic, true}, out + "/runs/" + twoDigits(i));
+      view::writeReplayPageOrWarn(out + "/runs/" + twoDigits(i), s);
       readFirstReaction(measured, s.dt, s.block_steps, trial);
     }
     trial.wall_s = secondsSince(trial_started);

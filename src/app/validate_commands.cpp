@@ -1,0 +1,51 @@
+/// @file
+/// `rhomp validate eks-ipopt | reaction | claims | stiffness | soak`: each study of validation/
+/// run with the options the command line filled, its summary as JSON on stdout.
+
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "claims/claims.hpp"
+#include "common/data_directory.hpp"
+
+namespace rhomp::app {
+
+int runValidateEksIpopt(const validation::EksIpoptOptions& options) {
+  const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(options, std::cerr);
+  std::cout << validation::summaryJson(summary, options) << "\n";
+  std::cerr << "rhomp: results are in " << summary.out << "/ (cases.csv, summary.json, summary.md)\n";
+  return 0;
+}
+
+int runValidateReaction(const validation::ReactionOptions& options) {
+  const validation::ReactionSummary summary = validation::runReactionValidation(options, std::cerr);
+  std::cout << validation::reactionSummaryJson(summary, options) << "\n";
+  std::cerr << "rhomp: results are in " << summary.out << "/ (trials.csv, summary.json, summary.md, runs/)\n";
+  return 0;
+}
+
+int runValidateClaims(const validation::ClaimsOptions& options) {
+  const validation::ClaimsResult result = validation::runClaims(options, std::cerr);
+  std::cout << validation::claimsJson(result) << "\n";
+  std::cerr << "rhomp: results are in " << result.out << "/ (claims.md, claims.json, reactive/, rho/)\n";
+  return 0;
+}
+
+int runValidateStiffness(const validation::StiffnessOptions& options) {
+  validation::StiffnessOptions settings = options;
+  if (settings.scenario.empty()) settings.scenario = dataPath("models/scenarios/candy.yaml");
+  const validation::StiffnessSummary summary = validation::runStiffnessStudy(settings, std::cerr);
+  std::cout << validation::summaryJson(summary) << "\n";
+  std::cerr << "rhomp: results are in " << summary.out
+            << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md)\n";
+  return 0;
+}
+
+int runValidateSoak(const validation::SoakOptions& options) {
+  const validation::SoakResult result = validation::runSoak(options, std::cerr);
+  std::cout << validation::soakJson(result) << "\n";
+  std::cerr << "rhomp: results are in " << result.out << "/ (minutes.csv, reaches.csv, summary.json, summary.md)\n";
+  return 0;
+}
+
+}  // namespace rhomp::app
