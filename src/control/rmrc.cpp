@@ -29,7 +29,7 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
     if (a <= 0.0) continue;
     const Eigen::MatrixXd& J = signals.jacobian[i];
     const int m = motion.mpDimension(static_cast<int>(i));
-    // a J^T J over the joints the task depends on (an arm's task: the torso and that arm).
+    // J^T W_x J of eq. 3 (W_x = diag(a)) over the joints the task depends on (an arm's task: the torso and that arm).
     int columns = 0;
     for (int c = 0; c < J.cols(); ++c)
       if (!J.col(c).isZero(0.0)) data.task_columns[columns++] = c;
@@ -46,6 +46,8 @@ void Rmrc::calcStep(const motion::MotionModel& motion, const motion::MotionData&
   data.joint_limit_cost = joint_limits_.calcWithGradient(kinematics.q, data.limit_gradient);
   data.cost_gradient *= params_.collision_weight;
   data.cost_gradient.noalias() += params_.joint_limit_weight * data.limit_gradient;
+  // eq. 2-3: (J^T W_x J + diag(lambda)) dq = J^T W_x de - alpha lambda dH/dq^T (the null-space
+  // projection of the damped least squares: I - J^# J = (J^T W_x J + diag(lambda))^-1 diag(lambda))
   data.normal_matrix.diagonal().array() += params_.lambda;
   data.rhs.noalias() -= (params_.alpha * params_.lambda) * data.cost_gradient;
   data.solver.compute(data.normal_matrix);

@@ -179,16 +179,18 @@ void MotionModel::calcRhs(const Eigen::Ref<const Eigen::VectorXd>& state, Motion
     const bool mp_child = n.child.kind == NodeRef::Kind::Mp;
     const double r_child = mp_child ? data.mp_r[n.child.index] : data.skill_r[n.child.index];
     const double p_child = mp_child ? data.mp_p[n.child.index] : data.skill_p[n.child.index];
+    // s_i: base excitation (eq. 5), responsibility (8), prediction error (9), risk (10) ...
     double s = n.excitation * data.skill_activation[n.parent] - n.responsibility * (1.0 - r_child) -
                n.prediction_error * p_child - n.risk * data.risk;
-    for (const auto& [k, w] : n.inhibition) s -= w * data.neuron_output[k];
-    for (const auto& [node, w] : n.goal_distance) s -= w * nodeG(node, data);
+    for (const auto& [k, w] : n.inhibition) s -= w * data.neuron_output[k];  // ... recurrent inhibition (6)
+    for (const auto& [node, w] : n.goal_distance) s -= w * nodeG(node, data);  // ... goal distance (7)
     rhs[e] = neuronDrive(c, u, data.neuron_output[e], s) / c.tau;  // eq. 4
   }
   for (std::size_t i = 0; i < mps_.size(); ++i) {
     const MovementPrimitive& mp = mps_[i];
     const double a = data.mp_activation[i];
     const int m = mp.task->dimension();
+    // eq. 1: the linear attractor (gain K) of an active MP, tracking the robot when inactive
     rhs.segment(mp_offset_[i], m) = -(a * mp.gain + (1.0 - a) * mp.tracking_gain) * state.segment(mp_offset_[i], m) +
                                     (1.0 - a) * mp.tracking_gain * data.offset[i];
   }

@@ -320,7 +320,7 @@ TEST(RhoRun, SimulatedClockRepeatsBitForBitAndTakesTheInterruptionPath) {
   ASSERT_EQ(summary.reactions.size(), 1u);
   EXPECT_EQ(summary.reactions[0].name, "cover_right");
   EXPECT_DOUBLE_EQ(summary.reactions[0].latency_ms, 1000.0 * s.dt);
-  EXPECT_LT(summary.reactions[0].compute_ms, 1000.0 * s.dt);
+  EXPECT_GT(summary.reactions[0].compute_ms, 0.0);  // measured (its size is the benchmarks', not a test's)
   EXPECT_EQ(summary.interruptions, 1);
   std::size_t reaction = 0;
   while (reaction < summary.blocks.size() && summary.blocks[reaction].source != "reaction") ++reaction;

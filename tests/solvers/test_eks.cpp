@@ -87,7 +87,7 @@ TEST(Eks, InterruptionReturnsTheBestSoFar) {
   // Interrupted during the third sweep's linearization: two sweeps' result comes back, valid.
   interrupt = false;
   pendulum.interrupt_after = &interrupt;
-  pendulum.interrupt_calls = 40 + 2 * 80 + 5;  // the first linearization, then a candidate and a linearization per sweep
+  pendulum.interrupt_calls = 205;  // some sweeps in (the count of cost evaluations a sweep takes is the solver's)
   eks::EksSettings settings;
   settings.max_sweeps = 60;
   const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start, &interrupt);

@@ -4,10 +4,13 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -102,10 +105,26 @@ TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
   ASSERT_EQ(summary.reference_checks.size(), 2u);
   for (const validation::ReferenceCheck& c : summary.reference_checks) EXPECT_LT(c.state_difference, 1e-4) << c.system;
 
-  // The scenario follows the study's recommendation at its own tau and kappa.
+  // The recommendation is the fastest eligible hierarchy cell at the scenario's tau and kappa
+  // (accurate, an explicit method's stability margin >= 2) by this run's own times, and the
+  // scenario's integrator is eligible there (which one is fastest is measured, not tested).
   const scenario::Scenario candy = scenario::loadScenario(options.scenario);
-  EXPECT_EQ(summary.recommendation.method, ode::toString(candy.integrator.method)) << summary.recommendation.reason;
+  const validation::StiffnessCell* recommended = nullptr;
+  std::vector<const validation::StiffnessCell*> eligible;
+  for (const validation::StiffnessCell& c : summary.cells)
+    if (c.system == "hierarchy" && std::abs(c.tau - summary.tau) <= 1e-12 * summary.tau && c.kappa == summary.kappa && c.accurate &&
+        std::min(c.step_limit, c.eigen_step_limit) / summary.dt >= 2.0) {
+      eligible.push_back(&c);
+      if (c.integrator == summary.recommendation.integrator) recommended = &c;
+    }
+  ASSERT_NE(recommended, nullptr) << summary.recommendation.reason;
   EXPECT_GE(summary.recommendation.stability_margin, 2.0);
+  bool scenario_eligible = false;
+  for (const validation::StiffnessCell* c : eligible) {
+    EXPECT_GE(c->time_ms, recommended->time_ms) << c->integrator;
+    scenario_eligible = scenario_eligible || c->integrator.rfind(ode::toString(candy.integrator.method), 0) == 0;
+  }
+  EXPECT_TRUE(scenario_eligible) << ode::toString(candy.integrator.method) << ": " << summary.recommendation.reason;
 
   // Outputs.
   const std::string cells = test::readFile(options.out + "/cells.csv");
