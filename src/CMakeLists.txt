@@ -31,7 +31,7 @@ add_library(rhomp_plant plant/plant.cpp plant/kinematic_plant.cpp plant/dynamic_
 target_link_libraries(rhomp_plant PUBLIC rhomp_robot PRIVATE rhomp_simbody)
 rhomp_set_warnings(rhomp_plant)
 
-add_library(rhomp_risk risk/hand_tracker.cpp risk/risk.cpp)
+add_library(rhomp_risk risk/hand_tracker.cpp risk/hand_risk.cpp risk/risk.cpp)
 target_link_libraries(rhomp_risk PUBLIC rhomp_common)
 rhomp_set_warnings(rhomp_risk)
 

@@ -17,7 +17,7 @@
 /// the application's: view/replay_page.hpp).
 ///
 /// The risk of eq. 12 predicts the hand with its Kalman filter and the protected object with its
-/// last step over T_rho (scenario/hand_sensor.hpp); predictions move the hand as its filter
+/// last step over T_rho (risk/hand_risk.hpp); predictions move the hand as its filter
 /// predicts (run/controller.hpp). A row of run.csv is the
 /// state at its time t, with the activations, goal distances and risk of the step that ended there;
 /// in the optimized and rho modes the columns prior_q_<joint> hold the MP prediction's joint

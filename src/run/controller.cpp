@@ -32,9 +32,9 @@ const std::string Controller::kNoReaction = "none";
 
 struct Controller::Parts {
   explicit Parts(const scenario::Scenario& scenario)
-      : workspace(scenario.simulator->createWorkspace()), hand(scenario), detector(scenario.disturbance) {}
+      : workspace(scenario.simulator->createWorkspace()), hand(scenario::handRiskParams(scenario)), detector(scenario.disturbance) {}
   predict::SimulatorWorkspace workspace;
-  scenario::HandRisk hand;
+  risk::HandRisk hand;
   risk::DisturbanceDetector detector;
   std::unique_ptr<horizon::BlockPlanner> planner;  ///< optimized mode
   Eigen::VectorXd prior_column;                    ///< optimized mode: the plan's prior at the command's step
@@ -100,10 +100,10 @@ void Controller::senseHand(const std::optional<Eigen::Vector3d>& hand) {
   motion::WorldState& world = state_.world;
   // A plausible sample places the hand object unless the caller did; the tracker, eq. 12.
   const Eigen::Vector3d sample = hand ? *hand : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
-  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && scenario::plausibleHandSample(sample))
+  if (sc.hand_object >= 0 && !placed_[sc.hand_object] && risk::plausibleHandSample(sample))
     world.object_pose[sc.hand_object].translation() = sample;
   std::fill(placed_.begin(), placed_.end(), false);
-  risk_ = parts_->hand.update(sample, world);
+  risk_ = parts_->hand.update(sample, world.object_pose);
   if (sc.hand_object < 0) return;
   // Predictions move the hand as the filter predicts, over T_rho; the live world keeps it where
   // it was seen (restored after the MP step).

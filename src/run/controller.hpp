@@ -14,7 +14,7 @@
 ///    planned. A non-finite measurement (or one of the wrong size) is not used: the MP layer
 ///    goes on from the last command, and rejectedMeasurements() counts it.
 ///  - hand: a position sample of the tracked hand. None, non-finite or farther than 100 m
-///    (scenario::kMaxHandDistance: a tracker fault): a dropout, the Kalman
+///    (risk::kMaxHandDistance: a tracker fault): a dropout, the Kalman
 ///    filter predicts and the risk follows its prediction. A finite sample also places the hand
 ///    object of the scene (the gaze and collision targets) unless setObjectPosition placed it
 ///    for this step.

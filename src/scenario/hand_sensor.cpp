@@ -3,38 +3,24 @@
 #include <algorithm>
 #include <limits>
 
-#include "risk/risk.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rhomp::scenario {
 
-HandRisk::HandRisk(const Scenario& scenario)
-    : scenario_(scenario), tracker_(scenario.tracker), object_future_(scenario.risk_horizon_steps) {}
-
-double HandRisk::update(const Eigen::Vector3d& sample, const motion::WorldState& world) {
-  const Scenario& sc = scenario_;
-  if (!sc.hand.present) return 0.0;
-  tracker_.step(sc.dt, plausibleHandSample(sample) ? sample : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
-  if (!tracker_.initialized()) return 0.0;
-  tracker_.predictTrajectory(sc.risk_horizon_steps, sc.dt, hand_future_);
-  double rho = 0.0;
-  if (last_position_.size() != world.object_pose.size())
-    last_position_.assign(world.object_pose.size(), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
-  auto riskTo = [&](int object) {
-    const Eigen::Vector3d position = world.object_pose[object].translation();
-    const Eigen::Vector3d step = last_position_[object].allFinite() ? Eigen::Vector3d(position - last_position_[object]) : Eigen::Vector3d::Zero();
-    for (std::size_t k = 0; k < object_future_.size(); ++k) object_future_[k] = position + static_cast<double>(k + 1) * step;
-    rho = std::max(rho, risk::calcRisk(object_future_, hand_future_, sc.risk));
-  };
-  if (sc.hand.risk_objects.empty())
-    for (const predict::Graspable& g : sc.simulator->graspables()) riskTo(g.object);
-  else
-    for (const int object : sc.hand.risk_objects) riskTo(object);
-  for (std::size_t o = 0; o < world.object_pose.size(); ++o) last_position_[o] = world.object_pose[o].translation();
-  return rho;
+risk::HandRiskParams handRiskParams(const Scenario& scenario) {
+  risk::HandRiskParams params;
+  params.hand_present = scenario.hand.present;
+  params.dt = scenario.dt;
+  params.horizon_steps = scenario.risk_horizon_steps;
+  params.risk = scenario.risk;
+  params.tracker = scenario.tracker;
+  params.protected_objects = scenario.hand.risk_objects;
+  if (params.protected_objects.empty())
+    for (const predict::Graspable& g : scenario.simulator->graspables()) params.protected_objects.push_back(g.object);
+  return params;
 }
 
-HandSensor::HandSensor(const Scenario& scenario) : scenario_(scenario), risk_(scenario), rng_(scenario.hand.seed) {}
+HandSensor::HandSensor(const Scenario& scenario) : scenario_(scenario), risk_(handRiskParams(scenario)), rng_(scenario.hand.seed) {}
 
 HandSample HandSensor::observe(double t) {
   const Scenario& sc = scenario_;
@@ -56,7 +42,7 @@ double HandSensor::sense(double t, motion::WorldState& world) {
   if (!scenario_.hand.present) return 0.0;
   const HandSample sample = observe(t);
   if (sample.world_position) world.object_pose[scenario_.hand_object].translation() = *sample.world_position;
-  return risk_.update(sample.tracked, world);
+  return risk_.update(sample.tracked, world.object_pose);
 }
 
 }  // namespace rhomp::scenario

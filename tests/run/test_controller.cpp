@@ -178,16 +178,16 @@ TEST(Controller, TheRiskPredictsAMovingObjectWithItsLastStep) {
   predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
   motion::WorldState world = s.simulator->initialState(s.initial_q, ws).world;
   const Eigen::Vector3d cup_at = world.object_pose[cup].translation(), hand = cup_at + Eigen::Vector3d(0.45, 0, 0);
-  scenario::HandRisk held(s), moving(s);
-  held.update(hand, world);
-  held.update(hand, world);
-  const double held_risk = held.update(hand, world);
+  risk::HandRisk held(scenario::handRiskParams(s)), moving(scenario::handRiskParams(s));
+  held.update(hand, world.object_pose);
+  held.update(hand, world.object_pose);
+  const double held_risk = held.update(hand, world.object_pose);
   world.object_pose[cup].translation() = cup_at - Eigen::Vector3d(0.01, 0, 0);
-  moving.update(hand, world);
+  moving.update(hand, world.object_pose);
   world.object_pose[cup].translation() = cup_at;  // 1 cm per step (0.4 m/s) towards the hand
-  moving.update(hand, world);
+  moving.update(hand, world.object_pose);
   world.object_pose[cup].translation() = cup_at + Eigen::Vector3d(0.01, 0, 0);
-  const double moving_risk = moving.update(hand, world);
+  const double moving_risk = moving.update(hand, world.object_pose);
   EXPECT_LT(held_risk, 0.1);  // 0.45 m away
   // 0.44 m now, T_rho = 20 steps of 1 cm more: the nearest predicted distance is 0.24 m.
   EXPECT_NEAR(moving_risk, risk::riskAtDistance(0.24, s.risk), 1e-9);
