@@ -68,6 +68,23 @@ class Builder {
   }
 
  private:
+  /// One number of a section: its key, the field it sets where the file gives it (the field's
+  /// default stays otherwise) and the values it admits.
+  enum class Admits { AnyNumber, NonNegative, Positive };
+  struct NumberField {
+    const char* name;
+    double* value;
+    Admits admits;
+  };
+  void readNumbers(const YAML::Node& n, const std::string& k, std::initializer_list<NumberField> fields) {
+    for (const NumberField& f : fields) {
+      if (!r_.has(n, f.name)) continue;
+      const YAML::Node v = n[f.name];
+      const std::string where = k + "." + f.name;
+      *f.value = f.admits == Admits::Positive ? r_.positive(v, where) : f.admits == Admits::NonNegative ? r_.nonNegative(v, where) : r_.number(v, where);
+    }
+  }
+
   // ---- robot ----------------------------------------------------------------------------------
   void readRobot(const YAML::Node& node) {
     r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths", "frames", "joint_groups", "poses"});
@@ -235,8 +252,7 @@ class Builder {
     HandDisturbance& hand = s_.hand;
     hand.present = true;
     const std::string name = r_.has(node, "name") ? r_.string(node["name"], key + ".name") : std::string("human_hand");
-    if (r_.has(node, "radius")) hand.radius = r_.positive(node["radius"], key + ".radius");
-    if (r_.has(node, "noise")) hand.noise = r_.nonNegative(node["noise"], key + ".noise");
+    readNumbers(node, key, {{"radius", &hand.radius, Admits::Positive}, {"noise", &hand.noise, Admits::NonNegative}});
     if (r_.has(node, "seed")) hand.seed = static_cast<unsigned>(r_.integer(node["seed"], key + ".seed"));
     if (r_.has(node, "waypoints") == r_.has(node, "csv"))
       r_.fail(node, key, "give either waypoints or csv (a file of t,x,y,z rows)");
@@ -324,14 +340,12 @@ class Builder {
           r_.fail(node["meshes"], "collision.meshes", "expected convex_hull or exact, got '" + meshes + "'");
         options.meshes = meshes == "exact" ? robot::MeshCollision::Exact : robot::MeshCollision::ConvexHull;
       }
-      if (r_.has(node, "hull_tolerance"))
-        options.hull_tolerance = r_.nonNegative(node["hull_tolerance"], "collision.hull_tolerance");
-      if (r_.has(node, "margin")) collision_cost_.margin = r_.positive(node["margin"], "collision.margin");
-      if (r_.has(node, "slope")) collision_cost_.slope = r_.nonNegative(node["slope"], "collision.slope");
-      if (r_.has(node, "weight")) collision_cost_.weight = r_.nonNegative(node["weight"], "collision.weight");
-      if (r_.has(node, "smoothing")) options.smoothing = r_.nonNegative(node["smoothing"], "collision.smoothing");
-      if (r_.has(node, "touching_distance"))
-        options.touching_distance = r_.nonNegative(node["touching_distance"], "collision.touching_distance");
+      readNumbers(node, "collision", {{"hull_tolerance", &options.hull_tolerance, Admits::NonNegative},
+                                      {"margin", &collision_cost_.margin, Admits::Positive},
+                                      {"slope", &collision_cost_.slope, Admits::NonNegative},
+                                      {"weight", &collision_cost_.weight, Admits::NonNegative},
+                                      {"smoothing", &options.smoothing, Admits::NonNegative},
+                                      {"touching_distance", &options.touching_distance, Admits::NonNegative}});
       const YAML::Node exclude = r_.sequence(node["exclude"], "collision.exclude", true);
       for (std::size_t i = 0; i < exclude.size(); ++i) {
         const std::string item = "collision.exclude[" + std::to_string(i) + "]";
@@ -413,9 +427,9 @@ class Builder {
   void readDivergence(const YAML::Node& d, const std::string& dk, plant::DivergenceLimits& limits) {
     r_.expectMap(d, dk, {"limit_violation", "tracking_error", "effort_ratio", "saturation_warning_steps"});
     r_.setEnclosing(d);
-    if (r_.has(d, "limit_violation")) limits.limit_violation = r_.positive(d["limit_violation"], dk + ".limit_violation");
-    if (r_.has(d, "tracking_error")) limits.tracking_error = r_.positive(d["tracking_error"], dk + ".tracking_error");
-    if (r_.has(d, "effort_ratio")) limits.effort_ratio = r_.positive(d["effort_ratio"], dk + ".effort_ratio");
+    readNumbers(d, dk, {{"limit_violation", &limits.limit_violation, Admits::Positive},
+                        {"tracking_error", &limits.tracking_error, Admits::Positive},
+                        {"effort_ratio", &limits.effort_ratio, Admits::Positive}});
     if (r_.has(d, "saturation_warning_steps")) {
       limits.saturation_warning_steps = r_.integer(d["saturation_warning_steps"], dk + ".saturation_warning_steps");
       if (limits.saturation_warning_steps <= 0)
@@ -452,8 +466,7 @@ class Builder {
     r_.expectMap(node, key, {"dt", "duration", "block_steps", "horizon_steps", "integrator", "rmrc", "neuron", "risk",
                              "tracker", "joint_limits", "disturbance", "receding_horizon", "plant"});
     r_.setEnclosing(node);
-    if (r_.has(node, "dt")) s_.dt = r_.positive(node["dt"], key + ".dt");
-    if (r_.has(node, "duration")) s_.duration = r_.positive(node["duration"], key + ".duration");
+    readNumbers(node, key, {{"dt", &s_.dt, Admits::Positive}, {"duration", &s_.duration, Admits::Positive}});
     if (s_.duration < s_.dt)
       r_.fail(node, key + ".duration",
               "shorter than one control step (dt = " + std::to_string(s_.dt) + " s): the run would be empty");
@@ -476,9 +489,9 @@ class Builder {
           r_.fail(n["method"], k + ".method", error.what());
         }
       }
-      if (r_.has(n, "relative_tolerance")) s_.integrator.relative_tolerance = r_.positive(n["relative_tolerance"], k + ".relative_tolerance");
-      if (r_.has(n, "absolute_tolerance")) s_.integrator.absolute_tolerance = r_.positive(n["absolute_tolerance"], k + ".absolute_tolerance");
-      if (r_.has(n, "step")) s_.integrator.fixed_step = r_.nonNegative(n["step"], k + ".step");
+      readNumbers(n, k, {{"relative_tolerance", &s_.integrator.relative_tolerance, Admits::Positive},
+                         {"absolute_tolerance", &s_.integrator.absolute_tolerance, Admits::Positive},
+                         {"step", &s_.integrator.fixed_step, Admits::NonNegative}});
       if (r_.has(n, "max_steps")) {
         s_.integrator.max_steps = r_.integer(n["max_steps"], k + ".max_steps");
         if (s_.integrator.max_steps <= 0) r_.fail(n["max_steps"], k + ".max_steps", "must be positive");
@@ -489,29 +502,28 @@ class Builder {
       const std::string k = key + ".rmrc";
       r_.expectMap(n, k, {"lambda", "alpha", "collision_weight", "joint_limit_weight"});
       r_.setEnclosing(n);
-      if (r_.has(n, "lambda")) rmrc_.lambda = r_.positive(n["lambda"], k + ".lambda");
-      if (r_.has(n, "alpha")) rmrc_.alpha = r_.nonNegative(n["alpha"], k + ".alpha");
-      if (r_.has(n, "collision_weight")) rmrc_.collision_weight = r_.nonNegative(n["collision_weight"], k + ".collision_weight");
-      if (r_.has(n, "joint_limit_weight")) rmrc_.joint_limit_weight = r_.nonNegative(n["joint_limit_weight"], k + ".joint_limit_weight");
+      readNumbers(n, k, {{"lambda", &rmrc_.lambda, Admits::Positive},
+                         {"alpha", &rmrc_.alpha, Admits::NonNegative},
+                         {"collision_weight", &rmrc_.collision_weight, Admits::NonNegative},
+                         {"joint_limit_weight", &rmrc_.joint_limit_weight, Admits::NonNegative}});
     }
     if (r_.has(node, "neuron")) {
       const YAML::Node n = node["neuron"];
       const std::string k = key + ".neuron";
       r_.expectMap(n, k, {"tau", "kappa", "slope", "h", "w0"});
       r_.setEnclosing(n);
-      if (r_.has(n, "tau")) neuron_.tau = r_.positive(n["tau"], k + ".tau");
-      if (r_.has(n, "kappa")) neuron_.kappa = r_.nonNegative(n["kappa"], k + ".kappa");
-      if (r_.has(n, "slope")) neuron_.slope = r_.positive(n["slope"], k + ".slope");
-      if (r_.has(n, "h")) neuron_.h = r_.number(n["h"], k + ".h");
-      if (r_.has(n, "w0")) neuron_.w0 = r_.number(n["w0"], k + ".w0");
+      readNumbers(n, k, {{"tau", &neuron_.tau, Admits::Positive},
+                         {"kappa", &neuron_.kappa, Admits::NonNegative},
+                         {"slope", &neuron_.slope, Admits::Positive},
+                         {"h", &neuron_.h, Admits::AnyNumber},
+                         {"w0", &neuron_.w0, Admits::AnyNumber}});
     }
     if (r_.has(node, "risk")) {
       const YAML::Node n = node["risk"];
       const std::string k = key + ".risk";
       r_.expectMap(n, k, {"alpha", "beta", "horizon"});
       r_.setEnclosing(n);
-      if (r_.has(n, "alpha")) s_.risk.alpha = r_.positive(n["alpha"], k + ".alpha");
-      if (r_.has(n, "beta")) s_.risk.beta = r_.positive(n["beta"], k + ".beta");
+      readNumbers(n, k, {{"alpha", &s_.risk.alpha, Admits::Positive}, {"beta", &s_.risk.beta, Admits::Positive}});
       if (r_.has(n, "horizon")) {
         const double steps = r_.positive(n["horizon"], k + ".horizon") / s_.dt;
         if (steps > 1e5) r_.fail(n["horizon"], k + ".horizon", "longer than 1e5 control steps");
@@ -524,10 +536,10 @@ class Builder {
       r_.expectMap(n, k, {"onset_risk", "release_risk", "release_time", "held_risk"});
       r_.setEnclosing(n);
       risk::DisturbanceParams& d = s_.disturbance;
-      if (r_.has(n, "onset_risk")) d.onset_risk = r_.positive(n["onset_risk"], k + ".onset_risk");
-      if (r_.has(n, "release_risk")) d.release_risk = r_.nonNegative(n["release_risk"], k + ".release_risk");
-      if (r_.has(n, "release_time")) d.release_time = r_.nonNegative(n["release_time"], k + ".release_time");
-      if (r_.has(n, "held_risk")) d.held_risk = r_.nonNegative(n["held_risk"], k + ".held_risk");
+      readNumbers(n, k, {{"onset_risk", &d.onset_risk, Admits::Positive},
+                         {"release_risk", &d.release_risk, Admits::NonNegative},
+                         {"release_time", &d.release_time, Admits::NonNegative},
+                         {"held_risk", &d.held_risk, Admits::NonNegative}});
       if (d.held_risk > 1.0) r_.fail(n["held_risk"], k + ".held_risk", "must be in [0, 1]");
       if (d.onset_risk >= 1.0) r_.fail(n, k + ".onset_risk", "must be below 1 (the risk of eq. 12 never exceeds 1)");
       if (d.release_risk > d.onset_risk) r_.fail(n, k + ".release_risk", "must not exceed onset_risk");
@@ -538,7 +550,7 @@ class Builder {
       r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps", "resume_steps", "join_blend_steps"});
       r_.setEnclosing(n);
       horizon::RecedingHorizonSettings& h = s_.receding_horizon;
-      if (r_.has(n, "modeled_reaction_ms")) h.modeled_reaction_ms = r_.nonNegative(n["modeled_reaction_ms"], k + ".modeled_reaction_ms");
+      readNumbers(n, k, {{"modeled_reaction_ms", &h.modeled_reaction_ms, Admits::NonNegative}});
       if (r_.has(n, "deadline_margin_steps")) {
         h.deadline_margin_steps = r_.integer(n["deadline_margin_steps"], k + ".deadline_margin_steps");
         if (h.deadline_margin_steps < 0 || h.deadline_margin_steps >= s_.block_steps)
@@ -561,10 +573,10 @@ class Builder {
       r_.expectMap(n, k, {"servo_rate_hz", "natural_frequency_hz", "damping_ratio", "integrator_accuracy", "divergence"});
       r_.setEnclosing(n);
       plant::PlantSettings& p = s_.plant;
-      if (r_.has(n, "servo_rate_hz")) p.servo_rate_hz = r_.positive(n["servo_rate_hz"], k + ".servo_rate_hz");
-      if (r_.has(n, "natural_frequency_hz")) p.natural_frequency_hz = r_.positive(n["natural_frequency_hz"], k + ".natural_frequency_hz");
-      if (r_.has(n, "damping_ratio")) p.damping_ratio = r_.nonNegative(n["damping_ratio"], k + ".damping_ratio");
-      if (r_.has(n, "integrator_accuracy")) p.integrator_accuracy = r_.positive(n["integrator_accuracy"], k + ".integrator_accuracy");
+      readNumbers(n, k, {{"servo_rate_hz", &p.servo_rate_hz, Admits::Positive},
+                         {"natural_frequency_hz", &p.natural_frequency_hz, Admits::Positive},
+                         {"damping_ratio", &p.damping_ratio, Admits::NonNegative},
+                         {"integrator_accuracy", &p.integrator_accuracy, Admits::Positive}});
       if (r_.has(n, "divergence")) readDivergence(n["divergence"], k + ".divergence", p.divergence);
       try {
         p.validate();
@@ -577,9 +589,9 @@ class Builder {
       const std::string k = key + ".tracker";
       r_.expectMap(n, k, {"acceleration_noise", "measurement_noise", "initial_velocity_std"});
       r_.setEnclosing(n);
-      if (r_.has(n, "acceleration_noise")) s_.tracker.acceleration_noise = r_.positive(n["acceleration_noise"], k + ".acceleration_noise");
-      if (r_.has(n, "measurement_noise")) s_.tracker.measurement_noise = r_.positive(n["measurement_noise"], k + ".measurement_noise");
-      if (r_.has(n, "initial_velocity_std")) s_.tracker.initial_velocity_std = r_.positive(n["initial_velocity_std"], k + ".initial_velocity_std");
+      readNumbers(n, k, {{"acceleration_noise", &s_.tracker.acceleration_noise, Admits::Positive},
+                         {"measurement_noise", &s_.tracker.measurement_noise, Admits::Positive},
+                         {"initial_velocity_std", &s_.tracker.initial_velocity_std, Admits::Positive}});
     }
     if (r_.has(node, "joint_limits")) {
       const YAML::Node n = node["joint_limits"];
@@ -591,8 +603,8 @@ class Builder {
         if (shape != "border" && shape != "centered") r_.fail(n["shape"], k + ".shape", "expected border or centered");
         joint_limits_.shape = shape == "border" ? robot::JointLimitCostParams::Shape::Border : robot::JointLimitCostParams::Shape::Centered;
       }
-      if (r_.has(n, "margin_fraction")) joint_limits_.margin_fraction = r_.positive(n["margin_fraction"], k + ".margin_fraction");
-      if (r_.has(n, "weight")) joint_limits_.weight = r_.nonNegative(n["weight"], k + ".weight");
+      readNumbers(n, k, {{"margin_fraction", &joint_limits_.margin_fraction, Admits::Positive},
+                         {"weight", &joint_limits_.weight, Admits::NonNegative}});
     }
   }
 
@@ -611,12 +623,11 @@ class Builder {
                           "collision", "joint_limit"});
       r_.setEnclosing(n);
       optimize::PrecisionSchedule& p = o.precision;
-      const std::pair<const char*, double*> fields[] = {
-          {"transition_q", &p.transition_q}, {"transition_a", &p.transition_a}, {"task_start", &p.task_start},
-          {"task_end", &p.task_end},         {"prior_start", &p.prior_start},   {"prior_end", &p.prior_end},
-          {"start_clamp", &p.start_clamp},   {"collision", &p.collision},       {"joint_limit", &p.joint_limit}};
-      for (const auto& [name, value] : fields)
-        if (r_.has(n, name)) *value = r_.positive(n[name], k + "." + name);
+      readNumbers(n, k, {{"transition_q", &p.transition_q, Admits::Positive}, {"transition_a", &p.transition_a, Admits::Positive},
+                         {"task_start", &p.task_start, Admits::Positive},     {"task_end", &p.task_end, Admits::Positive},
+                         {"prior_start", &p.prior_start, Admits::Positive},   {"prior_end", &p.prior_end, Admits::Positive},
+                         {"start_clamp", &p.start_clamp, Admits::Positive},   {"collision", &p.collision, Admits::Positive},
+                         {"joint_limit", &p.joint_limit, Admits::Positive}});
     }
     if (r_.has(node, "similarity")) {
       const YAML::Node n = node["similarity"];
@@ -660,14 +671,11 @@ class Builder {
         o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
         if (o.eks.max_sweeps <= 0) r_.fail(n["max_sweeps"], k + ".max_sweeps", "must be positive");
       }
-      if (r_.has(n, "initial_damping")) o.eks.initial_damping = r_.nonNegative(n["initial_damping"], k + ".initial_damping");
-      if (r_.has(n, "step_tolerance")) o.eks.step_tolerance = r_.positive(n["step_tolerance"], k + ".step_tolerance");
-      if (r_.has(n, "relative_decrease_tolerance"))
-        o.eks.relative_decrease_tolerance = r_.positive(n["relative_decrease_tolerance"], k + ".relative_decrease_tolerance");
-      if (r_.has(n, "progress_tolerance"))
-        o.eks.progress_tolerance = r_.nonNegative(n["progress_tolerance"], k + ".progress_tolerance");
-      if (r_.has(n, "relinearization_tolerance"))
-        o.eks.relinearization_tolerance = r_.nonNegative(n["relinearization_tolerance"], k + ".relinearization_tolerance");
+      readNumbers(n, k, {{"initial_damping", &o.eks.initial_damping, Admits::NonNegative},
+                         {"step_tolerance", &o.eks.step_tolerance, Admits::Positive},
+                         {"relative_decrease_tolerance", &o.eks.relative_decrease_tolerance, Admits::Positive},
+                         {"progress_tolerance", &o.eks.progress_tolerance, Admits::NonNegative},
+                         {"relinearization_tolerance", &o.eks.relinearization_tolerance, Admits::NonNegative}});
       if (r_.has(n, "transition_curvature"))
         o.eks.transition_curvature = r_.boolean(n["transition_curvature"], k + ".transition_curvature");
       if (r_.has(n, "cost_curvature")) o.eks.cost_curvature = r_.boolean(n["cost_curvature"], k + ".cost_curvature");
@@ -836,9 +844,9 @@ class Builder {
         r_.fail(mp["name"], key + ".name", "'" + primitive.name + "' is defined twice");
       primitive.task = task(mp, key);
       r_.setEnclosing(mp);
-      if (r_.has(mp, "gain")) primitive.gain = r_.positive(mp["gain"], key + ".gain");
-      if (r_.has(mp, "tracking_gain")) primitive.tracking_gain = r_.positive(mp["tracking_gain"], key + ".tracking_gain");
-      if (r_.has(mp, "distance_scale")) primitive.distance_scale = r_.positive(mp["distance_scale"], key + ".distance_scale");
+      readNumbers(mp, key, {{"gain", &primitive.gain, Admits::Positive},
+                            {"tracking_gain", &primitive.tracking_gain, Admits::Positive},
+                            {"distance_scale", &primitive.distance_scale, Admits::Positive}});
       primitive.responsibility = conditions(mp["responsibility"], key + ".responsibility");
       mp_list.push_back(std::move(primitive));
     }
