@@ -5,22 +5,37 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
-#include "common/input_error.hpp"
 #include "common/stopwatch.hpp"
 #include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
 #include "motion/world_state.hpp"
 #include "plant/divergence.hpp"
+#include "run/run_recorder.hpp"
 #include "scenario/hand_sensor.hpp"
 
 namespace rhomp::run {
 
 namespace {
+
+/// The wall clock of a paced run: step k's work is due (k + 1) dt after the start.
+class Pacing {
+ public:
+  explicit Pacing(double dt) : dt_(dt), start_(std::chrono::steady_clock::now()) {}
+  /// How late step k's work ends [ms] (< 0: early); wait() then sleeps until its deadline.
+  double lateness(int k) {
+    deadline_ = start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>((k + 1) * dt_));
+    return millisecondsSince(deadline_);
+  }
+  void wait() const { std::this_thread::sleep_until(deadline_); }
+
+ private:
+  double dt_;
+  std::chrono::steady_clock::time_point start_, deadline_;
+};
 
 /// Smallest distance between limited joints and their limits.
 double jointLimitMargin(const robot::RobotModel& robot, const Eigen::VectorXd& q) {
@@ -44,14 +59,11 @@ double orderStatistic(std::vector<double> values, double fraction) {
 RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options, const std::string& out_dir) {
   const RunMode mode = options.mode;
   const robot::RobotModel& robot = *sc.robot;
-  const motion::MotionModel& motion = *sc.motion;
   const robot::CollisionModel& collision = *sc.collision;
   Controller controller(sc, {mode, options.realtime, options.observe});  // rho: plans the first block
   const horizon::RecedingHorizonScheduler* scheduler = controller.scheduler();
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  std::ofstream csv(out_dir + "/run.csv");
-  if (!csv) throw InputError(out_dir + ": cannot write run.csv there");
+  const bool has_prior = mode != RunMode::Reactive;  // the MP prediction beside the executed motion (Fig. 6)
+  RunRecorder csv(out_dir, sc, has_prior, options.realtime);
 
   const predict::SimulationState& state = controller.state();
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
@@ -60,29 +72,9 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   robot::CollisionData distances = collision.createData();
   scenario::HandSensor hand(sc);  // the scenario's human: the true hand and the tracker's samples
 
-  // Header: named columns (DESIGN: every output names its columns).
-  csv << "t";
-  for (const std::string& joint : robot.jointNames()) csv << ",q_" << joint;
-  for (const auto& mp : motion.mps()) csv << ",a_" << mp.name;
-  for (const auto& skill : motion.skills()) csv << ",a_skill_" << skill.name;
-  for (const auto& mp : motion.mps()) csv << ",g_" << mp.name;
-  for (const auto& neuron : motion.neurons())
-    csv << ",u_" << motion.skills()[neuron.parent].name << "_"
-        << (neuron.child.kind == motion::NodeRef::Kind::Mp ? motion.mps()[neuron.child.index].name
-                                                            : motion.skills()[neuron.child.index].name);
-  csv << ",risk,active_reaction";
-  for (const auto& object : collision.environment())
-    for (const char* field : {"_x", "_y", "_z", "_qw", "_qx", "_qy", "_qz"}) csv << "," << object.name << field;
-  csv << ",hand_tracked_x,hand_tracked_y,hand_tracked_z,min_distance,closest_pair,optimized,block_join,tracking_error,effort_ratio";
-  const bool has_prior = mode != RunMode::Reactive;  // the MP prediction beside the executed motion (Fig. 6)
-  if (has_prior)
-    for (const std::string& joint : robot.jointNames()) csv << ",prior_q_" << joint;
-  if (options.realtime) csv << ",lateness_ms";
-  csv << "\n";
-  csv << std::setprecision(6);
-
   RunSummary summary;
   summary.scenario = sc.name;
+  std::error_code ec;
   summary.scenario_file = std::filesystem::absolute(sc.file, ec).string();
   summary.mode = toString(mode);
   summary.plant = plant::toString(options.plant);
@@ -102,7 +94,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
                   new_velocity = velocity;
   int optimized_steps = 0, quiet_steps = 0, quiet_optimized_steps = 0;
   double tracking_square_sum = 0.0;
-  const auto wall_start = std::chrono::steady_clock::now();
+  Pacing pacing(sc.dt);
   for (int k = 0; k < planned_steps; ++k) {
     const double t = k * sc.dt;
     if (options.stop && options.stop->load()) {
@@ -209,38 +201,19 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
       summary.reactions.back().t_start = state.t;
     }
 
-    csv << state.t;
-    for (int i = 0; i < robot.dof(); ++i) csv << "," << state.q[i];
-    for (const double a : controller.signals().mp_activation) csv << "," << a;
-    for (const double a : controller.signals().skill_activation) csv << "," << a;
-    for (const double g : controller.signals().mp_g) csv << "," << g;
-    for (int e = 0; e < motion.numNeurons(); ++e) csv << "," << state.motion[e];
-    csv << "," << rho << "," << active;
-    for (const auto& pose : state.world.object_pose) {
-      const Eigen::Quaterniond rotation(pose.linear());
-      csv << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z() << ","
-          << rotation.w() << "," << rotation.x() << "," << rotation.y() << "," << rotation.z();
-    }
-    const Eigen::Vector3d tracked = controller.tracker().initialized() ? controller.tracker().position() : Eigen::Vector3d::Constant(NAN);
-    csv << "," << tracked.x() << "," << tracked.y() << "," << tracked.z() << "," << min_distance << ","
-        << (closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none")) << "," << (optimized ? 1 : 0) << ","
-        << (block_join ? 1 : 0) << "," << tracking_error << "," << plant->peakEffortRatio();
-    if (has_prior)
-      for (int i = 0; i < robot.dof(); ++i) csv << "," << (*prior_command)[i];
+    const std::string closest = closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none");
+    StepRecord record{rho, active, min_distance, closest, optimized, block_join, tracking_error, plant->peakEffortRatio(), prior_command,
+                      std::nullopt};
     if (options.realtime) {  // paced at dt: how late the step's work ended (< 0: early), then the wait
-      const auto deadline = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                             std::chrono::duration<double>((k + 1) * sc.dt));
-      const double lateness_ms = millisecondsSince(deadline);
-      csv << "," << lateness_ms << "\n";
-      lateness.push_back(lateness_ms);
-      if (lateness_ms > 0.0) {
+      record.lateness_ms = pacing.lateness(k);
+      lateness.push_back(*record.lateness_ms);
+      if (*record.lateness_ms > 0.0) {
         ++summary.realtime_overruns;
-        summary.realtime_max_lateness_ms = std::max(summary.realtime_max_lateness_ms, lateness_ms);
+        summary.realtime_max_lateness_ms = std::max(summary.realtime_max_lateness_ms, *record.lateness_ms);
       }
-      std::this_thread::sleep_until(deadline);
-    } else {
-      csv << "\n";
     }
+    csv.write(state, controller, record);
+    if (options.realtime) pacing.wait();
     if (summary.plant_diverged) {  // the rows so far stay, the run stops
       steps = k + 1;
       break;
