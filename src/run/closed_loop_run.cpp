@@ -46,6 +46,91 @@ double jointLimitMargin(const robot::RobotModel& robot, const Eigen::VectorXd& q
   return margin;
 }
 
+/// The run's task and safety figures, step by step (not timed): smoothness of the commands,
+/// tracking, exact distances below 0.2 m, limits, grasp and release of the tracked object.
+class RunMetrics {
+ public:
+  /// What one step's evaluation measured, for its row.
+  struct Step {
+    double min_distance = std::numeric_limits<double>::infinity();
+    int closest_pair = -1;
+    double tracking_error = 0.0;
+  };
+
+  RunMetrics(const scenario::Scenario& scenario, RunSummary& summary)
+      : sc_(scenario), summary_(summary), distances_(scenario.collision->createData()),
+        velocity_(Eigen::VectorXd::Zero(scenario.robot->dof())), new_velocity_(velocity_),
+        // Grasp and release times are those of the target's object (else the first graspable's).
+        tracked_object_(scenario.target ? scenario.target->object
+                                        : (scenario.simulator->graspables().empty() ? -1 : scenario.simulator->graspables().front().object)) {
+    summary.min_distance_m = std::numeric_limits<double>::infinity();
+    summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
+  }
+
+  /// Step k (at t) executed `command` after `previous_command` on `plant`; the state and
+  /// kinematics are the controller's after it measured the plant.
+  Step observe(int k, double t, const Eigen::VectorXd& command, const Eigen::VectorXd& previous_command, bool block_join,
+               bool optimized, bool disturbed, const plant::Plant& plant, const predict::SimulationState& state,
+               const robot::KinematicsData& kinematics) {
+    RunSummary& summary = summary_;
+    const robot::RobotModel& robot = *sc_.robot;
+    new_velocity_ = (command - previous_command) / sc_.dt;
+    Eigen::Index fastest_change = 0;
+    const double velocity_change = k > 0 ? (new_velocity_ - velocity_).cwiseAbs().maxCoeff(&fastest_change) : 0.0;
+    velocity_ = new_velocity_;
+    if (velocity_change > summary.max_joint_velocity_change)
+      summary.max_joint_velocity_change = velocity_change, summary.max_velocity_change_at = {robot.jointNames()[fastest_change], t};
+    if (block_join && velocity_change > summary.max_joint_velocity_jump)
+      summary.max_joint_velocity_jump = velocity_change, summary.max_velocity_jump_at = {robot.jointNames()[fastest_change], t};
+    Step step;
+    step.tracking_error = plant.trackingError();
+    summary.tracking_error_rad = std::max(summary.tracking_error_rad, step.tracking_error);
+    tracking_square_sum_ += step.tracking_error * step.tracking_error;
+    summary.peak_effort_ratio = std::max(summary.peak_effort_ratio, plant.peakEffortRatio());
+    summary.max_limit_violation_rad = std::max(summary.max_limit_violation_rad, plant.limitViolation());
+    optimized_steps_ += optimized;
+    if (!disturbed) ++quiet_steps_, quiet_optimized_steps_ += optimized;
+
+    const robot::CollisionModel& collision = *sc_.collision;
+    motion::placeObjects(state.world, distances_);
+    collision.calcDistances(kinematics, distances_, 0.2);
+    for (std::size_t p = 0; p < distances_.pair.size(); ++p) {
+      const robot::PairDistance& pair = distances_.pair[p];
+      if (pair.distance < step.min_distance) step.min_distance = pair.distance, step.closest_pair = static_cast<int>(p);
+    }
+    int margin_pairs = 0;
+    summary.nondifferentiable_pair_steps +=
+        collision.countApproximateHessians(kinematics, distances_, sc_.rmrc->collisionParams().margin, &margin_pairs);
+    summary.margin_pair_steps += margin_pairs;
+    summary.min_distance_m = std::min(summary.min_distance_m, step.min_distance);
+    summary.penetration_steps += step.min_distance < 0.0;
+    summary.min_joint_limit_margin_rad = std::min(summary.min_joint_limit_margin_rad, jointLimitMargin(robot, state.q));
+    if (tracked_object_ >= 0) {
+      if (state.world.grasped[tracked_object_] && summary.grasp_time_s < 0) summary.grasp_time_s = state.t;
+      if (!state.world.grasped[tracked_object_] && summary.grasp_time_s >= 0 && summary.release_time_s < 0)
+        summary.release_time_s = state.t;
+    }
+    return step;
+  }
+
+  /// The figures over the `steps` executed.
+  void finish(int steps) {
+    RunSummary& summary = summary_;
+    summary.optimized_fraction = steps > 0 ? static_cast<double>(optimized_steps_) / steps : 0.0;
+    summary.optimized_fraction_outside_disturbances = quiet_steps_ > 0 ? static_cast<double>(quiet_optimized_steps_) / quiet_steps_ : 0.0;
+    summary.tracking_error_rms_rad = steps > 0 ? std::sqrt(tracking_square_sum_ / steps) : 0.0;
+  }
+
+ private:
+  const scenario::Scenario& sc_;
+  RunSummary& summary_;
+  robot::CollisionData distances_;
+  Eigen::VectorXd velocity_, new_velocity_;
+  const int tracked_object_;
+  int optimized_steps_ = 0, quiet_steps_ = 0, quiet_optimized_steps_ = 0;
+  double tracking_square_sum_ = 0.0;
+};
+
 
 }  // namespace
 
@@ -69,7 +154,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   const std::unique_ptr<plant::Plant> plant = plant::makePlant(options.plant, robot, sc.plant);
   plant->reset(state.q);
   plant::DivergenceMonitor divergence(robot, sc.plant.divergence);
-  robot::CollisionData distances = collision.createData();
   scenario::HandSensor hand(sc);  // the scenario's human: the true hand and the tracker's samples
 
   RunSummary summary;
@@ -79,21 +163,14 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.mode = toString(mode);
   summary.plant = plant::toString(options.plant);
   summary.realtime = options.realtime;
-  summary.min_distance_m = std::numeric_limits<double>::infinity();
-  summary.min_joint_limit_margin_rad = std::numeric_limits<double>::infinity();
+  RunMetrics metrics(sc, summary);
   const int planned_steps = static_cast<int>(std::lround(sc.duration / sc.dt));
   int steps = planned_steps;  // fewer if the plant diverges
-  // Grasp and release times are those of the target's object (else the first graspable's).
-  const int tracked_object = sc.target ? sc.target->object
-                                       : (sc.simulator->graspables().empty() ? -1 : sc.simulator->graspables().front().object);
   std::vector<double> step_times, lateness;
   step_times.reserve(static_cast<std::size_t>(planned_steps));
   if (options.realtime) lateness.reserve(static_cast<std::size_t>(planned_steps));
   std::vector<int> reaction_step;  // per reaction: the control step it was detected at
-  Eigen::VectorXd command = state.q, previous_command = state.q, velocity = Eigen::VectorXd::Zero(robot.dof()),
-                  new_velocity = velocity;
-  int optimized_steps = 0, quiet_steps = 0, quiet_optimized_steps = 0;
-  double tracking_square_sum = 0.0;
+  Eigen::VectorXd command = state.q, previous_command = state.q;
   Pacing pacing(sc.dt);
   for (int k = 0; k < planned_steps; ++k) {
     const double t = k * sc.dt;
@@ -156,54 +233,18 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
     }
     controller.measure(plant->q());
 
-    // Evaluation (not timed): smoothness, tracking, exact distances below 0.2 m, limits, grasp
-    // events, reactions.
-    new_velocity = (command - previous_command) / sc.dt;
-    Eigen::Index fastest_change = 0;
-    const double velocity_change = k > 0 ? (new_velocity - velocity).cwiseAbs().maxCoeff(&fastest_change) : 0.0;
-    velocity = new_velocity;
-    if (velocity_change > summary.max_joint_velocity_change)
-      summary.max_joint_velocity_change = velocity_change, summary.max_velocity_change_at = {robot.jointNames()[fastest_change], t};
-    if (block_join && velocity_change > summary.max_joint_velocity_jump)
-      summary.max_joint_velocity_jump = velocity_change, summary.max_velocity_jump_at = {robot.jointNames()[fastest_change], t};
-    const double tracking_error = plant->trackingError();
-    summary.tracking_error_rad = std::max(summary.tracking_error_rad, tracking_error);
-    tracking_square_sum += tracking_error * tracking_error;
-    summary.peak_effort_ratio = std::max(summary.peak_effort_ratio, plant->peakEffortRatio());
-    summary.max_limit_violation_rad = std::max(summary.max_limit_violation_rad, plant->limitViolation());
-    optimized_steps += optimized;
-    if (!controller.disturbed()) ++quiet_steps, quiet_optimized_steps += optimized;
-
-    motion::placeObjects(state.world, distances);
-    const robot::KinematicsData& kinematics = controller.kinematics();  // at state.q
-    collision.calcDistances(kinematics, distances, 0.2);
-    double min_distance = std::numeric_limits<double>::infinity();
-    int closest_pair = -1;
-    for (std::size_t p = 0; p < distances.pair.size(); ++p) {
-      const robot::PairDistance& pair = distances.pair[p];
-      if (pair.distance < min_distance) min_distance = pair.distance, closest_pair = static_cast<int>(p);
-    }
-    int margin_pairs = 0;
-    summary.nondifferentiable_pair_steps +=
-        collision.countApproximateHessians(kinematics, distances, sc.rmrc->collisionParams().margin, &margin_pairs);
-    summary.margin_pair_steps += margin_pairs;
-    summary.min_distance_m = std::min(summary.min_distance_m, min_distance);
-    summary.penetration_steps += min_distance < 0.0;
-    summary.min_joint_limit_margin_rad = std::min(summary.min_joint_limit_margin_rad, jointLimitMargin(robot, state.q));
-    if (tracked_object >= 0) {
-      if (state.world.grasped[tracked_object] && summary.grasp_time_s < 0) summary.grasp_time_s = state.t;
-      if (!state.world.grasped[tracked_object] && summary.grasp_time_s >= 0 && summary.release_time_s < 0)
-        summary.release_time_s = state.t;
-    }
+    // Evaluation (not timed), then the reaction that started.
+    const RunMetrics::Step measured = metrics.observe(k, t, command, previous_command, block_join, optimized, controller.disturbed(),
+                                                      *plant, state, controller.kinematics());  // at state.q
     const std::string& active = controller.activeReaction();
     if (!summary.reactions.empty() && summary.reactions.back().t_start < 0 && active != "none") {
       summary.reactions.back().name = active;
       summary.reactions.back().t_start = state.t;
     }
 
-    const std::string closest = closest_pair >= 0 ? collision.pairName(closest_pair) : std::string("none");
-    StepRecord record{rho, active, min_distance, closest, optimized, block_join, tracking_error, plant->peakEffortRatio(), prior_command,
-                      std::nullopt};
+    const std::string closest = measured.closest_pair >= 0 ? collision.pairName(measured.closest_pair) : std::string("none");
+    StepRecord record{rho,        active,     measured.min_distance,     closest, optimized, block_join, measured.tracking_error,
+                      plant->peakEffortRatio(), prior_command, std::nullopt};
     if (options.realtime) {  // paced at dt: how late the step's work ended (< 0: early), then the wait
       record.lateness_ms = pacing.lateness(k);
       lateness.push_back(*record.lateness_ms);
@@ -229,9 +270,7 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.step_time_median_us = orderStatistic(step_times, 0.5);
   summary.step_time_p99_us = orderStatistic(step_times, 0.99);
   summary.realtime_lateness_p99_ms = orderStatistic(lateness, 0.99);
-  summary.optimized_fraction = steps > 0 ? static_cast<double>(optimized_steps) / steps : 0.0;
-  summary.optimized_fraction_outside_disturbances = quiet_steps > 0 ? static_cast<double>(quiet_optimized_steps) / quiet_steps : 0.0;
-  summary.tracking_error_rms_rad = steps > 0 ? std::sqrt(tracking_square_sum / steps) : 0.0;
+  metrics.finish(steps);
   if (scheduler) {
     for (const horizon::ExecutedBlock& b : scheduler->blocks())
       summary.blocks.push_back({b.start_step * sc.dt, b.reaction  ? "reaction"
