@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/percentile.hpp"
 #include "common/stopwatch.hpp"
 #include "horizon/block_planner.hpp"
 #include "horizon/receding_horizon.hpp"
@@ -134,12 +135,6 @@ class RunMetrics {
 
 }  // namespace
 
-double orderStatistic(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const std::size_t index = std::min(values.size() - 1, static_cast<std::size_t>(fraction * static_cast<double>(values.size())));
-  return values[index];
-}
 
 RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options, const std::string& out_dir) {
   const RunMode mode = options.mode;
@@ -267,9 +262,9 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
   summary.pruned_self_pairs = sc.collision->numPrunedPairs();
   summary.duration_s = steps * sc.dt;
   if (sc.target) summary.place_error_m = (state.world.object_pose[sc.target->object].translation() - sc.target->position).norm();
-  summary.step_time_median_us = orderStatistic(step_times, 0.5);
-  summary.step_time_p99_us = orderStatistic(step_times, 0.99);
-  summary.realtime_lateness_p99_ms = orderStatistic(lateness, 0.99);
+  summary.step_time_median_us = percentile(step_times, 0.5);
+  summary.step_time_p99_us = percentile(step_times, 0.99);
+  summary.realtime_lateness_p99_ms = percentile(lateness, 0.99);
   metrics.finish(steps);
   if (scheduler) {
     for (const horizon::ExecutedBlock& b : scheduler->blocks())
@@ -347,7 +342,7 @@ std::string summaryJson(const RunSummary& s) {
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};
   // Per-block values: how many, their median and max (null without blocks), all of them.
   auto distribution = [](const std::vector<double>& values) {
-    auto statistic = [&](double fraction) { return values.empty() ? Json(nullptr) : Json(orderStatistic(values, fraction)); };
+    auto statistic = [&](double fraction) { return values.empty() ? Json(nullptr) : Json(percentile(values, fraction)); };
     return Json{{"blocks", values.size()}, {"median_rad", statistic(0.5)}, {"max_rad", statistic(1.0)}, {"values_rad", values}};
   };
   if (!s.blocks.empty()) {
@@ -379,10 +374,10 @@ std::string summaryJson(const RunSummary& s) {
                         {"optimized_blocks", optimized},
                         {"optimizer_failures", failures},  // blocks whose optimizer threw: they executed their prediction
                         {"late_blocks", late},
-                        {"sweeps_median", orderStatistic(sweeps, 0.5)},
-                        {"optimization_ms_median", orderStatistic(times, 0.5)},
-                        {"optimization_ms_max", orderStatistic(times, 1.0)},
-                        {"relative_decrease_median", orderStatistic(decrease, 0.5)},
+                        {"sweeps_median", percentile(sweeps, 0.5)},
+                        {"optimization_ms_median", percentile(times, 0.5)},
+                        {"optimization_ms_max", percentile(times, 1.0)},
+                        {"relative_decrease_median", percentile(decrease, 0.5)},
                         {"intervention", {{"prior_touches_cost", distribution(intervention_touching)},
                                           {"prior_touches_no_cost", distribution(intervention_free)}}},
                         {"per_block", blocks}};

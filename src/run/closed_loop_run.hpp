@@ -132,10 +132,6 @@ struct RunSummary {
 /// Throws InputError if the mode cannot run the scenario (optimized: T_h > T_s; rho: T_h >= T_s + 2).
 RunSummary runClosedLoop(const scenario::Scenario& scenario, const RunOptions& options, const std::string& out_dir);
 
-/// The order statistic at `fraction` of a sample (its element at floor(fraction n), the last for
-/// 1; 0 if empty): the medians, p99 and maxima of summary.json and of summaryText.
-double orderStatistic(std::vector<double> values, double fraction);
-
 /// summary.json's content.
 std::string summaryJson(const RunSummary& summary);
 /// The same for a person, in about ten lines: task, reactions, collisions, limits, optimizer,

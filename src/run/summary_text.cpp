@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "run/closed_loop_run.hpp"
+#include "common/percentile.hpp"
 #include "common/report_format.hpp"
 
 namespace rhomp::run {
@@ -48,8 +49,9 @@ std::string summaryText(const RunSummary& s, double wall_s) {
     for (const BlockRecord& block : s.blocks)
       if (block.source == "optimized") ++optimized, times.push_back(block.optimization_ms);
     text += line("optimizer", format("%.0f of %.0f blocks optimized", optimized, static_cast<double>(s.blocks.size())) +
-                                  format(" (%.1f %% of the steps), optimization median %.1f ms, max %.1f ms", 100.0 * s.optimized_fraction,
-                                         orderStatistic(times, 0.5), orderStatistic(times, 1.0)));
+                                  format(" (%.1f %% of the steps)", 100.0 * s.optimized_fraction) +
+                                  (times.empty() ? std::string()
+                                                 : format(", optimization median %.1f ms, max %.1f ms", percentile(times, 0.5), percentile(times, 1.0))));
   }
   text += line("control", format("step median %.1f us, p99 %.1f us", s.step_time_median_us, s.step_time_p99_us));
   if (s.plant_diverged) text += line("plant", "DIVERGED: " + s.plant_divergence);
