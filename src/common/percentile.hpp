@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Percentiles of a sample, for the validation studies' statistics.
+/// Percentiles of a sample: every median, p90, p99 and maximum of rhomp's outputs (runs and studies).
 
 #include <algorithm>
 #include <cmath>
