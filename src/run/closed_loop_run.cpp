@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/json_number.hpp"
 #include "common/percentile.hpp"
 #include "common/stopwatch.hpp"
 #include "horizon/block_planner.hpp"
@@ -132,9 +133,7 @@ class RunMetrics {
   double tracking_square_sum_ = 0.0;
 };
 
-
 }  // namespace
-
 
 RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options, const std::string& out_dir) {
   const RunMode mode = options.mode;
@@ -290,7 +289,6 @@ RunSummary runClosedLoop(const scenario::Scenario& sc, const RunOptions& options
 
 std::string summaryJson(const RunSummary& s) {
   using Json = nlohmann::ordered_json;
-  const auto optional = [](double value) { return value >= 0 ? Json(value) : Json(nullptr); };
   Json out;
   out["scenario"] = s.scenario;
   out["scenario_file"] = s.scenario_file;
@@ -299,12 +297,15 @@ std::string summaryJson(const RunSummary& s) {
   out["clock"] = s.realtime ? "wall" : "simulated";
   out["duration_s"] = s.duration_s;
   out["steps"] = s.steps;
-  out["place_error_m"] = optional(s.place_error_m);
+  out["place_error_m"] = jsonNonNegativeOrNull(s.place_error_m);
   out["reactions"] = Json::array();
   Json latency = Json::array(), compute = Json::array();
   for (const Reaction& r : s.reactions) {
-    out["reactions"].push_back({{"name", r.name}, {"t_risk", r.t_risk}, {"t_start", optional(r.t_start)}, {"latency_ms", optional(r.latency_ms)}});
-    latency.push_back(optional(r.latency_ms));
+    out["reactions"].push_back({{"name", r.name},
+                                {"t_risk", r.t_risk},
+                                {"t_start", jsonNonNegativeOrNull(r.t_start)},
+                                {"latency_ms", jsonNonNegativeOrNull(r.latency_ms)}});
+    latency.push_back(jsonNonNegativeOrNull(r.latency_ms));
     compute.push_back(r.compute_ms);
   }
   out["reaction_latency_ms"] = latency;
@@ -312,7 +313,7 @@ std::string summaryJson(const RunSummary& s) {
   out["interruptions"] = s.interruptions;
   out["optimized_fraction"] = s.optimized_fraction;
   out["optimized_fraction_outside_disturbances"] = s.optimized_fraction_outside_disturbances;
-  out["max_joint_velocity_jump"] = optional(s.max_joint_velocity_jump);
+  out["max_joint_velocity_jump"] = jsonNonNegativeOrNull(s.max_joint_velocity_jump);
   if (s.max_joint_velocity_jump >= 0)
     out["max_joint_velocity_jump_at"] = {{"joint", s.max_velocity_jump_at.joint}, {"t", s.max_velocity_jump_at.t}};
   out["max_joint_velocity_change"] = s.max_joint_velocity_change;
@@ -337,8 +338,8 @@ std::string summaryJson(const RunSummary& s) {
   if (s.realtime)
     out["realtime"] = {{"overruns", s.realtime_overruns}, {"max_lateness_ms", s.realtime_max_lateness_ms},
                        {"lateness_p99_ms", s.realtime_lateness_p99_ms}};
-  out["grasp_time_s"] = optional(s.grasp_time_s);
-  out["release_time_s"] = optional(s.release_time_s);
+  out["grasp_time_s"] = jsonNonNegativeOrNull(s.grasp_time_s);
+  out["release_time_s"] = jsonNonNegativeOrNull(s.release_time_s);
   out["ode"] = {{"steps", s.ode_steps}, {"rhs_evaluations", s.ode_rhs_evaluations}, {"jacobian_evaluations", s.ode_jacobian_evaluations}};
   // Per-block values: how many, their median and max (null without blocks), all of them.
   auto distribution = [](const std::vector<double>& values) {

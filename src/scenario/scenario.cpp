@@ -81,7 +81,9 @@ class Builder {
       if (!r_.has(n, f.name)) continue;
       const YAML::Node v = n[f.name];
       const std::string where = k + "." + f.name;
-      *f.value = f.admits == Admits::Positive ? r_.positive(v, where) : f.admits == Admits::NonNegative ? r_.nonNegative(v, where) : r_.number(v, where);
+      *f.value = f.admits == Admits::Positive      ? r_.positive(v, where)
+                 : f.admits == Admits::NonNegative ? r_.nonNegative(v, where)
+                                                   : r_.number(v, where);
     }
   }
 

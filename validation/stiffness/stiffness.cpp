@@ -11,7 +11,6 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -19,16 +18,15 @@
 #include <thread>
 
 #include <Eigen/Eigenvalues>
-#include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
-#include "common/report_format.hpp"
 #include "common/stopwatch.hpp"
 #include "motion/neuron_stability.hpp"
 #include "scenario/scenario.hpp"
 #include "stiffness/replay.hpp"
+#include "stiffness/stiffness_report.hpp"
 
 namespace rhomp::validation {
 namespace {
@@ -46,8 +44,6 @@ struct IntegratorSpec {
   bool isExplicit() const { return settings.method == ode::Method::ExplicitEuler || settings.method == ode::Method::Rk4; }
 };
 
-/// `digits` significant digits, "-" for NaN.
-std::string shortNumber(double value, int digits = 3) { return std::isnan(value) ? "-" : number(value, digits); }
 
 std::vector<IntegratorSpec> integratorsOf(const StiffnessOptions& options) {
   std::vector<IntegratorSpec> list;
@@ -366,251 +362,177 @@ void runJobs(std::size_t count, int threads, const std::function<std::string(std
   if (error) std::rethrow_exception(error);
 }
 
-// ---- output ------------------------------------------------------------------------------------
 
-void writeCells(const std::string& path, const std::vector<StiffnessCell>& cells) {
-  std::ofstream out(path);
-  if (!out) throw InputError("cannot write '" + path + "'");
-  out << std::setprecision(8);
-  out << "system,tau_s,kappa,stimulus,integrator,status,accurate,error_max,activation_error_max,final_error,completed_steps,"
-         "control_steps,steps,rhs_evaluations,jacobian_evaluations,time_ms,step_limit_s,eigen_step_limit_s,reason\n";
-  for (const StiffnessCell& c : cells) {
-    std::string reason = "\"";
-    for (const char ch : c.reason) reason += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-    reason += "\"";
-    out << c.system << ',' << c.tau << ',' << c.kappa << ',' << c.stimulus << ',' << c.integrator << ',' << c.status << ','
-        << (c.accurate ? 1 : 0) << ',' << c.error_max << ',' << c.activation_error_max << ',' << c.final_error << ',' << c.completed_steps
-        << ',' << c.control_steps << ',' << c.steps << ',' << c.rhs_evaluations << ',' << c.jacobian_evaluations << ',' << c.time_ms << ','
-        << c.step_limit << ',' << c.eigen_step_limit << ',' << reason << '\n';
+bool wants(const StiffnessOptions& options, const char* system) {
+  return std::find(options.systems.begin(), options.systems.end(), system) != options.systems.end();
+}
+
+/// The neuron of eq. 4 alone over tau x kappa x stimulus: its cells and stability boundaries.
+void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>& integrators, const StiffnessOptions& options,
+                 StiffnessSummary& summary, std::ostream& progress) {
+  const motion::NeuronParams base = sc.motion->params();
+  const int phase = static_cast<int>(std::lround(kNeuronPhase / sc.dt));
+  const std::vector<int> hold_ends{phase, 2 * phase};
+  const std::vector<double>& taus = summary.tau_grid_neuron;
+  for (const double kappa : summary.kappa_grid) {
+    const auto started = std::chrono::steady_clock::now();
+    int bounded_explicit = 0, explicit_cells = 0;
+    for (const double stimulus : summary.stimulus_grid) {
+      // per explicit integrator: measured bounded flags and predicted stable flags over tau
+      std::vector<std::vector<bool>> measured(integrators.size()), predicted(integrators.size()), accurate(integrators.size());
+      double visited_rate_tau = 0.0;  // max |F'(u*)| over the visited fixed points (tau-free)
+      for (const double tau : taus) {
+        motion::NeuronParams params = base;
+        params.tau = tau;
+        params.kappa = kappa;
+        const Replay reference = integrateNeuron(params, stimulus, phase, sc.dt, referenceSettings(), kInf);
+        if (reference.failed)
+          throw ode::IntegrationError("stiffness: the reference failed for the neuron at tau " + shortNumber(tau) + ", kappa " +
+                                      shortNumber(kappa) + ": " + reference.message);
+        // The fixed points the reference settles at (nearest stable one at the end of each phase).
+        double rate = 0.0;
+        for (const int j : hold_ends) {
+          const double s = j == phase ? stimulus : -stimulus;
+          double nearest = kInf;
+          double slope = 0.0;
+          for (const motion::NeuronFixedPoint& point : motion::neuronFixedPoints(params, s))
+            if (point.stable() && std::abs(point.u - reference.state(0, j)) < nearest)
+              nearest = std::abs(point.u - reference.state(0, j)), slope = -point.eigenvalue * tau;
+          rate = std::max(rate, slope);
+        }
+        visited_rate_tau = std::max(visited_rate_tau, rate);
+        const double bound = divergenceBound(reference);
+        for (std::size_t m = 0; m < integrators.size(); ++m) {
+          const IntegratorSpec& spec = integrators[m];
+          const Replay run = integrateNeuron(params, stimulus, phase, sc.dt, spec.settings, bound);
+          StiffnessCell cell;
+          cell.system = "neuron";
+          cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
+          cell.integrator = spec.label;
+          measure(cell, run, reference, hold_ends, bound, options.activation_tolerance);
+          cell.step_limit = spec.isExplicit() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
+          cell.eigen_step_limit = kNaN;
+          if (spec.isExplicit()) {
+            measured[m].push_back(cell.status == "bounded");
+            predicted[m].push_back(cell.step_limit >= sc.dt);
+            accurate[m].push_back(cell.accurate);
+            ++explicit_cells, bounded_explicit += cell.status == "bounded";
+          }
+          summary.cells.push_back(cell);
+        }
+      }
+      for (std::size_t m = 0; m < integrators.size(); ++m) {
+        if (!integrators[m].isExplicit()) continue;
+        StabilityBoundary b;
+        b.system = "neuron";
+        b.integrator = integrators[m].label;
+        b.kappa = kappa, b.stimulus = stimulus;
+        b.predicted_tau = sc.dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
+        b.predicted_cell = firstOfTail(predicted[m]);
+        b.measured_cell = firstOfTail(measured[m]);
+        b.measured_tau = cellTau(taus, b.measured_cell);
+        b.accurate_tau = cellTau(taus, firstOfTail(accurate[m]));
+        b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
+        summary.boundaries.push_back(b);
+      }
+    }
+    progress << "stiffness: neuron kappa " << shortNumber(kappa) << ": " << taus.size() * summary.stimulus_grid.size() << " cells x "
+             << integrators.size() << " integrators, explicit bounded in " << bounded_explicit << "/" << explicit_cells << " ("
+             << shortNumber(secondsSince(started), 2) << " s)\n";
   }
 }
 
-double cellTau(const std::vector<double>& grid, int cell) { return cell >= 0 && cell < static_cast<int>(grid.size()) ? grid[cell] : kNaN; }
-
-void writeBoundaries(const std::string& path, const StiffnessSummary& summary) {
-  std::ofstream out(path);
-  if (!out) throw InputError("cannot write '" + path + "'");
-  out << std::setprecision(8);
-  out << "system,integrator,kappa,stimulus,predicted_tau_s,predicted_cell_tau_s,eigen_cell_tau_s,measured_tau_s,predicted_cell,eigen_cell,"
-         "measured_cell,accurate_tau_s,agrees,eigen_agrees\n";
-  for (const StabilityBoundary& b : summary.boundaries) {
-    const std::vector<double>& grid = b.system == "neuron" ? summary.tau_grid_neuron : summary.tau_grid_replay;
-    out << b.system << ',' << b.integrator << ',' << b.kappa << ',' << b.stimulus << ',' << b.predicted_tau << ','
-        << cellTau(grid, b.predicted_cell) << ',' << cellTau(grid, b.eigen_cell) << ',' << b.measured_tau << ',' << b.predicted_cell << ','
-        << b.eigen_cell << ',' << b.measured_cell << ',' << b.accurate_tau << ',' << (b.agrees ? 1 : 0) << ','
-        << (b.system == "neuron" ? std::string("") : std::to_string(b.eigen_agrees ? 1 : 0)) << '\n';
-  }
-}
-
-std::string milliseconds(double seconds) { return shortNumber(1e3 * seconds) + " ms"; }
-
-}  // namespace
-
-void StiffnessOptions::validate() const {
-  if (scenario.empty()) throw InputError("a scenario file is required");
-  if (grid != "full" && grid != "small") throw InputError("--grid must be 'full' or 'small', got '" + grid + "'");
-  if (systems.empty()) throw InputError("--systems: name at least one of neuron, network, hierarchy");
-  for (const std::string& s : systems)
-    if (s != "neuron" && s != "network" && s != "hierarchy")
-      throw InputError("--systems: unknown system '" + s + "' (neuron, network, hierarchy)");
-  if (!(duration >= 0.0)) throw InputError("--duration must be non-negative, got " + std::to_string(duration));
-  if (tolerances.empty()) throw InputError("--tolerances: give at least one CVODE relative tolerance");
-  for (const double t : tolerances)
-    if (!(t > 0.0 && t < 0.1)) throw InputError("--tolerances: each must lie in (0, 0.1), got " + shortNumber(t));
-  if (!(activation_tolerance > 0.0))
-    throw InputError("--activation-tolerance must be positive, got " + std::to_string(activation_tolerance));
-  if (threads < 1) throw InputError("--threads must be at least 1, got " + std::to_string(threads));
-}
-
-StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream& progress) {
-  options.validate();
-  const auto study_start = std::chrono::steady_clock::now();
-  const scenario::Scenario sc = scenario::loadScenario(options.scenario);
+/// The network and hierarchy replays of the recorded run over tau x kappa: their cells, the
+/// spectra (spectrum.csv, spectrum_grid.csv in `out`) and the stability boundaries.
+void sweepReplays(const scenario::Scenario& sc, const std::vector<IntegratorSpec>& integrators, const StiffnessOptions& options,
+                  const std::vector<double>& replay_kappas, const std::string& out, StiffnessSummary& summary, std::ostream& progress) {
   const motion::MotionModel& model = *sc.motion;
   const motion::NeuronParams base = model.params();
-  const bool small = options.grid == "small";
-  auto wanted = [&](const char* system) { return std::find(options.systems.begin(), options.systems.end(), system) != options.systems.end(); };
-
-  StiffnessSummary summary;
-  summary.scenario = sc.name;
-  summary.dt = sc.dt;
-  summary.tau = base.tau;
-  summary.kappa = base.kappa;
-  const std::string out = options.out.empty() ? "results/" + sc.name + "/stiffness" : options.out;
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
-  summary.out = out;
-
-  // Grids. The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau:
-  // the scenario's tau times powers of 2 (the scenario's cell is on the grid).
-  summary.tau_grid_neuron = small ? geometric(0.004, std::sqrt(2.0), 11) : geometric(0.002, std::pow(250.0, 1.0 / 16.0), 17);
-  summary.kappa_grid = small ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 0.1, 0.3, 1.0, 3.0, 10.0};
-  summary.stimulus_grid = small ? std::vector<double>{2.5} : std::vector<double>{1.2, 2.5, 5.0};
-  summary.tau_grid_replay = small ? geometric(base.tau / 16.0, 2.0, 5) : geometric(base.tau / 64.0, 2.0, 8);
-  std::vector<double> replay_kappas = small ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.3, 1.0, 3.0};
-  if (std::find(replay_kappas.begin(), replay_kappas.end(), base.kappa) == replay_kappas.end()) replay_kappas.push_back(base.kappa);
-  std::sort(replay_kappas.begin(), replay_kappas.end());
-  const std::vector<IntegratorSpec> integrators = integratorsOf(options);
-
-  // ---- neuron ----
-  if (wanted("neuron")) {
-    const int phase = static_cast<int>(std::lround(kNeuronPhase / sc.dt));
-    const std::vector<int> hold_ends{phase, 2 * phase};
-    const std::vector<double>& taus = summary.tau_grid_neuron;
-    for (const double kappa : summary.kappa_grid) {
-      const auto started = std::chrono::steady_clock::now();
-      int bounded_explicit = 0, explicit_cells = 0;
-      for (const double stimulus : summary.stimulus_grid) {
-        // per explicit integrator: measured bounded flags and predicted stable flags over tau
-        std::vector<std::vector<bool>> measured(integrators.size()), predicted(integrators.size()), accurate(integrators.size());
-        double visited_rate_tau = 0.0;  // max |F'(u*)| over the visited fixed points (tau-free)
-        for (const double tau : taus) {
-          motion::NeuronParams params = base;
-          params.tau = tau;
-          params.kappa = kappa;
-          const Replay reference = integrateNeuron(params, stimulus, phase, sc.dt, referenceSettings(), kInf);
-          if (reference.failed)
-            throw ode::IntegrationError("stiffness: the reference failed for the neuron at tau " + shortNumber(tau) + ", kappa " +
-                                        shortNumber(kappa) + ": " + reference.message);
-          // The fixed points the reference settles at (nearest stable one at the end of each phase).
-          double rate = 0.0;
-          for (const int j : hold_ends) {
-            const double s = j == phase ? stimulus : -stimulus;
-            double nearest = kInf;
-            double slope = 0.0;
-            for (const motion::NeuronFixedPoint& point : motion::neuronFixedPoints(params, s))
-              if (point.stable() && std::abs(point.u - reference.state(0, j)) < nearest)
-                nearest = std::abs(point.u - reference.state(0, j)), slope = -point.eigenvalue * tau;
-            rate = std::max(rate, slope);
-          }
-          visited_rate_tau = std::max(visited_rate_tau, rate);
-          const double bound = divergenceBound(reference);
-          for (std::size_t m = 0; m < integrators.size(); ++m) {
-            const IntegratorSpec& spec = integrators[m];
-            const Replay run = integrateNeuron(params, stimulus, phase, sc.dt, spec.settings, bound);
-            StiffnessCell cell;
-            cell.system = "neuron";
-            cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
-            cell.integrator = spec.label;
-            measure(cell, run, reference, hold_ends, bound, options.activation_tolerance);
-            cell.step_limit = spec.isExplicit() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
-            cell.eigen_step_limit = kNaN;
-            if (spec.isExplicit()) {
-              measured[m].push_back(cell.status == "bounded");
-              predicted[m].push_back(cell.step_limit >= sc.dt);
-              accurate[m].push_back(cell.accurate);
-              ++explicit_cells, bounded_explicit += cell.status == "bounded";
-            }
-            summary.cells.push_back(cell);
-          }
-        }
-        for (std::size_t m = 0; m < integrators.size(); ++m) {
-          if (!integrators[m].isExplicit()) continue;
-          StabilityBoundary b;
-          b.system = "neuron";
-          b.integrator = integrators[m].label;
-          b.kappa = kappa, b.stimulus = stimulus;
-          b.predicted_tau = sc.dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
-          b.predicted_cell = firstOfTail(predicted[m]);
-          b.measured_cell = firstOfTail(measured[m]);
-          b.measured_tau = cellTau(taus, b.measured_cell);
-          b.accurate_tau = cellTau(taus, firstOfTail(accurate[m]));
-          b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
-          summary.boundaries.push_back(b);
-        }
+  const double duration = options.duration > 0.0 ? options.duration : sc.duration;
+  const int steps = std::max(1, static_cast<int>(std::lround(duration / sc.dt)));
+  const auto started = std::chrono::steady_clock::now();
+  const KinematicRecord record = recordKinematicRun(sc, steps);
+  summary.replay_steps = steps;
+  progress << "stiffness: recorded " << steps << " control steps of the reactive kinematic run ("
+           << shortNumber(secondsSince(started), 2) << " s)\n";
+  std::vector<std::pair<std::string, std::unique_ptr<motion::MotionModel>>> systems;
+  if (wants(options, "network")) {
+    summary.network_skill = options.network_skill.empty() ? defaultNetworkSkill(model) : options.network_skill;
+    if (summary.network_skill.empty()) throw InputError(sc.file + ": no skill drives only MPs; name one with --network-skill");
+    systems.emplace_back("network", subNetwork(model, summary.network_skill));
+  }
+  if (wants(options, "hierarchy")) systems.emplace_back("hierarchy", withNeuronParams(model, base));
+  const std::vector<double>& taus = summary.tau_grid_replay;
+  std::vector<ReplayJob> jobs;
+  for (const auto& [system, system_model] : systems)
+    for (const double kappa : replay_kappas)
+      for (const double tau : taus) {
+        ReplayJob job{system, system_model.get(), tau, kappa};
+        job.own = std::abs(tau - base.tau) < 1e-12 * base.tau && kappa == base.kappa;
+        jobs.push_back(job);
       }
-      progress << "stiffness: neuron kappa " << shortNumber(kappa) << ": " << taus.size() * summary.stimulus_grid.size() << " cells x "
-               << integrators.size() << " integrators, explicit bounded in " << bounded_explicit << "/" << explicit_cells << " ("
-               << shortNumber(secondsSince(started), 2) << " s)\n";
+  std::vector<ReplayOutcome> outcomes(jobs.size());
+  runJobs(jobs.size(), options.threads, [&](std::size_t i) {
+    outcomes[i] = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
+    return "stiffness: " + jobs[i].system + " tau " + shortNumber(jobs[i].tau) + " kappa " + shortNumber(jobs[i].kappa) + ":" + outcomes[i].line;
+  }, progress);
+
+  std::ofstream spectrum(out + "/spectrum.csv");
+  if (!spectrum) throw InputError("cannot write '" + out + "/spectrum.csv'");
+  spectrum << "system,t_s,max_abs_real,min_abs_real,stiffness_ratio,max_abs,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    ReplayOutcome& outcome = outcomes[i];
+    summary.cells.insert(summary.cells.end(), outcome.cells.begin(), outcome.cells.end());
+    summary.reference_fallbacks += outcome.reference_fallback;
+    if (outcome.check) summary.reference_checks.push_back(*outcome.check);
+    summary.spectrum_grid.push_back(outcome.spectrum);
+    if (jobs[i].own) {
+      summary.spectra.push_back(outcome.spectrum);
+      spectrum << outcome.spectrum_rows;
     }
   }
-
-  // ---- replays: network and hierarchy ----
-  if (wanted("network") || wanted("hierarchy")) {
-    const double duration = options.duration > 0.0 ? options.duration : sc.duration;
-    const int steps = std::max(1, static_cast<int>(std::lround(duration / sc.dt)));
-    const auto started = std::chrono::steady_clock::now();
-    const KinematicRecord record = recordKinematicRun(sc, steps);
-    summary.replay_steps = steps;
-    progress << "stiffness: recorded " << steps << " control steps of the reactive kinematic run ("
-             << shortNumber(secondsSince(started), 2) << " s)\n";
-    std::vector<std::pair<std::string, std::unique_ptr<motion::MotionModel>>> systems;
-    if (wanted("network")) {
-      summary.network_skill = options.network_skill.empty() ? defaultNetworkSkill(model) : options.network_skill;
-      if (summary.network_skill.empty()) throw InputError(sc.file + ": no skill drives only MPs; name one with --network-skill");
-      systems.emplace_back("network", subNetwork(model, summary.network_skill));
-    }
-    if (wanted("hierarchy")) systems.emplace_back("hierarchy", withNeuronParams(model, base));
-    const std::vector<double>& taus = summary.tau_grid_replay;
-    std::vector<ReplayJob> jobs;
-    for (const auto& [system, system_model] : systems)
-      for (const double kappa : replay_kappas)
-        for (const double tau : taus) {
-          ReplayJob job{system, system_model.get(), tau, kappa};
-          job.own = std::abs(tau - base.tau) < 1e-12 * base.tau && kappa == base.kappa;
-          jobs.push_back(job);
-        }
-    std::vector<ReplayOutcome> outcomes(jobs.size());
-    runJobs(jobs.size(), options.threads, [&](std::size_t i) {
-      outcomes[i] = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
-      return "stiffness: " + jobs[i].system + " tau " + shortNumber(jobs[i].tau) + " kappa " + shortNumber(jobs[i].kappa) + ":" + outcomes[i].line;
-    }, progress);
-
-    std::ofstream spectrum(out + "/spectrum.csv");
-    if (!spectrum) throw InputError("cannot write '" + out + "/spectrum.csv'");
-    spectrum << "system,t_s,max_abs_real,min_abs_real,stiffness_ratio,max_abs,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-      ReplayOutcome& outcome = outcomes[i];
-      summary.cells.insert(summary.cells.end(), outcome.cells.begin(), outcome.cells.end());
-      summary.reference_fallbacks += outcome.reference_fallback;
-      if (outcome.check) summary.reference_checks.push_back(*outcome.check);
-      summary.spectrum_grid.push_back(outcome.spectrum);
-      if (jobs[i].own) {
-        summary.spectra.push_back(outcome.spectrum);
-        spectrum << outcome.spectrum_rows;
+  // Boundaries over tau per system, kappa and explicit integrator.
+  for (const auto& [system, system_model] : systems)
+    for (const double kappa : replay_kappas)
+      for (std::size_t m = 0; m < integrators.size(); ++m) {
+        if (!integrators[m].isExplicit()) continue;
+        std::vector<bool> measured, predicted, eigen, accurate;
+        for (const StiffnessCell& c : summary.cells)
+          if (c.system == system && c.kappa == kappa && c.integrator == integrators[m].label) {
+            measured.push_back(c.status == "bounded");
+            predicted.push_back(c.step_limit >= sc.dt);
+            eigen.push_back(c.eigen_step_limit >= sc.dt);
+            accurate.push_back(c.accurate);
+          }
+        StabilityBoundary b;
+        b.system = system;
+        b.integrator = integrators[m].label;
+        b.kappa = kappa;
+        b.predicted_cell = firstOfTail(predicted);
+        b.predicted_tau = cellTau(taus, b.predicted_cell);
+        b.eigen_cell = firstOfTail(eigen);
+        b.measured_cell = firstOfTail(measured);
+        b.measured_tau = cellTau(taus, b.measured_cell);
+        b.accurate_tau = cellTau(taus, firstOfTail(accurate));
+        b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
+        b.eigen_agrees = std::abs(b.eigen_cell - b.measured_cell) <= 1;
+        summary.boundaries.push_back(b);
       }
-    }
-    // Boundaries over tau per system, kappa and explicit integrator.
-    for (const auto& [system, system_model] : systems)
-      for (const double kappa : replay_kappas)
-        for (std::size_t m = 0; m < integrators.size(); ++m) {
-          if (!integrators[m].isExplicit()) continue;
-          std::vector<bool> measured, predicted, eigen, accurate;
-          for (const StiffnessCell& c : summary.cells)
-            if (c.system == system && c.kappa == kappa && c.integrator == integrators[m].label) {
-              measured.push_back(c.status == "bounded");
-              predicted.push_back(c.step_limit >= sc.dt);
-              eigen.push_back(c.eigen_step_limit >= sc.dt);
-              accurate.push_back(c.accurate);
-            }
-          StabilityBoundary b;
-          b.system = system;
-          b.integrator = integrators[m].label;
-          b.kappa = kappa;
-          b.predicted_cell = firstOfTail(predicted);
-          b.predicted_tau = cellTau(taus, b.predicted_cell);
-          b.eigen_cell = firstOfTail(eigen);
-          b.measured_cell = firstOfTail(measured);
-          b.measured_tau = cellTau(taus, b.measured_cell);
-          b.accurate_tau = cellTau(taus, firstOfTail(accurate));
-          b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
-          b.eigen_agrees = std::abs(b.eigen_cell - b.measured_cell) <= 1;
-          summary.boundaries.push_back(b);
-        }
-    std::ofstream grid(out + "/spectrum_grid.csv");
-    if (!grid) throw InputError("cannot write '" + out + "/spectrum_grid.csv'");
-    grid << std::setprecision(8);
-    grid << "system,tau_s,kappa,dimension,samples,stiffness_ratio_min,stiffness_ratio_median,stiffness_ratio_p90,stiffness_ratio_max,"
-            "max_abs_eigenvalue,slowest_rate,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
-    for (const SpectrumStats& x : summary.spectrum_grid)
-      grid << x.system << ',' << x.tau << ',' << x.kappa << ',' << x.dimension << ',' << x.samples << ',' << x.ratio_min << ','
-           << x.ratio_median << ',' << x.ratio_p90 << ',' << x.ratio_max << ',' << x.rate_max << ',' << x.slowest_rate << ','
-           << x.max_positive_real << ',' << x.euler_step_limit << ',' << x.rk4_step_limit << '\n';
-  }
+  std::ofstream grid(out + "/spectrum_grid.csv");
+  if (!grid) throw InputError("cannot write '" + out + "/spectrum_grid.csv'");
+  grid << std::setprecision(8);
+  grid << "system,tau_s,kappa,dimension,samples,stiffness_ratio_min,stiffness_ratio_median,stiffness_ratio_p90,stiffness_ratio_max,"
+          "max_abs_eigenvalue,slowest_rate,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
+  for (const SpectrumStats& x : summary.spectrum_grid)
+    grid << x.system << ',' << x.tau << ',' << x.kappa << ',' << x.dimension << ',' << x.samples << ',' << x.ratio_min << ','
+         << x.ratio_median << ',' << x.ratio_p90 << ',' << x.ratio_max << ',' << x.rate_max << ',' << x.slowest_rate << ','
+         << x.max_positive_real << ',' << x.euler_step_limit << ',' << x.rk4_step_limit << '\n';
+}
 
-  // ---- recommendation: at the scenario's tau and kappa, of the widest replayed system ----
-  const std::string basis = wanted("hierarchy") ? "hierarchy" : wanted("network") ? "network" : "";
+/// The recommendation: at the scenario's tau and kappa, of the widest replayed system.
+void recommend(const scenario::Scenario& sc, const StiffnessOptions& options, StiffnessSummary& summary) {
+  const motion::NeuronParams base = sc.motion->params();
+  const std::string basis = wants(options, "hierarchy") ? "hierarchy" : wants(options, "network") ? "network" : "";
   if (!basis.empty()) {
     const StiffnessCell* best = nullptr;
     double best_margin = 0.0;
@@ -650,191 +572,65 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
     }
   }
 
+}
+
+}  // namespace
+
+void StiffnessOptions::validate() const {
+  if (scenario.empty()) throw InputError("a scenario file is required");
+  if (grid != "full" && grid != "small") throw InputError("--grid must be 'full' or 'small', got '" + grid + "'");
+  if (systems.empty()) throw InputError("--systems: name at least one of neuron, network, hierarchy");
+  for (const std::string& s : systems)
+    if (s != "neuron" && s != "network" && s != "hierarchy")
+      throw InputError("--systems: unknown system '" + s + "' (neuron, network, hierarchy)");
+  if (!(duration >= 0.0)) throw InputError("--duration must be non-negative, got " + std::to_string(duration));
+  if (tolerances.empty()) throw InputError("--tolerances: give at least one CVODE relative tolerance");
+  for (const double t : tolerances)
+    if (!(t > 0.0 && t < 0.1)) throw InputError("--tolerances: each must lie in (0, 0.1), got " + shortNumber(t));
+  if (!(activation_tolerance > 0.0))
+    throw InputError("--activation-tolerance must be positive, got " + std::to_string(activation_tolerance));
+  if (threads < 1) throw InputError("--threads must be at least 1, got " + std::to_string(threads));
+}
+
+StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream& progress) {
+  options.validate();
+  const auto study_start = std::chrono::steady_clock::now();
+  const scenario::Scenario sc = scenario::loadScenario(options.scenario);
+  const motion::NeuronParams base = sc.motion->params();
+  const bool small = options.grid == "small";
+
+  StiffnessSummary summary;
+  summary.scenario = sc.name;
+  summary.dt = sc.dt;
+  summary.tau = base.tau;
+  summary.kappa = base.kappa;
+  const std::string out = options.out.empty() ? "results/" + sc.name + "/stiffness" : options.out;
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+  summary.out = out;
+
+  // Grids. The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau:
+  // the scenario's tau times powers of 2 (the scenario's cell is on the grid).
+  summary.tau_grid_neuron = small ? geometric(0.004, std::sqrt(2.0), 11) : geometric(0.002, std::pow(250.0, 1.0 / 16.0), 17);
+  summary.kappa_grid = small ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 0.1, 0.3, 1.0, 3.0, 10.0};
+  summary.stimulus_grid = small ? std::vector<double>{2.5} : std::vector<double>{1.2, 2.5, 5.0};
+  summary.tau_grid_replay = small ? geometric(base.tau / 16.0, 2.0, 5) : geometric(base.tau / 64.0, 2.0, 8);
+  std::vector<double> replay_kappas = small ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.3, 1.0, 3.0};
+  if (std::find(replay_kappas.begin(), replay_kappas.end(), base.kappa) == replay_kappas.end()) replay_kappas.push_back(base.kappa);
+  std::sort(replay_kappas.begin(), replay_kappas.end());
+  const std::vector<IntegratorSpec> integrators = integratorsOf(options);
+
+  if (wants(options, "neuron")) sweepNeuron(sc, integrators, options, summary, progress);
+  if (wants(options, "network") || wants(options, "hierarchy")) sweepReplays(sc, integrators, options, replay_kappas, out, summary, progress);
+  recommend(sc, options, summary);
+
   summary.run_time_s = secondsSince(study_start);
   writeCells(out + "/cells.csv", summary.cells);
   writeBoundaries(out + "/boundaries.csv", summary);
   std::ofstream(out + "/summary.json") << summaryJson(summary) << "\n";
   std::ofstream(out + "/summary.md") << summaryMarkdown(summary);
   return summary;
-}
-
-namespace {
-
-nlohmann::json number(double value) {
-  if (std::isnan(value)) return nullptr;
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  return value;
-}
-
-}  // namespace
-
-std::string summaryJson(const StiffnessSummary& s) {
-  nlohmann::json j;
-  j["scenario"] = s.scenario;
-  j["dt_s"] = s.dt;
-  j["tau_s"] = s.tau;
-  j["kappa"] = s.kappa;
-  j["network_skill"] = s.network_skill;
-  j["replay_steps"] = s.replay_steps;
-  j["tau_grid_neuron_s"] = s.tau_grid_neuron;
-  j["tau_grid_replay_s"] = s.tau_grid_replay;
-  j["kappa_grid"] = s.kappa_grid;
-  j["stimulus_grid"] = s.stimulus_grid;
-  j["cells"] = s.cells.size();
-  std::map<std::string, int> status;
-  for (const StiffnessCell& c : s.cells) ++status[c.system + "/" + c.status];
-  j["status_counts"] = status;
-  int agree = 0, neuron = 0, neuron_agree = 0, eigen_agree = 0;
-  j["boundaries"] = nlohmann::json::array();
-  for (const StabilityBoundary& b : s.boundaries) {
-    agree += b.agrees;
-    eigen_agree += b.system != "neuron" && b.eigen_agrees;
-    if (b.system == "neuron") ++neuron, neuron_agree += b.agrees;
-    const std::vector<double>& grid = b.system == "neuron" ? s.tau_grid_neuron : s.tau_grid_replay;
-    j["boundaries"].push_back({{"system", b.system}, {"integrator", b.integrator}, {"kappa", b.kappa}, {"stimulus", b.stimulus},
-                               {"predicted_tau_s", number(b.predicted_tau)}, {"predicted_cell_tau_s", number(cellTau(grid, b.predicted_cell))},
-                               {"eigen_cell_tau_s", number(cellTau(grid, b.eigen_cell))}, {"measured_tau_s", number(b.measured_tau)},
-                               {"accurate_tau_s", number(b.accurate_tau)}, {"agrees_within_one_cell", b.agrees},
-                               {"eigen_agrees_within_one_cell", b.system == "neuron" ? nlohmann::json(nullptr) : nlohmann::json(b.eigen_agrees)}});
-  }
-  j["boundaries_agreeing"] = agree;
-  j["replay_boundaries_agreeing_with_eigenvalues"] = eigen_agree;
-  j["neuron_boundaries"] = neuron;
-  j["neuron_boundaries_agreeing"] = neuron_agree;
-  j["spectra"] = nlohmann::json::array();
-  for (const SpectrumStats& x : s.spectra)
-    j["spectra"].push_back({{"system", x.system}, {"dimension", x.dimension}, {"samples", x.samples}, {"stiffness_ratio_min", number(x.ratio_min)},
-                            {"stiffness_ratio_median", number(x.ratio_median)}, {"stiffness_ratio_p90", number(x.ratio_p90)},
-                            {"stiffness_ratio_max", number(x.ratio_max)}, {"max_abs_eigenvalue", number(x.rate_max)},
-                            {"slowest_rate", number(x.slowest_rate)}, {"max_positive_real", number(x.max_positive_real)},
-                            {"euler_step_limit_s", number(x.euler_step_limit)}, {"rk4_step_limit_s", number(x.rk4_step_limit)}});
-  j["reference_checks"] = nlohmann::json::array();
-  for (const ReferenceCheck& c : s.reference_checks)
-    j["reference_checks"].push_back({{"system", c.system}, {"state_difference", number(c.state_difference)},
-                                     {"activation_difference", number(c.activation_difference)}});
-  j["reference_fallbacks"] = s.reference_fallbacks;
-  j["own_cell"] = nlohmann::json::array();
-  for (const StiffnessCell& c : s.cells)
-    if (c.system != "neuron" && std::abs(c.tau - s.tau) <= 1e-12 * s.tau && c.kappa == s.kappa)
-      j["own_cell"].push_back({{"system", c.system}, {"integrator", c.integrator}, {"status", c.status}, {"error_max", number(c.error_max)},
-                               {"activation_error_max", number(c.activation_error_max)}, {"steps", c.steps}, {"rhs_evaluations", c.rhs_evaluations},
-                               {"jacobian_evaluations", c.jacobian_evaluations}, {"time_ms", c.time_ms}, {"step_limit_s", number(c.step_limit)},
-                               {"eigen_step_limit_s", number(c.eigen_step_limit)}});
-  const Recommendation& r = s.recommendation;
-  j["recommendation"] = {{"integrator", r.integrator}, {"method", r.method}, {"relative_tolerance", r.relative_tolerance},
-                         {"absolute_tolerance", r.absolute_tolerance}, {"stability_margin", number(r.stability_margin)}, {"reason", r.reason}};
-  j["run_time_s"] = s.run_time_s;
-  return j.dump(2);
-}
-
-std::string summaryMarkdown(const StiffnessSummary& s) {
-  std::ostringstream md;
-  md << "# ODE stiffness study: " << s.scenario << "\n\n";
-  md << "dt = " << milliseconds(s.dt) << ", scenario tau = " << shortNumber(s.tau) << " s, kappa = " << shortNumber(s.kappa);
-  if (!s.network_skill.empty()) md << ", network = skill `" << s.network_skill << "`";
-  if (s.replay_steps > 0) md << ", " << s.replay_steps << " replayed control steps";
-  md << ". Reference at rtol 1e-10, atol 1e-12: CVODE BDF (neuron), CVODE Adams (replays). Explicit methods take one step per dt. "
-        "Run time " << shortNumber(s.run_time_s, 3) << " s.\n\n";
-
-  // The scenario's own cell.
-  bool any = false;
-  for (const StiffnessCell& c : s.cells) any |= c.system != "neuron";
-  if (any) {
-    md << "## At the scenario's tau and kappa\n\n";
-    md << "| system | integrator | status | max error (state) | max activation error | steps | RHS evals | Jacobians | time [ms] | "
-          "linearized step limit (fixed points / eigenvalues) |\n|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const StiffnessCell& c : s.cells)
-      if (c.system != "neuron" && std::abs(c.tau - s.tau) <= 1e-12 * s.tau && c.kappa == s.kappa)
-        md << "| " << c.system << " | " << c.integrator << " | " << c.status << " | " << shortNumber(c.error_max, 2) << " | "
-           << shortNumber(c.activation_error_max, 2) << " | " << c.steps << " | " << c.rhs_evaluations << " | " << c.jacobian_evaluations << " | "
-           << shortNumber(c.time_ms, 3) << " | "
-           << (std::isfinite(c.step_limit) ? milliseconds(c.step_limit) + " / " + milliseconds(c.eigen_step_limit) : std::string("-")) << " |\n";
-    md << "\n";
-  }
-
-  // Maps of the replays over tau at the scenario's kappa: activation error or status per integrator.
-  for (const char* system : {"network", "hierarchy"}) {
-    std::vector<std::string> labels;
-    for (const StiffnessCell& c : s.cells)
-      if (c.system == system && std::find(labels.begin(), labels.end(), c.integrator) == labels.end()) labels.push_back(c.integrator);
-    if (labels.empty()) continue;
-    md << "## " << system << ": max activation error (time [ms]) over tau, kappa = " << shortNumber(s.kappa) << "\n\n| tau [s] |";
-    for (const std::string& l : labels) md << " " << l << " |";
-    md << " fastest accurate |\n|---|";
-    for (std::size_t i = 0; i <= labels.size(); ++i) md << "---|";
-    md << "\n";
-    for (const double tau : s.tau_grid_replay) {
-      md << "| " << shortNumber(tau) << " |";
-      const StiffnessCell* fastest = nullptr;
-      for (const std::string& l : labels)
-        for (const StiffnessCell& c : s.cells)
-          if (c.system == system && c.tau == tau && c.kappa == s.kappa && c.integrator == l) {
-            md << " " << (c.status == "bounded" ? shortNumber(c.activation_error_max, 2) + " (" + shortNumber(c.time_ms, 2) + ")" : c.status)
-               << " |";
-            if (c.accurate && (!fastest || c.time_ms < fastest->time_ms)) fastest = &c;
-          }
-      md << " " << (fastest ? fastest->integrator : std::string("none")) << " |\n";
-    }
-    md << "\n";
-  }
-
-  // Boundaries.
-  if (!s.boundaries.empty()) {
-    md << "## Explicit stability at dt: predicted against measured boundary (smallest stable tau [s])\n\n";
-    md << "Predicted: linearized at the fixed points (neuron: those the reference settles at; replays: over the stimulus ranges and "
-          "the MP gains); eigenvalues: the ODE Jacobian along the reference run. Measured: the smallest grid tau from which every larger "
-          "tau stays bounded. Agreement within one grid cell. Accurate from: the smallest grid tau from which every larger tau has an "
-          "activation error within the tolerance.\n\n";
-    md << "| system | integrator | kappa | S | predicted tau | predicted cell | eigenvalue cell | measured | within one cell (predicted / "
-          "eigenvalues) | accurate from |\n|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const StabilityBoundary& b : s.boundaries) {
-      const std::vector<double>& grid = b.system == "neuron" ? s.tau_grid_neuron : s.tau_grid_replay;
-      md << "| " << b.system << " | " << b.integrator << " | " << shortNumber(b.kappa) << " | "
-         << (b.system == "neuron" ? shortNumber(b.stimulus) : std::string("-")) << " | " << shortNumber(b.predicted_tau) << " | "
-         << shortNumber(cellTau(grid, b.predicted_cell)) << " | " << (b.eigen_cell >= 0 ? shortNumber(cellTau(grid, b.eigen_cell)) : std::string("-"))
-         << " | " << (std::isnan(b.measured_tau) ? std::string("none") : shortNumber(b.measured_tau)) << " | " << (b.agrees ? "yes" : "no")
-         << (b.system == "neuron" ? "" : b.eigen_agrees ? " / yes" : " / no") << " | " << (std::isnan(b.accurate_tau) ? std::string("none") : shortNumber(b.accurate_tau)) << " |\n";
-    }
-    md << "\n";
-  }
-
-  if (!s.spectra.empty()) {
-    md << "## Stiffness along the replayed run (tau = " << shortNumber(s.tau) << " s, kappa = " << shortNumber(s.kappa) << ")\n\n";
-    md << "| system | dimension | samples | stiffness ratio min / median / p90 / max | max abs(lambda) [1/s] | slowest rate [1/s] | "
-          "largest Re lambda > 0 [1/s] | Euler step limit | RK4 step limit |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (const SpectrumStats& x : s.spectra)
-      md << "| " << x.system << " | " << x.dimension << " | " << x.samples << " | " << shortNumber(x.ratio_min) << " / " << shortNumber(x.ratio_median)
-         << " / " << shortNumber(x.ratio_p90) << " / " << shortNumber(x.ratio_max) << " | " << shortNumber(x.rate_max) << " | "
-         << shortNumber(x.slowest_rate) << " | " << shortNumber(x.max_positive_real) << " | " << milliseconds(x.euler_step_limit) << " | "
-         << milliseconds(x.rk4_step_limit) << " |\n";
-    md << "\n";
-  }
-
-  if (!s.spectrum_grid.empty()) {
-    md << "Over tau at kappa = " << shortNumber(s.kappa) << " (50 samples a cell; spectrum_grid.csv has every kappa):\n\n"
-          "| system | tau [s] | stiffness ratio median / p90 / max | max abs(lambda) [1/s] | Euler step limit | RK4 step limit |\n"
-          "|---|---|---|---|---|---|\n";
-    for (const SpectrumStats& x : s.spectrum_grid)
-      if (x.kappa == s.kappa)
-        md << "| " << x.system << " | " << shortNumber(x.tau) << " | " << shortNumber(x.ratio_median) << " / " << shortNumber(x.ratio_p90) << " / "
-           << shortNumber(x.ratio_max) << " | " << shortNumber(x.rate_max) << " | " << milliseconds(x.euler_step_limit) << " | "
-           << milliseconds(x.rk4_step_limit) << " |\n";
-    md << "\n";
-  }
-
-  if (!s.reference_checks.empty()) {
-    md << "Reference check at the scenario's cell (CVODE Adams against CVODE BDF, both at rtol 1e-10): ";
-    for (const ReferenceCheck& c : s.reference_checks)
-      md << c.system << " state " << shortNumber(c.state_difference, 2) << ", activations " << shortNumber(c.activation_difference, 2) << "; ";
-    md << s.reference_fallbacks << " replay cells fell back to the BDF reference.\n\n";
-  }
-
-  if (!s.recommendation.reason.empty()) {
-    md << "## Recommendation\n\n";
-    if (!s.recommendation.integrator.empty()) md << "**" << s.recommendation.integrator << "**: ";
-    md << s.recommendation.reason << ".\n";
-  }
-  return md.str();
 }
 
 }  // namespace rhomp::validation
