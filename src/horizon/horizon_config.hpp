@@ -29,8 +29,9 @@ struct OptimizerSettings {
 struct RecedingHorizonSettings {
   double modeled_reaction_ms = 1.0;  ///< simulated clock: T_c, the time to compute a reaction's first command [ms]
   int deadline_margin_steps = 2;     ///< wall clock: a job is interrupted this many steps before its block starts
-  /// Steps of the predicted block that ends a reaction (0: block_steps / 4): the worker optimizes
-  /// the block after it within this time, so the motion is optimal again soon after a release.
+  /// Steps of the predicted block that starts or ends a reaction (0: block_steps / 4): the worker
+  /// optimizes the block after it within this time, so the motion is optimal again soon after a
+  /// disturbance's onset or release.
   int resume_steps = 0;
   /// Steps over which a block's first steps blend from the velocity of the block before into
   /// its own (KinematicSimulator::startJoinBlend; 0: off). Also --mode optimized.

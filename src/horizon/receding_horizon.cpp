@@ -27,9 +27,10 @@ struct RecedingHorizonScheduler::Job {
   int start_step = 0;
   predict::SimulationState from;
   Eigen::MatrixXd rollout;   ///< the predecessor's commands q_1..q_{T_s}; empty: `predict_steps` MP steps
+  Eigen::VectorXd rollout_risk;  ///< the risks of the predecessor's steps (with `rollout`)
   int predict_steps = 0;
-  double rollout_risk = 0.0; ///< the predecessor's risk
-  double risk = 0.0;         ///< the risk held in the block's prediction
+  double predecessor_held_risk = 0.0;  ///< the predecessor's held risk (with `predict_steps`)
+  double risk = 0.0;         ///< the risk the block's prediction holds where it predicts none
   Eigen::MatrixXd previous;  ///< the predecessor's optimized states (warm start); empty: none
   std::atomic<bool> interrupt{false};
   bool done = false;  ///< guarded by mutex_
@@ -103,7 +104,8 @@ void RecedingHorizonScheduler::start(const predict::SimulationState& initial, do
 Eigen::Ref<const Eigen::VectorXd> RecedingHorizonScheduler::column(Block& block, int j) {
   if (j >= block.q.cols()) throw std::logic_error("RecedingHorizonScheduler: a block has no column " + std::to_string(j));
   for (; block.streamed && block.computed < j; ++block.computed) {
-    config_.simulator->step(block.stream, block.risk, loop_workspace_);
+    block.risk(block.computed) = config_.simulator->stepRisk(block.stream, block.held_risk);
+    config_.simulator->step(block.stream, block.risk(block.computed), loop_workspace_);
     block.q.col(block.computed + 1) = block.stream.q;
   }
   return block.q.col(j);
@@ -136,14 +138,18 @@ void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState
   s = live;
   const int offset = k - current_.record.start_step;
   config_.simulator->setJointPositions(s, column(current_, offset), loop_workspace_);
-  for (int j = 1; j <= lead; ++j) config_.simulator->stepTo(s, current_.risk, column(current_, offset + j), loop_workspace_);
+  for (int j = 1; j <= lead; ++j) {
+    column(current_, offset + j);  // a streamed block's columns (and their risks) up to it
+    config_.simulator->stepTo(s, current_.risk(offset + j - 1), current_.q.col(offset + j), loop_workspace_);
+  }
   block->record.start_step = k + lead;
   block->record.source = BlockSource::Predicted;
   block->record.reaction = event == RiskEvent::Onset;
   block->record.resumed = event == RiskEvent::Release;
-  block->length = event == RiskEvent::Release ? resumeSteps() : config_.block_steps;
+  block->length = resumeSteps();
   block->streamed = true;
-  block->risk = risk;
+  block->held_risk = risk;
+  block->risk = Eigen::VectorXd::Zero(config_.horizon_steps);
   predict::KinematicSimulator::startJoinBlend(s, config_.receding_horizon.join_blend_steps);
   block->q.resize(live.q.size(), config_.horizon_steps);
   block->q.col(0) = s.q;
@@ -193,6 +199,7 @@ const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::S
 
   const int j = k + 1 - current_.record.start_step;
   command_ = column(current_, j);
+  command_risk_ = current_.risk(j - 1);
   prior_command_ = current_.prior.cols() > j ? current_.prior.col(j) : command_;
   return command_;
 }
@@ -201,12 +208,14 @@ void RecedingHorizonScheduler::launchSuccessor(const Block& block, predict::Simu
   auto job = std::make_shared<Job>();
   job->start_step = block.record.start_step + block.length;
   job->from = std::move(from);
-  job->rollout_risk = block.risk;
   job->risk = risk;
-  if (block.streamed)
+  if (block.streamed) {
     job->predict_steps = block.length;
-  else
+    job->predecessor_held_risk = block.held_risk;
+  } else {
     job->rollout = block.q.middleCols(1, block.length);
+    job->rollout_risk = block.risk.head(block.length);
+  }
   if (block.record.source == BlockSource::Optimized) job->previous = block.states;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -257,12 +266,14 @@ void RecedingHorizonScheduler::runJob(Job& job) {
   const predict::KinematicSimulator& simulator = *config_.simulator;
   WorkerState& w = *worker_state_;
   predict::SimulationState state = job.from;
-  for (Eigen::Index j = 0; j < job.rollout.cols(); ++j) simulator.stepTo(state, job.rollout_risk, job.rollout.col(j), w.workspace);
-  for (int j = 0; j < job.predict_steps; ++j) simulator.step(state, job.rollout_risk, w.workspace);
+  for (Eigen::Index j = 0; j < job.rollout.cols(); ++j) simulator.stepTo(state, job.rollout_risk(j), job.rollout.col(j), w.workspace);
+  for (int j = 0; j < job.predict_steps; ++j)  // as the streamed predecessor computed its columns
+    simulator.step(state, simulator.stepRisk(state, job.predecessor_held_risk), w.workspace);
   const BlockPlan& plan = w.planner.plan(state, job.risk, job.previous.size() ? &job.previous : nullptr, &job.interrupt);
 
   Block& block = job.result;
-  block.risk = job.risk;
+  block.held_risk = job.risk;
+  block.risk = plan.prior.risk;
   block.length = config_.block_steps;
   ExecutedBlock& r = block.record;
   r.start_step = job.start_step;

@@ -12,16 +12,18 @@
 /// activations b never had: a jump in the commanded velocity).
 ///
 /// When a disturbance starts (risk/disturbance.hpp) the optimization in progress is dropped, and
-/// the kinematic prediction alone (the risk held, as in every prediction) gives the next T_s
-/// steps, starting from the state k steps ahead: the steps until then are already on their way
-/// to the robot. When it ends (the risk released), the same happens with the sensed risk: the
-/// reaction ends k steps later with a fresh prediction, which runs for the settings'
-/// resume_steps (T_r) while the worker optimizes the block after it (planned T_r dt ahead, not
-/// T_s dt: on the wall clock its deadline interrupts it as any job's). k = 1 + floor(T_c / dt), where T_c is the time to compute the reaction's first
+/// the kinematic prediction alone (held_risk, as in every prediction during a disturbance) gives
+/// the next resume_steps (T_r) steps, starting from the state k steps ahead: the steps until then
+/// are already on their way to the robot; the worker optimizes the block after it (planned T_r dt
+/// ahead, not T_s dt: on the wall clock its deadline interrupts it as any job's). When it ends
+/// (the risk released), the same happens with the sensed risk: the reaction ends k steps later
+/// with a fresh prediction for T_r steps. A prediction's risk at each step is eq. 12 from its
+/// predicted world, never below the risk it holds (KinematicSimulator::stepRisk); a block keeps
+/// its prediction's risks, step by step, for the MP layer executing it. k = 1 + floor(T_c / dt), where T_c is the time to compute the reaction's first
 /// command (state copy, k-step rollout, one MP step): modeled under the simulated clock, the
 /// largest measured so far under the wall clock. The reacting block is computed one step per
-/// control step (so its first command costs one MP step, not T_s of them), while the worker
-/// predicts it in full to its end and optimizes the block after it: one block later the motion
+/// control step (so its first command costs one MP step, not T_r of them), while the worker
+/// predicts it in full to its end and optimizes the block after it: T_r steps later the motion
 /// is optimal again.
 ///
 /// Clocks. Simulated: a job's result is available when its block starts, however long it took
@@ -105,9 +107,10 @@ class RecedingHorizonScheduler {
   const Eigen::VectorXd& priorCommand() const { return prior_command_; }
   /// Where the last command came from, and whether it was the first of its block.
   BlockSource source() const { return current_.record.source; }
-  /// The risk the current block was predicted with: the MP layer executing it runs with this
-  /// risk, so that its state at the block's end is the state the next block was planned from.
-  double blockRisk() const { return current_.risk; }
+  /// The risk of the step to the last command in the current block's prediction: the MP layer
+  /// executing the block runs with its prediction's risks, so that its state at the block's end
+  /// is the state the next block was planned from.
+  double blockRisk() const { return command_risk_; }
   bool blockJoin() const { return block_join_; }
   /// The executing block's commanded q (dof x T_h; a streamed block's columns up to the last
   /// command) and, for an optimized block, its MP prior (else empty).
@@ -127,11 +130,14 @@ class RecedingHorizonScheduler {
     Eigen::MatrixXd q;       ///< column j: the commanded q at step record.start_step + j
     Eigen::MatrixXd states;  ///< optimized blocks: the EKS states (q; a), for the next warm start
     Eigen::MatrixXd prior;   ///< optimized blocks: the MP prediction's q, like q
-    int length = 0;          ///< steps it executes before its successor starts: T_s, or T_r for a resumed block
+    int length = 0;          ///< steps it executes before its successor starts: T_s, or T_r for a streamed block
     bool streamed = false;   ///< a reacting block: columns computed one per control step
     int computed = 0;        ///< streamed blocks: columns computed so far
     predict::SimulationState stream;  ///< streamed blocks: the prediction's state after `computed` steps
-    double risk = 0.0;                ///< the risk held in the block's prediction
+    /// Column j: the risk of the step from column j to j + 1 (KinematicSimulator::stepRisk:
+    /// predicted from the world, or `held_risk`).
+    Eigen::VectorXd risk;
+    double held_risk = 0.0;
   };
   struct Job;
 
@@ -161,6 +167,7 @@ class RecedingHorizonScheduler {
   std::shared_ptr<Job> next_job_;            ///< plans the block after the current (or pending) one
   bool block_join_ = false;
   Eigen::VectorXd command_, prior_command_;
+  double command_risk_ = 0.0;
   std::vector<ExecutedBlock> executed_;
   std::vector<Interruption> interruptions_;
   std::chrono::steady_clock::time_point detected_at_;

@@ -1,6 +1,8 @@
 #include "predict/kinematic_simulator.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "common/fault_injection.hpp"
 #include "common/input_error.hpp"
@@ -63,7 +65,39 @@ void KinematicSimulator::startJoinBlend(SimulationState& state, int steps) {
   if (state.last_step.size() != state.q.size()) state.last_step = Eigen::VectorXd::Zero(state.q.size());
 }
 
+void KinematicSimulator::beginObjectSteps(SimulationState& state) {
+  const std::vector<Eigen::Isometry3d>& pose = state.world.object_pose;
+  state.object_step.resize(pose.size());
+  for (std::size_t o = 0; o < pose.size(); ++o) state.object_step[o] = -pose[o].translation();
+}
+
+void KinematicSimulator::endObjectSteps(SimulationState& state) {
+  for (std::size_t o = 0; o < state.object_step.size(); ++o) state.object_step[o] += state.world.object_pose[o].translation();
+}
+
+double KinematicSimulator::worldRisk(const SimulationState& state) const {
+  if (!predictsRisk()) return 0.0;
+  const motion::WorldState& world = state.world;
+  const auto hand = static_cast<std::size_t>(world_risk_.hand_object);
+  const Eigen::Vector3d hand_position = world.object_pose[hand].translation();
+  const bool hand_moves = hand < world.object_velocity.size() && hand < world.object_motion_time.size();
+  const Eigen::Vector3d hand_velocity = hand_moves ? world.object_velocity[hand] : Eigen::Vector3d::Zero();
+  const double motion_time = hand_moves ? world.object_motion_time[hand] : 0.0;
+  double closest = std::numeric_limits<double>::infinity();
+  for (const int object : world_risk_.protected_objects) {  // eq. 12 over t = 1 .. T_rho, as risk::HandRisk
+    const auto o = static_cast<std::size_t>(object);
+    const Eigen::Vector3d position = world.object_pose[o].translation();
+    const Eigen::Vector3d step = o < state.object_step.size() ? state.object_step[o] : Eigen::Vector3d::Zero();
+    for (int k = 1; k <= world_risk_.horizon_steps; ++k) {
+      const Eigen::Vector3d hand_k = hand_position + std::min(k * dt_, motion_time) * hand_velocity;
+      closest = std::min(closest, (position + k * step - hand_k).norm());
+    }
+  }
+  return std::isfinite(closest) ? risk::riskAtDistance(closest, world_risk_.params) : 0.0;
+}
+
 void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
+  beginObjectSteps(state);
   advanceMotion(state, risk, ws);
   rmrc_.calcStep(motion_, ws.motion, state.motion, ws.kinematics, ws.collision, dt_, ws.rmrc);
   rmrc_.applyStep(state.q, ws.rmrc, ws.next_q);
@@ -78,10 +112,12 @@ void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWork
   moveObjects(state);
   robot_.calcKinematics(ws.kinematics, state.q);
   updateGrasps(state, ws.kinematics, ws.motion);
+  endObjectSteps(state);
 }
 
 void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen::Ref<const Eigen::VectorXd>& next_q,
                                 SimulatorWorkspace& ws) const {
+  beginObjectSteps(state);
   advanceMotion(state, risk, ws);
   state.last_step = next_q - state.q;
   state.join_steps = 0;
@@ -90,6 +126,7 @@ void KinematicSimulator::stepTo(SimulationState& state, double risk, const Eigen
   moveObjects(state);
   robot_.calcKinematics(ws.kinematics, state.q);
   updateGrasps(state, ws.kinematics, ws.motion);
+  endObjectSteps(state);
 }
 
 void KinematicSimulator::moveObjects(SimulationState& state) const {
@@ -143,7 +180,7 @@ void KinematicSimulator::updateGrasps(SimulationState& state, const robot::Kinem
   }
 }
 
-Prediction KinematicSimulator::predict(const SimulationState& start, int steps, double risk, SimulatorWorkspace& ws) const {
+Prediction KinematicSimulator::predict(const SimulationState& start, int steps, double held_risk, SimulatorWorkspace& ws) const {
   Prediction prediction;
   prediction.q.resize(robot_.dof(), steps);
   prediction.activation.resize(static_cast<Eigen::Index>(motion_.mps().size()), steps);
@@ -155,13 +192,15 @@ Prediction KinematicSimulator::predict(const SimulationState& start, int steps, 
   prediction.commands.reserve(steps);
   prediction.join_offset = Eigen::MatrixXd::Zero(robot_.dof(), steps);
   prediction.join_steps = std::max(0, start.join_steps - start.join_step);
+  prediction.risk.resize(steps);
   for (int t = 0; t < steps; ++t) {
     prediction.states.push_back(state);
     prediction.q.col(t) = state.q;
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
       prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
     const bool blending = state.join_step < state.join_steps;
-    step(state, risk, ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
+    prediction.risk(t) = stepRisk(state, held_risk);
+    step(state, prediction.risk(t), ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
     if (blending) prediction.join_offset.col(t) = state.last_step - ws.rmrc.step;
     prediction.commands.push_back(state.motion);
     for (std::size_t i = 0; i < motion_.mps().size(); ++i) {

@@ -9,6 +9,7 @@
 /// `attach_distance` of the object and all grasp joints are below `closed_below`; it then keeps
 /// its pose in the hand frame, and stays where it is when the grasp joints open above `open_above`.
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "control/rmrc.hpp"
 #include "motion/hierarchy.hpp"
 #include "ode/integrator.hpp"
+#include "risk/risk.hpp"
 #include "robot/collision_model.hpp"
 
 namespace rhomp::predict {
@@ -38,6 +40,17 @@ struct Graspable {
   double attach_distance = 0.03;                          ///< [m]
 };
 
+/// Eq. 12 inside predictions, from the predicted world (a prediction's risk follows its hand and
+/// objects instead of holding one value): at each step, between the hand object moving with its
+/// velocity for its motion time left (WorldState) and each protected object moving with its last
+/// step (SimulationState::object_step: a carried cup moves with the hand), over T_rho.
+struct WorldRisk {
+  int hand_object = -1;                ///< -1: none (the risk is held)
+  std::vector<int> protected_objects;  ///< the largest risk counts
+  risk::RiskParams params;
+  int horizon_steps = 20;              ///< T_rho
+};
+
 struct SimulationState {
   double t = 0.0;
   Eigen::VectorXd q;
@@ -48,6 +61,7 @@ struct SimulationState {
   Eigen::VectorXd last_step;     ///< q_k - q_{k-1} of the last step (empty: none yet, at rest)
   Eigen::VectorXd join_offset;   ///< the blend's Delta: the last step before the join - the MP step at it
   int join_step = 0, join_steps = 0;  ///< the blend's next step and length (join_step >= join_steps: none)
+  std::vector<Eigen::Vector3d> object_step;  ///< per object: its displacement over the last step (empty: none yet)
 };
 
 /// Work memory of one simulator user (a run, a prediction thread).
@@ -69,6 +83,7 @@ struct Prediction {
   Eigen::MatrixXd activation;        ///< MPs x T
   std::vector<Eigen::Matrix3Xd> object_position;  ///< per object: 3 x T
   std::vector<Eigen::MatrixXd> offset;            ///< per MP: task offset e_i, dim x T
+  Eigen::VectorXd risk;                           ///< per t: the risk step t used (KinematicSimulator::stepRisk)
   std::vector<SimulationState> states;            ///< per t: the state before step t
   std::vector<Eigen::VectorXd> commands;          ///< per t: the ODE state RMRC used in step t (after its advance)
   Eigen::MatrixXd join_offset;                    ///< dof x T: the join blend added to q_{t+1} in step t (0 after it)
@@ -105,8 +120,17 @@ class KinematicSimulator {
   /// Puts the robot at `q` without a step (the ODE, t and the activations stay): grasped objects
   /// follow the hand, grasps and releases are evaluated there. For the measured state of a plant.
   void setJointPositions(SimulationState& state, const Eigen::Ref<const Eigen::VectorXd>& q, SimulatorWorkspace& workspace) const;
-  /// T steps from a copy of `start` (the caller's state is not touched), the risk held.
-  Prediction predict(const SimulationState& start, int steps, double risk, SimulatorWorkspace& workspace) const;
+  /// T steps from a copy of `start` (the caller's state is not touched), each with stepRisk(state, held_risk).
+  Prediction predict(const SimulationState& start, int steps, double held_risk, SimulatorWorkspace& workspace) const;
+
+  /// Predictions compute eq. 12 at each step from their world (a hand object and protected objects given).
+  void setWorldRisk(WorldRisk world_risk) { world_risk_ = std::move(world_risk); }
+  bool predictsRisk() const { return world_risk_.hand_object >= 0 && !world_risk_.protected_objects.empty(); }
+  /// Eq. 12 at `state` from its world (WorldRisk).
+  double worldRisk(const SimulationState& state) const;
+  /// The risk of a predicted step from `state`: `held` (what the prediction's caller holds: the
+  /// sensed risk, or more during a disturbance), or worldRisk(state) where that is larger.
+  double stepRisk(const SimulationState& state, double held) const { return predictsRisk() ? std::max(held, worldRisk(state)) : held; }
 
   double dt() const { return dt_; }
   const std::vector<Graspable>& graspables() const { return graspables_; }
@@ -124,6 +148,9 @@ class KinematicSimulator {
   void updateGrasps(SimulationState& state, const robot::KinematicsData& kinematics, const motion::MotionData& signals) const;
   /// Moves the objects with a velocity and motion time left (not the carried ones) over dt.
   void moveObjects(SimulationState& state) const;
+  /// object_step: -(the positions before a step), then + (after it).
+  static void beginObjectSteps(SimulationState& state);
+  static void endObjectSteps(SimulationState& state);
   /// Signals at state.q and the ODE advanced over dt (the first half of a step).
   void advanceMotion(SimulationState& state, double risk, SimulatorWorkspace& workspace) const;
 
@@ -134,6 +161,7 @@ class KinematicSimulator {
   ode::IntegratorSettings integrator_settings_;
   std::vector<Graspable> graspables_;
   double dt_;
+  WorldRisk world_risk_;
 };
 
 }  // namespace rhomp::predict

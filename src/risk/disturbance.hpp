@@ -5,8 +5,9 @@
 /// (tracking noise makes the predicted risk flicker). The onset interrupts the receding-horizon
 /// optimization (paper sec. IV-A) and starts a reaction record.
 ///
-/// A prediction holds one risk over its horizon. While a disturbance is active the receding
-/// horizon's predictions hold `held_risk` instead of the sensed value: the sensed risk flickers
+/// A prediction holds a risk over its horizon (as a floor where it computes eq. 12 from its
+/// predicted world). While a disturbance is active the receding horizon's predictions hold
+/// `held_risk` instead of the sensed value: the sensed risk flickers
 /// between about 0.3 and 0.9 with 5 mm of tracking noise, and the value sensed at one step would
 /// decide a whole block (at the onset itself it is just above `onset_risk`, too weak for the
 /// reaction skills). The MP layer run reactively sees the sensed risk.

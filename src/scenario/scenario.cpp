@@ -12,6 +12,7 @@
 #include "common/input_file.hpp"
 #include "common/pose.hpp"
 #include "motion/neuron_stability.hpp"
+#include "scenario/hand_sensor.hpp"
 #include "scenario/scene_file.hpp"
 #include "scenario/yaml_reader.hpp"
 
@@ -63,6 +64,10 @@ class Builder {
     s_.rmrc = std::make_unique<control::Rmrc>(*s_.robot, *s_.collision, rmrc_, collision_cost_, joint_limits_);
     s_.simulator = std::make_unique<predict::KinematicSimulator>(*s_.robot, *s_.collision, *s_.motion, *s_.rmrc,
                                                                  s_.integrator, graspables_, s_.dt);
+    if (s_.hand.present && s_.hand_object >= 0) {  // predictions compute eq. 12 from their world
+      const risk::HandRiskParams hand = handRiskParams(s_);
+      s_.simulator->setWorldRisk({s_.hand_object, hand.protected_objects, hand.risk, hand.horizon_steps});
+    }
     const std::string unstable = motion::explicitStabilityWarning(*s_.motion, s_.integrator, s_.dt);
     if (!unstable.empty()) s_.warnings.push_back(r_.file() + ": " + unstable);
   }

@@ -52,11 +52,13 @@ TEST(RecedingHorizon, BlocksJoinContinuouslyAndDisturbancesStartReactionsOneStep
   const scenario::Scenario s = scenario::loadScenario(test::sourcePath("models/scenarios/candy.yaml"));
   ASSERT_EQ(s.block_steps, 40);
   horizon::RecedingHorizonScheduler scheduler(scenario::horizonConfig(s), horizon::Clock::Simulated);
-  // 39: just before the first join; 80: at the join that ends the first reaction; 100: inside
-  // the second reaction.
+  // 39: just before the first join; 80: inside the optimized block that follows the first
+  // reaction's T_r = T_s / 4 = 10 predicted steps; 100: inside the block after the second.
+  ASSERT_EQ(s.receding_horizon.resume_steps, 0);
   const Drive d = drive(s, scheduler, 200, {39, 80, 100});
 
-  const std::vector<std::pair<int, bool>> expected = {{0, false}, {40, true}, {81, true}, {101, true}, {141, false}, {181, false}};
+  const std::vector<std::pair<int, bool>> expected = {{0, false},  {40, true},  {50, false},  {81, true}, {91, false},
+                                                      {101, true}, {111, false}, {151, false}, {191, false}};
   const std::vector<horizon::ExecutedBlock>& blocks = scheduler.blocks();
   ASSERT_EQ(blocks.size(), expected.size());
   for (std::size_t b = 0; b < blocks.size(); ++b) {
@@ -93,9 +95,11 @@ TEST(RecedingHorizon, BlocksJoinContinuouslyAndDisturbancesStartReactionsOneStep
     else
       EXPECT_LT(change, 0.25) << "join at " << k;
   }
-  // Reacting steps are the kinematic prediction: steps 40..80 came from the first reaction.
-  for (int k = 40; k < 81; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Predicted) << k;
-  for (int k = 141; k < 200; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Optimized) << k;
+  // Reacting steps are the kinematic prediction: steps 40..49 came from the first reaction,
+  // then the worker's optimized block.
+  for (int k = 40; k < 50; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Predicted) << k;
+  for (int k = 50; k < 81; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Optimized) << k;
+  for (int k = 111; k < 200; ++k) EXPECT_EQ(d.sources[k], horizon::BlockSource::Optimized) << k;
 }
 
 TEST(RecedingHorizon, AReactionEndsOneStepAfterTheRiskFalls) {
@@ -103,13 +107,13 @@ TEST(RecedingHorizon, AReactionEndsOneStepAfterTheRiskFalls) {
   ASSERT_EQ(s.block_steps, 40);
   ASSERT_EQ(s.receding_horizon.resume_steps, 0);  // the default: T_r = T_s / 4 = 10
   horizon::RecedingHorizonScheduler scheduler(scenario::horizonConfig(s), horizon::Clock::Simulated);
-  // The disturbance starts at 10 (reaction 11 .. 50, then a block planned with the risk held)
+  // The disturbance starts at 10 (reaction 11 .. 20, then a block planned with the risk held)
   // and is released at 60, inside that block: the reaction ends at 61 with a fresh prediction
   // under the new risk, and the worker's block follows it 10 steps later.
   const Drive d = drive(s, scheduler, 120, {10}, {60});
   const std::vector<std::pair<int, horizon::BlockSource>> expected = {{0, horizon::BlockSource::Optimized},
                                                                       {11, horizon::BlockSource::Predicted},
-                                                                      {51, horizon::BlockSource::Optimized},
+                                                                      {21, horizon::BlockSource::Optimized},
                                                                       {61, horizon::BlockSource::Predicted},
                                                                       {71, horizon::BlockSource::Optimized},
                                                                       {111, horizon::BlockSource::Optimized}};
@@ -124,9 +128,10 @@ TEST(RecedingHorizon, AReactionEndsOneStepAfterTheRiskFalls) {
   }
   EXPECT_EQ(scheduler.interruptions().size(), 1u);  // a release is not an interruption by the human
   EXPECT_EQ(scheduler.droppedJobs(), 2);
-  // The risk 1 held until the resumed block starts at 61, the released risk from then on.
+  // The risk 1 held until the resumed block starts at 61, the released risk from then on: its
+  // prediction's own (eq. 12 from the predicted world, the hand far from the cup: about 0).
   for (int k = 11; k < 61; ++k) EXPECT_DOUBLE_EQ(d.block_risks[k], 1.0) << k;
-  for (int k = 61; k < 120; ++k) EXPECT_DOUBLE_EQ(d.block_risks[k], 0.0) << k;
+  for (int k = 61; k < 120; ++k) EXPECT_LT(d.block_risks[k], 1e-3) << k;
 }
 
 TEST(RecedingHorizon, ASlowerPredictionStartsTheReactionMoreStepsAhead) {

@@ -327,7 +327,8 @@ TEST(RhoRun, SimulatedClockRepeatsBitForBitAndTakesTheInterruptionPath) {
   ASSERT_LT(reaction + 1, summary.blocks.size());
   EXPECT_NEAR(summary.blocks[reaction].t, summary.reactions[0].t_risk + s.dt, 1e-9);
   EXPECT_EQ(summary.blocks[reaction + 1].source, "optimized");
-  EXPECT_NEAR(summary.blocks[reaction + 1].t, summary.blocks[reaction].t + s.block_steps * s.dt, 1e-9);
+  ASSERT_EQ(s.receding_horizon.resume_steps, 0);  // the default: a reaction predicts T_s / 4 steps
+  EXPECT_NEAR(summary.blocks[reaction + 1].t, summary.blocks[reaction].t + (s.block_steps / 4) * s.dt, 1e-9);
   for (const run::BlockRecord& block : summary.blocks) EXPECT_LT(block.join_gap, 1e-4) << block.t;
 }
 

@@ -170,6 +170,44 @@ TEST(Controller, PredictionsMoveTheTrackedHandAsTheFilterPredicts) {
   }
 }
 
+TEST(Controller, APredictionsRiskFollowsItsPredictedHand) {
+  // A hand approaching the cup: the prediction's risk at step t is eq. 12 between the hand it
+  // predicts from t (moving with the filter's velocity for the motion time left) and the cup,
+  // so it rises while the hand comes closer and stays once the hand is held; never below the
+  // risk the caller holds.
+  const scenario::Scenario s = candy();
+  ASSERT_TRUE(s.simulator->predictsRisk());
+  const int cup = s.simulator->graspables().front().object;
+  predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
+  predict::SimulationState state = s.simulator->initialState(s.initial_q, ws);
+  motion::WorldState& world = state.world;
+  const Eigen::Vector3d cup_at = world.object_pose[cup].translation(), velocity(-0.5, 0.0, 0.0);
+  world.object_pose[s.hand_object].translation() = cup_at + Eigen::Vector3d(0.8, 0.0, 0.0);
+  world.object_velocity.assign(world.object_pose.size(), Eigen::Vector3d::Zero());
+  world.object_motion_time.assign(world.object_pose.size(), 0.0);
+  world.object_velocity[s.hand_object] = velocity;
+  world.object_motion_time[s.hand_object] = 1.0;  // [s]: 0.5 m nearer, 0.3 m from the cup
+  const predict::Prediction p = s.simulator->predict(state, 60, 0.0, ws);
+  for (int t = 0; t < 60; ++t) {
+    // The cup stands on the table (its last step 0 in the prediction): the nearest predicted
+    // hand over T_rho counts.
+    double closest = 1e300;
+    const Eigen::Vector3d hand = p.object_position[s.hand_object].col(t);
+    const double left = std::max(0.0, 1.0 - t * s.dt);
+    for (int k = 1; k <= s.risk_horizon_steps; ++k)
+      closest = std::min(closest, (p.object_position[cup].col(t) - (hand + std::min(k * s.dt, left) * velocity)).norm());
+    EXPECT_NEAR(p.risk(t), risk::riskAtDistance(closest, s.risk), 1e-12) << t;
+    if (t > 0) {
+      EXPECT_GE(p.risk(t), p.risk(t - 1) - 1e-12) << t;
+    }
+  }
+  EXPECT_LT(p.risk(0), 0.05);   // 0.8 m away, 0.3 m nearer within T_rho
+  EXPECT_GT(p.risk(59), 0.45);  // held 0.3 m from the cup: about 0.5
+  // A held risk is the floor (a disturbance's held_risk).
+  const predict::Prediction floored = s.simulator->predict(state, 60, 0.7, ws);
+  for (int t = 0; t < 60; ++t) EXPECT_DOUBLE_EQ(floored.risk(t), std::max(0.7, p.risk(t))) << t;
+}
+
 TEST(Controller, TheRiskPredictsAMovingObjectWithItsLastStep) {
   // A protected object that moved towards the hand over the last step is predicted to go on:
   // more risk than the same object held where it is (eq. 12 over T_rho).
