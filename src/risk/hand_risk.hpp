@@ -40,12 +40,18 @@ class HandRisk {
   double update(const Eigen::Vector3d& sample, const std::vector<Eigen::Isometry3d>& object_pose);
 
   const HandTracker& tracker() const { return tracker_; }
+  /// At the last update: the smallest speed [m/s] at which the tracked hand recedes from a
+  /// protected object (its filtered velocity along the line from the object; < 0: approaching);
+  /// 0 without a tracked hand. The hand's own motion: a robot that carries the cup away does not
+  /// make a waiting hand leave.
+  double recedingSpeed() const { return receding_speed_; }
 
  private:
   HandRiskParams params_;
   HandTracker tracker_;
   std::vector<Eigen::Vector3d> hand_future_, object_future_;
   std::vector<Eigen::Vector3d> last_position_;  ///< per object: at the last update (NaN: none yet)
+  double receding_speed_ = 0.0;
 };
 
 }  // namespace rhomp::risk

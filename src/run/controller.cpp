@@ -118,6 +118,12 @@ void Controller::senseHand(const std::optional<Eigen::Vector3d>& hand) {
   hand_motion_time_ = world.object_motion_time[sc.hand_object];
 }
 
+double Controller::predictionRisk() const {
+  // A prediction that computes eq. 12 from its world needs no sensed floor (a receding hand's
+  // risk falls inside it); one that cannot holds the sensed risk.
+  return scenario_.simulator->predictsRisk() ? 0.0 : risk_;
+}
+
 const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd>& q_measured,
                                 const std::optional<Eigen::Vector3d>& hand) {
   const scenario::Scenario& sc = scenario_;
@@ -129,7 +135,7 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   senseHand(hand);
   if (options_.observe) options_.observe(k, state_, risk_);
   const bool was_disturbed = p.detector.active();
-  const bool onset = p.detector.update(t, risk_);
+  const bool onset = p.detector.update(t, risk_, p.hand.recedingSpeed());
   const bool released = was_disturbed && !p.detector.active();
   event_ = onset ? DisturbanceEvent::Onset : released ? DisturbanceEvent::Release : DisturbanceEvent::None;
 
@@ -137,7 +143,7 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   optimized_ = block_join_ = plan_started_ = false;
   prior_command_ = nullptr;
   if (p.planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
-    plan_ = &p.planner->plan(state_, risk_, plan_ ? &plan_->result.states : nullptr);
+    plan_ = &p.planner->plan(state_, predictionRisk(), plan_ ? &plan_->result.states : nullptr);
     block_start_ = k;
     block_join_ = k > 0;
     plan_started_ = true;
@@ -145,7 +151,7 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   const auto started = std::chrono::steady_clock::now();
   if (scheduler_) {
     const horizon::RiskEvent risk_event = onset ? horizon::RiskEvent::Onset : released ? horizon::RiskEvent::Release : horizon::RiskEvent::None;
-    const Eigen::VectorXd& next = scheduler_->command(k, state_, p.detector.heldRisk(risk_), risk_event);
+    const Eigen::VectorXd& next = scheduler_->command(k, state_, p.detector.heldRisk(predictionRisk()), risk_event);
     optimized_ = scheduler_->source() == horizon::BlockSource::Optimized;
     block_join_ = k > 0 && scheduler_->blockJoin();
     prior_command_ = &scheduler_->priorCommand();

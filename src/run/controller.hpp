@@ -119,6 +119,8 @@ class Controller {
   struct Parts;
   /// The hand observation into the world and the tracker (risk_), and its prediction's motion.
   void senseHand(const std::optional<Eigen::Vector3d>& hand);
+  /// The risk a prediction starting now holds outside a disturbance.
+  double predictionRisk() const;
   const scenario::Scenario& scenario_;
   Options options_;
   std::unique_ptr<Parts> parts_;

@@ -540,12 +540,13 @@ class Builder {
     if (r_.has(node, "disturbance")) {
       const YAML::Node n = node["disturbance"];
       const std::string k = key + ".disturbance";
-      r_.expectMap(n, k, {"onset_risk", "release_risk", "release_time", "held_risk"});
+      r_.expectMap(n, k, {"onset_risk", "release_risk", "release_time", "release_speed", "held_risk"});
       r_.setEnclosing(n);
       risk::DisturbanceParams& d = s_.disturbance;
       readNumbers(n, k, {{"onset_risk", &d.onset_risk, Admits::Positive},
                          {"release_risk", &d.release_risk, Admits::NonNegative},
                          {"release_time", &d.release_time, Admits::NonNegative},
+                         {"release_speed", &d.release_speed, Admits::NonNegative},
                          {"held_risk", &d.held_risk, Admits::NonNegative}});
       if (d.held_risk > 1.0) r_.fail(n["held_risk"], k + ".held_risk", "must be in [0, 1]");
       if (d.onset_risk >= 1.0) r_.fail(n, k + ".onset_risk", "must be below 1 (the risk of eq. 12 never exceeds 1)");

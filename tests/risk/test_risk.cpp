@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "common/input_error.hpp"
+#include "risk/disturbance.hpp"
 #include "risk/hand_tracker.hpp"
 #include "risk/risk.hpp"
 
@@ -89,4 +90,35 @@ TEST(HandTracker, RejectsBadNoise) {
   HandTrackerParams params;
   params.measurement_noise = 0.0;
   EXPECT_THROW(HandTracker{params}, rhomp::InputError);
+}
+
+TEST(Disturbance, EndsAfterTheReleaseTimeOrAtOnceWhenTheHandLeaves) {
+  DisturbanceParams params;  // onset 0.5, release 0.25 for 0.5 s, or at once receding faster than 0.3 m/s
+  const double dt = 0.025;
+  // Flicker below release_risk while the hand waits (receding 0.2 m/s by noise) ends it only
+  // after release_time; a leaving hand (0.5 m/s) with the same risk ends it at once.
+  DisturbanceDetector waiting(params), leaving(params);
+  EXPECT_TRUE(waiting.update(0.0, 0.8, 0.0));
+  EXPECT_TRUE(leaving.update(0.0, 0.8, 0.0));
+  EXPECT_FALSE(waiting.update(dt, 0.2, 0.2));
+  EXPECT_TRUE(waiting.active());
+  EXPECT_FALSE(leaving.update(dt, 0.2, 0.5));
+  EXPECT_FALSE(leaving.active());
+  // Receding fast above release_risk is no release (a hand passing near the cup).
+  DisturbanceDetector passing(params);
+  passing.update(0.0, 0.8, 0.0);
+  passing.update(dt, 0.4, 1.0);
+  EXPECT_TRUE(passing.active());
+  int k = 1;
+  while (waiting.active()) waiting.update(++k * dt, 0.2, 0.2);
+  EXPECT_NEAR(k * dt, params.release_time, 1e-9);  // release_time after the last step above release_risk
+  // Predictions hold held_risk while it lasts, the given risk otherwise.
+  EXPECT_DOUBLE_EQ(passing.heldRisk(0.3), params.held_risk);
+  EXPECT_DOUBLE_EQ(waiting.heldRisk(0.3), 0.3);
+  // release_speed 0: the hand's motion is not used.
+  params.release_speed = 0.0;
+  DisturbanceDetector off(params);
+  off.update(0.0, 0.8, 0.0);
+  off.update(dt, 0.2, 5.0);
+  EXPECT_TRUE(off.active());
 }
