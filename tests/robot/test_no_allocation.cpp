@@ -6,8 +6,11 @@
 /// rhomp does not compute itself) creates two small libccd objects per query
 /// (GJKInitializer::createGJKObject), counted by CollisionData::gjk_queries.
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <iostream>
+#include <limits>
 #include <cstdlib>
 #include <new>
 
@@ -75,28 +78,43 @@ TEST(NoAllocation, KinematicsJacobiansAndJointLimits) {
   EXPECT_TRUE(std::isfinite(total));
 }
 
-TEST(NoAllocation, CollisionCostOfTheCandySceneThroughEigen) {
-  // Every pair type of the humanoid and the candy scene at random configurations: Eigen's guard
-  // aborts on an Eigen allocation. The strict operator-new check is CandyControlStep's.
+TEST(NoAllocation, CollisionCostOfTheCandySceneAllocatesOnlyFclsGjkObjects) {
+  // Every pair type of the humanoid and the candy scene at random configurations. Where no pair
+  // penetrates, the heap objects are exactly FCL's two per GJK query; where pairs penetrate,
+  // FCL's contact query (MPR) allocates too, a number of its own, and Eigen's guard still aborts
+  // on an allocation of ours.
   const RobotModel robot = RobotModel::fromUrdfFile(rhomp::test::humanoidUrdf());
   const CollisionModel collision(robot, rhomp::scenario::readSceneFile(rhomp::test::candyScene()));
   const CollisionCostParams params{0.08, 1.0, 1.0};
   KinematicsData kinematics = robot.createData();
   CollisionData distances = collision.createData();
   Eigen::VectorXd gradient(robot.dof());
+  std::vector<Eigen::VectorXd> apart, penetrating;
+  for (const Eigen::VectorXd& q : randomConfigurations(robot, 200)) {
+    robot.calcKinematics(kinematics, q);
+    collision.calcDistances(kinematics, distances, std::numeric_limits<double>::infinity());
+    double closest = std::numeric_limits<double>::infinity();
+    for (const PairDistance& pair : distances.pair) closest = std::min(closest, pair.distance);
+    (closest > 1e-3 ? apart : penetrating).push_back(q);
+  }
+  ASSERT_GE(apart.size(), 5u);
+  ASSERT_GE(penetrating.size(), 5u);
   int active = 0;
   long gjk_queries = 0;
-  const auto configurations = randomConfigurations(robot, 20);
-  const long count = allocationsIn(configurations, [&](const Eigen::VectorXd& q) {
+  const long count = allocationsIn(apart, [&](const Eigen::VectorXd& q) {
     robot.calcKinematics(kinematics, q);
     active += collision.calcCostAndGradient(kinematics, distances, params, gradient) > 0.0;
     if (counting) gjk_queries += distances.gjk_queries;
   });
   EXPECT_GT(active, 0) << "no configuration exercised the collision gradient";
   EXPECT_GT(gjk_queries, 0);
-  // Random configurations penetrate: FCL's contact query (MPR) allocates too, so only printed.
-  std::cout << "mallocs inside FCL over " << configurations.size() << " steps: " << count << " ("
-            << gjk_queries << " GJK queries)\n";
+  EXPECT_EQ(count, 2 * gjk_queries) << "mallocs beyond FCL's GJK objects";
+  double total = 0.0;
+  allocationsIn(penetrating, [&](const Eigen::VectorXd& q) {
+    robot.calcKinematics(kinematics, q);
+    total += collision.calcCostAndGradient(kinematics, distances, params, gradient);
+  });
+  EXPECT_TRUE(std::isfinite(total));
 }
 
 TEST(NoAllocation, CollisionCostOfSpheresAndCapsules) {

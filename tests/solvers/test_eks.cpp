@@ -63,17 +63,36 @@ TEST(Eks, OneSweepSolvesALinearQuadraticProblemExactly) {
   EXPECT_LE(result.sweeps, 2);
 }
 
-TEST(Eks, ObjectiveNeverIncreasesOverAcceptedSweeps) {
+TEST(Eks, ConvergesToAStationaryPointOfTheObjective) {
+  // The accept rule keeps the objective history monotone by construction; what it does not
+  // guarantee is where the solve ends: at a stationary point of J, its finite-difference
+  // gradient (central, over every state entry) small against the gradient at the start. The
+  // swing-up takes the damped Gauss-Newton sweeps long (hundreds: J falls by about 1 % per sweep
+  // after the first 60), hence the budget.
   const Pendulum pendulum;
   const Eigen::MatrixXd start = Eigen::MatrixXd::Zero(3, 40);
   eks::EksSettings settings;
-  settings.max_sweeps = 60;
+  settings.max_sweeps = 2000;
+  settings.progress_tolerance = 0.0;  // the online budget's early stop off
   const eks::EksResult result = eks::ExtendedKalmanSmoother(settings).solve(pendulum, start);
-  ASSERT_GE(result.objective_history.size(), 3u);
-  for (std::size_t i = 1; i < result.objective_history.size(); ++i)
-    EXPECT_LE(result.objective_history[i], result.objective_history[i - 1]);
-  EXPECT_LT(result.objective, 0.1 * result.initial_objective);
+  ASSERT_TRUE(result.converged);
   EXPECT_NEAR(result.objective, pendulum.objective(result.states), 1e-12);
+  auto gradient = [&](const Eigen::MatrixXd& x) {
+    Eigen::MatrixXd g(x.rows(), x.cols()), probe = x;
+    const double h = 1e-6;
+    for (Eigen::Index j = 0; j < x.cols(); ++j)
+      for (Eigen::Index i = 0; i < x.rows(); ++i) {
+        probe(i, j) = x(i, j) + h;
+        const double up = pendulum.objective(probe);
+        probe(i, j) = x(i, j) - h;
+        g(i, j) = (up - pendulum.objective(probe)) / (2 * h);
+        probe(i, j) = x(i, j);
+      }
+    return g;
+  };
+  const double at_start = gradient(start).norm(), at_end = gradient(result.states).norm();
+  EXPECT_GT(at_start, 1.0);
+  EXPECT_LT(at_end, 1e-3 * at_start) << "the EKS stopped away from a stationary point (|grad J| " << at_end << ")";
 }
 
 TEST(Eks, InterruptionReturnsTheBestSoFar) {
