@@ -95,7 +95,7 @@ file(CREATE_LINK ${PROJECT_SOURCE_DIR}/models ${RHOMP_STAGED_DATA}/models SYMBOL
 add_dependencies(rhomp_view rhomp_view_web)
 rhomp_set_warnings(rhomp_view)
 
-add_library(rhomp_run run/controller.cpp run/run_recorder.cpp run/closed_loop_run.cpp run/summary_text.cpp)
+add_library(rhomp_run run/command_source.cpp run/controller.cpp run/run_recorder.cpp run/closed_loop_run.cpp run/summary_text.cpp)
 target_link_libraries(rhomp_run PUBLIC rhomp_scenario PRIVATE rhomp_horizon rhomp_plant nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_run)
 

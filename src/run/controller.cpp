@@ -4,9 +4,8 @@
 #include <limits>
 
 #include "common/input_error.hpp"
-#include "horizon/block_planner.hpp"
-#include "horizon/receding_horizon.hpp"
 #include "risk/disturbance.hpp"
+#include "run/command_source.hpp"
 #include "scenario/hand_sensor.hpp"
 #include "scenario/scenario.hpp"
 
@@ -36,26 +35,16 @@ struct Controller::Parts {
   predict::SimulatorWorkspace workspace;
   risk::HandRisk hand;
   risk::DisturbanceDetector detector;
-  std::unique_ptr<horizon::BlockPlanner> planner;  ///< optimized mode
-  Eigen::VectorXd prior_column;                    ///< optimized mode: the plan's prior at the command's step
-  Eigen::MatrixXd empty;                           ///< the block trajectories of the reactive mode
 };
 
 Controller::Controller(const scenario::Scenario& scenario, const Options& options) : scenario_(scenario), options_(options) {
   const scenario::Scenario& sc = scenario;
-  if (options.mode == RunMode::Optimized && sc.horizon_steps <= sc.block_steps)
-    throw InputError(sc.file + ": parameters.horizon_steps (" + std::to_string(sc.horizon_steps) +
-                     ") must exceed parameters.block_steps (" + std::to_string(sc.block_steps) + ") for --mode optimized");
-  if (options.mode == RunMode::Rho)
-    scheduler_ = std::make_unique<horizon::RecedingHorizonScheduler>(scenario::horizonConfig(sc), options.wall_clock ? horizon::Clock::Wall : horizon::Clock::Simulated);
   parts_ = std::make_unique<Parts>(sc);
   state_ = sc.simulator->initialState(sc.initial_q, parts_->workspace);
   placed_.assign(state_.world.object_pose.size(), false);
   command_.q = state_.q;
   command_.qd = Eigen::VectorXd::Zero(state_.q.size());
-  if (options.mode == RunMode::Optimized) parts_->planner = std::make_unique<horizon::BlockPlanner>(scenario::horizonConfig(sc));
-  // The first block is planned before the clock starts, with no disturbance known yet.
-  if (scheduler_) scheduler_->start(state_, 0.0);
+  source_ = makeCommandSource(options.mode, sc, state_, options.wall_clock);
 }
 
 Controller::~Controller() = default;
@@ -66,17 +55,10 @@ bool Controller::disturbed() const { return parts_->detector.active(); }
 const risk::HandTracker& Controller::tracker() const { return parts_->hand.tracker(); }
 const ode::AdvanceStats& Controller::lastAdvance() const { return parts_->workspace.last_advance; }
 
-Eigen::Ref<const Eigen::MatrixXd> Controller::blockTrajectory() const {
-  if (scheduler_) return scheduler_->currentBlockQ();
-  if (plan_) return plan_->optimized ? plan_->result.states.topRows(plan_->prior.q.rows()) : plan_->prior.q;
-  return parts_->empty;
-}
-
-Eigen::Ref<const Eigen::MatrixXd> Controller::blockPrior() const {
-  if (scheduler_) return scheduler_->currentBlockPrior();
-  if (plan_) return plan_->prior.q;
-  return parts_->empty;
-}
+Eigen::Ref<const Eigen::MatrixXd> Controller::blockTrajectory() const { return source_->blockTrajectory(); }
+Eigen::Ref<const Eigen::MatrixXd> Controller::blockPrior() const { return source_->blockPrior(); }
+const horizon::BlockPlan* Controller::plan() const { return source_->plan(); }
+const horizon::RecedingHorizonScheduler* Controller::scheduler() const { return source_->scheduler(); }
 
 void Controller::measure(const Eigen::Ref<const Eigen::VectorXd>& q_measured) {
   if (q_measured.size() != state_.q.size() || !q_measured.allFinite()) {
@@ -127,7 +109,6 @@ double Controller::predictionRisk() const {
 const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd>& q_measured,
                                 const std::optional<Eigen::Vector3d>& hand) {
   const scenario::Scenario& sc = scenario_;
-  const predict::KinematicSimulator& simulator = *sc.simulator;
   Parts& p = *parts_;
   const int k = steps_;
   measure(q_measured);
@@ -139,38 +120,21 @@ const Command& Controller::step(double t, const Eigen::Ref<const Eigen::VectorXd
   const bool released = was_disturbed && !p.detector.active();
   event_ = onset ? DisturbanceEvent::Onset : released ? DisturbanceEvent::Release : DisturbanceEvent::None;
 
-  // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho).
-  optimized_ = block_join_ = plan_started_ = false;
-  prior_command_ = nullptr;
-  if (p.planner && k % sc.block_steps == 0) {  // the next block: predicted and optimized from here
-    plan_ = &p.planner->plan(state_, predictionRisk(), plan_ ? &plan_->result.states : nullptr);
-    block_start_ = k;
-    block_join_ = k > 0;
-    plan_started_ = true;
-  }
+  // The command q_{k+1}: the MP layer's step (reactive) or the current block's (optimized, rho);
+  // the optimized mode plans its blocks without the disturbances' held risk.
+  source_->prepare(k, state_, predictionRisk());
   const auto started = std::chrono::steady_clock::now();
-  if (scheduler_) {
-    const horizon::RiskEvent risk_event = onset ? horizon::RiskEvent::Onset : released ? horizon::RiskEvent::Release : horizon::RiskEvent::None;
-    const Eigen::VectorXd& next = scheduler_->command(k, state_, p.detector.heldRisk(predictionRisk()), risk_event);
-    optimized_ = scheduler_->source() == horizon::BlockSource::Optimized;
-    block_join_ = k > 0 && scheduler_->blockJoin();
-    prior_command_ = &scheduler_->priorCommand();
-    simulator.stepTo(state_, scheduler_->blockRisk(), next, p.workspace);
-  } else if (plan_) {
-    optimized_ = plan_->optimized;
-    simulator.stepTo(state_, risk_, plan_->q(k - block_start_ + 1), p.workspace);
-    p.prior_column = plan_->prior.q.col(k - block_start_ + 1);
-    prior_command_ = &p.prior_column;
-  } else {
-    simulator.step(state_, risk_, p.workspace);
-  }
+  const SourceStep from = source_->advance(k, state_, risk_, p.detector.heldRisk(predictionRisk()), event_, p.workspace);
+  optimized_ = from.optimized;
+  block_join_ = from.block_join;
+  plan_started_ = from.plan_started;
+  prior_command_ = from.prior_command;
   if (sc.hand_object >= 0) {  // the live world: the hand where it was seen, its prediction ahead
     state_.world.object_pose[sc.hand_object].translation() = hand_seen_;
     state_.world.object_motion_time[sc.hand_object] = hand_motion_time_;
   }
   // The loop's computation: without a wait for the worker at a block join.
-  compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() -
-                (scheduler_ ? 1000.0 * scheduler_->lastWaitMs() : 0.0);
+  compute_us_ = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - started).count() - 1000.0 * from.wait_ms;
   const motion::MotionData& signals = p.workspace.motion;
   active_reaction_ = &kNoReaction;
   double strongest = 0.5;

@@ -42,6 +42,8 @@ struct BlockPlan;
 
 namespace rhomp::run {
 
+class CommandSource;
+
 enum class RunMode { Reactive, Optimized, Rho };
 /// "reactive", "optimized" or "rho"; throws InputError naming the value otherwise.
 RunMode parseRunMode(const std::string& name);
@@ -105,9 +107,9 @@ class Controller {
   Eigen::Ref<const Eigen::MatrixXd> blockTrajectory() const;
   Eigen::Ref<const Eigen::MatrixXd> blockPrior() const;
   /// optimized: the plan of the current block; rho: the scheduler (blocks, interruptions).
-  const horizon::BlockPlan* plan() const { return plan_; }
+  const horizon::BlockPlan* plan() const;
   bool planStarted() const { return plan_started_; }  ///< optimized: the last step planned a block
-  const horizon::RecedingHorizonScheduler* scheduler() const { return scheduler_.get(); }
+  const horizon::RecedingHorizonScheduler* scheduler() const;
   /// Wall time of the last step's command [us]: the MP step or the scheduler, without waiting for
   /// the worker and without the optimized mode's block planning.
   double computeMicroseconds() const { return compute_us_; }
@@ -124,11 +126,11 @@ class Controller {
   const scenario::Scenario& scenario_;
   Options options_;
   std::unique_ptr<Parts> parts_;
-  std::unique_ptr<horizon::RecedingHorizonScheduler> scheduler_;
+  std::unique_ptr<CommandSource> source_;  ///< the mode's (run/command_source.hpp)
   predict::SimulationState state_;
   Command command_;
   std::vector<bool> placed_;  ///< per object: setObjectPosition placed it for the next step
-  int steps_ = 0, block_start_ = 0, rejected_measurements_ = 0;
+  int steps_ = 0, rejected_measurements_ = 0;
   double risk_ = 0.0, compute_us_ = 0.0;
   DisturbanceEvent event_ = DisturbanceEvent::None;
   static const std::string kNoReaction;
@@ -137,7 +139,6 @@ class Controller {
   double hand_motion_time_ = 0.0;
   bool optimized_ = false, block_join_ = false, plan_started_ = false;
   const Eigen::VectorXd* prior_command_ = nullptr;
-  const horizon::BlockPlan* plan_ = nullptr;
 };
 
 }  // namespace rhomp::run
