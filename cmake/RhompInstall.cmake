@@ -29,7 +29,7 @@ install(TARGETS rhomp RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Headers keep their include paths ("robot/robot_model.hpp", "eks/extended_kalman_smoother.hpp").
 install(DIRECTORY src/ solvers/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rhomp
-        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE PATTERN "web" EXCLUDE)
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE PATTERN "web" EXCLUDE PATTERN "scenario_builder.hpp" EXCLUDE)
 
 # The data folder (common/data_directory.hpp): share/rhomp.
 set(RHOMP_DATA_DESTINATION ${CMAKE_INSTALL_DATADIR}/rhomp)

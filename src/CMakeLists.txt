@@ -59,7 +59,9 @@ add_library(rhomp_horizon horizon/horizon_config.cpp horizon/block_planner.cpp h
 target_link_libraries(rhomp_horizon PUBLIC rhomp_optimize rhomp_predict rhomp_eks Threads::Threads)
 rhomp_set_warnings(rhomp_horizon)
 
-add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/hand_sensor.cpp)
+add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/scenario_robot.cpp
+            scenario/scenario_human.cpp scenario/scenario_parameters.cpp scenario/scenario_optimizer.cpp scenario/scenario_motion.cpp
+            scenario/hand_sensor.cpp)
 target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_optimize rhomp_horizon yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
