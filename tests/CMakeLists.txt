@@ -135,3 +135,8 @@ endif()
 # (and the check itself on a made-up tree with arrows up and within a layer).
 add_test(NAME Layers.IncludesPointDown COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
 add_test(NAME Layers.TheCheckFindsWrongArrows COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py --self-test)
+# The scenario and scene format references against the keys the reader accepts
+add_test(NAME ScenarioReference.NamesEveryKeyTheReaderAccepts
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py ${PROJECT_SOURCE_DIR})
+add_test(NAME ScenarioReference.TheCheckFindsUndocumentedAndUnknownKeys
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py --self-test)
