@@ -114,6 +114,26 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
       ->delimiter(',');
   eks_ipopt_command->add_option("--threads", line.eks_ipopt.threads, "Threads of both solvers, the caller's included (0: one per core)")
       ->capture_default_str();
+  eks_ipopt_command
+      ->add_option_function<std::string>(
+          "--shard",
+          [&line](const std::string& text) {
+            const std::size_t slash = text.find('/');
+            std::size_t end_k = 0, end_n = 0;
+            try {
+              if (slash == std::string::npos) throw std::invalid_argument(text);
+              line.eks_ipopt.shard_index = std::stoi(text.substr(0, slash), &end_k);
+              line.eks_ipopt.shard_count = std::stoi(text.substr(slash + 1), &end_n);
+            } catch (const std::exception&) {
+              throw CLI::ValidationError("--shard", "'" + text + "' is not K/N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/4)");
+            }
+            if (end_k != slash || end_n != text.size() - slash - 1)
+              throw CLI::ValidationError("--shard", "'" + text + "' is not K/N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/4)");
+          },
+          "Solve every N-th case starting at K (K = 0 .. N-1) into its own folder (default "
+          "results/<scenario name>/eks-ipopt-shard-K-of-N); rhomp validate merge joins the folders");
+  eks_ipopt_command->add_option("--resume", line.eks_ipopt.resume,
+                                "Folder of an unfinished study with the same options: keep its solved cases, solve the rest there");
 
   CLI::App* reaction_command = validate_command->add_subcommand(
       "reaction", "Wall-clock reaction latency of --mode rho over disturbances at random phases: trials.csv, summary.json, summary.md");
@@ -161,6 +181,11 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   soak_command->add_option("--seed", line.soak.seed, "Seed of the randomized human")->capture_default_str();
   soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak)");
 
+  CLI::App* merge_command = validate_command->add_subcommand(
+      "merge", "Join the shard folders of one study (rhomp validate eks-ipopt --shard K/N) into its single-process output");
+  merge_command->add_option("folders", line.merge.folders, "Shard folders (each with study.json and cases.csv)")->required();
+  merge_command->add_option("--out", line.merge.out, "Output folder")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& help) {
@@ -187,6 +212,7 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   if (*claims_command) line.command = Command::ValidateClaims;
   if (*stiffness_command) line.command = Command::ValidateStiffness;
   if (*soak_command) line.command = Command::ValidateSoak;
+  if (*merge_command) line.command = Command::ValidateMerge;
   return line;
 }
 

@@ -11,7 +11,7 @@
 namespace rhomp::app {
 
 struct CommandLine {
-  enum class Command { None, Inspect, Fk, Run, View, ValidateEksIpopt, ValidateReaction, ValidateClaims, ValidateStiffness, ValidateSoak };
+  enum class Command { None, Inspect, Fk, Run, View, ValidateEksIpopt, ValidateReaction, ValidateClaims, ValidateStiffness, ValidateSoak, ValidateMerge };
   Command command = Command::None;
   /// >= 0: the parse ended the process (help or the version printed: 0, a parse error: 2).
   int exit_code = -1;
@@ -24,6 +24,7 @@ struct CommandLine {
   validation::ClaimsOptions claims;
   validation::StiffnessOptions stiffness;
   validation::SoakOptions soak;
+  MergeOptions merge;
 };
 
 /// Parses argv (argv[0] the program). Help and the version go to `out`, a parse error as one

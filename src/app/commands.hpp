@@ -69,6 +69,13 @@ int runValidateReaction(const validation::ReactionOptions& options);
 int runValidateClaims(const validation::ClaimsOptions& options);
 int runValidateStiffness(const validation::StiffnessOptions& options);
 int runValidateSoak(const validation::SoakOptions& options);
+
+/// `rhomp validate merge`: shard folders of one study joined (validation::mergeEksIpoptShards).
+struct MergeOptions {
+  std::vector<std::string> folders;
+  std::string out;
+};
+int runValidateMerge(const MergeOptions& options);
 int runScenario(const RunOptions& options);
 int runView(const ViewOptions& options);
 int runFk(const FkOptions& options);

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
       case Command::ValidateClaims: return rhomp::app::runValidateClaims(line.claims);
       case Command::ValidateStiffness: return rhomp::app::runValidateStiffness(line.stiffness);
       case Command::ValidateSoak: return rhomp::app::runValidateSoak(line.soak);
+      case Command::ValidateMerge: return rhomp::app::runValidateMerge(line.merge);
       case Command::None: break;
     }
   } catch (const rhomp::InputError& error) {

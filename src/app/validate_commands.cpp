@@ -48,4 +48,12 @@ int runValidateSoak(const validation::SoakOptions& options) {
   return 0;
 }
 
+int runValidateMerge(const MergeOptions& options) {
+  const validation::EksIpoptSummary summary = validation::mergeEksIpoptShards(options.folders, options.out);
+  std::cout << "{\"cases\": " << summary.cases.size() << ", \"folders\": " << options.folders.size() << "}\n";
+  std::cerr << "rhomp: " << summary.cases.size() << " cases of " << options.folders.size() << " shard folder(s) merged; results are in "
+            << summary.out << "/ (cases.csv, summary.json, summary.md, study.json)\n";
+  return 0;
+}
+
 }  // namespace rhomp::app

@@ -265,3 +265,96 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("'replayed' is not one of kinematic, reactive, rho"), std::string::npos) << err;
 }
+
+namespace {
+/// cases.csv without its time columns (what repeats between runs).
+std::vector<std::string> rowsWithoutTimes(const std::string& path) {
+  const std::vector<validation::EksIpoptCase> cases = validation::readCasesCsv(path);
+  std::vector<std::string> rows;
+  for (validation::EksIpoptCase c : cases) {
+    c.time_eks_ms = c.time_ipopt_ms = c.time_hard_ms = c.from_prior.time_ms = c.from_eks.time_ms = 0.0;
+    std::ostringstream row;
+    row << c.index << ' ' << c.source << ' ' << c.start_step << ' ' << c.offset[0] << ' ' << c.offset[1] << ' ' << c.offset[2] << ' '
+        << c.objective_prior << ' ' << c.objective_eks << ' ' << c.objective_ipopt << ' ' << c.gap << ' ' << c.polish_gap << ' '
+        << c.eks_sweeps << ' ' << c.ipopt_iterations << ' ' << c.ipopt_status << ' ' << c.from_eks.objective << ' '
+        << c.optimality_eks << ' ' << c.min_distance_eks;
+    rows.push_back(row.str());
+  }
+  return rows;
+}
+}  // namespace
+
+TEST(EksIpoptValidation, ShardsMergeIntoTheSingleProcessStudy) {
+  // One process against two shards merged: the same rows (all but the times; one thread, so
+  // that Ipopt's evaluations repeat bit for bit), the same statistics.
+  const test::TempFile folder("unused", "");
+  validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/whole");
+  options.threads = 1;
+  std::ostringstream progress;
+  const validation::EksIpoptSummary whole = validation::runEksIpoptValidation(options, progress);
+  options.shard_count = 2;
+  for (int k = 0; k < 2; ++k) {
+    options.shard_index = k;
+    options.out = folder.dir() + "/shard" + std::to_string(k);
+    const validation::EksIpoptSummary shard = validation::runEksIpoptValidation(options, progress);
+    for (const validation::EksIpoptCase& c : shard.cases) EXPECT_EQ(c.index % 2, k);
+  }
+  const validation::EksIpoptSummary merged =
+      validation::mergeEksIpoptShards({folder.dir() + "/shard1", folder.dir() + "/shard0"}, folder.dir() + "/merged");
+  EXPECT_EQ(rowsWithoutTimes(folder.dir() + "/merged/cases.csv"), rowsWithoutTimes(folder.dir() + "/whole/cases.csv"));
+  ASSERT_EQ(merged.cases.size(), 3u);
+  EXPECT_EQ(merged.reference_converged, whole.reference_converged);
+  EXPECT_EQ(merged.median_gap, whole.median_gap);
+  EXPECT_EQ(merged.p90_gap, whole.p90_gap);
+  EXPECT_TRUE(std::filesystem::exists(folder.dir() + "/merged/summary.md"));
+
+  // A shard missing, a shard twice, a shard of another study: clear errors.
+  try {
+    validation::mergeEksIpoptShards({folder.dir() + "/shard0"}, folder.dir() + "/bad");
+    ADD_FAILURE() << "a missing case was not reported";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("1 case(s) missing: 1"), std::string::npos) << error.what();
+  }
+  EXPECT_THROW(validation::mergeEksIpoptShards({folder.dir() + "/shard0", folder.dir() + "/shard0"}, folder.dir() + "/bad"), InputError);
+  EXPECT_THROW(validation::mergeEksIpoptShards({folder.dir() + "/whole", folder.dir() + "/shard0"}, folder.dir() + "/bad"), InputError);
+  options.seed = 2;
+  options.shard_index = 1;
+  options.only_cases = {1};
+  options.out = folder.dir() + "/other";
+  validation::runEksIpoptValidation(options, progress);
+  EXPECT_THROW(validation::mergeEksIpoptShards({folder.dir() + "/shard0", folder.dir() + "/other"}, folder.dir() + "/bad"), InputError);
+}
+
+TEST(EksIpoptValidation, AResumedStudyKeepsItsRowsAndSolvesTheRest) {
+  // A study that died while writing its third row: --resume keeps the two rows and solves the
+  // third; the result is the uninterrupted study's.
+  const test::TempFile folder("unused", "");
+  validation::EksIpoptOptions options = shortCandyStudy(folder.dir() + "/whole");
+  options.threads = 1;
+  options.polish = false;
+  std::ostringstream progress;
+  validation::runEksIpoptValidation(options, progress);
+  const std::string dead = folder.dir() + "/dead";
+  std::filesystem::create_directories(dead);
+  std::filesystem::copy_file(options.out + "/study.json", dead + "/study.json");
+  {
+    std::ifstream in(options.out + "/cases.csv");
+    std::string header, first, second, third;
+    std::getline(in, header), std::getline(in, first), std::getline(in, second), std::getline(in, third);
+    std::ofstream(dead + "/cases.csv") << header << '\n' << first << '\n' << second << '\n' << third.substr(0, 30);
+  }
+  validation::EksIpoptOptions resumed = options;
+  resumed.out.clear();
+  resumed.resume = dead;
+  std::ostringstream resume_progress;
+  const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(resumed, resume_progress);
+  const std::string lines = resume_progress.str();
+  EXPECT_NE(lines.find("resuming " + dead + " with 2 case(s)"), std::string::npos) << lines;
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 2) << "one resume line, one case line:\n" << lines;
+  ASSERT_EQ(summary.cases.size(), 3u);
+  EXPECT_EQ(rowsWithoutTimes(dead + "/cases.csv"), rowsWithoutTimes(options.out + "/cases.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dead + "/summary.json"));
+  // Other options than the folder's study: refused.
+  resumed.seed = 5;
+  EXPECT_THROW(validation::runEksIpoptValidation(resumed, resume_progress), InputError);
+}

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <memory>
 #include <random>
 #include <sstream>
@@ -117,37 +118,103 @@ void setReference(EksIpoptCase& c) {
   if (c.from_eks.ran && c.from_eks.converged) c.polish_gap = relativeGap(c.objective_eks, c.from_eks.objective);
 }
 
+const char* const kCsvHeader =
+    "case,source,start_step,start_time_s,offset_x_m,offset_y_m,offset_z_m,objective_prior,objective_eks,objective_ipopt,"
+    "reference_converged,reference_start,gap,gap_absolute,polish_gap,optimality_eks,optimality_ipopt,"
+    "min_distance_prior_m,min_distance_eks_m,min_distance_ipopt_m,limit_violation_eks_rad,limit_violation_ipopt_rad,"
+    "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
+    "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
+    "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
+    "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt";
+
+void writeCsvRow(std::ostream& out, const EksIpoptCase& c) {
+  out << std::setprecision(17);  // every double read back exactly (a resumed or merged study is the same study)
+  out << c.index << ',' << c.source << ',' << c.start_step << ',' << c.start_time << ',' << c.offset[0] << ',' << c.offset[1]
+      << ',' << c.offset[2] << ',' << c.objective_prior << ',' << c.objective_eks << ',' << c.objective_ipopt << ','
+      << c.reference_converged << ',' << c.reference_start << ',' << c.gap << ',' << c.gap_absolute << ',' << c.polish_gap
+      << ',' << c.optimality_eks << ',' << c.optimality_ipopt << ',' << c.min_distance_prior << ',' << c.min_distance_eks
+      << ',' << c.min_distance_ipopt << ',' << c.limit_violation_eks << ',' << c.limit_violation_ipopt << ',' << c.eks_sweeps
+      << ',' << c.eks_converged << ',' << c.ipopt_iterations << ',' << c.ipopt_success << ',' << csvField(c.ipopt_status)
+      << ',' << c.time_eks_ms << ',' << c.time_ipopt_ms << ',' << c.from_prior.kkt_error << ',';
+  if (c.from_eks.ran)
+    out << c.from_eks.objective << ',' << c.from_eks.iterations << ',' << c.from_eks.converged << ','
+        << csvField(c.from_eks.status) << ',' << c.from_eks.time_ms << ',';
+  else
+    out << ",,,,,";
+  if (c.hard_solved)
+    out << c.objective_hard << ',' << c.objective_hard_soft << ',' << c.min_distance_hard << ',' << c.limit_violation_hard
+        << ',' << c.hard_iterations << ',' << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms;
+  else
+    out << ",,,,,,,";
+  out << ',' << csvField(c.scenario) << ',' << c.risk << ',' << c.nonsmooth_pair_steps_eks << ',' << c.nonsmooth_pair_steps_ipopt
+      << '\n';
+}
+
 void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
   std::ofstream out(path);
   if (!out) throw InputError("cannot write '" + path + "'");
-  out << std::setprecision(10);
-  out << "case,source,start_step,start_time_s,offset_x_m,offset_y_m,offset_z_m,objective_prior,objective_eks,objective_ipopt,"
-         "reference_converged,reference_start,gap,gap_absolute,polish_gap,optimality_eks,optimality_ipopt,"
-         "min_distance_prior_m,min_distance_eks_m,min_distance_ipopt_m,limit_violation_eks_rad,limit_violation_ipopt_rad,"
-         "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
-         "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
-         "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
-         "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt\n";
-  for (const EksIpoptCase& c : cases) {
-    out << c.index << ',' << c.source << ',' << c.start_step << ',' << c.start_time << ',' << c.offset[0] << ',' << c.offset[1]
-        << ',' << c.offset[2] << ',' << c.objective_prior << ',' << c.objective_eks << ',' << c.objective_ipopt << ','
-        << c.reference_converged << ',' << c.reference_start << ',' << c.gap << ',' << c.gap_absolute << ',' << c.polish_gap
-        << ',' << c.optimality_eks << ',' << c.optimality_ipopt << ',' << c.min_distance_prior << ',' << c.min_distance_eks
-        << ',' << c.min_distance_ipopt << ',' << c.limit_violation_eks << ',' << c.limit_violation_ipopt << ',' << c.eks_sweeps
-        << ',' << c.eks_converged << ',' << c.ipopt_iterations << ',' << c.ipopt_success << ',' << csvField(c.ipopt_status)
-        << ',' << c.time_eks_ms << ',' << c.time_ipopt_ms << ',' << c.from_prior.kkt_error << ',';
-    if (c.from_eks.ran)
-      out << c.from_eks.objective << ',' << c.from_eks.iterations << ',' << c.from_eks.converged << ','
-          << csvField(c.from_eks.status) << ',' << c.from_eks.time_ms << ',';
-    else
-      out << ",,,,,";
-    if (c.hard_solved)
-      out << c.objective_hard << ',' << c.objective_hard_soft << ',' << c.min_distance_hard << ',' << c.limit_violation_hard
-          << ',' << c.hard_iterations << ',' << c.hard_success << ',' << csvField(c.hard_status) << ',' << c.time_hard_ms;
-    else
-      out << ",,,,,,,";
-    out << ',' << csvField(c.scenario) << ',' << c.risk << ',' << c.nonsmooth_pair_steps_eks << ',' << c.nonsmooth_pair_steps_ipopt
-        << '\n';
+  out << kCsvHeader << '\n';
+  for (const EksIpoptCase& c : cases) writeCsvRow(out, c);
+}
+
+/// The fields of one CSV line (double quotes around a field, "" inside it).
+std::vector<std::string> csvFields(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') fields.back() += '"', ++i;
+    else if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) fields.emplace_back();
+    else fields.back() += c;
+  }
+  return fields;
+}
+
+/// A 64-bit FNV-1a hash of a file's bytes, in hex (the study identity of a shard).
+std::string fileHash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read '" + path + "'");
+  std::uint64_t hash = 1469598103934665603ULL;
+  for (char c; in.get(c);) hash = (hash ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
+  std::ostringstream text;
+  text << std::hex << std::setw(16) << std::setfill('0') << hash;
+  return text.str();
+}
+
+/// What makes two shards parts of one study: the options that choose and solve the cases (not
+/// the shard, the output folder, the threads or a resume).
+nlohmann::ordered_json studyIdentity(const EksIpoptOptions& options) {
+  nlohmann::ordered_json files = nlohmann::ordered_json::array();
+  std::vector<std::string> paths = {options.scenario};
+  paths.insert(paths.end(), options.more_scenarios.begin(), options.more_scenarios.end());
+  for (const std::string& path : paths)
+    files.push_back({{"file", std::filesystem::path(path).filename().string()}, {"fnv1a64", fileHash(path)}});
+  nlohmann::ordered_json j;
+  j["study"] = "eks-ipopt";
+  j["scenarios"] = files;
+  j["sources"] = options.sources;
+  j["cases"] = options.cases;
+  j["seed"] = options.seed;
+  j["object"] = options.object;
+  j["perturbation_m"] = options.perturbation;
+  j["horizon_steps"] = options.horizon_steps;
+  j["ipopt_max_iterations"] = options.ipopt_max_iterations;
+  j["hard_max_iterations"] = options.hard_max_iterations;
+  j["ipopt_hessian"] = ipopt::toString(options.hessian);
+  j["polish"] = options.polish;
+  j["eks_max_sweeps"] = options.eks_max_sweeps;
+  j["only_cases"] = options.only_cases;
+  return j;
+}
+
+nlohmann::ordered_json readJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("'" + path + "': not found (is its folder the output of rhomp validate eks-ipopt?)");
+  try {
+    return nlohmann::ordered_json::parse(in);
+  } catch (const nlohmann::json::exception& error) {
+    throw InputError("'" + path + "': not JSON (" + std::string(error.what()) + ")");
   }
 }
 
@@ -239,6 +306,68 @@ double relativeGap(double value, double reference, bool* absolute) {
   return tiny ? value - reference : (value - reference) / std::abs(reference);
 }
 
+std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_last_row) {
+  std::ifstream in(path);
+  if (!in) throw InputError("'" + path + "': not found");
+  std::string line;
+  std::getline(in, line);
+  const std::vector<std::string> header = csvFields(line);
+  if (header != csvFields(kCsvHeader)) throw InputError("'" + path + "': not a cases.csv of this rhomp (its header differs)");
+  std::vector<EksIpoptCase> cases;
+  for (int row = 2; std::getline(in, line); ++row) {
+    if (line.empty()) continue;
+    const std::vector<std::string> f = csvFields(line);
+    if (f.size() != header.size() && drop_cut_last_row && in.peek() == std::char_traits<char>::eof()) break;  // died while writing it
+    if (f.size() != header.size())
+      throw InputError("'" + path + "', line " + std::to_string(row) + ": " + std::to_string(f.size()) + " fields, the header has " +
+                       std::to_string(header.size()) + " (a row cut short: rerun its case)");
+    std::size_t k = 0;
+    auto text = [&] { return f[k++]; };
+    auto real = [&] {
+      const std::string& v = f[k++];
+      try {
+        return v == "nan" || v == "-nan" ? kNaN : std::stod(v);
+      } catch (const std::exception&) {
+        throw InputError("'" + path + "', line " + std::to_string(row) + ", column " + header[k - 1] + ": '" + v + "' is not a number");
+      }
+    };
+    auto integer = [&] { return static_cast<int>(real()); };
+    auto flag = [&] { return real() != 0.0; };
+    EksIpoptCase c;
+    c.index = integer();
+    c.source = text();
+    c.start_step = integer();
+    c.start_time = real();
+    for (double& o : c.offset) o = real();
+    c.objective_prior = real(), c.objective_eks = real(), c.objective_ipopt = real();
+    c.reference_converged = flag(), c.reference_start = text(), c.gap = real(), c.gap_absolute = flag(), c.polish_gap = real();
+    c.optimality_eks = real(), c.optimality_ipopt = real();
+    c.min_distance_prior = real(), c.min_distance_eks = real(), c.min_distance_ipopt = real();
+    c.limit_violation_eks = real(), c.limit_violation_ipopt = real();
+    c.eks_sweeps = integer(), c.eks_converged = flag();
+    c.ipopt_iterations = integer(), c.ipopt_success = flag(), c.ipopt_status = text();
+    c.time_eks_ms = real(), c.time_ipopt_ms = real();
+    c.from_prior = {true, c.ipopt_success, c.ipopt_status, kNaN, c.ipopt_iterations, real(), c.time_ipopt_ms};
+    c.from_eks.ran = !f[k].empty();
+    if (c.from_eks.ran) {
+      c.from_eks.objective = real(), c.from_eks.iterations = integer(), c.from_eks.converged = flag();
+      c.from_eks.status = text(), c.from_eks.time_ms = real();
+    } else {
+      k += 5;
+    }
+    c.hard_solved = !f[k].empty();
+    if (c.hard_solved) {
+      c.objective_hard = real(), c.objective_hard_soft = real(), c.min_distance_hard = real(), c.limit_violation_hard = real();
+      c.hard_iterations = integer(), c.hard_success = flag(), c.hard_status = text(), c.time_hard_ms = real();
+    } else {
+      k += 8;
+    }
+    c.scenario = text(), c.risk = real(), c.nonsmooth_pair_steps_eks = integer(), c.nonsmooth_pair_steps_ipopt = integer();
+    cases.push_back(c);
+  }
+  return cases;
+}
+
 void EksIpoptOptions::validate() const {
   if (cases <= 0) throw InputError("--cases must be positive (got " + std::to_string(cases) + ")");
   if (!(perturbation >= 0.0 && std::isfinite(perturbation)))
@@ -255,6 +384,8 @@ void EksIpoptOptions::validate() const {
     if (k < 0 || k >= cases)
       throw InputError("--only-cases: case " + std::to_string(k) + " is not one of 0 .. " + std::to_string(cases - 1) + " (--cases " +
                        std::to_string(cases) + ")");
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
+    throw InputError("--shard K/N needs N >= 1 and 0 <= K < N (got " + std::to_string(shard_index) + "/" + std::to_string(shard_count) + ")");
   if (sources.empty()) throw InputError("--sources must name at least one of kinematic, reactive, rho");
   for (std::size_t i = 0; i < sources.size(); ++i) {
     if (sources[i] != "kinematic" && sources[i] != "reactive" && sources[i] != "rho")
@@ -325,8 +456,37 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     smoothers.push_back(std::make_unique<eks::ExtendedKalmanSmoother>(eks_settings));
   }
   const scenario::Scenario& first = *scenarios.front();
-  const std::string out = options.out.empty() ? "results/" + first.name + "/eks-ipopt" : options.out;
+  const std::string shard_name = std::to_string(options.shard_index) + "-of-" + std::to_string(options.shard_count);
+  const std::string out = !options.resume.empty() ? options.resume
+                          : !options.out.empty()  ? options.out
+                          : options.shard_count > 1 ? "results/" + first.name + "/eks-ipopt-shard-" + shard_name
+                                                    : "results/" + first.name + "/eks-ipopt";
   std::filesystem::create_directories(out);
+  // The study's identity first, then each case's row as it is solved (a study that dies loses
+  // only the case it was solving; --resume takes the rows there and solves the rest).
+  nlohmann::ordered_json study;
+  study["identity"] = studyIdentity(options);
+  study["shard"] = {{"index", options.shard_index}, {"count", options.shard_count}};
+  study["scenario"] = first.name;
+  study["horizon_steps"] = options.horizon_steps > 0 ? options.horizon_steps : first.horizon_steps;
+  std::map<int, EksIpoptCase> done;
+  if (!options.resume.empty()) {
+    const nlohmann::ordered_json stored = readJsonFile(out + "/study.json");
+    if (stored != study)
+      throw InputError("--resume " + out + ": its study.json is of another study or shard (" + stored.dump() + "), not of these options (" +
+                       study.dump() + ")");
+    for (const EksIpoptCase& c : readCasesCsv(out + "/cases.csv", true)) done[c.index] = c;
+    progress << "eks-ipopt: resuming " << out << " with " << done.size() << " case(s) already solved\n";
+  } else {
+    std::ofstream(out + "/study.json") << study.dump(2) << "\n";
+  }
+  {  // the header, or the rows kept (without one cut short by the death being resumed)
+    std::vector<EksIpoptCase> kept;
+    for (const auto& entry : done) kept.push_back(entry.second);
+    writeCsv(out + "/cases.csv", kept);
+  }
+  std::ofstream rows(out + "/cases.csv", std::ios::app);
+  if (!rows) throw InputError("cannot write '" + out + "/cases.csv'");
   const int threads = smoothers.front()->threads();
   ipopt::IpoptSettings truth_settings;  // soft form, tolerance 1e-8
   truth_settings.max_iterations = options.ipopt_max_iterations;
@@ -355,7 +515,12 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   summary.horizon_steps = options.horizon_steps > 0 ? options.horizon_steps : first.horizon_steps;
   summary.threads = threads;
   summary.hessian = ipopt::toString(options.hessian);
-  const int selected = options.only_cases.empty() ? options.cases : static_cast<int>(options.only_cases.size());
+  auto selectedCase = [&](int i) {
+    return i % options.shard_count == options.shard_index &&
+           (options.only_cases.empty() || std::find(options.only_cases.begin(), options.only_cases.end(), i) != options.only_cases.end());
+  };
+  int selected = 0;
+  for (int i = 0; i < options.cases; ++i) selected += selectedCase(i) && !done.count(i);
   const Progress pace(progress, "eks-ipopt", selected);  // the ETA of each case's line
   int solved = 0;
   std::mt19937 rng(options.seed);
@@ -375,8 +540,11 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     predict::SimulationState start = from.state;
     Eigen::Vector3d offset;
     for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
-    if (!options.only_cases.empty() && std::find(options.only_cases.begin(), options.only_cases.end(), i) == options.only_cases.end())
+    if (!selectedCase(i)) continue;
+    if (done.count(i)) {
+      summary.cases.push_back(done[i]);
       continue;
+    }
     predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
     start.world.object_pose[objects[from.scenario]].translation() += offset;
     const predict::Prediction prior = s.simulator->predict(start, T, from.risk, ws);
@@ -440,13 +608,91 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
                << c.hard_iterations << " iterations, " << number(c.time_hard_ms, 4) << " ms, " << c.hard_status << ")";
     progress << pace.eta(++solved) << std::endl;
     summary.cases.push_back(c);
+    writeCsvRow(rows, c);
+    rows.flush();
   }
+  rows.close();
   computeStatistics(summary);
   summary.wall_seconds = millisecondsSince(study_started) / 1e3;
 
   writeCsv(out + "/cases.csv", summary.cases);
   std::ofstream(out + "/summary.json") << summaryJson(summary, options) << "\n";
   writeMarkdown(out + "/summary.md", summary, options);
+  return summary;
+}
+
+EksIpoptSummary mergeEksIpoptShards(const std::vector<std::string>& folders, const std::string& out) {
+  if (folders.empty()) throw InputError("validate merge: name the shard folders to merge");
+  EksIpoptSummary summary;
+  nlohmann::ordered_json identity;
+  std::map<int, std::string> found;  // case -> the folder it came from
+  std::vector<std::pair<std::string, std::pair<int, int>>> shards;  // folder, (K, N)
+  for (const std::string& folder : folders) {
+    const nlohmann::ordered_json study = readJsonFile(folder + "/study.json");
+    shards.push_back({folder, {study["shard"].value("index", 0), study["shard"].value("count", 1)}});
+    if (!study.contains("identity") || study["identity"].value("study", "") != "eks-ipopt")
+      throw InputError("validate merge: '" + folder + "/study.json' is not of an eks-ipopt study");
+    if (identity.is_null()) {
+      identity = study["identity"];
+      summary.scenario = study.value("scenario", "");
+      summary.horizon_steps = study.value("horizon_steps", 0);
+    } else if (study["identity"] != identity) {
+      throw InputError("validate merge: '" + folder + "' is of another study than '" + folders.front() + "' (study.json: " +
+                       study["identity"].dump() + " against " + identity.dump() + ")");
+    }
+    const std::string summary_file = folder + "/summary.json";
+    if (std::filesystem::exists(summary_file)) {
+      const nlohmann::ordered_json shard_summary = readJsonFile(summary_file);
+      summary.threads = shard_summary.value("threads", summary.threads);
+      summary.wall_seconds += shard_summary.value("wall_seconds", 0.0);
+    }
+    for (const EksIpoptCase& c : readCasesCsv(folder + "/cases.csv", true)) {
+      if (found.count(c.index))
+        throw InputError("validate merge: case " + std::to_string(c.index) + " is in both '" + found[c.index] + "' and '" + folder + "'");
+      found[c.index] = folder;
+      summary.cases.push_back(c);
+    }
+  }
+  EksIpoptOptions options;  // the study's, for the reports
+  options.cases = identity["cases"].get<int>();
+  options.seed = identity["seed"].get<unsigned>();
+  options.object = identity["object"].get<std::string>();
+  options.perturbation = identity["perturbation_m"].get<double>();
+  options.ipopt_max_iterations = identity["ipopt_max_iterations"].get<int>();
+  options.hard_max_iterations = identity["hard_max_iterations"].get<int>();
+  options.polish = identity["polish"].get<bool>();
+  options.only_cases = identity["only_cases"].get<std::vector<int>>();
+  summary.hessian = identity["ipopt_hessian"].get<std::string>();
+  std::vector<int> missing;
+  for (int i = 0; i < options.cases; ++i)
+    if ((options.only_cases.empty() || std::find(options.only_cases.begin(), options.only_cases.end(), i) != options.only_cases.end()) &&
+        !found.count(i))
+      missing.push_back(i);
+  if (!missing.empty()) {  // each with the shard that should have solved it
+    std::string list;
+    for (const int i : missing) {
+      std::string where = "no folder of its shard";
+      for (const auto& [folder, shard] : shards)
+        if (i % shard.second == shard.first) where = "shard " + std::to_string(shard.first) + "/" + std::to_string(shard.second) +
+                                                     ": rerun it with --resume " + folder;
+      list += (list.empty() ? "" : "; ") + std::to_string(i) + " (" + where + ")";
+    }
+    throw InputError("validate merge: " + std::to_string(missing.size()) + " case(s) missing: " + list);
+  }
+  std::sort(summary.cases.begin(), summary.cases.end(), [](const EksIpoptCase& a, const EksIpoptCase& b) { return a.index < b.index; });
+  computeStatistics(summary);
+  summary.out = out;
+  std::filesystem::create_directories(out);
+  writeCsv(out + "/cases.csv", summary.cases);
+  std::ofstream(out + "/summary.json") << summaryJson(summary, options) << "\n";
+  writeMarkdown(out + "/summary.md", summary, options);
+  nlohmann::ordered_json study;
+  study["identity"] = identity;
+  study["shard"] = {{"index", 0}, {"count", 1}};
+  study["scenario"] = summary.scenario;
+  study["horizon_steps"] = summary.horizon_steps;
+  study["merged_from"] = folders;
+  std::ofstream(out + "/study.json") << study.dump(2) << "\n";
   return summary;
 }
 

@@ -60,6 +60,12 @@ struct EksIpoptOptions {
   /// Cases (0-based, below `cases`) to solve; empty: all. The others are sampled and skipped, so
   /// that case k is the same problem as in the study of all `cases` from the same seed.
   std::vector<int> only_cases;
+  /// --shard K/N: solve the cases i with i % N == K (and in only_cases), into their own folder
+  /// (default results/<scenario name>/eks-ipopt-shard-K-of-N); mergeEksIpoptShards joins them.
+  int shard_index = 0, shard_count = 1;
+  /// A folder of an unfinished study of the same options (its study.json): its cases.csv rows are
+  /// kept (a row cut short is dropped) and the study solves the rest there.
+  std::string resume;
   /// Throws InputError for cases <= 0, a negative perturbation, horizon_steps == 1 or < 0,
   /// iteration limits below 1 (soft) or 0 (hard), negative threads or sweeps, no source, a
   /// source that is not one of the three (or named twice), or an only_cases entry outside 0 .. cases - 1.
@@ -167,8 +173,21 @@ IpoptSolve solveFrom(const ipopt::IpoptSolver& solver, const problem::ChainProbl
 /// `absolute` is set true).
 double relativeGap(double value, double reference, bool* absolute = nullptr);
 
-/// Runs the cases (a progress line per case on `progress`) and writes the outputs.
+/// Runs the cases (a progress line per case on `progress`) and writes the outputs: study.json
+/// (the options that make the study, and the shard) first, then each case's row of cases.csv as
+/// it is solved, and at the end cases.csv in case order, summary.json, summary.md.
 EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostream& progress);
+
+/// The rows of a cases.csv (InputError naming the file, line and column of what cannot be read;
+/// `drop_cut_last_row`: a last row with too few fields, from a study that died writing it, is left out).
+std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_last_row = false);
+
+/// `rhomp validate merge`: the shard folders of one study (the same study.json identity: scenario
+/// files' contents, options, seed) joined into `out` as the single-process study writes it
+/// (cases.csv in case order, summary.json, summary.md, study.json; wall_seconds the sum of the
+/// shards'). InputError if the folders are of different studies, a case is in two of them, or a
+/// case is missing (the message names each with the folder of its shard, to --resume).
+EksIpoptSummary mergeEksIpoptShards(const std::vector<std::string>& folders, const std::string& out);
 
 /// The statistics and the failure list of `summary` from its cases.
 void computeStatistics(EksIpoptSummary& summary);
