@@ -136,7 +136,7 @@ void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const 
     const bool prior_term = term.kind == HorizonTerm::Kind::PriorQ || term.kind == HorizonTerm::Kind::PriorA;
     const double w = prior_term && t == 0 ? schedule_.start_clamp : PrecisionSchedule::at(term.start, term.end, t, T);
     switch (term.kind) {
-      case HorizonTerm::Kind::FramePose: {  // position, then the rotation log against the prior's
+      case HorizonTerm::Kind::FramePose: {  // sec. III-A similarity: position, then the rotation log against the prior's
         const auto& [link, point] = tasks_.frames[term.index];
         const Eigen::Isometry3d& target = prior_frames_[t][term.index];
         const Eigen::Vector3d p = robot.pointPosition(d.kinematics, link, point);
@@ -161,7 +161,7 @@ void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const 
         r = w * (a - prior_->activation.col(t));
         J.col(0).setConstant(w);
         break;
-      case HorizonTerm::Kind::JointLimit: {  // r = q, a_i = w^2 c_i(q_i)
+      case HorizonTerm::Kind::JointLimit: {  // sec. III-A joint limits (H of eq. 2): r = q, a_i = w^2 c_i(q_i)
         joint_limits_.calcResiduals(q, d.limit_residual, d.limit_derivative);  // c_i = rho_i^2 / 2
         r = q;
         d.activation[k] = (0.5 * w * w) * d.limit_residual.cwiseAbs2();
@@ -172,7 +172,7 @@ void HorizonProblem::evaluateCost(HorizonData& d, int t, const Eigen::Ref<const 
         d.activation_hessian[k] *= w * w;
         break;
       }
-      case HorizonTerm::Kind::Collision: {  // r_p = d_p, a_p = w^2 c(d_p) within the margin
+      case HorizonTerm::Kind::Collision: {  // sec. III-A collisions (H of eq. 2): r_p = d_p, a_p = w^2 c(d_p) within the margin
         if (derivatives)
           collision.calcDistancesAndJacobian(d.kinematics, d.collision, collision_params_.margin, r, J);
         else
@@ -217,6 +217,7 @@ void HorizonProblem::addJoinBlend(int t, const Eigen::Ref<const Eigen::VectorXd>
 }
 
 void HorizonProblem::calcTransition(problem::ChainData& data, int t, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  // eq. 11: (q_{t+1}, a_{t+1}) = (f(a_t, q_t), a_t) + noise, f the RMRC step of eq. 2-3.
   HorizonData& d = static_cast<HorizonData&>(data);
   reusePlacement(d, t, x);
   transition_.calc(d.transition, prior_->states[t], prior_->commands[t], x.head(dof_), x.tail(mps_), d.next.head(dof_));

@@ -97,6 +97,7 @@ double KinematicSimulator::worldRisk(const SimulationState& state) const {
 }
 
 void KinematicSimulator::step(SimulationState& state, double risk, SimulatorWorkspace& ws) const {
+  // Sec. II-C: the CTRNN and MPs (eq. 1, 4-10) over dt, then the RMRC step of eq. 2-3.
   beginObjectSteps(state);
   advanceMotion(state, risk, ws);
   rmrc_.calcStep(motion_, ws.motion, state.motion, ws.kinematics, ws.collision, dt_, ws.rmrc);
