@@ -50,7 +50,7 @@ class BlockPlanner {
   /// `threads`: of the EKS, the caller's included (-1: the config's optimizer.eks.threads).
   explicit BlockPlanner(const HorizonConfig& config, int threads = -1);
 
-  /// Predicts T_h steps from `start` with the risk held (its first steps blending from start's
+  /// Predicts T_h steps from `start`, `risk` the floor of its risk (its first steps blending from start's
   /// last step: receding_horizon.join_blend_steps), optimizes, and returns the plan (valid
   /// until the next call). `previous`: the optimized states of the block before, which started
   /// T_s steps earlier (nullptr: none), for the warm start. `interrupt` is passed to the EKS.

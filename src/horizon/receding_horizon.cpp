@@ -30,7 +30,7 @@ struct RecedingHorizonScheduler::Job {
   Eigen::VectorXd rollout_risk;  ///< the risks of the predecessor's steps (with `rollout`)
   int predict_steps = 0;
   double predecessor_held_risk = 0.0;  ///< the predecessor's held risk (with `predict_steps`)
-  double risk = 0.0;         ///< the risk the block's prediction holds where it predicts none
+  double risk = 0.0;         ///< the floor of the block's prediction's risk (KinematicSimulator::stepRisk)
   Eigen::MatrixXd previous;  ///< the predecessor's optimized states (warm start); empty: none
   std::atomic<bool> interrupt{false};
   bool done = false;  ///< guarded by mutex_
@@ -96,6 +96,7 @@ void RecedingHorizonScheduler::start(const predict::SimulationState& initial, do
   current_ = takeResult(first);
   executed_.push_back(current_.record);
   command_ = current_.q.col(0);
+  command_risk_ = current_.risk(0);
   predict::SimulationState from = initial;
   config_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
   launchSuccessor(current_, std::move(from), risk);
@@ -104,8 +105,7 @@ void RecedingHorizonScheduler::start(const predict::SimulationState& initial, do
 Eigen::Ref<const Eigen::VectorXd> RecedingHorizonScheduler::column(Block& block, int j) {
   if (j >= block.q.cols()) throw std::logic_error("RecedingHorizonScheduler: a block has no column " + std::to_string(j));
   for (; block.streamed && block.computed < j; ++block.computed) {
-    block.risk(block.computed) = config_.simulator->stepRisk(block.stream, block.held_risk);
-    config_.simulator->step(block.stream, block.risk(block.computed), loop_workspace_);
+    block.risk(block.computed) = config_.simulator->predictStep(block.stream, block.held_risk, loop_workspace_);
     block.q.col(block.computed + 1) = block.stream.q;
   }
   return block.q.col(j);
@@ -146,7 +146,9 @@ void RecedingHorizonScheduler::replanAfter(int k, const predict::SimulationState
   block->record.source = BlockSource::Predicted;
   block->record.reaction = event == RiskEvent::Onset;
   block->record.resumed = event == RiskEvent::Release;
-  block->length = resumeSteps();
+  // A reaction or its end: T_r steps, so that the optimization takes over soon; a late worker's
+  // stand-in: T_s, the time the next job needs.
+  block->length = event == RiskEvent::None ? config_.block_steps : resumeSteps();
   block->streamed = true;
   block->held_risk = risk;
   block->risk = Eigen::VectorXd::Zero(config_.horizon_steps);
@@ -194,7 +196,8 @@ const Eigen::VectorXd& RecedingHorizonScheduler::command(int k, const predict::S
     config_.simulator->setJointPositions(from, current_.q.col(0), loop_workspace_);
     launchSuccessor(current_, std::move(from), risk);
   }
-  if (clock_ == Clock::Wall && next_job_ && k == next_job_->start_step - config_.receding_horizon.deadline_margin_steps)
+  // (>=: a job launched fewer than the margin's steps before its block starts is interrupted at once)
+  if (clock_ == Clock::Wall && next_job_ && k >= next_job_->start_step - config_.receding_horizon.deadline_margin_steps)
     next_job_->interrupt = true;
 
   const int j = k + 1 - current_.record.start_step;
@@ -268,7 +271,7 @@ void RecedingHorizonScheduler::runJob(Job& job) {
   predict::SimulationState state = job.from;
   for (Eigen::Index j = 0; j < job.rollout.cols(); ++j) simulator.stepTo(state, job.rollout_risk(j), job.rollout.col(j), w.workspace);
   for (int j = 0; j < job.predict_steps; ++j)  // as the streamed predecessor computed its columns
-    simulator.step(state, simulator.stepRisk(state, job.predecessor_held_risk), w.workspace);
+    simulator.predictStep(state, job.predecessor_held_risk, w.workspace);
   const BlockPlan& plan = w.planner.plan(state, job.risk, job.previous.size() ? &job.previous : nullptr, &job.interrupt);
 
   Block& block = job.result;

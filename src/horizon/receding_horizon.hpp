@@ -6,7 +6,7 @@
 /// MP layer out along b's commands from the state b started in (the expected state at b's end),
 /// predicts T_h steps from there (the prior) and optimizes them with the EKS: block b + 1, which
 /// therefore starts exactly where b ends (no jump in the commanded positions). The MP layer that
-/// executes b runs with the risk b was predicted with (blockRisk()), so its state at b's end is
+/// executes b runs with the risks b was predicted with (blockRisk()), so its state at b's end is
 /// the one b + 1 was planned from; a new risk enters at the join, through the CTRNN's inputs,
 /// which blend (a risk sensed during b but applied to the rollout would make b + 1 start from
 /// activations b never had: a jump in the commanded velocity).
@@ -98,7 +98,7 @@ class RecedingHorizonScheduler {
   /// the worker on the second.
   void start(const predict::SimulationState& initial, double risk);
 
-  /// Control step k (`live` is the state at step k, `risk` the risk predictions hold from now on,
+  /// Control step k (`live` is the state at step k, `risk` the floor of the risk predictions starting now hold,
   /// `event` whether a disturbance started or ended now): the commanded joint positions for step k + 1.
   const Eigen::VectorXd& command(int k, const predict::SimulationState& live, double risk, RiskEvent event);
 
@@ -135,17 +135,18 @@ class RecedingHorizonScheduler {
     int computed = 0;        ///< streamed blocks: columns computed so far
     predict::SimulationState stream;  ///< streamed blocks: the prediction's state after `computed` steps
     /// Column j: the risk of the step from column j to j + 1 (KinematicSimulator::stepRisk:
-    /// predicted from the world, or `held_risk`).
+    /// predicted from the world, at least `held_risk`).
     Eigen::VectorXd risk;
-    double held_risk = 0.0;
+    double held_risk = 0.0;  ///< streamed blocks: the floor of their risk (also the job that rolls them out uses it)
   };
   struct Job;
 
   /// Column j of a block, computing predicted columns up to j on demand.
   Eigen::Ref<const Eigen::VectorXd> column(Block& block, int j);
   /// Drops the running job and starts a predicted block k + lead from the current one's
-  /// commands, with `risk` held: a reaction (Onset), the end of one (Release), or on the wall
-  /// clock a worker past its deadline (None: the block is marked late).
+  /// commands, `risk` its risk's floor: a reaction (Onset), the end of one (Release), both T_r
+  /// steps long, or on the wall clock a worker past its deadline (None: the block is marked
+  /// late; T_s steps).
   void replanAfter(int k, const predict::SimulationState& live, double risk, RiskEvent event);
   /// Queues the job that plans the block following `block`, which starts in state `from`.
   void launchSuccessor(const Block& block, predict::SimulationState from, double risk);

@@ -20,7 +20,8 @@ struct WorldState {
   std::vector<int> carried_by;                 ///< per object: the link that holds it, -1 if none
   /// Per object (empty: none moves): its linear velocity in the world [m/s], and for how much
   /// longer a step moves it with that velocity [s] (a tracked hand: the Kalman filter's
-  /// estimate over T_rho, then held; KinematicSimulator::step).
+  /// estimate over T_rho, then held; KinematicSimulator::step). A negative motion time: a hand
+  /// not tracked yet (it does not move, and a prediction's eq. 12 sees no hand).
   std::vector<Eigen::Vector3d> object_velocity;
   std::vector<double> object_motion_time;
 };

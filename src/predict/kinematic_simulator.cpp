@@ -83,6 +83,7 @@ double KinematicSimulator::worldRisk(const SimulationState& state) const {
   const bool hand_moves = hand < world.object_velocity.size() && hand < world.object_motion_time.size();
   const Eigen::Vector3d hand_velocity = hand_moves ? world.object_velocity[hand] : Eigen::Vector3d::Zero();
   const double motion_time = hand_moves ? world.object_motion_time[hand] : 0.0;
+  if (motion_time < 0.0) return 0.0;  // not tracked yet: no hand, as risk::HandRisk
   double closest = std::numeric_limits<double>::infinity();
   for (const int object : world_risk_.protected_objects) {  // eq. 12 over t = 1 .. T_rho, as risk::HandRisk
     const auto o = static_cast<std::size_t>(object);
@@ -200,8 +201,7 @@ Prediction KinematicSimulator::predict(const SimulationState& start, int steps, 
     for (std::size_t o = 0; o < state.world.object_pose.size(); ++o)
       prediction.object_position[o].col(t) = state.world.object_pose[o].translation();
     const bool blending = state.join_step < state.join_steps;
-    prediction.risk(t) = stepRisk(state, held_risk);
-    step(state, prediction.risk(t), ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
+    prediction.risk(t) = predictStep(state, held_risk, ws);  // q_{t+1} = f(q_t, a_t): a_t and e(q_t) are this step's
     if (blending) prediction.join_offset.col(t) = state.last_step - ws.rmrc.step;
     prediction.commands.push_back(state.motion);
     for (std::size_t i = 0; i < motion_.mps().size(); ++i) {

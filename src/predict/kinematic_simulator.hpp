@@ -128,9 +128,16 @@ class KinematicSimulator {
   bool predictsRisk() const { return world_risk_.hand_object >= 0 && !world_risk_.protected_objects.empty(); }
   /// Eq. 12 at `state` from its world (WorldRisk).
   double worldRisk(const SimulationState& state) const;
-  /// The risk of a predicted step from `state`: `held` (what the prediction's caller holds: the
-  /// sensed risk, or more during a disturbance), or worldRisk(state) where that is larger.
+  /// The risk of a predicted step from `state`: worldRisk(state), at least `held` (the floor the
+  /// prediction's caller gives: held_risk during a disturbance); `held` itself without a world risk.
   double stepRisk(const SimulationState& state, double held) const { return predictsRisk() ? std::max(held, worldRisk(state)) : held; }
+  /// One predicted step: step() with stepRisk(state, held); returns the risk it used (a rollout
+  /// that repeats a prediction calls this too, so that both stay bit for bit the same).
+  double predictStep(SimulationState& state, double held, SimulatorWorkspace& workspace) const {
+    const double risk = stepRisk(state, held);
+    step(state, risk, workspace);
+    return risk;
+  }
 
   double dt() const { return dt_; }
   const std::vector<Graspable>& graspables() const { return graspables_; }

@@ -9,6 +9,14 @@ namespace rhomp::run {
 
 namespace {
 
+/// The scenario, if --mode optimized can run it (T_h > T_s), else InputError.
+const scenario::Scenario& forOptimizedMode(const scenario::Scenario& scenario) {
+  if (scenario.horizon_steps <= scenario.block_steps)
+    throw InputError(scenario.file + ": parameters.horizon_steps (" + std::to_string(scenario.horizon_steps) +
+                     ") must exceed parameters.block_steps (" + std::to_string(scenario.block_steps) + ") for --mode optimized");
+  return scenario;
+}
+
 /// The MP layer alone: q_{k+1} = q_k + its RMRC step under the sensed risk.
 class ReactiveSource final : public CommandSource {
  public:
@@ -31,11 +39,7 @@ class ReactiveSource final : public CommandSource {
 class OptimizedSource final : public CommandSource {
  public:
   explicit OptimizedSource(const scenario::Scenario& scenario)
-      : simulator_(*scenario.simulator), block_steps_(scenario.block_steps), planner_(scenario::horizonConfig(scenario)) {
-    if (scenario.horizon_steps <= scenario.block_steps)
-      throw InputError(scenario.file + ": parameters.horizon_steps (" + std::to_string(scenario.horizon_steps) +
-                       ") must exceed parameters.block_steps (" + std::to_string(scenario.block_steps) + ") for --mode optimized");
-  }
+      : simulator_(*scenario.simulator), block_steps_(scenario.block_steps), planner_(scenario::horizonConfig(forOptimizedMode(scenario))) {}
   void prepare(int k, const predict::SimulationState& state, double held_risk) override {
     planned_ = k % block_steps_ == 0;
     if (!planned_) return;

@@ -95,7 +95,7 @@ void Controller::senseHand(const std::optional<Eigen::Vector3d>& hand) {
   }
   const risk::HandTracker& tracker = parts_->hand.tracker();
   world.object_velocity[sc.hand_object] = tracker.initialized() ? tracker.velocity() : Eigen::Vector3d::Zero();
-  world.object_motion_time[sc.hand_object] = tracker.initialized() ? sc.risk_horizon_steps * sc.dt : 0.0;
+  world.object_motion_time[sc.hand_object] = tracker.initialized() ? sc.risk_horizon_steps * sc.dt : -1.0;  // -1: not tracked yet
   hand_seen_ = world.object_pose[sc.hand_object].translation();
   hand_motion_time_ = world.object_motion_time[sc.hand_object];
 }

@@ -89,16 +89,16 @@ TEST(NoAllocation, CollisionCostOfTheCandySceneAllocatesOnlyFclsGjkObjects) {
   KinematicsData kinematics = robot.createData();
   CollisionData distances = collision.createData();
   Eigen::VectorXd gradient(robot.dof());
-  std::vector<Eigen::VectorXd> apart, penetrating;
+  std::vector<Eigen::VectorXd> apart, near_or_penetrating;
   for (const Eigen::VectorXd& q : randomConfigurations(robot, 200)) {
     robot.calcKinematics(kinematics, q);
     collision.calcDistances(kinematics, distances, std::numeric_limits<double>::infinity());
     double closest = std::numeric_limits<double>::infinity();
     for (const PairDistance& pair : distances.pair) closest = std::min(closest, pair.distance);
-    (closest > 1e-3 ? apart : penetrating).push_back(q);
+    (closest > 1e-3 ? apart : near_or_penetrating).push_back(q);
   }
   ASSERT_GE(apart.size(), 5u);
-  ASSERT_GE(penetrating.size(), 5u);
+  ASSERT_GE(near_or_penetrating.size(), 5u);
   int active = 0;
   long gjk_queries = 0;
   const long count = allocationsIn(apart, [&](const Eigen::VectorXd& q) {
@@ -110,7 +110,7 @@ TEST(NoAllocation, CollisionCostOfTheCandySceneAllocatesOnlyFclsGjkObjects) {
   EXPECT_GT(gjk_queries, 0);
   EXPECT_EQ(count, 2 * gjk_queries) << "mallocs beyond FCL's GJK objects";
   double total = 0.0;
-  allocationsIn(penetrating, [&](const Eigen::VectorXd& q) {
+  allocationsIn(near_or_penetrating, [&](const Eigen::VectorXd& q) {
     robot.calcKinematics(kinematics, q);
     total += collision.calcCostAndGradient(kinematics, distances, params, gradient);
   });

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -150,11 +151,17 @@ void writeCsvRow(std::ostream& out, const EksIpoptCase& c) {
       << '\n';
 }
 
+/// Written beside and renamed over `path`: a study that dies while writing keeps the old file.
 void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
-  std::ofstream out(path);
-  if (!out) throw InputError("cannot write '" + path + "'");
-  out << kCsvHeader << '\n';
-  for (const EksIpoptCase& c : cases) writeCsvRow(out, c);
+  const std::string partial = path + ".partial";
+  {
+    std::ofstream out(partial);
+    if (!out) throw InputError("cannot write '" + partial + "'");
+    out << kCsvHeader << '\n';
+    for (const EksIpoptCase& c : cases) writeCsvRow(out, c);
+    if (!out) throw InputError("cannot write '" + partial + "'");
+  }
+  std::filesystem::rename(partial, path);
 }
 
 /// The fields of one CSV line (double quotes around a field, "" inside it).
@@ -316,8 +323,8 @@ std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_la
   std::vector<EksIpoptCase> cases;
   for (int row = 2; std::getline(in, line); ++row) {
     if (line.empty()) continue;
+    if (in.eof() && drop_cut_last_row) break;  // no newline after it: the study died while writing it
     const std::vector<std::string> f = csvFields(line);
-    if (f.size() != header.size() && drop_cut_last_row && in.peek() == std::char_traits<char>::eof()) break;  // died while writing it
     if (f.size() != header.size())
       throw InputError("'" + path + "', line " + std::to_string(row) + ": " + std::to_string(f.size()) + " fields, the header has " +
                        std::to_string(header.size()) + " (a row cut short: rerun its case)");
@@ -325,11 +332,11 @@ std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_la
     auto text = [&] { return f[k++]; };
     auto real = [&] {
       const std::string& v = f[k++];
-      try {
-        return v == "nan" || v == "-nan" ? kNaN : std::stod(v);
-      } catch (const std::exception&) {
+      char* end = nullptr;
+      const double value = std::strtod(v.c_str(), &end);  // nan, inf and subnormals as written
+      if (v.empty() || end != v.c_str() + v.size())
         throw InputError("'" + path + "', line " + std::to_string(row) + ", column " + header[k - 1] + ": '" + v + "' is not a number");
-      }
+      return value;
     };
     auto integer = [&] { return static_cast<int>(real()); };
     auto flag = [&] { return real() != 0.0; };
@@ -629,9 +636,10 @@ EksIpoptSummary mergeEksIpoptShards(const std::vector<std::string>& folders, con
   std::vector<std::pair<std::string, std::pair<int, int>>> shards;  // folder, (K, N)
   for (const std::string& folder : folders) {
     const nlohmann::ordered_json study = readJsonFile(folder + "/study.json");
-    shards.push_back({folder, {study["shard"].value("index", 0), study["shard"].value("count", 1)}});
-    if (!study.contains("identity") || study["identity"].value("study", "") != "eks-ipopt")
+    if (!study.is_object() || !study.contains("identity") || !study["identity"].is_object() ||
+        study["identity"].value("study", "") != "eks-ipopt" || !study.contains("shard") || !study["shard"].is_object())
       throw InputError("validate merge: '" + folder + "/study.json' is not of an eks-ipopt study");
+    shards.push_back({folder, {study["shard"].value("index", 0), std::max(1, study["shard"].value("count", 1))}});
     if (identity.is_null()) {
       identity = study["identity"];
       summary.scenario = study.value("scenario", "");
@@ -654,15 +662,19 @@ EksIpoptSummary mergeEksIpoptShards(const std::vector<std::string>& folders, con
     }
   }
   EksIpoptOptions options;  // the study's, for the reports
-  options.cases = identity["cases"].get<int>();
-  options.seed = identity["seed"].get<unsigned>();
-  options.object = identity["object"].get<std::string>();
-  options.perturbation = identity["perturbation_m"].get<double>();
-  options.ipopt_max_iterations = identity["ipopt_max_iterations"].get<int>();
-  options.hard_max_iterations = identity["hard_max_iterations"].get<int>();
-  options.polish = identity["polish"].get<bool>();
-  options.only_cases = identity["only_cases"].get<std::vector<int>>();
-  summary.hessian = identity["ipopt_hessian"].get<std::string>();
+  try {
+    options.cases = identity.at("cases").get<int>();
+    options.seed = identity.at("seed").get<unsigned>();
+    options.object = identity.at("object").get<std::string>();
+    options.perturbation = identity.at("perturbation_m").get<double>();
+    options.ipopt_max_iterations = identity.at("ipopt_max_iterations").get<int>();
+    options.hard_max_iterations = identity.at("hard_max_iterations").get<int>();
+    options.polish = identity.at("polish").get<bool>();
+    options.only_cases = identity.at("only_cases").get<std::vector<int>>();
+    summary.hessian = identity.at("ipopt_hessian").get<std::string>();
+  } catch (const nlohmann::json::exception& error) {
+    throw InputError("validate merge: '" + folders.front() + "/study.json': " + error.what());
+  }
   std::vector<int> missing;
   for (int i = 0; i < options.cases; ++i)
     if ((options.only_cases.empty() || std::find(options.only_cases.begin(), options.only_cases.end(), i) != options.only_cases.end()) &&

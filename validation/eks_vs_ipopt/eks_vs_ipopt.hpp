@@ -182,8 +182,9 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
 /// `drop_cut_last_row`: a last row with too few fields, from a study that died writing it, is left out).
 std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_last_row = false);
 
-/// `rhomp validate merge`: the shard folders of one study (the same study.json identity: scenario
-/// files' contents, options, seed) joined into `out` as the single-process study writes it
+/// `rhomp validate merge`: the shard folders of one study (the same study.json identity: the
+/// named scenario files' contents (not the files they include, the scene or the URDF), options,
+/// seed) joined into `out` as the single-process study writes it
 /// (cases.csv in case order, summary.json, summary.md, study.json; wall_seconds the sum of the
 /// shards'). InputError if the folders are of different studies, a case is in two of them, or a
 /// case is missing (the message names each with the folder of its shard, to --resume).
