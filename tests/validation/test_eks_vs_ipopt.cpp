@@ -267,18 +267,25 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
 }
 
 namespace {
-/// cases.csv without its time columns (what repeats between runs).
+/// cases.csv's lines with its time columns (time_*) emptied: what repeats between runs.
 std::vector<std::string> rowsWithoutTimes(const std::string& path) {
-  const std::vector<validation::EksIpoptCase> cases = validation::readCasesCsv(path);
+  std::istringstream text(test::readFile(path));
   std::vector<std::string> rows;
-  for (validation::EksIpoptCase c : cases) {
-    c.time_eks_ms = c.time_ipopt_ms = c.time_hard_ms = c.from_prior.time_ms = c.from_eks.time_ms = 0.0;
-    std::ostringstream row;
-    row << c.index << ' ' << c.source << ' ' << c.start_step << ' ' << c.offset[0] << ' ' << c.offset[1] << ' ' << c.offset[2] << ' '
-        << c.objective_prior << ' ' << c.objective_eks << ' ' << c.objective_ipopt << ' ' << c.gap << ' ' << c.polish_gap << ' '
-        << c.eks_sweeps << ' ' << c.ipopt_iterations << ' ' << c.ipopt_status << ' ' << c.from_eks.objective << ' '
-        << c.optimality_eks << ' ' << c.min_distance_eks;
-    rows.push_back(row.str());
+  std::vector<bool> is_time;
+  for (std::string line; std::getline(text, line);) {
+    std::vector<std::string> fields(1);
+    bool quoted = false;
+    for (const char c : line) {
+      if (c == '"') quoted = !quoted;
+      if (c == ',' && !quoted) fields.emplace_back();
+      else fields.back() += c;
+    }
+    if (is_time.empty())
+      for (const std::string& name : fields) is_time.push_back(name.rfind("time_", 0) == 0);
+    EXPECT_EQ(fields.size(), is_time.size()) << path << ": " << line;
+    std::string row;
+    for (std::size_t k = 0; k < fields.size(); ++k) row += (k < is_time.size() && is_time[k] ? std::string() : fields[k]) + ',';
+    rows.push_back(row);
   }
   return rows;
 }
