@@ -6,6 +6,7 @@
 
 #include "app/command_line.hpp"
 #include "common/input_error.hpp"
+#include "distributed/work_units.hpp"
 #include "ode/integrator.hpp"
 
 int main(int argc, char** argv) {
@@ -28,12 +29,15 @@ int main(int argc, char** argv) {
     }
   } catch (const rhomp::InputError& error) {
     std::cerr << "rhomp: error: " << error.what() << "\n";
+    rhomp::validation::abortOtherRanks(2);  // under mpirun: the other ranks would wait for this one
     return 2;
   } catch (const rhomp::ode::IntegrationError& error) {
     std::cerr << "rhomp: integration failed: " << error.what() << "\n";
+    rhomp::validation::abortOtherRanks(4);
     return 4;
   } catch (const std::exception& error) {
     std::cerr << "rhomp: internal error: " << error.what() << "\n";
+    rhomp::validation::abortOtherRanks(3);
     return 3;
   }
   return 1;

@@ -12,6 +12,7 @@ namespace rhomp::app {
 
 int runValidateEksIpopt(const validation::EksIpoptOptions& options) {
   const validation::EksIpoptSummary summary = validation::runEksIpoptValidation(options, std::cerr);
+  if (!summary.root) return 0;  // an MPI rank > 0: rank 0 reports
   std::cout << validation::summaryJson(summary, options) << "\n";
   std::cerr << "rhomp: results are in " << summary.out << "/ (cases.csv, summary.json, summary.md)\n";
   return 0;

@@ -13,6 +13,8 @@
 #include <random>
 #include <sstream>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "common/progress.hpp"
@@ -21,6 +23,7 @@
 #include "common/percentile.hpp"
 #include "common/report_format.hpp"
 #include "common/stopwatch.hpp"
+#include "distributed/work_units.hpp"
 #include "eks/extended_kalman_smoother.hpp"
 #include "ipopt/chain_evaluation.hpp"
 #include "ipopt/ipopt_solver.hpp"
@@ -126,7 +129,9 @@ const char* const kCsvHeader =
     "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
     "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
     "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
-    "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt";
+    "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt,rank";
+/// The header before the rank column (studies of rhomp 0.x before MPI): read with rank 0.
+const std::size_t kColumnsWithoutRank = 47;
 
 void writeCsvRow(std::ostream& out, const EksIpoptCase& c) {
   out << std::setprecision(17);  // every double read back exactly (a resumed or merged study is the same study)
@@ -148,7 +153,7 @@ void writeCsvRow(std::ostream& out, const EksIpoptCase& c) {
   else
     out << ",,,,,,,";
   out << ',' << csvField(c.scenario) << ',' << c.risk << ',' << c.nonsmooth_pair_steps_eks << ',' << c.nonsmooth_pair_steps_ipopt
-      << '\n';
+      << ',' << c.rank << '\n';
 }
 
 /// Written beside and renamed over `path`: a study that dies while writing keeps the old file.
@@ -313,13 +318,65 @@ double relativeGap(double value, double reference, bool* absolute) {
   return tiny ? value - reference : (value - reference) / std::abs(reference);
 }
 
+namespace {
+/// One row of cases.csv from its fields; `where` names the file and line in errors.
+EksIpoptCase caseFromFields(const std::vector<std::string>& f, const std::vector<std::string>& header, const std::string& where) {
+  std::size_t k = 0;
+  auto text = [&] { return f[k++]; };
+  auto real = [&] {
+    const std::string& v = f[k++];
+    char* end = nullptr;
+    const double value = std::strtod(v.c_str(), &end);  // nan, inf and subnormals as written
+    if (v.empty() || end != v.c_str() + v.size())
+      throw InputError(where + ", column " + header[k - 1] + ": '" + v + "' is not a number");
+    return value;
+  };
+  auto integer = [&] { return static_cast<int>(real()); };
+  auto flag = [&] { return real() != 0.0; };
+  EksIpoptCase c;
+  c.index = integer();
+  c.source = text();
+  c.start_step = integer();
+  c.start_time = real();
+  for (double& o : c.offset) o = real();
+  c.objective_prior = real(), c.objective_eks = real(), c.objective_ipopt = real();
+  c.reference_converged = flag(), c.reference_start = text(), c.gap = real(), c.gap_absolute = flag(), c.polish_gap = real();
+  c.optimality_eks = real(), c.optimality_ipopt = real();
+  c.min_distance_prior = real(), c.min_distance_eks = real(), c.min_distance_ipopt = real();
+  c.limit_violation_eks = real(), c.limit_violation_ipopt = real();
+  c.eks_sweeps = integer(), c.eks_converged = flag();
+  c.ipopt_iterations = integer(), c.ipopt_success = flag(), c.ipopt_status = text();
+  c.time_eks_ms = real(), c.time_ipopt_ms = real();
+  c.from_prior = {true, c.ipopt_success, c.ipopt_status, kNaN, c.ipopt_iterations, real(), c.time_ipopt_ms};
+  c.from_eks.ran = !f[k].empty();
+  if (c.from_eks.ran) {
+    c.from_eks.objective = real(), c.from_eks.iterations = integer(), c.from_eks.converged = flag();
+    c.from_eks.status = text(), c.from_eks.time_ms = real();
+  } else {
+    k += 5;
+  }
+  c.hard_solved = !f[k].empty();
+  if (c.hard_solved) {
+    c.objective_hard = real(), c.objective_hard_soft = real(), c.min_distance_hard = real(), c.limit_violation_hard = real();
+    c.hard_iterations = integer(), c.hard_success = flag(), c.hard_status = text(), c.time_hard_ms = real();
+  } else {
+    k += 8;
+  }
+  c.scenario = text(), c.risk = real(), c.nonsmooth_pair_steps_eks = integer(), c.nonsmooth_pair_steps_ipopt = integer();
+  c.rank = k < f.size() ? integer() : 0;
+  return c;
+}
+}  // namespace
+
 std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_last_row) {
   std::ifstream in(path);
   if (!in) throw InputError("'" + path + "': not found");
   std::string line;
   std::getline(in, line);
   const std::vector<std::string> header = csvFields(line);
-  if (header != csvFields(kCsvHeader)) throw InputError("'" + path + "': not a cases.csv of this rhomp (its header differs)");
+  std::vector<std::string> expected = csvFields(kCsvHeader);
+  if (header.size() == kColumnsWithoutRank) expected.resize(kColumnsWithoutRank);  // written before the rank column
+  if (header != expected) throw InputError("'" + path + "': not a cases.csv of this rhomp (its header differs)");
   std::vector<EksIpoptCase> cases;
   for (int row = 2; std::getline(in, line); ++row) {
     if (line.empty()) continue;
@@ -328,49 +385,7 @@ std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_la
     if (f.size() != header.size())
       throw InputError("'" + path + "', line " + std::to_string(row) + ": " + std::to_string(f.size()) + " fields, the header has " +
                        std::to_string(header.size()) + " (a row cut short: rerun its case)");
-    std::size_t k = 0;
-    auto text = [&] { return f[k++]; };
-    auto real = [&] {
-      const std::string& v = f[k++];
-      char* end = nullptr;
-      const double value = std::strtod(v.c_str(), &end);  // nan, inf and subnormals as written
-      if (v.empty() || end != v.c_str() + v.size())
-        throw InputError("'" + path + "', line " + std::to_string(row) + ", column " + header[k - 1] + ": '" + v + "' is not a number");
-      return value;
-    };
-    auto integer = [&] { return static_cast<int>(real()); };
-    auto flag = [&] { return real() != 0.0; };
-    EksIpoptCase c;
-    c.index = integer();
-    c.source = text();
-    c.start_step = integer();
-    c.start_time = real();
-    for (double& o : c.offset) o = real();
-    c.objective_prior = real(), c.objective_eks = real(), c.objective_ipopt = real();
-    c.reference_converged = flag(), c.reference_start = text(), c.gap = real(), c.gap_absolute = flag(), c.polish_gap = real();
-    c.optimality_eks = real(), c.optimality_ipopt = real();
-    c.min_distance_prior = real(), c.min_distance_eks = real(), c.min_distance_ipopt = real();
-    c.limit_violation_eks = real(), c.limit_violation_ipopt = real();
-    c.eks_sweeps = integer(), c.eks_converged = flag();
-    c.ipopt_iterations = integer(), c.ipopt_success = flag(), c.ipopt_status = text();
-    c.time_eks_ms = real(), c.time_ipopt_ms = real();
-    c.from_prior = {true, c.ipopt_success, c.ipopt_status, kNaN, c.ipopt_iterations, real(), c.time_ipopt_ms};
-    c.from_eks.ran = !f[k].empty();
-    if (c.from_eks.ran) {
-      c.from_eks.objective = real(), c.from_eks.iterations = integer(), c.from_eks.converged = flag();
-      c.from_eks.status = text(), c.from_eks.time_ms = real();
-    } else {
-      k += 5;
-    }
-    c.hard_solved = !f[k].empty();
-    if (c.hard_solved) {
-      c.objective_hard = real(), c.objective_hard_soft = real(), c.min_distance_hard = real(), c.limit_violation_hard = real();
-      c.hard_iterations = integer(), c.hard_success = flag(), c.hard_status = text(), c.time_hard_ms = real();
-    } else {
-      k += 8;
-    }
-    c.scenario = text(), c.risk = real(), c.nonsmooth_pair_steps_eks = integer(), c.nonsmooth_pair_steps_ipopt = integer();
-    cases.push_back(c);
+    cases.push_back(caseFromFields(f, header, "'" + path + "', line " + std::to_string(row)));
   }
   return cases;
 }
@@ -448,6 +463,7 @@ std::vector<CaseStart> sampleStream(const scenario::Scenario& s, std::size_t sce
 EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostream& progress) {
   options.validate();
   const auto study_started = std::chrono::steady_clock::now();
+  const StudyWorld& world = studyWorld();  // every rank sets the study up alike; rank 0 alone writes
   std::vector<std::string> files = {options.scenario};
   files.insert(files.end(), options.more_scenarios.begin(), options.more_scenarios.end());
   std::vector<std::unique_ptr<scenario::Scenario>> scenarios;
@@ -458,7 +474,7 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
     const scenario::Scenario& s = *scenarios.back();
     objects.push_back(s.collision->objectIndex(options.object));
     eks::EksSettings eks_settings = s.optimizer.eks;
-    eks_settings.threads = options.threads;
+    eks_settings.threads = threadsPerRank(options.threads, world);
     if (options.eks_max_sweeps > 0) eks_settings.max_sweeps = options.eks_max_sweeps;
     smoothers.push_back(std::make_unique<eks::ExtendedKalmanSmoother>(eks_settings));
   }
@@ -468,32 +484,33 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
                           : !options.out.empty()  ? options.out
                           : options.shard_count > 1 ? "results/" + first.name + "/eks-ipopt-shard-" + shard_name
                                                     : "results/" + first.name + "/eks-ipopt";
-  std::filesystem::create_directories(out);
   // The study's identity first, then each case's row as it is solved (a study that dies loses
-  // only the case it was solving; --resume takes the rows there and solves the rest).
+  // only the cases it was solving; --resume takes the rows there and solves the rest).
   nlohmann::ordered_json study;
   study["identity"] = studyIdentity(options);
   study["shard"] = {{"index", options.shard_index}, {"count", options.shard_count}};
   study["scenario"] = first.name;
   study["horizon_steps"] = options.horizon_steps > 0 ? options.horizon_steps : first.horizon_steps;
   std::map<int, EksIpoptCase> done;
-  if (!options.resume.empty()) {
-    const nlohmann::ordered_json stored = readJsonFile(out + "/study.json");
-    if (stored != study)
-      throw InputError("--resume " + out + ": its study.json is of another study or shard (" + stored.dump() + "), not of these options (" +
-                       study.dump() + ")");
-    for (const EksIpoptCase& c : readCasesCsv(out + "/cases.csv", true)) done[c.index] = c;
-    progress << "eks-ipopt: resuming " << out << " with " << done.size() << " case(s) already solved\n";
-  } else {
-    std::ofstream(out + "/study.json") << study.dump(2) << "\n";
-  }
-  {  // the header, or the rows kept (without one cut short by the death being resumed)
-    std::vector<EksIpoptCase> kept;
+  std::ofstream rows;
+  if (world.root()) {
+    std::filesystem::create_directories(out);
+    if (!options.resume.empty()) {
+      const nlohmann::ordered_json stored = readJsonFile(out + "/study.json");
+      if (stored != study)
+        throw InputError("--resume " + out + ": its study.json is of another study or shard (" + stored.dump() +
+                         "), not of these options (" + study.dump() + ")");
+      for (const EksIpoptCase& c : readCasesCsv(out + "/cases.csv", true)) done[c.index] = c;
+      progress << "eks-ipopt: resuming " << out << " with " << done.size() << " case(s) already solved\n";
+    } else {
+      std::ofstream(out + "/study.json") << study.dump(2) << "\n";
+    }
+    std::vector<EksIpoptCase> kept;  // the header, or the rows kept (without one cut short by the death being resumed)
     for (const auto& entry : done) kept.push_back(entry.second);
     writeCsv(out + "/cases.csv", kept);
+    rows.open(out + "/cases.csv", std::ios::app);
+    if (!rows) throw InputError("cannot write '" + out + "/cases.csv'");
   }
-  std::ofstream rows(out + "/cases.csv", std::ios::app);
-  if (!rows) throw InputError("cannot write '" + out + "/cases.csv'");
   const int threads = smoothers.front()->threads();
   ipopt::IpoptSettings truth_settings;  // soft form, tolerance 1e-8
   truth_settings.max_iterations = options.ipopt_max_iterations;
@@ -506,54 +523,59 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   hard_settings.threads = threads;
   const ipopt::IpoptSolver hard_solver(hard_settings);
 
-  // The cases dealt in turn to the streams (scenario, source): case i is the (i / S)-th of stream i % S.
+  // The cases dealt in turn to the streams (scenario, source): case i is the (i / S)-th of stream
+  // i % S. The closed-loop runs of ranks > 0 go to a folder of their own, removed after.
+  const std::string runs = world.root() ? out + "/runs"
+                                        : (std::filesystem::temp_directory_path() /
+                                           ("rhomp-eks-ipopt-" + std::to_string(getpid()) + "-rank-" + std::to_string(world.rank)))
+                                              .string();
   const int streams = static_cast<int>(files.size() * options.sources.size());
   std::vector<std::vector<CaseStart>> stream_starts(streams);
   for (int stream = 0; stream < streams && stream < options.cases; ++stream) {
     const std::size_t k = static_cast<std::size_t>(stream) / options.sources.size();
     const std::string& source = options.sources[static_cast<std::size_t>(stream) % options.sources.size()];
     const int count = (options.cases - stream + streams - 1) / streams;
-    stream_starts[stream] = sampleStream(*scenarios[k], k, source, count, out + "/runs/" + scenarios[k]->name + "-" + source);
+    stream_starts[stream] = sampleStream(*scenarios[k], k, source, count, runs + "/" + scenarios[k]->name + "-" + source);
   }
+  if (!world.root()) std::filesystem::remove_all(runs);
+  // Case i's offset is the i-th draw of the seed's stream, whichever process solves it.
+  std::mt19937 rng(options.seed);
+  std::normal_distribution<double> offset_noise(0.0, 1.0);
+  std::vector<Eigen::Vector3d> offsets(static_cast<std::size_t>(options.cases));
+  for (Eigen::Vector3d& offset : offsets)
+    for (int k = 0; k < 3; ++k) offset[k] = options.perturbation * offset_noise(rng);
 
   EksIpoptSummary summary;
   summary.out = out;
   summary.scenario = first.name;
   summary.horizon_steps = options.horizon_steps > 0 ? options.horizon_steps : first.horizon_steps;
   summary.threads = threads;
+  summary.ranks = world.ranks;
+  summary.root = world.root();
   summary.hessian = ipopt::toString(options.hessian);
-  auto selectedCase = [&](int i) {
-    return i % options.shard_count == options.shard_index &&
-           (options.only_cases.empty() || std::find(options.only_cases.begin(), options.only_cases.end(), i) != options.only_cases.end());
-  };
-  int selected = 0;
-  for (int i = 0; i < options.cases; ++i) selected += selectedCase(i) && !done.count(i);
-  const Progress pace(progress, "eks-ipopt", selected);  // the ETA of each case's line
-  int solved = 0;
-  std::mt19937 rng(options.seed);
-  std::normal_distribution<double> offset_noise(0.0, 1.0);
-  for (int i = 0; i < options.cases; ++i) {
+  std::vector<int> units;  // the cases of this shard still to solve
+  for (int i = 0; i < options.cases; ++i)
+    if (i % options.shard_count == options.shard_index && !done.count(i) &&
+        (options.only_cases.empty() || std::find(options.only_cases.begin(), options.only_cases.end(), i) != options.only_cases.end()))
+      units.push_back(i);
+
+  auto solveCase = [&](int i) {
     const CaseStart& from = stream_starts[i % streams][i / streams];
     const scenario::Scenario& s = *scenarios[from.scenario];
     eks::ExtendedKalmanSmoother& smoother = *smoothers[from.scenario];
     const int T = options.horizon_steps > 0 ? options.horizon_steps : s.horizon_steps;
     EksIpoptCase c;
     c.index = i;
+    c.rank = world.rank;
     c.scenario = s.name;
     c.source = from.source;
     c.start_step = from.step;
     c.start_time = from.state.t;
     c.risk = from.risk;
+    for (int k = 0; k < 3; ++k) c.offset[k] = offsets[static_cast<std::size_t>(i)][k];
     predict::SimulationState start = from.state;
-    Eigen::Vector3d offset;
-    for (int k = 0; k < 3; ++k) c.offset[k] = offset[k] = options.perturbation * offset_noise(rng);
-    if (!selectedCase(i)) continue;
-    if (done.count(i)) {
-      summary.cases.push_back(done[i]);
-      continue;
-    }
     predict::SimulatorWorkspace ws = s.simulator->createWorkspace();
-    start.world.object_pose[objects[from.scenario]].translation() += offset;
+    start.world.object_pose[objects[from.scenario]].translation() += offsets[static_cast<std::size_t>(i)];
     const predict::Prediction prior = s.simulator->predict(start, T, from.risk, ws);
     const std::unique_ptr<optimize::HorizonProblem> soft_problem = scenario::makeHorizonProblem(s, prior);
     const optimize::HorizonProblem& soft = *soft_problem;
@@ -602,24 +624,41 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
       c.hard_success = constrained.success;
       c.hard_status = constrained.status;
     }
-    progress << "eks-ipopt: case " << i + 1 << "/" << options.cases << " (t = " << number(c.start_time) << " s): J prior "
-             << number(c.objective_prior, 6) << ", EKS " << number(c.objective_eks, 6) << " (" << c.eks_sweeps << " sweeps, "
-             << number(c.time_eks_ms, 4) << " ms), Ipopt " << number(c.from_prior.objective, 6) << " (" << c.ipopt_iterations
-             << " iterations, " << number(c.time_ipopt_ms, 4) << " ms, " << c.ipopt_status << ")";
+    std::ostringstream row;  // the row as cases.csv has it: what rank 0 receives from any rank
+    writeCsvRow(row, c);
+    return row.str();
+  };
+
+  const std::vector<std::string> header = csvFields(kCsvHeader);
+  const Progress pace(progress, "eks-ipopt", static_cast<double>(units.size()));  // the ETA of each case's line
+  int solved = 0;
+  auto record = [&](int i, int rank, const std::string& row) {
+    const EksIpoptCase c = caseFromFields(csvFields(row.substr(0, row.size() - 1)), header, "the row of case " + std::to_string(i) +
+                                                                                           " from rank " + std::to_string(rank));
+    progress << "eks-ipopt: case " << i + 1 << "/" << options.cases << (world.ranks > 1 ? " (rank " + std::to_string(rank) + ")" : "")
+             << " (t = " << number(c.start_time) << " s): J prior " << number(c.objective_prior, 6) << ", EKS "
+             << number(c.objective_eks, 6) << " (" << c.eks_sweeps << " sweeps, " << number(c.time_eks_ms, 4) << " ms), Ipopt from "
+             << "the prior " << c.ipopt_iterations << " iterations, " << number(c.time_ipopt_ms, 4) << " ms, " << c.ipopt_status;
     if (c.from_eks.ran)
       progress << ", polish " << number(c.from_eks.objective, 6) << " (" << c.from_eks.iterations << " iterations, "
                << number(c.from_eks.time_ms, 4) << " ms, " << c.from_eks.status << ")";
-    progress << ", gap " << number(c.gap) << " (reference from " << c.reference_start << ")";
+    progress << ", reference " << number(c.objective_ipopt, 6) << " (from " << c.reference_start << "), gap " << number(c.gap);
     if (c.hard_solved)
       progress << "; hard J " << number(c.objective_hard, 6) << ", d_min " << number(c.min_distance_hard) << " m ("
                << c.hard_iterations << " iterations, " << number(c.time_hard_ms, 4) << " ms, " << c.hard_status << ")";
     progress << pace.eta(++solved) << std::endl;
     summary.cases.push_back(c);
-    writeCsvRow(rows, c);
-    rows.flush();
-  }
+    rows << row << std::flush;
+  };
+  const WorkDistribution distribution = runWorkUnits(world, units, solveCase, record);
+  if (!world.root()) return summary;  // rank 0 has the results
   rows.close();
+  for (const auto& entry : done) summary.cases.push_back(entry.second);
+  std::sort(summary.cases.begin(), summary.cases.end(), [](const EksIpoptCase& a, const EksIpoptCase& b) { return a.index < b.index; });
   computeStatistics(summary);
+  summary.rank_cases = distribution.units;
+  summary.rank_busy_seconds = distribution.busy_seconds;
+  summary.load_balance = distribution.loadBalance();
   summary.wall_seconds = millisecondsSince(study_started) / 1e3;
 
   writeCsv(out + "/cases.csv", summary.cases);
@@ -631,6 +670,8 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
 EksIpoptSummary mergeEksIpoptShards(const std::vector<std::string>& folders, const std::string& out) {
   if (folders.empty()) throw InputError("validate merge: name the shard folders to merge");
   EksIpoptSummary summary;
+  summary.ranks = 0;  // the shards' ranks added up
+  summary.load_balance = std::numeric_limits<double>::quiet_NaN();  // of one world only
   nlohmann::ordered_json identity;
   std::map<int, std::string> found;  // case -> the folder it came from
   std::vector<std::pair<std::string, std::pair<int, int>>> shards;  // folder, (K, N)
@@ -653,6 +694,9 @@ EksIpoptSummary mergeEksIpoptShards(const std::vector<std::string>& folders, con
       const nlohmann::ordered_json shard_summary = readJsonFile(summary_file);
       summary.threads = shard_summary.value("threads", summary.threads);
       summary.wall_seconds += shard_summary.value("wall_seconds", 0.0);
+      summary.ranks += shard_summary.value("ranks", 1);
+    } else {
+      summary.ranks += 1;  // a shard that died before its summary
     }
     for (const EksIpoptCase& c : readCasesCsv(folder + "/cases.csv", true)) {
       if (found.count(c.index))
@@ -786,7 +830,13 @@ std::string summaryJson(const EksIpoptSummary& s, const EksIpoptOptions& options
   j["median_speedup"] = jsonNumberOrNull(s.median_speedup);
   j["median_ipopt_iterations"] = jsonNumberOrNull(s.median_ipopt_iterations);
   j["eks_infeasible_where_ipopt_feasible"] = s.eks_infeasible_where_ipopt_feasible;
-  j["threads"] = s.threads;
+  j["threads"] = s.threads;  // of each rank
+  j["ranks"] = s.ranks;
+  j["rank_cases"] = s.rank_cases;
+  nlohmann::ordered_json busy = nlohmann::ordered_json::array();
+  for (const double seconds : s.rank_busy_seconds) busy.push_back(jsonNumberOrNull(seconds));
+  j["rank_busy_seconds"] = busy;
+  j["load_balance"] = jsonNumberOrNull(s.load_balance);
   j["ipopt_hessian"] = s.hessian;
   j["tiny_references"] = s.tiny_references;
   j["polish_failures"] = s.polish_failures;

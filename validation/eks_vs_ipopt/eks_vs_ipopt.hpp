@@ -24,6 +24,8 @@
 /// Statistics are over the cases with a converged reference only; the others are listed with
 /// their status. Both solvers run on the same threads, timed by their solve calls alone.
 /// Outputs in `out`: cases.csv (one row per case), summary.json, summary.md.
+/// Under `mpirun -np N` the cases are dealt to the ranks as they ask (distributed/work_units.hpp);
+/// the rows are those of one process but for the rank column and the times.
 
 #include <ostream>
 #include <string>
@@ -85,6 +87,7 @@ struct IpoptSolve {
 
 struct EksIpoptCase {
   int index = 0;
+  int rank = 0;                      ///< the MPI rank that solved it (0 without MPI)
   std::string scenario;              ///< its name (the scenario file's `name`)
   std::string source = "kinematic";  ///< the run the start state was taken from
   int start_step = 0;
@@ -143,6 +146,13 @@ struct EksIpoptSummary {
   int threads = 0;
   std::string hessian;  ///< of the soft solves
   std::string out;      ///< the folder the outputs are in
+  int ranks = 1;        ///< MPI world size (summed over the shards of a merged study)
+  bool root = true;     ///< false on MPI ranks > 0: their cases went to rank 0, which wrote the outputs
+  /// Per rank of this process's world: the cases it solved now (not those of a resumed folder)
+  /// and its busy (solving) wall time; load_balance = max / mean of the busy times.
+  std::vector<int> rank_cases;
+  std::vector<double> rank_busy_seconds;
+  double load_balance = 0;
   std::vector<EksIpoptCase> cases;
   int reference_converged = 0;   ///< cases with a converged reference
   int tiny_references = 0;       ///< of them, |J_ref| < 1e-6 (absolute gap)
@@ -173,7 +183,7 @@ IpoptSolve solveFrom(const ipopt::IpoptSolver& solver, const problem::ChainProbl
 /// `absolute` is set true).
 double relativeGap(double value, double reference, bool* absolute = nullptr);
 
-/// Runs the cases (a progress line per case on `progress`) and writes the outputs: study.json
+/// Runs the cases (a progress line per case on `progress`, from rank 0) and writes the outputs: study.json
 /// (the options that make the study, and the shard) first, then each case's row of cases.csv as
 /// it is solved, and at the end cases.csv in case order, summary.json, summary.md.
 EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostream& progress);
