@@ -15,6 +15,8 @@ packages=(
   pybind11-dev python3-pybind11 python3-dev python3-pytest
   # The sanitized build and the fuzz targets of scripts/test.sh: clang with libFuzzer.
   clang libclang-rt-dev
+  # Studies over MPI ranks (mpirun -np N rhomp validate ...); optional for the build.
+  libopenmpi-dev openmpi-bin
 )
 
 # npm installs three.js into the build tree (src/CMakeLists.txt): a package of its own beside

@@ -81,6 +81,7 @@ rhomp_add_test(test_horizon_problem SOURCES optimize/test_horizon_problem.cpp LI
 rhomp_add_test(test_ipopt SOURCES solvers/test_ipopt.cpp LIBS rhomp_ipopt rhomp_eks rhomp_optimize rhomp_scenario)
 rhomp_add_test(test_eks_vs_ipopt SOURCES validation/test_eks_vs_ipopt.cpp LIBS rhomp_validation_eks_ipopt rhomp_eks nlohmann_json::nlohmann_json COST 300)
 target_compile_definitions(test_eks_vs_ipopt PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
+rhomp_add_test(test_work_units SOURCES validation/test_work_units.cpp LIBS rhomp_validation_distributed)
 add_dependencies(test_eks_vs_ipopt rhomp)
 rhomp_add_test(test_reaction_validation SOURCES validation/test_reaction.cpp LIBS rhomp_validation_reaction nlohmann_json::nlohmann_json)
 target_compile_definitions(test_reaction_validation PRIVATE RHOMP_EXECUTABLE="$<TARGET_FILE:rhomp>")
@@ -140,3 +141,13 @@ add_test(NAME ScenarioReference.NamesEveryKeyTheReaderAccepts
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py ${PROJECT_SOURCE_DIR})
 add_test(NAME ScenarioReference.TheCheckFindsUndocumentedAndUnknownKeys
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py --self-test)
+
+# Studies on a cluster (README "Running studies on a cluster"): the job-array script's shards merged,
+# a killed shard resumed, and mpirun -np 2 where MPI is built, against one process. Not in the
+# sanitized builds: their shard, merge and resume tests are test_eks_vs_ipopt's.
+if(NOT RHOMP_SANITIZE)
+  find_package(MPI COMPONENTS CXX QUIET)
+  add_test(NAME test_cluster_study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_cluster_study.sh $<TARGET_FILE:rhomp>
+                                           ${PROJECT_SOURCE_DIR} "$<$<BOOL:${MPI_CXX_FOUND}>:${MPIEXEC_EXECUTABLE}>")
+  set_tests_properties(test_cluster_study PROPERTIES COST 60 LABELS cluster)
+endif()

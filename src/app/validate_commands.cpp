@@ -36,6 +36,7 @@ int runValidateStiffness(const validation::StiffnessOptions& options) {
   validation::StiffnessOptions settings = options;
   if (settings.scenario.empty()) settings.scenario = dataPath("models/scenarios/candy.yaml");
   const validation::StiffnessSummary summary = validation::runStiffnessStudy(settings, std::cerr);
+  if (!summary.root) return 0;  // an MPI rank > 0: rank 0 reports
   std::cout << validation::summaryJson(summary) << "\n";
   std::cerr << "rhomp: results are in " << summary.out
             << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md)\n";

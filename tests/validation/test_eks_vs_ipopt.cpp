@@ -365,3 +365,34 @@ TEST(EksIpoptValidation, AResumedStudyKeepsItsRowsAndSolvesTheRest) {
   resumed.seed = 5;
   EXPECT_THROW(validation::runEksIpoptValidation(resumed, resume_progress), InputError);
 }
+
+TEST(EksIpoptValidation, ACasesCsvOfEarlierVersionsIsReadWithRankZero) {
+  // The 47 columns before the rank column (studies written before MPI), then the same row with a
+  // rank; a header of neither length is refused.
+  const std::string old_header =
+      "case,source,start_step,start_time_s,offset_x_m,offset_y_m,offset_z_m,objective_prior,objective_eks,objective_ipopt,"
+      "reference_converged,reference_start,gap,gap_absolute,polish_gap,optimality_eks,optimality_ipopt,"
+      "min_distance_prior_m,min_distance_eks_m,min_distance_ipopt_m,limit_violation_eks_rad,limit_violation_ipopt_rad,"
+      "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
+      "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
+      "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
+      "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt";
+  const std::string old_row =
+      "3,kinematic,12,0.3,0.01,0,-0.02,100,90,89,1,prior,0.011,0,0.01,0.001,0.0001,0.05,0.04,0.04,0,0,5,1,30,1,\"solved\","
+      "3.5,400,1e-9,89,20,1,\"solved\",300,,,,,,,,,\"candy\",0.25,2,1";
+  const test::TempFile old_file("cases.csv", old_header + "\n" + old_row + "\n");
+  const std::vector<validation::EksIpoptCase> old_cases = validation::readCasesCsv(old_file.path());
+  ASSERT_EQ(old_cases.size(), 1u);
+  EXPECT_EQ(old_cases[0].index, 3);
+  EXPECT_EQ(old_cases[0].rank, 0);
+  EXPECT_EQ(old_cases[0].objective_eks, 90.0);
+  EXPECT_EQ(old_cases[0].scenario, "candy");
+  EXPECT_EQ(old_cases[0].nonsmooth_pair_steps_ipopt, 1);
+  const test::TempFile new_file("cases.csv", old_header + ",rank\n" + old_row + ",1\n");
+  const std::vector<validation::EksIpoptCase> new_cases = validation::readCasesCsv(new_file.path());
+  ASSERT_EQ(new_cases.size(), 1u);
+  EXPECT_EQ(new_cases[0].rank, 1);
+  EXPECT_EQ(new_cases[0].nonsmooth_pair_steps_ipopt, 1);
+  const test::TempFile cut_header("cases.csv", old_header.substr(0, old_header.rfind(',')) + "\n");
+  EXPECT_THROW(validation::readCasesCsv(cut_header.path()), InputError);
+}

@@ -23,6 +23,8 @@
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
 #include "common/stopwatch.hpp"
+#include "distributed/unit_text.hpp"
+#include "distributed/work_units.hpp"
 #include "motion/neuron_stability.hpp"
 #include "scenario/scenario.hpp"
 #include "stiffness/replay.hpp"
@@ -251,6 +253,28 @@ double largestDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).cwiseAbs().maxCoeff();
 }
 
+/// The fields of a replay cell's outcome, for UnitTextWriter and UnitTextReader (MPI ranks).
+template <class Io>
+void transfer(Io& io, ReplayOutcome& o) {
+  long cells = static_cast<long>(o.cells.size());
+  io(cells);
+  o.cells.resize(static_cast<std::size_t>(cells));
+  for (StiffnessCell& c : o.cells)
+    io(c.system)(c.tau)(c.kappa)(c.stimulus)(c.integrator)(c.status)(c.reason)(c.accurate)(c.error_max)(c.activation_error_max)(
+        c.final_error)(c.completed_steps)(c.control_steps)(c.steps)(c.rhs_evaluations)(c.jacobian_evaluations)(c.time_ms)(
+        c.step_limit)(c.eigen_step_limit)(c.rank);
+  SpectrumStats& x = o.spectrum;
+  io(x.system)(x.tau)(x.kappa)(x.dimension)(x.samples)(x.ratio_min)(x.ratio_median)(x.ratio_p90)(x.ratio_max)(x.rate_max)(
+      x.slowest_rate)(x.max_positive_real)(x.euler_step_limit)(x.rk4_step_limit);
+  bool checked = o.check.has_value();
+  io(o.spectrum_rows)(checked);
+  if (checked) {
+    if (!o.check) o.check.emplace();
+    io(o.check->system)(o.check->state_difference)(o.check->activation_difference);
+  }
+  io(o.reference_fallback)(o.line);
+}
+
 ReplayOutcome runReplayJob(const ReplayJob& job, const KinematicRecord& record, const robot::RobotModel& robot,
                            const motion::NeuronParams& base, const std::vector<IntegratorSpec>& integrators, double activation_tolerance) {
   ReplayOutcome outcome;
@@ -443,9 +467,11 @@ void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>
 }
 
 /// The network and hierarchy replays of the recorded run over tau x kappa: their cells, the
-/// spectra (spectrum.csv, spectrum_grid.csv in `out`) and the stability boundaries.
+/// spectra (spectrum.csv, spectrum_grid.csv in `out`) and the stability boundaries. Under MPI
+/// the cells are dealt to the ranks; those > 0 return after their last.
 void sweepReplays(const scenario::Scenario& sc, const std::vector<IntegratorSpec>& integrators, const StiffnessOptions& options,
-                  const std::vector<double>& replay_kappas, const std::string& out, StiffnessSummary& summary, std::ostream& progress) {
+                  const std::vector<double>& replay_kappas, const std::string& out, const StudyWorld& world, StiffnessSummary& summary,
+                  std::ostream& progress) {
   const motion::MotionModel& model = *sc.motion;
   const motion::NeuronParams base = model.params();
   const double duration = options.duration > 0.0 ? options.duration : sc.duration;
@@ -472,10 +498,32 @@ void sweepReplays(const scenario::Scenario& sc, const std::vector<IntegratorSpec
         jobs.push_back(job);
       }
   std::vector<ReplayOutcome> outcomes(jobs.size());
-  runJobs(jobs.size(), options.threads, [&](std::size_t i) {
-    outcomes[i] = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
+  auto line = [&](std::size_t i) {
     return "stiffness: " + jobs[i].system + " tau " + shortNumber(jobs[i].tau) + " kappa " + shortNumber(jobs[i].kappa) + ":" + outcomes[i].line;
-  }, progress);
+  };
+  if (world.ranks == 1) {
+    runJobs(jobs.size(), options.threads, [&](std::size_t i) {
+      outcomes[i] = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
+      return line(i);
+    }, progress);
+  } else {  // a cell per request to whichever rank asks (one at a time each: the ranks are the threads)
+    std::vector<int> units(jobs.size());
+    for (std::size_t i = 0; i < jobs.size(); ++i) units[i] = static_cast<int>(i);
+    const Progress pace(progress, "stiffness", static_cast<double>(jobs.size()));
+    int done = 0;
+    runWorkUnits(world, units, [&](int i) {
+      ReplayOutcome outcome = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
+      for (StiffnessCell& cell : outcome.cells) cell.rank = world.rank;
+      UnitTextWriter text;
+      transfer(text, outcome);
+      return text.text();
+    }, [&](int i, int rank, const std::string& text) {
+      UnitTextReader reader(text);
+      transfer(reader, outcomes[static_cast<std::size_t>(i)]);
+      progress << line(static_cast<std::size_t>(i)) << " (rank " << rank << pace.eta(++done) << ")\n";
+    });
+    if (!world.root()) return;
+  }
 
   std::ofstream spectrum(out + "/spectrum.csv");
   if (!spectrum) throw InputError("cannot write '" + out + "/spectrum.csv'");
@@ -605,10 +653,15 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
   summary.tau = base.tau;
   summary.kappa = base.kappa;
   const std::string out = options.out.empty() ? "results/" + sc.name + "/stiffness" : options.out;
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+  const StudyWorld& world = studyWorld();  // under MPI: rank 0 sweeps the neuron and writes, all ranks replay
   summary.out = out;
+  summary.ranks = world.ranks;
+  summary.root = world.root();
+  if (world.root()) {
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+  }
 
   // Grids. The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau:
   // the scenario's tau times powers of 2 (the scenario's cell is on the grid).
@@ -621,8 +674,10 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
   std::sort(replay_kappas.begin(), replay_kappas.end());
   const std::vector<IntegratorSpec> integrators = integratorsOf(options);
 
-  if (wants(options, "neuron")) sweepNeuron(sc, integrators, options, summary, progress);
-  if (wants(options, "network") || wants(options, "hierarchy")) sweepReplays(sc, integrators, options, replay_kappas, out, summary, progress);
+  if (wants(options, "neuron") && world.root()) sweepNeuron(sc, integrators, options, summary, progress);
+  if (wants(options, "network") || wants(options, "hierarchy"))
+    sweepReplays(sc, integrators, options, replay_kappas, out, world, summary, progress);
+  if (!world.root()) return summary;
   recommend(sc, options, summary);
 
   summary.run_time_s = secondsSince(study_start);

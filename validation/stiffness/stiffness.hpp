@@ -41,7 +41,9 @@
 /// Outputs in `out`: cells.csv (one row per cell and integrator), boundaries.csv (predicted and
 /// measured explicit boundaries), spectrum.csv (eigenvalue statistics per step at the scenario's
 /// own tau and kappa), spectrum_grid.csv (their distribution per replay cell), summary.json,
-/// summary.md (the tables and the recommended integrator).
+/// summary.md (the tables and the recommended integrator). Under `mpirun -np N` the replay cells
+/// are dealt to the ranks as they ask (distributed/work_units.hpp), each rank computing one at a
+/// time; cells.csv's `rank` says which.
 
 #include <ostream>
 #include <string>
@@ -58,7 +60,7 @@ struct StiffnessOptions {
   double duration = 0.0;                  ///< [s] of the replayed run; 0: the scenario's
   std::vector<double> tolerances = {1e-4, 1e-6};  ///< CVODE relative tolerances
   double activation_tolerance = 0.01;     ///< for `accurate` and the recommendation
-  int threads = 2;                        ///< replay cells run on this many threads
+  int threads = 2;                        ///< replay cells run on this many threads (one per rank under MPI)
   /// Throws InputError naming the option and value: unknown grid or system, negative duration,
   /// tolerances outside (0, 0.1), activation tolerance not positive, threads below 1.
   void validate() const;
@@ -82,6 +84,7 @@ struct StiffnessCell {
   double step_limit = 0;
   /// Replays, explicit methods: the eigenvalue-based limit along the reference (min over samples).
   double eigen_step_limit = 0;
+  int rank = 0;                    ///< the MPI rank that computed it (0 without MPI)
 };
 
 /// Predicted against measured boundary of an explicit method over the tau grid.
@@ -130,6 +133,8 @@ struct StiffnessSummary {
   std::string scenario;
   double dt = 0, tau = 0, kappa = 0;  ///< the scenario's
   std::string out;  ///< the folder the outputs are in
+  int ranks = 1;    ///< MPI world size
+  bool root = true; ///< false on MPI ranks > 0: their cells went to rank 0, which wrote the outputs
   std::string network_skill;
   int replay_steps = 0;
   std::vector<double> tau_grid_neuron, tau_grid_replay, kappa_grid, stimulus_grid;

@@ -25,7 +25,7 @@ void writeCells(const std::string& path, const std::vector<StiffnessCell>& cells
   if (!out) throw InputError("cannot write '" + path + "'");
   out << std::setprecision(8);
   out << "system,tau_s,kappa,stimulus,integrator,status,accurate,error_max,activation_error_max,final_error,completed_steps,"
-         "control_steps,steps,rhs_evaluations,jacobian_evaluations,time_ms,step_limit_s,eigen_step_limit_s,reason\n";
+         "control_steps,steps,rhs_evaluations,jacobian_evaluations,time_ms,step_limit_s,eigen_step_limit_s,reason,rank\n";
   for (const StiffnessCell& c : cells) {
     std::string reason = "\"";
     for (const char ch : c.reason) reason += ch == '"' ? std::string("\"\"") : std::string(1, ch);
@@ -33,7 +33,7 @@ void writeCells(const std::string& path, const std::vector<StiffnessCell>& cells
     out << c.system << ',' << c.tau << ',' << c.kappa << ',' << c.stimulus << ',' << c.integrator << ',' << c.status << ','
         << (c.accurate ? 1 : 0) << ',' << c.error_max << ',' << c.activation_error_max << ',' << c.final_error << ',' << c.completed_steps
         << ',' << c.control_steps << ',' << c.steps << ',' << c.rhs_evaluations << ',' << c.jacobian_evaluations << ',' << c.time_ms << ','
-        << c.step_limit << ',' << c.eigen_step_limit << ',' << reason << '\n';
+        << c.step_limit << ',' << c.eigen_step_limit << ',' << reason << ',' << c.rank << '\n';
   }
 }
 
@@ -72,6 +72,7 @@ std::string summaryJson(const StiffnessSummary& s) {
   j["tau_s"] = s.tau;
   j["kappa"] = s.kappa;
   j["network_skill"] = s.network_skill;
+  j["ranks"] = s.ranks;
   j["replay_steps"] = s.replay_steps;
   j["tau_grid_neuron_s"] = s.tau_grid_neuron;
   j["tau_grid_replay_s"] = s.tau_grid_replay;

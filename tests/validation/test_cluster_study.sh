@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# A study on a cluster against the same study on one process (README "Running studies on a
+# cluster"): the rows of cases.csv, all columns but the times and the rank, must be identical for
+#  - three tasks of scripts/cluster/eks-ipopt-array.sh (a job array in its plain form) merged;
+#  - two tasks, the first killed (SIGKILL) after its first row and run again (it resumes);
+#  - mpirun -np 2, where MPIEXEC (the third argument) is given; and for the small stiffness grid,
+#    its cells.csv (but time_ms and rank), boundaries.csv and spectra under mpirun -np 2.
+# usage: test_cluster_study.sh RHOMP SOURCE_DIR [MPIEXEC]
+set -euo pipefail
+rhomp="$1" source_dir="$2" mpiexec="${3:-}"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+study=("$source_dir/models/scenarios/candy-undisturbed.yaml" --cases 4 --horizon-steps 10 --hard-max-iterations 0)
+array() { SLURM_ARRAY_TASK_ID="$1" SLURM_ARRAY_TASK_COUNT="$2" SLURM_CPUS_PER_TASK=1 RHOMP="$rhomp" \
+  bash "$source_dir/scripts/cluster/eks-ipopt-array.sh" "$3" "${study[@]}" 2>> "$work/log" > /dev/null; }
+same_rows() {  # the rows of $1/cases.csv and $2/cases.csv without time_* and rank
+  /usr/bin/python3 - "$1/cases.csv" "$2/cases.csv" <<'PY'
+import csv, sys
+def rows(path):
+    table = list(csv.reader(open(path)))
+    keep = [k for k, name in enumerate(table[0]) if not name.startswith("time_") and name != "rank"]
+    return [[row[k] for k in keep] for row in table]
+a, b = rows(sys.argv[1]), rows(sys.argv[2])
+if a != b or len(a) != 5:
+    sys.exit(f"{sys.argv[1]} and {sys.argv[2]} differ ({len(a)} and {len(b)} lines)")
+PY
+}
+
+"$rhomp" validate eks-ipopt "${study[@]}" --threads 1 --out "$work/one" 2> "$work/log" > /dev/null
+
+for task in 0 1 2; do array "$task" 3 "$work/array3"; done
+"$rhomp" validate merge "$work"/array3/shard-* --out "$work/merged3" 2>> "$work/log" > /dev/null
+same_rows "$work/one" "$work/merged3"
+echo "three array tasks merged: the single-process rows"
+
+SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_COUNT=2 SLURM_CPUS_PER_TASK=1 RHOMP="$rhomp" \
+  bash "$source_dir/scripts/cluster/eks-ipopt-array.sh" "$work/array2" "${study[@]}" 2>> "$work/log" > /dev/null &
+task_pid=$!
+until [ "$(cat "$work/array2/shard-0/cases.csv" 2> /dev/null | wc -l)" -ge 2 ]; do
+  kill -0 "$task_pid" 2> /dev/null || { echo "the task ended before its first row was written" >&2; exit 1; }
+  sleep 0.05
+done
+kill -KILL "$task_pid"
+wait "$task_pid" || true
+[ ! -e "$work/array2/shard-0/summary.json" ] || { echo "the killed task had already finished" >&2; exit 1; }
+if "$rhomp" validate merge "$work"/array2/shard-* --out "$work/bad" 2> "$work/merge.err"; then
+  echo "merging an unfinished shard did not fail" >&2
+  exit 1
+fi
+grep -q "rerun it with --resume $work/array2/shard-0" "$work/merge.err" || { cat "$work/merge.err" >&2; exit 1; }
+array 0 2 "$work/array2"
+grep -q "resuming $work/array2/shard-0 with 1 case(s)" "$work/log" || { echo "the task did not resume" >&2; exit 1; }
+array 1 2 "$work/array2"
+"$rhomp" validate merge "$work"/array2/shard-* --out "$work/merged2" 2>> "$work/log" > /dev/null
+same_rows "$work/one" "$work/merged2"
+echo "a killed task resumed, merged: the single-process rows"
+
+if [ -n "$mpiexec" ]; then
+  if [ "$(id -u)" -eq 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
+  # No single-copy transfers (containers forbid the ptrace they need); the rows are small.
+  export OMPI_MCA_btl_vader_single_copy_mechanism=none
+  "$mpiexec" -np 2 --oversubscribe "$rhomp" validate eks-ipopt "${study[@]}" --out "$work/mpi" 2>> "$work/log" > "$work/mpi.json"
+  same_rows "$work/one" "$work/mpi"
+  /usr/bin/python3 - "$work/mpi/summary.json" "$work/mpi/cases.csv" <<'PY'
+import csv, json, sys
+summary = json.load(open(sys.argv[1]))
+ranks = sorted({row["rank"] for row in csv.DictReader(open(sys.argv[2]))})
+if summary["ranks"] != 2 or sum(summary["rank_cases"]) != 4 or ranks != ["0", "1"]:
+    sys.exit(f"mpirun -np 2: ranks {summary['ranks']}, cases per rank {summary['rank_cases']}, rank column {ranks}")
+PY
+  echo "mpirun -np 2: the single-process rows, both ranks solved cases"
+  stiffness=(validate stiffness "$source_dir/models/scenarios/candy.yaml" --grid small --duration 3 --systems network,hierarchy)
+  "$rhomp" "${stiffness[@]}" --out "$work/stiffness-one" 2>> "$work/log" > /dev/null
+  "$mpiexec" -np 2 --oversubscribe "$rhomp" "${stiffness[@]}" --out "$work/stiffness-mpi" 2>> "$work/log" > /dev/null
+  /usr/bin/python3 - "$work/stiffness-one" "$work/stiffness-mpi" <<'PY'
+import csv, sys
+def rows(path):
+    table = list(csv.reader(open(path)))
+    keep = [k for k, name in enumerate(table[0]) if name not in ("time_ms", "rank")]
+    return [[row[k] for k in keep] for row in table]
+for name in ("cells.csv", "boundaries.csv", "spectrum.csv", "spectrum_grid.csv"):
+    one, mpi = rows(f"{sys.argv[1]}/{name}"), rows(f"{sys.argv[2]}/{name}")
+    if one != mpi or len(one) < 2:
+        sys.exit(f"stiffness {name}: mpirun -np 2 differs from one process ({len(mpi)} and {len(one)} lines)")
+ranks = {row["rank"] for row in csv.DictReader(open(f"{sys.argv[2]}/cells.csv"))}
+if ranks != {"0", "1"}:
+    sys.exit(f"stiffness under mpirun -np 2: cells of ranks {sorted(ranks)}")
+PY
+  echo "mpirun -np 2, small stiffness grid: the single-process cells, boundaries and spectra"
+else
+  echo "mpirun: not tested (rhomp built without MPI)"
+fi
