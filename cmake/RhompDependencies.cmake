@@ -14,6 +14,7 @@ find_package(yaml-cpp REQUIRED)                          # scene and scenario fi
 find_package(nlohmann_json 3 REQUIRED)                   # JSON outputs
 find_package(CLI11 REQUIRED)                             # the rhomp command line
 find_package(Threads REQUIRED)                           # Threads::Threads: the receding horizon's worker thread
+find_package(MPI COMPONENTS CXX)                         # MPI::MPI_CXX (optional): studies over MPI ranks
 
 find_package(PkgConfig REQUIRED)
 # Ipopt 3.11 has no CMake config; its headers need HAVE_CSTDDEF (the .pc file sets it).

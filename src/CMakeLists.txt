@@ -111,6 +111,12 @@ target_compile_definitions(rhomp_command_line PRIVATE RHOMP_VERSION="${PROJECT_V
 rhomp_set_warnings(rhomp_command_line)
 
 add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp app/validate_commands.cpp)
+# Open MPI the first library the executable needs: Ipopt's sequential MUMPS (libdmumps_seq,
+# libmumps_common_seq) exports stub MPI functions (MPI_Comm_rank always 0, ...), and the first
+# library of the lookup order provides MPI_* (validation/distributed checks it at MPI_Init).
+if(TARGET MPI::MPI_CXX)
+  target_link_options(rhomp BEFORE PRIVATE "LINKER:--push-state,--no-as-needed" ${MPI_CXX_LIBRARIES} "LINKER:--pop-state")
+endif()
 target_link_libraries(rhomp PRIVATE rhomp_command_line ${RHOMP_STUDIES} rhomp_run rhomp_view rhomp_scenario rhomp_robot
                                     nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp)

@@ -146,8 +146,7 @@ add_test(NAME ScenarioReference.TheCheckFindsUndocumentedAndUnknownKeys
 # a killed shard resumed, and mpirun -np 2 where MPI is built, against one process. Not in the
 # sanitized builds: their shard, merge and resume tests are test_eks_vs_ipopt's.
 if(NOT RHOMP_SANITIZE)
-  find_package(MPI COMPONENTS CXX QUIET)
   add_test(NAME test_cluster_study COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_cluster_study.sh $<TARGET_FILE:rhomp>
-                                           ${PROJECT_SOURCE_DIR} "$<$<BOOL:${MPI_CXX_FOUND}>:${MPIEXEC_EXECUTABLE}>")
+                                           ${PROJECT_SOURCE_DIR} "$<$<TARGET_EXISTS:MPI::MPI_CXX>:${MPIEXEC_EXECUTABLE}>")
   set_tests_properties(test_cluster_study PROPERTIES COST 60 LABELS cluster)
 endif()

@@ -10,7 +10,27 @@ namespace {
 constexpr const char* kPackagePathHelp =
     "Folder searched first for package://NAME/... meshes: it holds NAME/ or is NAME (repeatable; then "
     "ROS_PACKAGE_PATH, AMENT_PREFIX_PATH/share, the URDF's folder and its parents)";
+
+/// --shard K/N of a study into `index` and `count` (the study checks 0 <= K < N).
+void addShardOption(CLI::App* command, int& index, int& count, const std::string& help) {
+  command->add_option_function<std::string>(
+      "--shard",
+      [&index, &count](const std::string& text) {
+        const std::size_t slash = text.find('/');
+        std::size_t end_k = 0, end_n = 0;
+        try {
+          if (slash == std::string::npos) throw std::invalid_argument(text);
+          index = std::stoi(text.substr(0, slash), &end_k);
+          count = std::stoi(text.substr(slash + 1), &end_n);
+        } catch (const std::exception&) {
+          throw CLI::ValidationError("--shard", "'" + text + "' is not K/N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/4)");
+        }
+        if (end_k != slash || end_n != text.size() - slash - 1)
+          throw CLI::ValidationError("--shard", "'" + text + "' is not K/N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/4)");
+      },
+      help);
 }
+}  // namespace
 
 CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CommandLine line;
@@ -114,24 +134,9 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
       ->delimiter(',');
   eks_ipopt_command->add_option("--threads", line.eks_ipopt.threads, "Threads of both solvers, the caller's included (0: one per core)")
       ->capture_default_str();
-  eks_ipopt_command
-      ->add_option_function<std::string>(
-          "--shard",
-          [&line](const std::string& text) {
-            const std::size_t slash = text.find('/');
-            std::size_t end_k = 0, end_n = 0;
-            try {
-              if (slash == std::string::npos) throw std::invalid_argument(text);
-              line.eks_ipopt.shard_index = std::stoi(text.substr(0, slash), &end_k);
-              line.eks_ipopt.shard_count = std::stoi(text.substr(slash + 1), &end_n);
-            } catch (const std::exception&) {
-              throw CLI::ValidationError("--shard", "'" + text + "' is not K/N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/4)");
-            }
-            if (end_k != slash || end_n != text.size() - slash - 1)
-              throw CLI::ValidationError("--shard", "'" + text + "' is not K/N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/4)");
-          },
-          "Solve every N-th case starting at K (K = 0 .. N-1) into its own folder (default "
-          "results/<scenario name>/eks-ipopt-shard-K-of-N); rhomp validate merge joins the folders");
+  addShardOption(eks_ipopt_command, line.eks_ipopt.shard_index, line.eks_ipopt.shard_count,
+                 "Solve every N-th case starting at K (K = 0 .. N-1) into its own folder (default "
+                 "results/<scenario name>/eks-ipopt-shard-K-of-N); rhomp validate merge joins the folders");
   eks_ipopt_command->add_option("--resume", line.eks_ipopt.resume,
                                 "Folder of an unfinished study with the same options: keep its solved cases, solve the rest there");
 
@@ -170,7 +175,13 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   stiffness_command->add_option("--activation-tolerance", line.stiffness.activation_tolerance,
                                 "Largest activation error of an accurate cell (and of the recommendation)")
       ->capture_default_str();
-  stiffness_command->add_option("--threads", line.stiffness.threads, "Replay cells run on this many threads")->capture_default_str();
+  stiffness_command->add_option("--threads", line.stiffness.threads, "Units (neuron kappas, replay cells) run on this many threads")
+      ->capture_default_str();
+  addShardOption(stiffness_command, line.stiffness.shard_index, line.stiffness.shard_count,
+                 "Compute every N-th unit starting at K (K = 0 .. N-1) into its own folder (default "
+                 "results/<scenario name>/stiffness-shard-K-of-N); rhomp validate merge joins the folders");
+  stiffness_command->add_option("--resume", line.stiffness.resume,
+                                "Folder of an unfinished study with the same options: keep its units, compute the rest there");
 
 
   CLI::App* soak_command = validate_command->add_subcommand(
@@ -182,8 +193,8 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak)");
 
   CLI::App* merge_command = validate_command->add_subcommand(
-      "merge", "Join the shard folders of one study (rhomp validate eks-ipopt --shard K/N) into its single-process output");
-  merge_command->add_option("folders", line.merge.folders, "Shard folders (each with study.json and cases.csv)")->required();
+      "merge", "Join the shard folders of one study (rhomp validate eks-ipopt|stiffness --shard K/N) into its single-process output");
+  merge_command->add_option("folders", line.merge.folders, "Shard folders (each with its study.json)")->required();
   merge_command->add_option("--out", line.merge.out, "Output folder")->required();
 
   try {

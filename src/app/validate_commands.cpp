@@ -7,6 +7,7 @@
 #include "app/commands.hpp"
 #include "claims/claims.hpp"
 #include "common/data_directory.hpp"
+#include "distributed/study_folder.hpp"
 
 namespace rhomp::app {
 
@@ -37,6 +38,12 @@ int runValidateStiffness(const validation::StiffnessOptions& options) {
   if (settings.scenario.empty()) settings.scenario = dataPath("models/scenarios/candy.yaml");
   const validation::StiffnessSummary summary = validation::runStiffnessStudy(settings, std::cerr);
   if (!summary.root) return 0;  // an MPI rank > 0: rank 0 reports
+  if (!summary.complete) {
+    std::cout << "{\"shard\": \"" << settings.shard_index << "/" << settings.shard_count << "\", \"out\": \"" << summary.out << "\"}\n";
+    std::cerr << "rhomp: shard " << settings.shard_index << "/" << settings.shard_count << " is in " << summary.out
+              << "/units; rhomp validate merge joins the shard folders\n";
+    return 0;
+  }
   std::cout << validation::summaryJson(summary) << "\n";
   std::cerr << "rhomp: results are in " << summary.out
             << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md)\n";
@@ -51,6 +58,13 @@ int runValidateSoak(const validation::SoakOptions& options) {
 }
 
 int runValidateMerge(const MergeOptions& options) {
+  if (!options.folders.empty() && validation::studyKind(options.folders.front()) == "stiffness") {
+    const validation::StiffnessSummary summary = validation::mergeStiffnessShards(options.folders, options.out);
+    std::cout << validation::summaryJson(summary) << "\n";
+    std::cerr << "rhomp: " << options.folders.size() << " stiffness shard folder(s) merged; results are in " << summary.out
+              << "/ (cells.csv, boundaries.csv, spectrum.csv, spectrum_grid.csv, summary.json, summary.md, study.json)\n";
+    return 0;
+  }
   const validation::EksIpoptSummary summary = validation::mergeEksIpoptShards(options.folders, options.out);
   std::cout << "{\"cases\": " << summary.cases.size() << ", \"folders\": " << options.folders.size() << "}\n";
   std::cerr << "rhomp: " << summary.cases.size() << " cases of " << options.folders.size() << " shard folder(s) merged; results are in "

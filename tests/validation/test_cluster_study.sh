@@ -3,8 +3,9 @@
 # cluster"): the rows of cases.csv, all columns but the times and the rank, must be identical for
 #  - three tasks of scripts/cluster/eks-ipopt-array.sh (a job array in its plain form) merged;
 #  - two tasks, the first killed (SIGKILL) after its first row and run again (it resumes);
-#  - mpirun -np 2, where MPIEXEC (the third argument) is given; and for the small stiffness grid,
-#    its cells.csv (but time_ms and rank), boundaries.csv and spectra under mpirun -np 2.
+#  - mpirun -np 2, where MPIEXEC (the third argument) is given;
+# and for the small stiffness grid its cells.csv (but time_ms and rank), boundaries.csv and
+# spectra, for three shards merged and under mpirun -np 2.
 # usage: test_cluster_study.sh RHOMP SOURCE_DIR [MPIEXEC]
 set -euo pipefail
 rhomp="$1" source_dir="$2" mpiexec="${3:-}"
@@ -55,11 +56,32 @@ array 1 2 "$work/array2"
 same_rows "$work/one" "$work/merged2"
 echo "a killed task resumed, merged: the single-process rows"
 
+stiffness=(validate stiffness "$source_dir/models/scenarios/candy.yaml" --grid small --duration 3 --systems network,hierarchy)
+same_stiffness() {  # the study of folder $1 against that of $2
+  /usr/bin/python3 - "$1" "$2" <<'PY'
+import csv, sys
+def rows(path):
+    table = list(csv.reader(open(path)))
+    keep = [k for k, name in enumerate(table[0]) if name not in ("time_ms", "rank")]
+    return [[row[k] for k in keep] for row in table]
+for name in ("cells.csv", "boundaries.csv", "spectrum.csv", "spectrum_grid.csv"):
+    one, other = rows(f"{sys.argv[1]}/{name}"), rows(f"{sys.argv[2]}/{name}")
+    if one != other or len(one) < 2:
+        sys.exit(f"stiffness {name}: {sys.argv[2]} differs from {sys.argv[1]} ({len(one)} and {len(other)} lines)")
+PY
+}
+"$rhomp" "${stiffness[@]}" --out "$work/stiffness-one" 2>> "$work/log" > /dev/null
+for task in 0 1 2; do "$rhomp" "${stiffness[@]}" --shard "$task/3" --out "$work/stiffness-shard-$task" 2>> "$work/log" > /dev/null; done
+"$rhomp" validate merge "$work"/stiffness-shard-* --out "$work/stiffness-merged" 2>> "$work/log" > /dev/null
+same_stiffness "$work/stiffness-one" "$work/stiffness-merged"
+echo "small stiffness grid, three shards merged: the single-process cells, boundaries and spectra"
+
 if [ -n "$mpiexec" ]; then
   if [ "$(id -u)" -eq 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
-  # No single-copy transfers (containers forbid the ptrace they need); the rows are small.
+  # No single-copy transfers (containers forbid the ptrace they need); the rows are small. A rank
+  # waiting for ever (a stub MPI, a lost message) fails the test after 5 min.
   export OMPI_MCA_btl_vader_single_copy_mechanism=none
-  "$mpiexec" -np 2 --oversubscribe "$rhomp" validate eks-ipopt "${study[@]}" --out "$work/mpi" 2>> "$work/log" > "$work/mpi.json"
+  timeout 300 "$mpiexec" -np 2 --oversubscribe "$rhomp" validate eks-ipopt "${study[@]}" --out "$work/mpi" 2>> "$work/log" > "$work/mpi.json"
   same_rows "$work/one" "$work/mpi"
   /usr/bin/python3 - "$work/mpi/summary.json" "$work/mpi/cases.csv" <<'PY'
 import csv, json, sys
@@ -69,20 +91,11 @@ if summary["ranks"] != 2 or sum(summary["rank_cases"]) != 4 or ranks != ["0", "1
     sys.exit(f"mpirun -np 2: ranks {summary['ranks']}, cases per rank {summary['rank_cases']}, rank column {ranks}")
 PY
   echo "mpirun -np 2: the single-process rows, both ranks solved cases"
-  stiffness=(validate stiffness "$source_dir/models/scenarios/candy.yaml" --grid small --duration 3 --systems network,hierarchy)
-  "$rhomp" "${stiffness[@]}" --out "$work/stiffness-one" 2>> "$work/log" > /dev/null
-  "$mpiexec" -np 2 --oversubscribe "$rhomp" "${stiffness[@]}" --out "$work/stiffness-mpi" 2>> "$work/log" > /dev/null
-  /usr/bin/python3 - "$work/stiffness-one" "$work/stiffness-mpi" <<'PY'
+  timeout 300 "$mpiexec" -np 2 --oversubscribe "$rhomp" "${stiffness[@]}" --out "$work/stiffness-mpi" 2>> "$work/log" > /dev/null
+  same_stiffness "$work/stiffness-one" "$work/stiffness-mpi"
+  /usr/bin/python3 - "$work/stiffness-mpi/cells.csv" <<'PY'
 import csv, sys
-def rows(path):
-    table = list(csv.reader(open(path)))
-    keep = [k for k, name in enumerate(table[0]) if name not in ("time_ms", "rank")]
-    return [[row[k] for k in keep] for row in table]
-for name in ("cells.csv", "boundaries.csv", "spectrum.csv", "spectrum_grid.csv"):
-    one, mpi = rows(f"{sys.argv[1]}/{name}"), rows(f"{sys.argv[2]}/{name}")
-    if one != mpi or len(one) < 2:
-        sys.exit(f"stiffness {name}: mpirun -np 2 differs from one process ({len(mpi)} and {len(one)} lines)")
-ranks = {row["rank"] for row in csv.DictReader(open(f"{sys.argv[2]}/cells.csv"))}
+ranks = {row["rank"] for row in csv.DictReader(open(sys.argv[1]))}
 if ranks != {"0", "1"}:
     sys.exit(f"stiffness under mpirun -np 2: cells of ranks {sorted(ranks)}")
 PY

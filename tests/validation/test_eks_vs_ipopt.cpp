@@ -367,8 +367,8 @@ TEST(EksIpoptValidation, AResumedStudyKeepsItsRowsAndSolvesTheRest) {
 }
 
 TEST(EksIpoptValidation, ACasesCsvOfEarlierVersionsIsReadWithRankZero) {
-  // The 47 columns before the rank column (studies written before MPI), then the same row with a
-  // rank; a header of neither length is refused.
+  // The 47 columns before MPI (no Ipopt J from the prior, no rank), then the same row with both;
+  // a header of neither length is refused.
   const std::string old_header =
       "case,source,start_step,start_time_s,offset_x_m,offset_y_m,offset_z_m,objective_prior,objective_eks,objective_ipopt,"
       "reference_converged,reference_start,gap,gap_absolute,polish_gap,optimality_eks,optimality_ipopt,"
@@ -388,10 +388,12 @@ TEST(EksIpoptValidation, ACasesCsvOfEarlierVersionsIsReadWithRankZero) {
   EXPECT_EQ(old_cases[0].objective_eks, 90.0);
   EXPECT_EQ(old_cases[0].scenario, "candy");
   EXPECT_EQ(old_cases[0].nonsmooth_pair_steps_ipopt, 1);
-  const test::TempFile new_file("cases.csv", old_header + ",rank\n" + old_row + ",1\n");
+  EXPECT_TRUE(std::isnan(old_cases[0].from_prior.objective));
+  const test::TempFile new_file("cases.csv", old_header + ",objective_ipopt_from_prior,rank\n" + old_row + ",89.5,1\n");
   const std::vector<validation::EksIpoptCase> new_cases = validation::readCasesCsv(new_file.path());
   ASSERT_EQ(new_cases.size(), 1u);
   EXPECT_EQ(new_cases[0].rank, 1);
+  EXPECT_EQ(new_cases[0].from_prior.objective, 89.5);
   EXPECT_EQ(new_cases[0].nonsmooth_pair_steps_ipopt, 1);
   const test::TempFile cut_header("cases.csv", old_header.substr(0, old_header.rfind(',')) + "\n");
   EXPECT_THROW(validation::readCasesCsv(cut_header.path()), InputError);

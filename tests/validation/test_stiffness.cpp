@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -221,4 +222,81 @@ TEST(StiffnessStudy, BadInputIsAClearError) {
   std::tie(code, err) = test::runRhomp("validate stiffness --tolerances 0.5");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--tolerances"), std::string::npos) << err;
+}
+
+namespace {
+/// A CSV's lines with the columns time_ms and rank emptied: what repeats between runs.
+std::vector<std::string> rowsWithoutTimes(const std::string& path) {
+  std::istringstream text(test::readFile(path));
+  std::vector<std::string> rows;
+  std::vector<bool> varies;
+  for (std::string line; std::getline(text, line);) {
+    std::vector<std::string> fields(1);
+    bool quoted = false;
+    for (const char c : line) {
+      if (c == '"') quoted = !quoted;
+      if (c == ',' && !quoted) fields.emplace_back();
+      else fields.back() += c;
+    }
+    if (varies.empty())
+      for (const std::string& name : fields) varies.push_back(name == "time_ms" || name == "rank");
+    std::string row;
+    for (std::size_t k = 0; k < fields.size(); ++k) row += (k < varies.size() && varies[k] ? std::string() : fields[k]) + ',';
+    rows.push_back(row);
+  }
+  return rows;
+}
+}  // namespace
+
+TEST(StiffnessStudy, ShardsAndAResumedShardMergeIntoTheSingleProcessStudy) {
+  // The small grid's neuron (2 kappa units) and hierarchy (5 replay cells) over 0.5 s: one
+  // process against two shards, the first losing two of its units (a death) and resumed.
+  const test::TempFile folder("unused", "");
+  validation::StiffnessOptions options;
+  options.scenario = test::sourcePath("models/scenarios/candy.yaml");
+  options.grid = "small";
+  options.systems = {"neuron", "hierarchy"};
+  options.duration = 0.5;
+  options.out = folder.dir() + "/whole";
+  std::ostringstream progress;
+  validation::runStiffnessStudy(options, progress);
+  options.shard_count = 2;
+  for (int k = 0; k < 2; ++k) {
+    options.shard_index = k;
+    options.out = folder.dir() + "/shard" + std::to_string(k);
+    const validation::StiffnessSummary shard = validation::runStiffnessStudy(options, progress);
+    EXPECT_FALSE(shard.complete);
+    EXPECT_FALSE(std::filesystem::exists(options.out + "/cells.csv")) << "a shard writes its units only";
+  }
+  const std::string dead = folder.dir() + "/shard0";
+  std::filesystem::remove(dead + "/units/0.txt");
+  std::filesystem::rename(dead + "/units/4.txt", dead + "/units/4.txt.partial");  // cut while being written
+  try {
+    validation::mergeStiffnessShards({folder.dir() + "/shard0", folder.dir() + "/shard1"}, folder.dir() + "/bad");
+    ADD_FAILURE() << "missing units were not reported";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("2 unit(s) missing: 0 (shard 0/2: rerun it with --resume " + dead + "); 4"),
+              std::string::npos)
+        << error.what();
+  }
+  validation::StiffnessOptions resumed = options;
+  resumed.shard_index = 0;
+  resumed.out.clear();
+  resumed.resume = dead;
+  std::ostringstream resume_progress;
+  validation::runStiffnessStudy(resumed, resume_progress);
+  EXPECT_NE(resume_progress.str().find("resuming " + dead + " with 2 unit(s) done"), std::string::npos) << resume_progress.str();
+  validation::mergeStiffnessShards({folder.dir() + "/shard1", folder.dir() + "/shard0"}, folder.dir() + "/merged");
+  for (const char* file : {"cells.csv", "boundaries.csv", "spectrum.csv", "spectrum_grid.csv"})
+    EXPECT_EQ(rowsWithoutTimes(folder.dir() + "/merged/" + file), rowsWithoutTimes(folder.dir() + "/whole/" + file)) << file;
+
+  // A shard twice, a folder of another study, a resume with other options: clear errors.
+  EXPECT_THROW(validation::mergeStiffnessShards({folder.dir() + "/shard0", folder.dir() + "/shard0"}, folder.dir() + "/bad"), InputError);
+  resumed.tolerances = {1e-5};
+  EXPECT_THROW(validation::runStiffnessStudy(resumed, resume_progress), InputError);
+  options.tolerances = {1e-5};
+  options.shard_index = 1;
+  options.out = folder.dir() + "/other";
+  validation::runStiffnessStudy(options, progress);
+  EXPECT_THROW(validation::mergeStiffnessShards({folder.dir() + "/shard0", folder.dir() + "/other"}, folder.dir() + "/bad"), InputError);
 }

@@ -14,6 +14,7 @@
 #include <thread>
 
 #ifdef RHOMP_WITH_MPI
+#include <dlfcn.h>
 #include <mpi.h>
 #endif
 
@@ -199,6 +200,16 @@ const StudyWorld& studyWorld() {
     MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, w.rank, MPI_INFO_NULL, &node);
     MPI_Comm_size(node, &w.local_ranks);
     MPI_Comm_free(&node);
+    // Another library's stub MPI (Ipopt's sequential MUMPS exports MPI_Comm_rank returning 0)
+    // would make every rank a rank 0 waiting for the others: the launcher's rank must agree.
+    if ((rank && std::atoi(rank) != w.rank) || (size && std::atoi(size) != w.ranks)) {
+      Dl_info provider{};
+      const bool known = dladdr(reinterpret_cast<void*>(&MPI_Comm_rank), &provider) != 0 && provider.dli_fname;
+      throw std::runtime_error("MPI says rank " + std::to_string(w.rank) + " of " + std::to_string(w.ranks) + ", the launcher " +
+                               (rank ? rank : "?") + " of " + (size ? size : "?") + ": MPI_Comm_rank comes from " +
+                               (known ? provider.dli_fname : "an unknown library") +
+                               ", not the MPI library (link MPI before Ipopt and MUMPS, whose sequential build exports stub MPI functions)");
+    }
 #else
     if ((size && std::atoi(size) > 1) || (rank && std::atoi(rank) > 0))
       throw InputError("this rhomp was built without MPI, so each of the launcher's processes would run the whole study: install "

@@ -23,6 +23,7 @@
 #include "common/percentile.hpp"
 #include "common/report_format.hpp"
 #include "common/stopwatch.hpp"
+#include "distributed/study_folder.hpp"
 #include "distributed/work_units.hpp"
 #include "eks/extended_kalman_smoother.hpp"
 #include "ipopt/chain_evaluation.hpp"
@@ -129,9 +130,10 @@ const char* const kCsvHeader =
     "eks_sweeps,eks_converged,ipopt_iterations,ipopt_success,ipopt_status,time_eks_ms,time_ipopt_ms,ipopt_kkt_error,"
     "objective_polish,polish_iterations,polish_success,polish_status,time_polish_ms,"
     "objective_hard,objective_hard_soft,min_distance_hard_m,limit_violation_hard_rad,hard_iterations,hard_success,"
-    "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt,rank";
-/// The header before the rank column (studies of rhomp 0.x before MPI): read with rank 0.
-const std::size_t kColumnsWithoutRank = 47;
+    "hard_status,time_hard_ms,scenario,risk,nonsmooth_pair_steps_eks,nonsmooth_pair_steps_ipopt,objective_ipopt_from_prior,rank";
+/// The header before its last two columns (studies written before MPI): read with Ipopt's J from
+/// the prior unknown (NaN) and rank 0.
+const std::size_t kColumnsBeforeMpi = 47;
 
 void writeCsvRow(std::ostream& out, const EksIpoptCase& c) {
   out << std::setprecision(17);  // every double read back exactly (a resumed or merged study is the same study)
@@ -153,20 +155,15 @@ void writeCsvRow(std::ostream& out, const EksIpoptCase& c) {
   else
     out << ",,,,,,,";
   out << ',' << csvField(c.scenario) << ',' << c.risk << ',' << c.nonsmooth_pair_steps_eks << ',' << c.nonsmooth_pair_steps_ipopt
-      << ',' << c.rank << '\n';
+      << ',' << c.from_prior.objective << ',' << c.rank << '\n';
 }
 
 /// Written beside and renamed over `path`: a study that dies while writing keeps the old file.
 void writeCsv(const std::string& path, const std::vector<EksIpoptCase>& cases) {
-  const std::string partial = path + ".partial";
-  {
-    std::ofstream out(partial);
-    if (!out) throw InputError("cannot write '" + partial + "'");
-    out << kCsvHeader << '\n';
-    for (const EksIpoptCase& c : cases) writeCsvRow(out, c);
-    if (!out) throw InputError("cannot write '" + partial + "'");
-  }
-  std::filesystem::rename(partial, path);
+  std::ostringstream text;
+  text << kCsvHeader << '\n';
+  for (const EksIpoptCase& c : cases) writeCsvRow(text, c);
+  writeFileAtomically(path, text.str());
 }
 
 /// The fields of one CSV line (double quotes around a field, "" inside it).
@@ -181,17 +178,6 @@ std::vector<std::string> csvFields(const std::string& line) {
     else fields.back() += c;
   }
   return fields;
-}
-
-/// A 64-bit FNV-1a hash of a file's bytes, in hex (the study identity of a shard).
-std::string fileHash(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot read '" + path + "'");
-  std::uint64_t hash = 1469598103934665603ULL;
-  for (char c; in.get(c);) hash = (hash ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
-  std::ostringstream text;
-  text << std::hex << std::setw(16) << std::setfill('0') << hash;
-  return text.str();
 }
 
 /// What makes two shards parts of one study: the options that choose and solve the cases (not
@@ -363,7 +349,7 @@ EksIpoptCase caseFromFields(const std::vector<std::string>& f, const std::vector
     k += 8;
   }
   c.scenario = text(), c.risk = real(), c.nonsmooth_pair_steps_eks = integer(), c.nonsmooth_pair_steps_ipopt = integer();
-  c.rank = k < f.size() ? integer() : 0;
+  if (k < f.size()) c.from_prior.objective = real(), c.rank = integer();
   return c;
 }
 }  // namespace
@@ -375,7 +361,7 @@ std::vector<EksIpoptCase> readCasesCsv(const std::string& path, bool drop_cut_la
   std::getline(in, line);
   const std::vector<std::string> header = csvFields(line);
   std::vector<std::string> expected = csvFields(kCsvHeader);
-  if (header.size() == kColumnsWithoutRank) expected.resize(kColumnsWithoutRank);  // written before the rank column
+  if (header.size() == kColumnsBeforeMpi) expected.resize(kColumnsBeforeMpi);  // written before MPI
   if (header != expected) throw InputError("'" + path + "': not a cases.csv of this rhomp (its header differs)");
   std::vector<EksIpoptCase> cases;
   for (int row = 2; std::getline(in, line); ++row) {
@@ -633,8 +619,10 @@ EksIpoptSummary runEksIpoptValidation(const EksIpoptOptions& options, std::ostre
   const Progress pace(progress, "eks-ipopt", static_cast<double>(units.size()));  // the ETA of each case's line
   int solved = 0;
   auto record = [&](int i, int rank, const std::string& row) {
-    const EksIpoptCase c = caseFromFields(csvFields(row.substr(0, row.size() - 1)), header, "the row of case " + std::to_string(i) +
-                                                                                           " from rank " + std::to_string(rank));
+    const std::string where = "the row of case " + std::to_string(i) + " from rank " + std::to_string(rank);
+    const std::vector<std::string> fields = csvFields(row.substr(0, row.size() - 1));  // without its newline
+    if (fields.size() != header.size()) throw std::runtime_error(where + ": " + std::to_string(fields.size()) + " fields");
+    const EksIpoptCase c = caseFromFields(fields, header, where);
     progress << "eks-ipopt: case " << i + 1 << "/" << options.cases << (world.ranks > 1 ? " (rank " + std::to_string(rank) + ")" : "")
              << " (t = " << number(c.start_time) << " s): J prior " << number(c.objective_prior, 6) << ", EKS "
              << number(c.objective_eks, 6) << " (" << c.eks_sweeps << " sweeps, " << number(c.time_eks_ms, 4) << " ms), Ipopt from "

@@ -10,7 +10,9 @@
 #include <functional>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -18,11 +20,13 @@
 #include <thread>
 
 #include <Eigen/Eigenvalues>
+#include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
 #include "common/stopwatch.hpp"
+#include "distributed/study_folder.hpp"
 #include "distributed/unit_text.hpp"
 #include "distributed/work_units.hpp"
 #include "motion/neuron_stability.hpp"
@@ -235,7 +239,7 @@ SpectrumSample analyse(const Eigen::MatrixXd& jacobian) {
 
 struct ReplayJob {
   std::string system;
-  const motion::MotionModel* model = nullptr;
+  const motion::MotionModel* model = nullptr;  ///< set where the cell is computed
   double tau = 0, kappa = 0;
   bool own = false;  ///< the scenario's tau and kappa
 };
@@ -253,16 +257,32 @@ double largestDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return (a - b).cwiseAbs().maxCoeff();
 }
 
-/// The fields of a replay cell's outcome, for UnitTextWriter and UnitTextReader (MPI ranks).
+/// The fields of the units' results, for UnitTextWriter and UnitTextReader (the results of
+/// MPI ranks, and the unit files of shards and resumed studies).
+template <class Io>
+void transfer(Io& io, StiffnessCell& c) {
+  io(c.system)(c.tau)(c.kappa)(c.stimulus)(c.integrator)(c.status)(c.reason)(c.accurate)(c.error_max)(c.activation_error_max)(
+      c.final_error)(c.completed_steps)(c.control_steps)(c.steps)(c.rhs_evaluations)(c.jacobian_evaluations)(c.time_ms)(c.step_limit)(
+      c.eigen_step_limit)(c.rank);
+}
+
+template <class Io>
+void transfer(Io& io, StabilityBoundary& b) {
+  io(b.system)(b.integrator)(b.kappa)(b.stimulus)(b.predicted_tau)(b.predicted_cell)(b.eigen_cell)(b.measured_cell)(b.measured_tau)(
+      b.accurate_tau)(b.agrees)(b.eigen_agrees);
+}
+
+template <class Io, class T>
+void transfer(Io& io, std::vector<T>& items) {
+  long count = static_cast<long>(items.size());
+  io(count);
+  items.resize(static_cast<std::size_t>(count));
+  for (T& item : items) transfer(io, item);
+}
+
 template <class Io>
 void transfer(Io& io, ReplayOutcome& o) {
-  long cells = static_cast<long>(o.cells.size());
-  io(cells);
-  o.cells.resize(static_cast<std::size_t>(cells));
-  for (StiffnessCell& c : o.cells)
-    io(c.system)(c.tau)(c.kappa)(c.stimulus)(c.integrator)(c.status)(c.reason)(c.accurate)(c.error_max)(c.activation_error_max)(
-        c.final_error)(c.completed_steps)(c.control_steps)(c.steps)(c.rhs_evaluations)(c.jacobian_evaluations)(c.time_ms)(
-        c.step_limit)(c.eigen_step_limit)(c.rank);
+  transfer(io, o.cells);
   SpectrumStats& x = o.spectrum;
   io(x.system)(x.tau)(x.kappa)(x.dimension)(x.samples)(x.ratio_min)(x.ratio_median)(x.ratio_p90)(x.ratio_max)(x.rate_max)(
       x.slowest_rate)(x.max_positive_real)(x.euler_step_limit)(x.rk4_step_limit);
@@ -387,21 +407,30 @@ void runJobs(std::size_t count, int threads, const std::function<std::string(std
 }
 
 
-bool wants(const StiffnessOptions& options, const char* system) {
-  return std::find(options.systems.begin(), options.systems.end(), system) != options.systems.end();
+/// One kappa of the neuron's sweep (a work unit): its cells and stability boundaries.
+struct NeuronOutcome {
+  std::vector<StiffnessCell> cells;
+  std::vector<StabilityBoundary> boundaries;
+  std::string line;  ///< for the progress line
+};
+
+template <class Io>
+void transfer(Io& io, NeuronOutcome& o) {
+  transfer(io, o.cells);
+  transfer(io, o.boundaries);
+  io(o.line);
 }
 
-/// The neuron of eq. 4 alone over tau x kappa x stimulus: its cells and stability boundaries.
-void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>& integrators, const StiffnessOptions& options,
-                 StiffnessSummary& summary, std::ostream& progress) {
-  const motion::NeuronParams base = sc.motion->params();
-  const int phase = static_cast<int>(std::lround(kNeuronPhase / sc.dt));
+/// The neuron of eq. 4 alone over tau x stimulus at one kappa (the grids of `grids`).
+NeuronOutcome sweepNeuron(const motion::NeuronParams& base, double dt, const std::vector<IntegratorSpec>& integrators,
+                          const StiffnessOptions& options, const StiffnessSummary& grids, double kappa) {
+  NeuronOutcome outcome;
+  const int phase = static_cast<int>(std::lround(kNeuronPhase / dt));
   const std::vector<int> hold_ends{phase, 2 * phase};
-  const std::vector<double>& taus = summary.tau_grid_neuron;
-  for (const double kappa : summary.kappa_grid) {
-    const auto started = std::chrono::steady_clock::now();
+  const std::vector<double>& taus = grids.tau_grid_neuron;
+  {
     int bounded_explicit = 0, explicit_cells = 0;
-    for (const double stimulus : summary.stimulus_grid) {
+    for (const double stimulus : grids.stimulus_grid) {
       // per explicit integrator: measured bounded flags and predicted stable flags over tau
       std::vector<std::vector<bool>> measured(integrators.size()), predicted(integrators.size()), accurate(integrators.size());
       double visited_rate_tau = 0.0;  // max |F'(u*)| over the visited fixed points (tau-free)
@@ -409,7 +438,7 @@ void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>
         motion::NeuronParams params = base;
         params.tau = tau;
         params.kappa = kappa;
-        const Replay reference = integrateNeuron(params, stimulus, phase, sc.dt, referenceSettings(), kInf);
+        const Replay reference = integrateNeuron(params, stimulus, phase, dt, referenceSettings(), kInf);
         if (reference.failed)
           throw ode::IntegrationError("stiffness: the reference failed for the neuron at tau " + shortNumber(tau) + ", kappa " +
                                       shortNumber(kappa) + ": " + reference.message);
@@ -428,7 +457,7 @@ void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>
         const double bound = divergenceBound(reference);
         for (std::size_t m = 0; m < integrators.size(); ++m) {
           const IntegratorSpec& spec = integrators[m];
-          const Replay run = integrateNeuron(params, stimulus, phase, sc.dt, spec.settings, bound);
+          const Replay run = integrateNeuron(params, stimulus, phase, dt, spec.settings, bound);
           StiffnessCell cell;
           cell.system = "neuron";
           cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
@@ -438,11 +467,11 @@ void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>
           cell.eigen_step_limit = kNaN;
           if (spec.isExplicit()) {
             measured[m].push_back(cell.status == "bounded");
-            predicted[m].push_back(cell.step_limit >= sc.dt);
+            predicted[m].push_back(cell.step_limit >= dt);
             accurate[m].push_back(cell.accurate);
             ++explicit_cells, bounded_explicit += cell.status == "bounded";
           }
-          summary.cells.push_back(cell);
+          outcome.cells.push_back(cell);
         }
       }
       for (std::size_t m = 0; m < integrators.size(); ++m) {
@@ -451,144 +480,38 @@ void sweepNeuron(const scenario::Scenario& sc, const std::vector<IntegratorSpec>
         b.system = "neuron";
         b.integrator = integrators[m].label;
         b.kappa = kappa, b.stimulus = stimulus;
-        b.predicted_tau = sc.dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
+        b.predicted_tau = dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
         b.predicted_cell = firstOfTail(predicted[m]);
         b.measured_cell = firstOfTail(measured[m]);
         b.measured_tau = cellTau(taus, b.measured_cell);
         b.accurate_tau = cellTau(taus, firstOfTail(accurate[m]));
         b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
-        summary.boundaries.push_back(b);
+        outcome.boundaries.push_back(b);
       }
     }
-    progress << "stiffness: neuron kappa " << shortNumber(kappa) << ": " << taus.size() * summary.stimulus_grid.size() << " cells x "
-             << integrators.size() << " integrators, explicit bounded in " << bounded_explicit << "/" << explicit_cells << " ("
-             << shortNumber(secondsSince(started), 2) << " s)\n";
+    outcome.line = "stiffness: neuron kappa " + shortNumber(kappa) + ": " + std::to_string(taus.size() * grids.stimulus_grid.size()) +
+                   " cells x " + std::to_string(integrators.size()) + " integrators, explicit bounded in " +
+                   std::to_string(bounded_explicit) + "/" + std::to_string(explicit_cells);
   }
+  return outcome;
 }
 
-/// The network and hierarchy replays of the recorded run over tau x kappa: their cells, the
-/// spectra (spectrum.csv, spectrum_grid.csv in `out`) and the stability boundaries. Under MPI
-/// the cells are dealt to the ranks; those > 0 return after their last.
-void sweepReplays(const scenario::Scenario& sc, const std::vector<IntegratorSpec>& integrators, const StiffnessOptions& options,
-                  const std::vector<double>& replay_kappas, const std::string& out, const StudyWorld& world, StiffnessSummary& summary,
-                  std::ostream& progress) {
-  const motion::MotionModel& model = *sc.motion;
-  const motion::NeuronParams base = model.params();
-  const double duration = options.duration > 0.0 ? options.duration : sc.duration;
-  const int steps = std::max(1, static_cast<int>(std::lround(duration / sc.dt)));
-  const auto started = std::chrono::steady_clock::now();
-  const KinematicRecord record = recordKinematicRun(sc, steps);
-  summary.replay_steps = steps;
-  progress << "stiffness: recorded " << steps << " control steps of the reactive kinematic run ("
-           << shortNumber(secondsSince(started), 2) << " s)\n";
-  std::vector<std::pair<std::string, std::unique_ptr<motion::MotionModel>>> systems;
-  if (wants(options, "network")) {
-    summary.network_skill = options.network_skill.empty() ? defaultNetworkSkill(model) : options.network_skill;
-    if (summary.network_skill.empty()) throw InputError(sc.file + ": no skill drives only MPs; name one with --network-skill");
-    systems.emplace_back("network", subNetwork(model, summary.network_skill));
-  }
-  if (wants(options, "hierarchy")) systems.emplace_back("hierarchy", withNeuronParams(model, base));
-  const std::vector<double>& taus = summary.tau_grid_replay;
-  std::vector<ReplayJob> jobs;
-  for (const auto& [system, system_model] : systems)
-    for (const double kappa : replay_kappas)
-      for (const double tau : taus) {
-        ReplayJob job{system, system_model.get(), tau, kappa};
-        job.own = std::abs(tau - base.tau) < 1e-12 * base.tau && kappa == base.kappa;
-        jobs.push_back(job);
-      }
-  std::vector<ReplayOutcome> outcomes(jobs.size());
-  auto line = [&](std::size_t i) {
-    return "stiffness: " + jobs[i].system + " tau " + shortNumber(jobs[i].tau) + " kappa " + shortNumber(jobs[i].kappa) + ":" + outcomes[i].line;
-  };
-  if (world.ranks == 1) {
-    runJobs(jobs.size(), options.threads, [&](std::size_t i) {
-      outcomes[i] = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
-      return line(i);
-    }, progress);
-  } else {  // a cell per request to whichever rank asks (one at a time each: the ranks are the threads)
-    std::vector<int> units(jobs.size());
-    for (std::size_t i = 0; i < jobs.size(); ++i) units[i] = static_cast<int>(i);
-    const Progress pace(progress, "stiffness", static_cast<double>(jobs.size()));
-    int done = 0;
-    runWorkUnits(world, units, [&](int i) {
-      ReplayOutcome outcome = runReplayJob(jobs[i], record, *sc.robot, base, integrators, options.activation_tolerance);
-      for (StiffnessCell& cell : outcome.cells) cell.rank = world.rank;
-      UnitTextWriter text;
-      transfer(text, outcome);
-      return text.text();
-    }, [&](int i, int rank, const std::string& text) {
-      UnitTextReader reader(text);
-      transfer(reader, outcomes[static_cast<std::size_t>(i)]);
-      progress << line(static_cast<std::size_t>(i)) << " (rank " << rank << pace.eta(++done) << ")\n";
-    });
-    if (!world.root()) return;
-  }
 
-  std::ofstream spectrum(out + "/spectrum.csv");
-  if (!spectrum) throw InputError("cannot write '" + out + "/spectrum.csv'");
-  spectrum << "system,t_s,max_abs_real,min_abs_real,stiffness_ratio,max_abs,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    ReplayOutcome& outcome = outcomes[i];
-    summary.cells.insert(summary.cells.end(), outcome.cells.begin(), outcome.cells.end());
-    summary.reference_fallbacks += outcome.reference_fallback;
-    if (outcome.check) summary.reference_checks.push_back(*outcome.check);
-    summary.spectrum_grid.push_back(outcome.spectrum);
-    if (jobs[i].own) {
-      summary.spectra.push_back(outcome.spectrum);
-      spectrum << outcome.spectrum_rows;
-    }
-  }
-  // Boundaries over tau per system, kappa and explicit integrator.
-  for (const auto& [system, system_model] : systems)
-    for (const double kappa : replay_kappas)
-      for (std::size_t m = 0; m < integrators.size(); ++m) {
-        if (!integrators[m].isExplicit()) continue;
-        std::vector<bool> measured, predicted, eigen, accurate;
-        for (const StiffnessCell& c : summary.cells)
-          if (c.system == system && c.kappa == kappa && c.integrator == integrators[m].label) {
-            measured.push_back(c.status == "bounded");
-            predicted.push_back(c.step_limit >= sc.dt);
-            eigen.push_back(c.eigen_step_limit >= sc.dt);
-            accurate.push_back(c.accurate);
-          }
-        StabilityBoundary b;
-        b.system = system;
-        b.integrator = integrators[m].label;
-        b.kappa = kappa;
-        b.predicted_cell = firstOfTail(predicted);
-        b.predicted_tau = cellTau(taus, b.predicted_cell);
-        b.eigen_cell = firstOfTail(eigen);
-        b.measured_cell = firstOfTail(measured);
-        b.measured_tau = cellTau(taus, b.measured_cell);
-        b.accurate_tau = cellTau(taus, firstOfTail(accurate));
-        b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
-        b.eigen_agrees = std::abs(b.eigen_cell - b.measured_cell) <= 1;
-        summary.boundaries.push_back(b);
-      }
-  std::ofstream grid(out + "/spectrum_grid.csv");
-  if (!grid) throw InputError("cannot write '" + out + "/spectrum_grid.csv'");
-  grid << std::setprecision(8);
-  grid << "system,tau_s,kappa,dimension,samples,stiffness_ratio_min,stiffness_ratio_median,stiffness_ratio_p90,stiffness_ratio_max,"
-          "max_abs_eigenvalue,slowest_rate,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
-  for (const SpectrumStats& x : summary.spectrum_grid)
-    grid << x.system << ',' << x.tau << ',' << x.kappa << ',' << x.dimension << ',' << x.samples << ',' << x.ratio_min << ','
-         << x.ratio_median << ',' << x.ratio_p90 << ',' << x.ratio_max << ',' << x.rate_max << ',' << x.slowest_rate << ','
-         << x.max_positive_real << ',' << x.euler_step_limit << ',' << x.rk4_step_limit << '\n';
+bool wants(const StiffnessOptions& options, const char* system) {
+  return std::find(options.systems.begin(), options.systems.end(), system) != options.systems.end();
 }
 
 /// The recommendation: at the scenario's tau and kappa, of the widest replayed system.
-void recommend(const scenario::Scenario& sc, const StiffnessOptions& options, StiffnessSummary& summary) {
-  const motion::NeuronParams base = sc.motion->params();
+void recommend(const StiffnessOptions& options, StiffnessSummary& summary) {
   const std::string basis = wants(options, "hierarchy") ? "hierarchy" : wants(options, "network") ? "network" : "";
   if (!basis.empty()) {
     const StiffnessCell* best = nullptr;
     double best_margin = 0.0;
     std::ostringstream rejected;
     for (const StiffnessCell& c : summary.cells) {
-      if (c.system != basis || std::abs(c.tau - base.tau) > 1e-12 * base.tau || c.kappa != base.kappa) continue;
+      if (c.system != basis || std::abs(c.tau - summary.tau) > 1e-12 * summary.tau || c.kappa != summary.kappa) continue;
       const double limit = std::min(c.step_limit, c.eigen_step_limit);
-      const double margin = limit / sc.dt;
+      const double margin = limit / summary.dt;
       if (!c.accurate || margin < 2.0) {
         rejected << " " << c.integrator << " (" << (c.accurate ? "stability margin " + shortNumber(margin, 2) : c.status == "bounded" ? "activation error " + shortNumber(c.activation_error_max, 2) : c.status) << ")";
         continue;
@@ -605,7 +528,7 @@ void recommend(const scenario::Scenario& sc, const StiffnessOptions& options, St
       }
       r.stability_margin = std::isfinite(best_margin) ? best_margin : kInf;
       std::ostringstream reason;
-      reason << "the fastest integrator of the " << basis << " at tau " << shortNumber(base.tau) << " s, kappa " << shortNumber(base.kappa)
+      reason << "the fastest integrator of the " << basis << " at tau " << shortNumber(summary.tau) << " s, kappa " << shortNumber(summary.kappa)
              << " that stays bounded with an activation error within " << shortNumber(options.activation_tolerance) << " ("
              << shortNumber(best->activation_error_max, 2) << ") and, if explicit, a linearized stability margin of at least 2 ("
              << (std::isfinite(best_margin) ? shortNumber(best_margin, 3) : std::string("unconditional")) << "): " << shortNumber(best->time_ms, 3)
@@ -621,6 +544,186 @@ void recommend(const scenario::Scenario& sc, const StiffnessOptions& options, St
   }
 
 }
+
+// ---- the study's layout: its grids and work units ----------------------------------------
+
+/// The grids (from the options and the scenario's tau and kappa in `summary`) into `summary`;
+/// returns the replays' kappas.
+std::vector<double> layOut(const StiffnessOptions& options, StiffnessSummary& summary) {
+  // The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau: the
+  // scenario's tau times powers of 2 (the scenario's cell is on the grid).
+  const bool small = options.grid == "small";
+  summary.tau_grid_neuron = small ? geometric(0.004, std::sqrt(2.0), 11) : geometric(0.002, std::pow(250.0, 1.0 / 16.0), 17);
+  summary.kappa_grid = small ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 0.1, 0.3, 1.0, 3.0, 10.0};
+  summary.stimulus_grid = small ? std::vector<double>{2.5} : std::vector<double>{1.2, 2.5, 5.0};
+  summary.tau_grid_replay = small ? geometric(summary.tau / 16.0, 2.0, 5) : geometric(summary.tau / 64.0, 2.0, 8);
+  std::vector<double> replay_kappas = small ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.3, 1.0, 3.0};
+  if (std::find(replay_kappas.begin(), replay_kappas.end(), summary.kappa) == replay_kappas.end()) replay_kappas.push_back(summary.kappa);
+  std::sort(replay_kappas.begin(), replay_kappas.end());
+  return replay_kappas;
+}
+
+/// The replayed systems in order.
+std::vector<std::string> replayedSystems(const StiffnessOptions& options) {
+  std::vector<std::string> systems;
+  for (const char* system : {"network", "hierarchy"})
+    if (wants(options, system)) systems.emplace_back(system);
+  return systems;
+}
+
+/// The replay cells: system x kappa x tau (their models unset).
+std::vector<ReplayJob> replayJobs(const StiffnessOptions& options, const StiffnessSummary& summary, const std::vector<double>& replay_kappas) {
+  std::vector<ReplayJob> jobs;
+  for (const std::string& system : replayedSystems(options))
+    for (const double kappa : replay_kappas)
+      for (const double tau : summary.tau_grid_replay) {
+        ReplayJob job{system, nullptr, tau, kappa};
+        job.own = std::abs(tau - summary.tau) < 1e-12 * summary.tau && kappa == summary.kappa;
+        jobs.push_back(job);
+      }
+  return jobs;
+}
+
+/// The work units of a study: first the neuron's kappas (if it is studied), then the replay cells.
+struct StudyUnits {
+  int neuron = 0;
+  std::vector<ReplayJob> jobs;
+  int count() const { return neuron + static_cast<int>(jobs.size()); }
+};
+
+StudyUnits studyUnits(const StiffnessOptions& options, const StiffnessSummary& summary, const std::vector<double>& replay_kappas) {
+  return {wants(options, "neuron") ? static_cast<int>(summary.kappa_grid.size()) : 0, replayJobs(options, summary, replay_kappas)};
+}
+
+/// The outputs from every unit's result (`results[unit]`, as UnitTextWriter wrote it): the neuron's
+/// cells and boundaries, the replays' cells, spectra and boundaries, the recommendation; written
+/// into `out`.
+void assemble(const StiffnessOptions& options, const std::vector<double>& replay_kappas, const StudyUnits& units,
+              const std::map<int, std::string>& results, const std::string& out, StiffnessSummary& summary) {
+  const std::vector<IntegratorSpec> integrators = integratorsOf(options);
+  for (int i = 0; i < units.neuron; ++i) {
+    NeuronOutcome outcome;
+    UnitTextReader reader(results.at(i));
+    transfer(reader, outcome);
+    summary.cells.insert(summary.cells.end(), outcome.cells.begin(), outcome.cells.end());
+    summary.boundaries.insert(summary.boundaries.end(), outcome.boundaries.begin(), outcome.boundaries.end());
+  }
+  if (!units.jobs.empty()) {
+    std::ofstream spectrum(out + "/spectrum.csv");
+    if (!spectrum) throw InputError("cannot write '" + out + "/spectrum.csv'");
+    spectrum << "system,t_s,max_abs_real,min_abs_real,stiffness_ratio,max_abs,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
+    for (std::size_t j = 0; j < units.jobs.size(); ++j) {
+      ReplayOutcome outcome;
+      UnitTextReader reader(results.at(units.neuron + static_cast<int>(j)));
+      transfer(reader, outcome);
+      summary.cells.insert(summary.cells.end(), outcome.cells.begin(), outcome.cells.end());
+      summary.reference_fallbacks += outcome.reference_fallback;
+      if (outcome.check) summary.reference_checks.push_back(*outcome.check);
+      summary.spectrum_grid.push_back(outcome.spectrum);
+      if (units.jobs[j].own) {
+        summary.spectra.push_back(outcome.spectrum);
+        spectrum << outcome.spectrum_rows;
+      }
+    }
+    // Boundaries over tau per system, kappa and explicit integrator.
+    const std::vector<double>& taus = summary.tau_grid_replay;
+    for (const std::string& system : replayedSystems(options))
+      for (const double kappa : replay_kappas)
+        for (std::size_t m = 0; m < integrators.size(); ++m) {
+          if (!integrators[m].isExplicit()) continue;
+          std::vector<bool> measured, predicted, eigen, accurate;
+          for (const StiffnessCell& c : summary.cells)
+            if (c.system == system && c.kappa == kappa && c.integrator == integrators[m].label) {
+              measured.push_back(c.status == "bounded");
+              predicted.push_back(c.step_limit >= summary.dt);
+              eigen.push_back(c.eigen_step_limit >= summary.dt);
+              accurate.push_back(c.accurate);
+            }
+          StabilityBoundary b;
+          b.system = system;
+          b.integrator = integrators[m].label;
+          b.kappa = kappa;
+          b.predicted_cell = firstOfTail(predicted);
+          b.predicted_tau = cellTau(taus, b.predicted_cell);
+          b.eigen_cell = firstOfTail(eigen);
+          b.measured_cell = firstOfTail(measured);
+          b.measured_tau = cellTau(taus, b.measured_cell);
+          b.accurate_tau = cellTau(taus, firstOfTail(accurate));
+          b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
+          b.eigen_agrees = std::abs(b.eigen_cell - b.measured_cell) <= 1;
+          summary.boundaries.push_back(b);
+        }
+    std::ofstream grid(out + "/spectrum_grid.csv");
+    if (!grid) throw InputError("cannot write '" + out + "/spectrum_grid.csv'");
+    grid << std::setprecision(8);
+    grid << "system,tau_s,kappa,dimension,samples,stiffness_ratio_min,stiffness_ratio_median,stiffness_ratio_p90,stiffness_ratio_max,"
+            "max_abs_eigenvalue,slowest_rate,max_positive_real,euler_step_limit_s,rk4_step_limit_s\n";
+    for (const SpectrumStats& x : summary.spectrum_grid)
+      grid << x.system << ',' << x.tau << ',' << x.kappa << ',' << x.dimension << ',' << x.samples << ',' << x.ratio_min << ','
+           << x.ratio_median << ',' << x.ratio_p90 << ',' << x.ratio_max << ',' << x.rate_max << ',' << x.slowest_rate << ','
+           << x.max_positive_real << ',' << x.euler_step_limit << ',' << x.rk4_step_limit << '\n';
+  }
+  recommend(options, summary);
+  writeCells(out + "/cells.csv", summary.cells);
+  writeBoundaries(out + "/boundaries.csv", summary);
+  std::ofstream(out + "/summary.json") << summaryJson(summary) << "\n";
+  std::ofstream(out + "/summary.md") << summaryMarkdown(summary);
+}
+
+// ---- the study's folder: study.json and the units' results ---------------------------------
+
+/// What makes shards and resumed runs parts of one study (not the output folder, threads,
+/// shard or resume), and what the merge needs of the scenario.
+nlohmann::ordered_json studyJson(const StiffnessOptions& options, const StiffnessSummary& summary) {
+  nlohmann::ordered_json identity;
+  identity["study"] = "stiffness";
+  identity["scenario"] = {{"file", std::filesystem::path(options.scenario).filename().string()}, {"fnv1a64", fileHash(options.scenario)}};
+  identity["grid"] = options.grid;
+  identity["systems"] = options.systems;
+  identity["network_skill"] = options.network_skill;
+  identity["duration_s"] = options.duration;
+  identity["tolerances"] = options.tolerances;
+  identity["activation_tolerance"] = options.activation_tolerance;
+  nlohmann::ordered_json study;
+  study["identity"] = identity;
+  study["shard"] = {{"index", options.shard_index}, {"count", options.shard_count}};
+  // Of the scenario, exactly (hexadecimal), for the merge.
+  UnitTextWriter facts;
+  facts(summary.scenario)(summary.dt)(summary.tau)(summary.kappa)(summary.network_skill)(summary.replay_steps);
+  study["scenario_facts"] = facts.text();
+  return study;
+}
+
+/// The unit results in `folder`/units (unit -> text).
+std::map<int, std::string> readUnits(const std::string& folder) {
+  std::map<int, std::string> results;
+  const std::filesystem::path units = std::filesystem::path(folder) / "units";
+  if (!std::filesystem::is_directory(units)) return results;
+  for (const auto& entry : std::filesystem::directory_iterator(units)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() != ".txt") continue;  // a .partial of a unit being written when its process died
+    char* end = nullptr;
+    const long unit = std::strtol(name.c_str(), &end, 10);
+    if (end != name.c_str() + name.size() - 4 || unit < 0)
+      throw InputError("'" + entry.path().string() + "': not a unit's result (units/<unit>.txt)");
+    std::ifstream in(entry.path(), std::ios::binary);
+    results[static_cast<int>(unit)] = std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  return results;
+}
+
+nlohmann::ordered_json readStudyJson(const std::string& folder) {
+  const std::string path = folder + "/study.json";
+  std::ifstream in(path);
+  if (!in) throw InputError("'" + path + "': not found (is '" + folder + "' the folder of a stiffness study?)");
+  try {
+    return nlohmann::ordered_json::parse(in);
+  } catch (const nlohmann::json::exception& error) {
+    throw InputError("'" + path + "': not JSON (" + std::string(error.what()) + ")");
+  }
+}
+
+
 
 }  // namespace
 
@@ -638,6 +741,8 @@ void StiffnessOptions::validate() const {
   if (!(activation_tolerance > 0.0))
     throw InputError("--activation-tolerance must be positive, got " + std::to_string(activation_tolerance));
   if (threads < 1) throw InputError("--threads must be at least 1, got " + std::to_string(threads));
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
+    throw InputError("--shard K/N needs N >= 1 and 0 <= K < N (got " + std::to_string(shard_index) + "/" + std::to_string(shard_count) + ")");
 }
 
 StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream& progress) {
@@ -645,46 +750,197 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
   const auto study_start = std::chrono::steady_clock::now();
   const scenario::Scenario sc = scenario::loadScenario(options.scenario);
   const motion::NeuronParams base = sc.motion->params();
-  const bool small = options.grid == "small";
+  const StudyWorld& world = studyWorld();  // under MPI every rank computes units, rank 0 alone writes
 
   StiffnessSummary summary;
   summary.scenario = sc.name;
   summary.dt = sc.dt;
   summary.tau = base.tau;
   summary.kappa = base.kappa;
-  const std::string out = options.out.empty() ? "results/" + sc.name + "/stiffness" : options.out;
-  const StudyWorld& world = studyWorld();  // under MPI: rank 0 sweeps the neuron and writes, all ranks replay
-  summary.out = out;
   summary.ranks = world.ranks;
   summary.root = world.root();
+  const bool replays = wants(options, "network") || wants(options, "hierarchy");
+  if (wants(options, "network")) {
+    summary.network_skill = options.network_skill.empty() ? defaultNetworkSkill(*sc.motion) : options.network_skill;
+    if (summary.network_skill.empty()) throw InputError(sc.file + ": no skill drives only MPs; name one with --network-skill");
+  }
+  if (replays) summary.replay_steps = std::max(1, static_cast<int>(std::lround((options.duration > 0.0 ? options.duration : sc.duration) / sc.dt)));
+  const std::vector<double> replay_kappas = layOut(options, summary);
+  StudyUnits units = studyUnits(options, summary, replay_kappas);
+  const std::vector<IntegratorSpec> integrators = integratorsOf(options);
+  const std::string out = !options.resume.empty() ? options.resume
+                          : !options.out.empty()  ? options.out
+                          : options.shard_count > 1 ? "results/" + sc.name + "/stiffness-shard-" + std::to_string(options.shard_index) +
+                                                          "-of-" + std::to_string(options.shard_count)
+                                                    : "results/" + sc.name + "/stiffness";
+  summary.out = out;
+
+  // study.json first, then each unit's result in units/ as it is done (a study that dies loses
+  // only the units it was computing; --resume keeps the others).
+  const nlohmann::ordered_json study = studyJson(options, summary);
+  std::map<int, std::string> results;
   if (world.root()) {
     std::error_code ec;
-    std::filesystem::create_directories(out, ec);
+    std::filesystem::create_directories(out + "/units", ec);
     if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
+    if (!options.resume.empty()) {
+      const nlohmann::ordered_json stored = readStudyJson(out);
+      if (stored != study)
+        throw InputError("--resume " + out + ": its study.json is of another study or shard (" + stored.dump() +
+                         "), not of these options (" + study.dump() + ")");
+      results = readUnits(out);
+      progress << "stiffness: resuming " << out << " with " << results.size() << " unit(s) done\n";
+    } else {
+      std::filesystem::remove_all(out + "/units");
+      std::filesystem::create_directories(out + "/units");
+      writeFileAtomically(out + "/study.json", study.dump(2) + "\n");
+    }
+  }
+  std::vector<int> todo;  // this shard's units still to compute
+  for (int i = 0; i < units.count(); ++i)
+    if (i % options.shard_count == options.shard_index && !results.count(i)) todo.push_back(i);
+
+  // The replays' inputs, recorded once (where a replay cell may be computed here).
+  KinematicRecord record;
+  std::unique_ptr<motion::MotionModel> network, hierarchy;
+  const bool computes_replays = !world.root() || (!todo.empty() && todo.back() >= units.neuron);
+  if (replays && computes_replays) {
+    const auto started = std::chrono::steady_clock::now();
+    record = recordKinematicRun(sc, summary.replay_steps);
+    if (world.root())
+      progress << "stiffness: recorded " << summary.replay_steps << " control steps of the reactive kinematic run ("
+               << shortNumber(secondsSince(started), 2) << " s)\n";
+    if (wants(options, "network")) network = subNetwork(*sc.motion, summary.network_skill);
+    if (wants(options, "hierarchy")) hierarchy = withNeuronParams(*sc.motion, base);
+    for (ReplayJob& job : units.jobs) job.model = job.system == "network" ? network.get() : hierarchy.get();
   }
 
-  // Grids. The neuron's tau: log-spaced over the bounds of all kappa and S; the replays' tau:
-  // the scenario's tau times powers of 2 (the scenario's cell is on the grid).
-  summary.tau_grid_neuron = small ? geometric(0.004, std::sqrt(2.0), 11) : geometric(0.002, std::pow(250.0, 1.0 / 16.0), 17);
-  summary.kappa_grid = small ? std::vector<double>{0.0, 1.0} : std::vector<double>{0.0, 0.1, 0.3, 1.0, 3.0, 10.0};
-  summary.stimulus_grid = small ? std::vector<double>{2.5} : std::vector<double>{1.2, 2.5, 5.0};
-  summary.tau_grid_replay = small ? geometric(base.tau / 16.0, 2.0, 5) : geometric(base.tau / 64.0, 2.0, 8);
-  std::vector<double> replay_kappas = small ? std::vector<double>{0.0} : std::vector<double>{0.0, 0.3, 1.0, 3.0};
-  if (std::find(replay_kappas.begin(), replay_kappas.end(), base.kappa) == replay_kappas.end()) replay_kappas.push_back(base.kappa);
-  std::sort(replay_kappas.begin(), replay_kappas.end());
-  const std::vector<IntegratorSpec> integrators = integratorsOf(options);
-
-  if (wants(options, "neuron") && world.root()) sweepNeuron(sc, integrators, options, summary, progress);
-  if (wants(options, "network") || wants(options, "hierarchy"))
-    sweepReplays(sc, integrators, options, replay_kappas, out, world, summary, progress);
-  if (!world.root()) return summary;
-  recommend(sc, options, summary);
-
+  auto solve = [&](int i) {
+    UnitTextWriter text;
+    if (i < units.neuron) {
+      NeuronOutcome outcome = sweepNeuron(base, sc.dt, integrators, options, summary, summary.kappa_grid[static_cast<std::size_t>(i)]);
+      for (StiffnessCell& cell : outcome.cells) cell.rank = world.rank;
+      transfer(text, outcome);
+    } else {
+      const ReplayJob& job = units.jobs[static_cast<std::size_t>(i - units.neuron)];
+      ReplayOutcome outcome = runReplayJob(job, record, *sc.robot, base, integrators, options.activation_tolerance);
+      for (StiffnessCell& cell : outcome.cells) cell.rank = world.rank;
+      transfer(text, outcome);
+    }
+    return text.text();
+  };
+  auto line = [&](int i, const std::string& text) {
+    if (i < units.neuron) {
+      NeuronOutcome outcome;
+      UnitTextReader reader(text);
+      transfer(reader, outcome);
+      return outcome.line;
+    }
+    ReplayOutcome outcome;
+    UnitTextReader reader(text);
+    transfer(reader, outcome);
+    const ReplayJob& job = units.jobs[static_cast<std::size_t>(i - units.neuron)];
+    return "stiffness: " + job.system + " tau " + shortNumber(job.tau) + " kappa " + shortNumber(job.kappa) + ":" + outcome.line;
+  };
+  std::mutex mutex;  // of `results` and the unit files
+  auto keep = [&](int i, const std::string& text) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    writeFileAtomically(out + "/units/" + std::to_string(i) + ".txt", text);
+    results[i] = text;
+  };
+  if (world.ranks == 1) {  // the units on `threads` threads
+    runJobs(todo.size(), options.threads, [&](std::size_t k) {
+      const int i = todo[k];
+      const std::string text = solve(i);
+      keep(i, text);
+      return line(i, text);
+    }, progress);
+  } else {  // a unit per request to whichever rank asks (each rank one at a time: the ranks are the threads)
+    const Progress pace(progress, "stiffness", static_cast<double>(todo.size()));
+    int done = 0;
+    runWorkUnits(world, todo, solve, [&](int i, int rank, const std::string& text) {
+      keep(i, text);
+      progress << line(i, text) << " (rank " << rank << pace.eta(++done) << ")\n";
+    });
+    if (!world.root()) return summary;
+  }
+  if (options.shard_count > 1) {  // the reports need every unit: rhomp validate merge
+    summary.complete = false;
+    progress << "stiffness: shard " << options.shard_index << "/" << options.shard_count << ": " << results.size() << " unit(s) in " << out
+             << "/units; join the shards with rhomp validate merge\n";
+    return summary;
+  }
   summary.run_time_s = secondsSince(study_start);
-  writeCells(out + "/cells.csv", summary.cells);
-  writeBoundaries(out + "/boundaries.csv", summary);
-  std::ofstream(out + "/summary.json") << summaryJson(summary) << "\n";
-  std::ofstream(out + "/summary.md") << summaryMarkdown(summary);
+  assemble(options, replay_kappas, units, results, out, summary);
+  return summary;
+}
+
+StiffnessSummary mergeStiffnessShards(const std::vector<std::string>& folders, const std::string& out) {
+  if (folders.empty()) throw InputError("validate merge: name the shard folders to merge");
+  const auto started = std::chrono::steady_clock::now();
+  nlohmann::ordered_json identity;
+  std::string facts;
+  std::map<int, std::string> results;
+  std::map<int, std::string> found;  // unit -> its folder
+  std::vector<std::pair<std::string, std::pair<int, int>>> shards;  // folder, (K, N)
+  for (const std::string& folder : folders) {
+    const nlohmann::ordered_json study = readStudyJson(folder);
+    if (!study.is_object() || !study.contains("identity") || study["identity"].value("study", "") != "stiffness" ||
+        !study.contains("shard") || !study["shard"].is_object() || !study.contains("scenario_facts"))
+      throw InputError("validate merge: '" + folder + "/study.json' is not of a stiffness study");
+    shards.push_back({folder, {study["shard"].value("index", 0), std::max(1, study["shard"].value("count", 1))}});
+    if (identity.is_null()) {
+      identity = study["identity"];
+      facts = study["scenario_facts"].get<std::string>();
+    } else if (study["identity"] != identity) {
+      throw InputError("validate merge: '" + folder + "' is of another study than '" + folders.front() + "' (study.json: " +
+                       study["identity"].dump() + " against " + identity.dump() + ")");
+    }
+    for (auto& [unit, text] : readUnits(folder)) {
+      if (found.count(unit))
+        throw InputError("validate merge: unit " + std::to_string(unit) + " is in both '" + found[unit] + "' and '" + folder + "'");
+      found[unit] = folder;
+      results[unit] = std::move(text);
+    }
+  }
+  StiffnessOptions options;  // the study's
+  StiffnessSummary summary;
+  try {
+    options.grid = identity.at("grid").get<std::string>();
+    options.systems = identity.at("systems").get<std::vector<std::string>>();
+    options.network_skill = identity.at("network_skill").get<std::string>();
+    options.duration = identity.at("duration_s").get<double>();
+    options.tolerances = identity.at("tolerances").get<std::vector<double>>();
+    options.activation_tolerance = identity.at("activation_tolerance").get<double>();
+    UnitTextReader reader(facts);
+    reader(summary.scenario)(summary.dt)(summary.tau)(summary.kappa)(summary.network_skill)(summary.replay_steps);
+  } catch (const std::exception& error) {
+    throw InputError("validate merge: '" + folders.front() + "/study.json': " + error.what());
+  }
+  const std::vector<double> replay_kappas = layOut(options, summary);
+  const StudyUnits units = studyUnits(options, summary, replay_kappas);
+  std::string missing;
+  int missing_count = 0;
+  for (int i = 0; i < units.count(); ++i) {
+    if (results.count(i)) continue;
+    std::string where = "no folder of its shard";
+    for (const auto& [folder, shard] : shards)
+      if (i % shard.second == shard.first)
+        where = "shard " + std::to_string(shard.first) + "/" + std::to_string(shard.second) + ": rerun it with --resume " + folder;
+    missing += (missing.empty() ? "" : "; ") + std::to_string(i) + " (" + where + ")";
+    ++missing_count;
+  }
+  if (missing_count > 0) throw InputError("validate merge: " + std::to_string(missing_count) + " unit(s) missing: " + missing);
+  summary.out = out;
+  std::filesystem::create_directories(out);
+  summary.run_time_s = secondsSince(started);  // of the merge: the shards' own times are theirs
+  assemble(options, replay_kappas, units, results, out, summary);
+  nlohmann::ordered_json study;
+  study["identity"] = identity;
+  study["shard"] = {{"index", 0}, {"count", 1}};
+  study["scenario_facts"] = facts;
+  study["merged_from"] = folders;
+  std::ofstream(out + "/study.json") << study.dump(2) << "\n";
   return summary;
 }
 

@@ -38,7 +38,8 @@
 /// for every stable eigenvalue at every sampled step. The stiffness ratio max |Re lambda| /
 /// min |Re lambda| over the stable eigenvalues, per sampled step, is reported as a distribution.
 ///
-/// Outputs in `out`: cells.csv (one row per cell and integrator), boundaries.csv (predicted and
+/// Outputs in `out`: study.json and units/ (the work units' results, for --resume and merge),
+/// cells.csv (one row per cell and integrator), boundaries.csv (predicted and
 /// measured explicit boundaries), spectrum.csv (eigenvalue statistics per step at the scenario's
 /// own tau and kappa), spectrum_grid.csv (their distribution per replay cell), summary.json,
 /// summary.md (the tables and the recommended integrator). Under `mpirun -np N` the replay cells
@@ -60,9 +61,15 @@ struct StiffnessOptions {
   double duration = 0.0;                  ///< [s] of the replayed run; 0: the scenario's
   std::vector<double> tolerances = {1e-4, 1e-6};  ///< CVODE relative tolerances
   double activation_tolerance = 0.01;     ///< for `accurate` and the recommendation
-  int threads = 2;                        ///< replay cells run on this many threads (one per rank under MPI)
+  int threads = 2;                        ///< units run on this many threads (one per rank under MPI)
+  /// --shard K/N: compute the units i with i % N == K into their own folder (default
+  /// results/<scenario name>/stiffness-shard-K-of-N), for mergeStiffnessShards.
+  int shard_index = 0, shard_count = 1;
+  /// A folder of an unfinished study of the same options (its study.json): its units are kept.
+  std::string resume;
   /// Throws InputError naming the option and value: unknown grid or system, negative duration,
-  /// tolerances outside (0, 0.1), activation tolerance not positive, threads below 1.
+  /// tolerances outside (0, 0.1), activation tolerance not positive, threads below 1, a shard
+  /// outside 0 .. N - 1.
   void validate() const;
 };
 
@@ -135,6 +142,7 @@ struct StiffnessSummary {
   std::string out;  ///< the folder the outputs are in
   int ranks = 1;    ///< MPI world size
   bool root = true; ///< false on MPI ranks > 0: their cells went to rank 0, which wrote the outputs
+  bool complete = true;  ///< false for a shard (--shard K/N, N > 1): its units only, no reports
   std::string network_skill;
   int replay_steps = 0;
   std::vector<double> tau_grid_neuron, tau_grid_replay, kappa_grid, stimulus_grid;
@@ -148,8 +156,15 @@ struct StiffnessSummary {
   double run_time_s = 0;
 };
 
-/// Runs the study (progress lines on `progress`) and writes the outputs.
+/// Runs the study (progress lines on `progress`) and writes the outputs: study.json (the
+/// options that make the study) first, each work unit's result in units/<unit>.txt as it is done
+/// (the neuron's kappas, then the replay cells; a shard stops there), then the files above.
 StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream& progress);
+
+/// `rhomp validate merge` of stiffness shards: the units of the folders of one study (the same
+/// study.json identity) into `out` as the single-process study writes it. InputError for folders
+/// of another study, a unit found twice, or units missing (each named with its shard's folder).
+StiffnessSummary mergeStiffnessShards(const std::vector<std::string>& folders, const std::string& out);
 
 std::string summaryJson(const StiffnessSummary& summary);
 std::string summaryMarkdown(const StiffnessSummary& summary);
