@@ -428,71 +428,69 @@ NeuronOutcome sweepNeuron(const motion::NeuronParams& base, double dt, const std
   const int phase = static_cast<int>(std::lround(kNeuronPhase / dt));
   const std::vector<int> hold_ends{phase, 2 * phase};
   const std::vector<double>& taus = grids.tau_grid_neuron;
-  {
-    int bounded_explicit = 0, explicit_cells = 0;
-    for (const double stimulus : grids.stimulus_grid) {
-      // per explicit integrator: measured bounded flags and predicted stable flags over tau
-      std::vector<std::vector<bool>> measured(integrators.size()), predicted(integrators.size()), accurate(integrators.size());
-      double visited_rate_tau = 0.0;  // max |F'(u*)| over the visited fixed points (tau-free)
-      for (const double tau : taus) {
-        motion::NeuronParams params = base;
-        params.tau = tau;
-        params.kappa = kappa;
-        const Replay reference = integrateNeuron(params, stimulus, phase, dt, referenceSettings(), kInf);
-        if (reference.failed)
-          throw ode::IntegrationError("stiffness: the reference failed for the neuron at tau " + shortNumber(tau) + ", kappa " +
-                                      shortNumber(kappa) + ": " + reference.message);
-        // The fixed points the reference settles at (nearest stable one at the end of each phase).
-        double rate = 0.0;
-        for (const int j : hold_ends) {
-          const double s = j == phase ? stimulus : -stimulus;
-          double nearest = kInf;
-          double slope = 0.0;
-          for (const motion::NeuronFixedPoint& point : motion::neuronFixedPoints(params, s))
-            if (point.stable() && std::abs(point.u - reference.state(0, j)) < nearest)
-              nearest = std::abs(point.u - reference.state(0, j)), slope = -point.eigenvalue * tau;
-          rate = std::max(rate, slope);
-        }
-        visited_rate_tau = std::max(visited_rate_tau, rate);
-        const double bound = divergenceBound(reference);
-        for (std::size_t m = 0; m < integrators.size(); ++m) {
-          const IntegratorSpec& spec = integrators[m];
-          const Replay run = integrateNeuron(params, stimulus, phase, dt, spec.settings, bound);
-          StiffnessCell cell;
-          cell.system = "neuron";
-          cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
-          cell.integrator = spec.label;
-          measure(cell, run, reference, hold_ends, bound, options.activation_tolerance);
-          cell.step_limit = spec.isExplicit() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
-          cell.eigen_step_limit = kNaN;
-          if (spec.isExplicit()) {
-            measured[m].push_back(cell.status == "bounded");
-            predicted[m].push_back(cell.step_limit >= dt);
-            accurate[m].push_back(cell.accurate);
-            ++explicit_cells, bounded_explicit += cell.status == "bounded";
-          }
-          outcome.cells.push_back(cell);
-        }
+  int bounded_explicit = 0, explicit_cells = 0;
+  for (const double stimulus : grids.stimulus_grid) {
+    // per explicit integrator: measured bounded flags and predicted stable flags over tau
+    std::vector<std::vector<bool>> measured(integrators.size()), predicted(integrators.size()), accurate(integrators.size());
+    double visited_rate_tau = 0.0;  // max |F'(u*)| over the visited fixed points (tau-free)
+    for (const double tau : taus) {
+      motion::NeuronParams params = base;
+      params.tau = tau;
+      params.kappa = kappa;
+      const Replay reference = integrateNeuron(params, stimulus, phase, dt, referenceSettings(), kInf);
+      if (reference.failed)
+        throw ode::IntegrationError("stiffness: the reference failed for the neuron at tau " + shortNumber(tau) + ", kappa " +
+                                    shortNumber(kappa) + ": " + reference.message);
+      // The fixed points the reference settles at (nearest stable one at the end of each phase).
+      double rate = 0.0;
+      for (const int j : hold_ends) {
+        const double s = j == phase ? stimulus : -stimulus;
+        double nearest = kInf;
+        double slope = 0.0;
+        for (const motion::NeuronFixedPoint& point : motion::neuronFixedPoints(params, s))
+          if (point.stable() && std::abs(point.u - reference.state(0, j)) < nearest)
+            nearest = std::abs(point.u - reference.state(0, j)), slope = -point.eigenvalue * tau;
+        rate = std::max(rate, slope);
       }
+      visited_rate_tau = std::max(visited_rate_tau, rate);
+      const double bound = divergenceBound(reference);
       for (std::size_t m = 0; m < integrators.size(); ++m) {
-        if (!integrators[m].isExplicit()) continue;
-        StabilityBoundary b;
-        b.system = "neuron";
-        b.integrator = integrators[m].label;
-        b.kappa = kappa, b.stimulus = stimulus;
-        b.predicted_tau = dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
-        b.predicted_cell = firstOfTail(predicted[m]);
-        b.measured_cell = firstOfTail(measured[m]);
-        b.measured_tau = cellTau(taus, b.measured_cell);
-        b.accurate_tau = cellTau(taus, firstOfTail(accurate[m]));
-        b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
-        outcome.boundaries.push_back(b);
+        const IntegratorSpec& spec = integrators[m];
+        const Replay run = integrateNeuron(params, stimulus, phase, dt, spec.settings, bound);
+        StiffnessCell cell;
+        cell.system = "neuron";
+        cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
+        cell.integrator = spec.label;
+        measure(cell, run, reference, hold_ends, bound, options.activation_tolerance);
+        cell.step_limit = spec.isExplicit() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
+        cell.eigen_step_limit = kNaN;
+        if (spec.isExplicit()) {
+          measured[m].push_back(cell.status == "bounded");
+          predicted[m].push_back(cell.step_limit >= dt);
+          accurate[m].push_back(cell.accurate);
+          ++explicit_cells, bounded_explicit += cell.status == "bounded";
+        }
+        outcome.cells.push_back(cell);
       }
     }
-    outcome.line = "stiffness: neuron kappa " + shortNumber(kappa) + ": " + std::to_string(taus.size() * grids.stimulus_grid.size()) +
-                   " cells x " + std::to_string(integrators.size()) + " integrators, explicit bounded in " +
-                   std::to_string(bounded_explicit) + "/" + std::to_string(explicit_cells);
+    for (std::size_t m = 0; m < integrators.size(); ++m) {
+      if (!integrators[m].isExplicit()) continue;
+      StabilityBoundary b;
+      b.system = "neuron";
+      b.integrator = integrators[m].label;
+      b.kappa = kappa, b.stimulus = stimulus;
+      b.predicted_tau = dt * visited_rate_tau / motion::realStabilityInterval(integrators[m].settings.method);
+      b.predicted_cell = firstOfTail(predicted[m]);
+      b.measured_cell = firstOfTail(measured[m]);
+      b.measured_tau = cellTau(taus, b.measured_cell);
+      b.accurate_tau = cellTau(taus, firstOfTail(accurate[m]));
+      b.agrees = std::abs(b.predicted_cell - b.measured_cell) <= 1;
+      outcome.boundaries.push_back(b);
+    }
   }
+  outcome.line = "stiffness: neuron kappa " + shortNumber(kappa) + ": " + std::to_string(taus.size() * grids.stimulus_grid.size()) +
+                 " cells x " + std::to_string(integrators.size()) + " integrators, explicit bounded in " +
+                 std::to_string(bounded_explicit) + "/" + std::to_string(explicit_cells);
   return outcome;
 }
 
