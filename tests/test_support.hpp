@@ -7,9 +7,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <sys/wait.h>
 
@@ -59,6 +63,31 @@ class TempFile {
 inline std::string readFile(const std::string& path) {
   std::ifstream stream(path);
   return std::string(std::istreambuf_iterator<char>(stream), {});
+}
+
+/// The lines of the CSV file `path` with the columns whose header name `varies` selects emptied
+/// (what repeats between runs of a study: not its times). std::runtime_error for a line with
+/// another number of fields than the header.
+inline std::vector<std::string> csvRowsWithout(const std::string& path, const std::function<bool(const std::string&)>& varies) {
+  std::istringstream text(readFile(path));
+  std::vector<std::string> rows;
+  std::vector<bool> emptied;
+  for (std::string line; std::getline(text, line);) {
+    std::vector<std::string> fields(1);
+    bool quoted = false;
+    for (const char c : line) {
+      if (c == '"') quoted = !quoted;
+      if (c == ',' && !quoted) fields.emplace_back();
+      else fields.back() += c;
+    }
+    if (emptied.empty())
+      for (const std::string& name : fields) emptied.push_back(varies(name));
+    if (fields.size() != emptied.size()) throw std::runtime_error(path + ": " + std::to_string(fields.size()) + " fields in '" + line + "'");
+    std::string row;
+    for (std::size_t k = 0; k < fields.size(); ++k) row += (emptied[k] ? std::string() : fields[k]) + ',';
+    rows.push_back(row);
+  }
+  return rows;
 }
 
 #ifdef RHOMP_EXECUTABLE

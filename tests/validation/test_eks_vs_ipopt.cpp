@@ -269,25 +269,7 @@ TEST(EksIpoptValidation, BadInputIsAClearError) {
 namespace {
 /// cases.csv's lines with its time columns (time_*) emptied: what repeats between runs.
 std::vector<std::string> rowsWithoutTimes(const std::string& path) {
-  std::istringstream text(test::readFile(path));
-  std::vector<std::string> rows;
-  std::vector<bool> is_time;
-  for (std::string line; std::getline(text, line);) {
-    std::vector<std::string> fields(1);
-    bool quoted = false;
-    for (const char c : line) {
-      if (c == '"') quoted = !quoted;
-      if (c == ',' && !quoted) fields.emplace_back();
-      else fields.back() += c;
-    }
-    if (is_time.empty())
-      for (const std::string& name : fields) is_time.push_back(name.rfind("time_", 0) == 0);
-    EXPECT_EQ(fields.size(), is_time.size()) << path << ": " << line;
-    std::string row;
-    for (std::size_t k = 0; k < fields.size(); ++k) row += (k < is_time.size() && is_time[k] ? std::string() : fields[k]) + ',';
-    rows.push_back(row);
-  }
-  return rows;
+  return test::csvRowsWithout(path, [](const std::string& name) { return name.rfind("time_", 0) == 0; });
 }
 }  // namespace
 

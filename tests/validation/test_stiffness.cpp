@@ -227,24 +227,7 @@ TEST(StiffnessStudy, BadInputIsAClearError) {
 namespace {
 /// A CSV's lines with the columns time_ms and rank emptied: what repeats between runs.
 std::vector<std::string> rowsWithoutTimes(const std::string& path) {
-  std::istringstream text(test::readFile(path));
-  std::vector<std::string> rows;
-  std::vector<bool> varies;
-  for (std::string line; std::getline(text, line);) {
-    std::vector<std::string> fields(1);
-    bool quoted = false;
-    for (const char c : line) {
-      if (c == '"') quoted = !quoted;
-      if (c == ',' && !quoted) fields.emplace_back();
-      else fields.back() += c;
-    }
-    if (varies.empty())
-      for (const std::string& name : fields) varies.push_back(name == "time_ms" || name == "rank");
-    std::string row;
-    for (std::size_t k = 0; k < fields.size(); ++k) row += (k < varies.size() && varies[k] ? std::string() : fields[k]) + ',';
-    rows.push_back(row);
-  }
-  return rows;
+  return test::csvRowsWithout(path, [](const std::string& name) { return name == "time_ms" || name == "rank"; });
 }
 }  // namespace
 
