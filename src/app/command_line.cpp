@@ -155,8 +155,12 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
 
   CLI::App* claims_command = validate_command->add_subcommand(
       "claims", "The paper's claims: --mode reactive against --mode rho (dynamic plant, simulated clock): claims.md, claims.json");
-  claims_command->add_option("scenario", line.claims.scenario, "Scenario file (YAML)")->required();
-  claims_command->add_option("--out", line.claims.out, "Output folder (default results/<scenario name>/claims)");
+  claims_command->add_option("scenarios", line.claims.scenarios, "Scenario file(s) (YAML): a comparison per scenario and seed")->required();
+  claims_command->add_option("--out", line.claims.out,
+                             "Output folder (default results/<scenario name>/claims; several comparisons: results/claims, a folder for each)");
+  claims_command->add_option("--seeds", line.claims.seeds, "Seeds of each scenario's hand tracker: human_hand.seed, +1, ...")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   claims_command->add_option("--duration", line.claims.duration, "Run length [s] (0: the scenario's)")->capture_default_str();
 
   CLI::App* stiffness_command = validate_command->add_subcommand(
@@ -190,6 +194,9 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   soak_command->add_option("scenario", line.soak.scenario, "Scenario file (YAML) with a human hand and an object it reaches for")->required();
   soak_command->add_option("--duration", line.soak.duration, "Simulated time [s]")->capture_default_str()->check(CLI::PositiveNumber);
   soak_command->add_option("--seed", line.soak.seed, "Seed of the randomized human")->capture_default_str();
+  soak_command->add_option("--seeds", line.soak.seeds, "Soaks of the seeds --seed, --seed + 1, ... (each one long run; several: a folder seed-<seed> each)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak)");
 
   CLI::App* merge_command = validate_command->add_subcommand(

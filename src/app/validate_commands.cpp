@@ -27,9 +27,14 @@ int runValidateReaction(const validation::ReactionOptions& options) {
 }
 
 int runValidateClaims(const validation::ClaimsOptions& options) {
-  const validation::ClaimsResult result = validation::runClaims(options, std::cerr);
-  std::cout << validation::claimsJson(result) << "\n";
-  std::cerr << "rhomp: results are in " << result.out << "/ (claims.md, claims.json, reactive/, rho/)\n";
+  const validation::ClaimsStudy study = validation::runClaimsStudy(options, std::cerr);
+  if (!study.root) return 0;  // an MPI rank > 0: rank 0 reports
+  std::cout << study.json << "\n";
+  if (study.comparisons == 1)
+    std::cerr << "rhomp: results are in " << study.out << "/ (claims.md, claims.json, reactive/, rho/)\n";
+  else
+    std::cerr << "rhomp: results are in " << study.out << "/ (claims.md, claims.json: the overview of " << study.comparisons
+              << " comparisons, each in its folder)\n";
   return 0;
 }
 
@@ -51,9 +56,14 @@ int runValidateStiffness(const validation::StiffnessOptions& options) {
 }
 
 int runValidateSoak(const validation::SoakOptions& options) {
-  const validation::SoakResult result = validation::runSoak(options, std::cerr);
-  std::cout << validation::soakJson(result) << "\n";
-  std::cerr << "rhomp: results are in " << result.out << "/ (minutes.csv, reaches.csv, summary.json, summary.md)\n";
+  const validation::SoakStudy study = validation::runSoakStudy(options, std::cerr);
+  if (!study.root) return 0;  // an MPI rank > 0: rank 0 reports
+  std::cout << study.json << "\n";
+  if (study.seeds == 1)
+    std::cerr << "rhomp: results are in " << study.out << "/ (minutes.csv, reaches.csv, summary.json, summary.md)\n";
+  else
+    std::cerr << "rhomp: results are in " << study.out << "/ (summary.json, summary.md: the overview of " << study.seeds
+              << " seeds, each in seed-<seed>/)\n";
   return 0;
 }
 

@@ -21,11 +21,11 @@ using namespace rhomp;
 TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
   const test::TempFile folder("unused", "");
   validation::ClaimsOptions options;
-  options.scenario = test::sourcePath("models/scenarios/candy-obstacle.yaml");
+  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
   options.duration = 3.0;  // the first disturbance comes at about 1.4 s
   options.out = folder.dir() + "/out";
   std::ostringstream progress;
-  const validation::ClaimsResult result = validation::runClaims(options, progress);
+  const validation::ClaimsResult result = validation::runClaims(options.scenarios.front(), 0, options, options.out, progress);
   EXPECT_EQ(result.scenario, "candy-obstacle");
   EXPECT_DOUBLE_EQ(result.duration_s, 3.0);
   EXPECT_EQ(result.reactive.summary.mode, "reactive");
@@ -73,17 +73,82 @@ TEST(ClaimsValidation, WritesTheTableAndBothRuns) {
 
 TEST(ClaimsValidation, BadInputIsAClearError) {
   validation::ClaimsOptions options;
-  options.scenario = test::sourcePath("models/scenarios/candy-obstacle.yaml");
+  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
   options.duration = -1.0;
-  EXPECT_THROW(validation::runClaims(options, std::cerr), InputError);
+  EXPECT_THROW(validation::runClaimsStudy(options, std::cerr), InputError);
+  options.duration = 0.0;
+  options.seeds = 0;
+  EXPECT_THROW(validation::runClaimsStudy(options, std::cerr), InputError);
+  options.seeds = 1;
+  options.scenarios = {};
+  EXPECT_THROW(validation::runClaimsStudy(options, std::cerr), InputError);
+  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
 
   auto [code, err] = test::runRhomp("validate claims /no/such/scenario.yaml");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("rhomp: error:"), std::string::npos) << err;
   EXPECT_NE(err.find("/no/such/scenario.yaml"), std::string::npos) << err;
-  std::tie(code, err) = test::runRhomp("validate claims " + options.scenario + " --duration -2");
+  const std::string& scenario = options.scenarios.front();
+  std::tie(code, err) = test::runRhomp("validate claims " + scenario + " --duration -2");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--duration must be a non-negative time"), std::string::npos) << err;
+  std::tie(code, err) = test::runRhomp("validate claims " + scenario + " " + scenario + " --duration 0.1");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("its name 'candy-obstacle' is also"), std::string::npos) << err;
+  const std::string no_hand = test::sourcePath("models/scenarios/reach-iiwa.yaml");
+  std::tie(code, err) = test::runRhomp("validate claims " + no_hand + " --seeds 2 --duration 0.1");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("has no human_hand"), std::string::npos) << err;
+  EXPECT_NE(err.find("reach-iiwa.yaml"), std::string::npos) << err;
+}
+
+// A study of several comparisons: a folder each, the same as that comparison alone, and their
+// overview counting every row of every table.
+TEST(ClaimsValidation, SeveralSeedsHaveAFolderEachAndAnOverview) {
+  const test::TempFile folder("unused", "");
+  validation::ClaimsOptions options;
+  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
+  options.duration = 0.5;
+  options.seeds = 2;
+  options.out = folder.dir() + "/study";
+  std::ostringstream progress;
+  const validation::ClaimsStudy study = validation::runClaimsStudy(options, progress);
+  EXPECT_TRUE(study.root);
+  EXPECT_EQ(study.comparisons, 2);
+  const nlohmann::json overview = nlohmann::json::parse(study.json);
+  EXPECT_EQ(overview, nlohmann::json::parse(test::readFile(options.out + "/claims.json")));
+  EXPECT_EQ(overview["study"], "claims");
+  EXPECT_EQ(overview["comparisons"], 2);
+  EXPECT_EQ(overview["ranks"], 1);
+  ASSERT_EQ(overview["comparison_list"].size(), 2u);
+  const unsigned seed = overview["comparison_list"][0]["seed"];  // candy-obstacle's human_hand.seed, then + 1
+  EXPECT_EQ(overview["comparison_list"][1]["seed"], seed + 1);
+  int counted = 0;
+  for (const nlohmann::json& comparison : overview["comparison_list"]) {
+    const std::string name = comparison["folder"];
+    EXPECT_EQ(name, "candy-obstacle-seed-" + std::to_string(comparison["seed"].get<unsigned>()));
+    const nlohmann::json own = nlohmann::json::parse(test::readFile(options.out + "/" + name + "/claims.json"));
+    EXPECT_EQ(own["seed"], comparison["seed"]);
+    for (const nlohmann::json& row : own["rows"])
+      counted += row["property"] != "context" && (row["better"].get<std::string>().rfind("rho", 0) == 0 ||
+                                                  row["better"].get<std::string>().rfind("reactive", 0) == 0 || row["better"] == "same");
+  }
+  int tallied = 0;
+  for (const nlohmann::json& quantity : overview["quantities"]) tallied += quantity["rho"].get<int>() + quantity["reactive"].get<int>() + quantity["same"].get<int>();
+  EXPECT_EQ(tallied, counted);
+  EXPECT_NE(test::readFile(options.out + "/claims.md").find("| candy-obstacle-seed-" + std::to_string(seed + 1) + " | candy-obstacle |"),
+            std::string::npos);
+
+  // The second seed's comparison alone: the same table.
+  const validation::ClaimsResult alone = validation::runClaims(options.scenarios.front(), 1, options, folder.dir() + "/alone", progress);
+  EXPECT_EQ(alone.seed, seed + 1);
+  const nlohmann::json own = nlohmann::json::parse(test::readFile(options.out + "/candy-obstacle-seed-" + std::to_string(seed + 1) + "/claims.json"));
+  ASSERT_EQ(own["rows"].size(), alone.rows.size());
+  for (std::size_t i = 0; i < alone.rows.size(); ++i)
+    if (alone.rows[i].quantity.find("disturbance") == std::string::npos) {  // its latency's computation time varies
+      EXPECT_EQ(own["rows"][i]["rho"].get<std::string>() + own["rows"][i]["reactive"].get<std::string>(), alone.rows[i].rho + alone.rows[i].reactive)
+          << alone.rows[i].quantity;
+    }
 }
 
 TEST(ClaimsValidation, DisturbancesArePairedByTheirDetectionNotTheirOrder) {

@@ -5,7 +5,8 @@
 #  - two tasks, the first killed (SIGKILL) after its first row and run again (it resumes);
 #  - mpirun -np 2, where MPIEXEC (the third argument) is given;
 # and for the small stiffness grid its cells.csv (but time_ms and rank), boundaries.csv and
-# spectra, for three shards merged and under mpirun -np 2.
+# spectra, for three shards merged and under mpirun -np 2; under mpirun -np 2 also the claims of
+# two scenarios (tables and runs) and the soaks of two seeds (figures and reaches).
 # usage: test_cluster_study.sh RHOMP SOURCE_DIR [MPIEXEC]
 set -euo pipefail
 rhomp="$1" source_dir="$2" mpiexec="${3:-}"
@@ -100,6 +101,45 @@ if ranks != {"0", "1"}:
     sys.exit(f"stiffness under mpirun -np 2: cells of ranks {sorted(ranks)}")
 PY
   echo "mpirun -np 2, small stiffness grid: the single-process cells, boundaries and spectra"
+
+  # Claims over two scenarios and soaks of two seeds: a comparison or a seed per unit.
+  claims=(validate claims "$source_dir/models/scenarios/candy-obstacle.yaml" "$source_dir/models/scenarios/candy.yaml" --duration 1.5)
+  soak=(validate soak "$source_dir/models/scenarios/candy.yaml" --seeds 2 --duration 4)
+  "$rhomp" "${claims[@]}" --out "$work/claims-one" 2>> "$work/log" > /dev/null
+  timeout 300 "$mpiexec" -np 2 --oversubscribe "$rhomp" "${claims[@]}" --out "$work/claims-mpi" 2>> "$work/log" > /dev/null
+  "$rhomp" "${soak[@]}" --out "$work/soak-one" 2>> "$work/log" > /dev/null
+  timeout 300 "$mpiexec" -np 2 --oversubscribe "$rhomp" "${soak[@]}" --out "$work/soak-mpi" 2>> "$work/log" > /dev/null
+  /usr/bin/python3 - "$work" <<'PY'
+import filecmp, json, os, sys
+work = sys.argv[1]
+def same_file(a, b):
+    if not filecmp.cmp(a, b, shallow=False):
+        sys.exit(f"{b} differs from {a}")
+def without(record, varying):  # a JSON object without its measured (wall-clock, memory) and rank keys
+    return {k: v for k, v in record.items() if k not in varying}
+claims = {name: json.load(open(f"{work}/claims-{name}/claims.json")) for name in ("one", "mpi")}
+varying = {"rank", "wall_s"}
+if [without(c, varying) for c in claims["one"]["comparison_list"]] != [without(c, varying) for c in claims["mpi"]["comparison_list"]]:
+    sys.exit("claims under mpirun -np 2: another overview")
+if claims["mpi"]["ranks"] != 2 or sorted(c["rank"] for c in claims["mpi"]["comparison_list"]) != [0, 1]:
+    sys.exit(f"claims under mpirun -np 2: ranks {claims['mpi']['ranks']}, comparisons of ranks {[c['rank'] for c in claims['mpi']['comparison_list']]}")
+for c in claims["one"]["comparison_list"]:
+    one, mpi = (json.load(open(f"{work}/claims-{name}/{c['folder']}/claims.json")) for name in ("one", "mpi"))
+    rows = lambda table: [r for r in table["rows"] if not r["quantity"].startswith("disturbance ")]  # computation times
+    if rows(one) != rows(mpi):
+        sys.exit(f"claims {c['folder']}: other rows under mpirun -np 2")
+    for mode in ("reactive", "rho"):
+        same_file(f"{work}/claims-one/{c['folder']}/{mode}/run.csv", f"{work}/claims-mpi/{c['folder']}/{mode}/run.csv")
+soaks = {name: json.load(open(f"{work}/soak-{name}/summary.json")) for name in ("one", "mpi")}
+varying = {"rank", "wall_s", "rss_growth_mb", "block_time_ms"}
+if [without(s, varying) for s in soaks["one"]["soak_list"]] != [without(s, varying) for s in soaks["mpi"]["soak_list"]] or soaks["one"]["totals"] != soaks["mpi"]["totals"]:
+    sys.exit("soak under mpirun -np 2: another overview")
+if sorted(s["rank"] for s in soaks["mpi"]["soak_list"]) != [0, 1]:
+    sys.exit("soak under mpirun -np 2: not a seed per rank")
+for seed in soaks["one"]["seeds"]:
+    same_file(f"{work}/soak-one/seed-{seed}/reaches.csv", f"{work}/soak-mpi/seed-{seed}/reaches.csv")
+PY
+  echo "mpirun -np 2, claims of two scenarios and soaks of two seeds: the single-process tables, runs and reaches"
 else
   echo "mpirun: not tested (rhomp built without MPI)"
 fi

@@ -1,5 +1,6 @@
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
@@ -70,4 +71,41 @@ TEST(SoakValidation, RefusesAScenarioWithoutAHumanAndADurationBelowAStep) {
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("shorter than the scenario's step"), std::string::npos) << error.what();
   }
+}
+
+// Several seeds: a folder each, the same soak as that seed alone, and the overview's totals.
+TEST(SoakValidation, SeveralSeedsHaveAFolderEachTheSameAsAloneAndTheirTotals) {
+  const std::string out = (std::filesystem::temp_directory_path() / "rhomp-test-soak-seeds").string();
+  std::filesystem::remove_all(out);
+  std::ostringstream progress;
+  validation::SoakOptions options{RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 4.0, 5, out, 2};
+  const validation::SoakStudy study = validation::runSoakStudy(options, progress);
+  EXPECT_EQ(study.seeds, 2);
+  const nlohmann::json overview = nlohmann::json::parse(study.json);
+  EXPECT_EQ(overview, nlohmann::json::parse(std::ifstream(out + "/summary.json")));
+  EXPECT_EQ(overview["seeds"], nlohmann::json::array({5, 6}));
+  EXPECT_EQ(overview["ranks"], 1);
+  long steps = 0, reaches = 0;
+  for (const char* seed : {"5", "6"}) {
+    const nlohmann::json own = nlohmann::json::parse(std::ifstream(out + "/seed-" + seed + "/summary.json"));
+    steps += own["steps"].get<long>();
+    reaches += own["reaches"].get<long>();
+  }
+  EXPECT_EQ(steps, 2 * 160);
+  EXPECT_EQ(overview["totals"]["steps"], steps);
+  EXPECT_EQ(overview["totals"]["reaches"], reaches);
+  EXPECT_TRUE(std::filesystem::exists(out + "/summary.md"));
+
+  options.seed = 6;
+  options.seeds = 1;
+  options.out = out + "/alone";
+  const validation::SoakResult alone = validation::runSoak(options, progress);
+  const auto text = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  EXPECT_EQ(text(out + "/seed-6/reaches.csv"), text(out + "/alone/reaches.csv"));
+  EXPECT_EQ(overview["soak_list"][1]["reaches_in_risk_zone"], alone.reaches_in_risk_zone);
+  EXPECT_EQ(overview["soak_list"][1]["min_distance_m"].get<double>(), alone.min_distance_m);
+  EXPECT_THROW(validation::runSoakStudy({RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 4.0, 5, out, 0}, progress), InputError);
 }

@@ -6,7 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <functional>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +18,8 @@
 #include "common/progress.hpp"
 #include "common/report_format.hpp"
 #include "common/stopwatch.hpp"
+#include "distributed/folder_units.hpp"
+#include "distributed/study_folder.hpp"
 #include "scenario/scenario.hpp"
 #include "view/replay_page.hpp"
 
@@ -97,16 +101,26 @@ std::string reactionText(const run::Reaction& r) {
          " (computed in " + number(r.compute_ms, 3) + " ms)";
 }
 
+/// The rows each mode wins, and those where both are the same (context and n/a rows not counted).
+struct Verdicts {
+  int rho = 0, reactive = 0, same = 0;
+};
+
+Verdicts countVerdicts(const std::vector<ClaimsRow>& rows) {
+  Verdicts v;
+  for (const ClaimsRow& row : rows) {
+    if (row.property == "context") continue;
+    v.rho += row.better.rfind("rho", 0) == 0;
+    v.reactive += row.better.rfind("reactive", 0) == 0;
+    v.same += row.better.rfind("same", 0) == 0;
+  }
+  return v;
+}
+
 void writeMarkdown(const std::string& path, const ClaimsResult& c) {
   std::ofstream out(path);
   if (!out) throw InputError("--out: cannot write '" + path + "'");
-  int rho_better = 0, reactive_better = 0, same = 0;
-  for (const ClaimsRow& row : c.rows) {
-    if (row.property == "context") continue;
-    rho_better += row.better.rfind("rho", 0) == 0;
-    reactive_better += row.better.rfind("reactive", 0) == 0;
-    same += row.better.rfind("same", 0) == 0;
-  }
+  const Verdicts verdicts = countVerdicts(c.rows);
   out << "# The paper's claims in numbers: " << c.scenario << "\n\n"
       << "`" << c.file << "`, " << number(c.duration_s) << " s, both modes on the dynamic plant and the simulated clock. "
       << "reactive: the MP layer alone (its RMRC step gives every command, with the null-space gradient of the collision and "
@@ -121,7 +135,7 @@ void writeMarkdown(const std::string& path, const ClaimsResult& c) {
       << "margin and violation; 3 full movement: velocity changes over all steps and at block joins, the join gap, grasp and "
       << "release times, place error and task success; 4 interruption: each disturbance's reaction and latency, and the "
       << "interruptions of the optimization.\n\n"
-      << "Rows where rho is better: " << rho_better << ", the MP layer alone: " << reactive_better << ", the same: " << same
+      << "Rows where rho is better: " << verdicts.rho << ", the MP layer alone: " << verdicts.reactive << ", the same: " << verdicts.same
       << " (context rows not counted).\n\n"
       << "| property | quantity | reactive (MP layer alone) | rho | what the paper claims | better |\n|---|---|---|---|---|---|\n";
   for (const ClaimsRow& row : c.rows)
@@ -129,6 +143,92 @@ void writeMarkdown(const std::string& path, const ClaimsResult& c) {
         << row.better << " |\n";
   out << "\nRuns: reactive/ and rho/ (run.csv, summary.json); wall time " << number(c.reactive.wall_s) << " s and "
       << number(c.rho.wall_s) << " s.\n";
+}
+
+/// A comparison's claims.json (InputError naming it where it cannot be read).
+nlohmann::ordered_json readClaimsJson(const std::string& folder) {
+  std::ifstream in(folder + "/claims.json");
+  nlohmann::ordered_json json = nlohmann::ordered_json::parse(in, nullptr, false);
+  if (!in || json.is_discarded() || !json.is_object() || !json.contains("rows"))
+    throw InputError("claims: cannot read the comparison '" + folder + "/claims.json'");
+  return json;
+}
+
+/// The overview of a study of several comparisons, from their folders' claims.json: written to
+/// `out`/claims.json and claims.md; returns the JSON.
+std::string writeOverview(const ClaimsOptions& options, const std::vector<int>& units, const std::function<std::string(int)>& folderOf,
+                          const std::vector<int>& rank_of, const WorkDistribution& distribution, int ranks, const std::string& out) {
+  using Json = nlohmann::ordered_json;
+  struct Tally {
+    std::string property, quantity;
+    int comparisons = 0, rho = 0, reactive = 0, same = 0, other = 0;
+  };
+  std::vector<Tally> tallies;  // in the order the quantities first appear
+  Json list = Json::array();
+  std::ostringstream table;
+  for (const int unit : units) {
+    const std::string folder = folderOf(unit);
+    const Json c = readClaimsJson(folder);
+    std::vector<ClaimsRow> rows;
+    for (const Json& row : c["rows"]) {
+      rows.push_back({row.value("property", ""), row.value("quantity", ""), "", "", "", row.value("better", "")});
+      const ClaimsRow& r = rows.back();
+      if (r.property == "context") continue;
+      auto tally = std::find_if(tallies.begin(), tallies.end(), [&](const Tally& t) { return t.property == r.property && t.quantity == r.quantity; });
+      if (tally == tallies.end()) tally = tallies.insert(tallies.end(), Tally{r.property, r.quantity});
+      ++tally->comparisons;
+      const bool rho = r.better.rfind("rho", 0) == 0, reactive = r.better.rfind("reactive", 0) == 0, same = r.better.rfind("same", 0) == 0;
+      tally->rho += rho, tally->reactive += reactive, tally->same += same, tally->other += !rho && !reactive && !same;
+    }
+    const Verdicts v = countVerdicts(rows);
+    const std::string name = std::filesystem::path(folder).filename().string();
+    auto both = [&](const char* key) { return Json{{"reactive", c["reactive"][key]}, {"rho", c["rho"][key]}}; };
+    list.push_back({{"folder", name}, {"scenario", c["scenario"]}, {"file", c["file"]}, {"seed", c["seed"]},
+                    {"rank", rank_of[static_cast<std::size_t>(unit)]}, {"rows_rho_better", v.rho}, {"rows_reactive_better", v.reactive},
+                    {"rows_same", v.same}, {"task_success", both("task_success")}, {"penetration_steps", both("penetration_steps")},
+                    {"min_distance_m", both("min_distance_m")},
+                    {"disturbances", {{"reactive", c["reactive"]["reactions"].size()}, {"rho", c["rho"]["reactions"].size()}}}});
+    const Json& e = list.back();
+    auto pair = [](const Json& j, auto format) { return format(j["reactive"]) + " / " + format(j["rho"]); };
+    table << "| " << name << " | " << c["scenario"].get<std::string>() << " | " << c["seed"].dump() << " | " << e["rank"].dump() << " | "
+          << v.rho << " | " << v.reactive << " | " << v.same << " | "
+          << pair(e["task_success"], [](const Json& j) { return std::string(j.get<bool>() ? "yes" : "no"); }) << " | "
+          << pair(e["penetration_steps"], [](const Json& j) { return j.dump(); }) << " | "
+          << pair(e["min_distance_m"], [](const Json& j) { return fixed(j.get<double>(), 4); }) << " |\n";
+  }
+  Json quantities = Json::array();
+  for (const Tally& t : tallies)
+    quantities.push_back({{"property", t.property}, {"quantity", t.quantity}, {"comparisons", t.comparisons}, {"rho", t.rho},
+                          {"reactive", t.reactive}, {"same", t.same}, {"n/a", t.other}});
+  Json j;
+  j["study"] = "claims";
+  j["scenarios"] = options.scenarios;
+  j["seeds"] = options.seeds;
+  j["duration_s"] = options.duration;
+  j["comparisons"] = units.size();
+  j["ranks"] = ranks;
+  j["rank_comparisons"] = distribution.units;
+  j["rank_busy_seconds"] = distribution.busy_seconds;
+  j["load_balance"] = jsonNumberOrNull(distribution.loadBalance());
+  j["comparison_list"] = list;
+  j["quantities"] = quantities;
+  const std::string json = j.dump(2);
+  writeFileAtomically(out + "/claims.json", json + "\n");
+
+  std::ostringstream md;
+  md << "# The paper's claims over " << units.size() << " comparisons\n\n"
+     << "Each comparison is `rhomp validate claims` of one scenario with one seed of its hand tracker (--mode reactive against "
+     << "--mode rho, dynamic plant, simulated clock); its folder has its table (claims.md), claims.json and both runs. "
+     << "Rows counted as in each table (context and n/a rows not counted). " << ranks << " process(es) ran them.\n\n"
+     << "| comparison | scenario | seed | rank | rows rho better | rows reactive better | rows same | task success (reactive / rho) "
+     << "| penetration steps (reactive / rho) | min distance [m] (reactive / rho) |\n|---|---|---|---|---|---|---|---|---|---|\n"
+     << table.str() << "\nPer quantity, the comparisons each mode wins:\n\n"
+     << "| property | quantity | comparisons | rho better | reactive better | same | n/a |\n|---|---|---|---|---|---|---|\n";
+  for (const Tally& t : tallies)
+    md << "| " << t.property << " | " << t.quantity << " | " << t.comparisons << " | " << t.rho << " | " << t.reactive << " | " << t.same
+       << " | " << t.other << " |\n";
+  writeFileAtomically(out + "/claims.md", md.str());
+  return json;
 }
 
 nlohmann::ordered_json runJson(const ClaimsRun& run) {
@@ -242,24 +342,28 @@ std::vector<ClaimsRow> claimsRows(const ClaimsResult& c) {
 }
 
 void ClaimsOptions::validate() const {
+  if (scenarios.empty()) throw InputError("validate claims: name at least one scenario file");
+  if (seeds < 1) throw InputError("--seeds must be at least 1, got " + std::to_string(seeds));
   if (!(duration >= 0.0 && std::isfinite(duration)))
     throw InputError("--duration must be a non-negative time in s, 0 for the scenario's (got " + number(duration) + ")");
 }
 
-ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress) {
+ClaimsResult runClaims(const std::string& scenario_file, int seed_offset, const ClaimsOptions& options, const std::string& out,
+                       std::ostream& progress) {
   options.validate();
-  scenario::Scenario s = scenario::loadScenario(options.scenario);
+  scenario::Scenario s = scenario::loadScenario(scenario_file);
   if (options.duration > 0) s.duration = options.duration;
-  const std::string out = options.out.empty() ? "results/" + s.name + "/claims" : options.out;
+  s.hand.seed += static_cast<unsigned>(seed_offset);
+  s.optimizer.eks.threads = threadsPerRank(s.optimizer.eks.threads, studyWorld());
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) throw InputError("--out: cannot create '" + out + "': " + ec.message());
 
   ClaimsResult result;
-
   result.out = out;
   result.scenario = s.name;
-  result.file = options.scenario;
+  result.file = scenario_file;
+  result.seed = s.hand.seed;
   result.duration_s = std::lround(s.duration / s.dt) * s.dt;
   result.reactive = runMode(s, run::RunMode::Reactive, out + "/reactive", progress);
   result.rho = runMode(s, run::RunMode::Rho, out + "/rho", progress);
@@ -270,10 +374,58 @@ ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress) {
   return result;
 }
 
+ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress) {
+  options.validate();
+  const StudyWorld& world = studyWorld();
+  // Every rank loads every scenario: the same input errors everywhere, and the folders' names.
+  std::vector<std::string> names;
+  std::vector<unsigned> seeds;  // each scenario's own
+  for (const std::string& file : options.scenarios) {
+    const scenario::Scenario s = scenario::loadScenario(file);
+    seeds.push_back(s.hand.seed);
+    if (options.seeds > 1 && !s.hand.present)
+      throw InputError(file + ": --seeds " + std::to_string(options.seeds) + " varies the hand tracker's seed, and this scenario has no human_hand");
+    for (std::size_t other = 0; other < names.size(); ++other)
+      if (names[other] == s.name)
+        throw InputError(file + ": its name '" + s.name + "' is also " + options.scenarios[other] + "'s: their comparisons would share a folder");
+    names.push_back(s.name);
+  }
+  const int comparisons = static_cast<int>(options.scenarios.size()) * options.seeds;
+  ClaimsStudy study;
+  study.root = world.root();
+  study.comparisons = comparisons;
+  study.out = !options.out.empty() ? options.out : comparisons == 1 ? "results/" + names.front() + "/claims" : std::string("results/claims");
+  auto scenarioOf = [&](int unit) { return static_cast<std::size_t>(unit / options.seeds); };
+  auto folderOf = [&](int unit) {
+    if (comparisons == 1) return study.out;
+    const std::size_t scenario = scenarioOf(unit);
+    return study.out + "/" + names[scenario] +
+           (options.seeds > 1 ? "-seed-" + std::to_string(seeds[scenario] + static_cast<unsigned>(unit % options.seeds)) : std::string());
+  };
+  std::vector<int> units(static_cast<std::size_t>(comparisons));
+  std::iota(units.begin(), units.end(), 0);
+  std::vector<int> rank_of(units.size(), 0);
+  const WorkDistribution distribution = runFolderUnits(
+      world, units, folderOf,
+      [&](int unit, const std::string& folder) { runClaims(options.scenarios[scenarioOf(unit)], unit % options.seeds, options, folder, progress); },
+      [&](int unit, int rank) {
+        rank_of[static_cast<std::size_t>(unit)] = rank;
+        if (world.ranks > 1) progress << "claims: " << folderOf(unit) << " done (rank " << rank << ")\n";
+      });
+  if (!world.root()) return study;
+  if (comparisons == 1) {
+    study.json = readClaimsJson(study.out).dump(2);
+    return study;
+  }
+  study.json = writeOverview(options, units, folderOf, rank_of, distribution, world.ranks, study.out);
+  return study;
+}
+
 std::string claimsJson(const ClaimsResult& c) {
   nlohmann::ordered_json j;
   j["scenario"] = c.scenario;
   j["file"] = c.file;
+  j["seed"] = c.seed;
   j["duration_s"] = c.duration_s;
   j["plant"] = "dynamic";
   j["clock"] = "simulated";

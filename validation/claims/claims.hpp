@@ -15,8 +15,12 @@
 ///  4. interruptible for quick reactions: latency per disturbance and the reaction skill.
 /// Each row says which mode is better (or "same"), whatever the numbers are.
 ///
-/// Outputs in `out`: claims.json, claims.md (the table), and the runs' folders reactive/ and
-/// rho/ (run.csv, summary.json).
+/// Outputs of a comparison in its folder: claims.json, claims.md (the table), and the runs'
+/// folders reactive/ and rho/ (run.csv, summary.json). A study of several scenarios or seeds
+/// (`rhomp validate claims A.yaml B.yaml --seeds N`, also under `mpirun`: a comparison is a work
+/// unit) has a folder per comparison, <scenario name> or <scenario name>-seed-<seed>, and their
+/// overview in its own claims.json and claims.md: per comparison the rows each mode wins, per
+/// quantity how many comparisons each mode wins, and the rank that ran each.
 
 #include <ostream>
 #include <string>
@@ -47,6 +51,7 @@ struct ClaimsRow {
 
 struct ClaimsResult {
   std::string scenario, file;
+  unsigned seed = 0;  ///< of the hand tracker (human_hand.seed)
   std::string out;  ///< the folder the outputs are in
   double duration_s = 0.0;
   ClaimsRun reactive, rho;
@@ -55,8 +60,24 @@ struct ClaimsResult {
 
 constexpr double kPlaceTolerance = 0.02;  ///< [m] task success: the cup within 2 cm of the target
 
-/// Runs both modes (a progress line per run on `progress`) and writes the outputs.
-ClaimsResult runClaims(const ClaimsOptions& options, std::ostream& progress);
+/// One comparison: both modes of `scenario_file` with its hand tracker seeded human_hand.seed +
+/// `seed_offset` (a progress line per run on `progress`), its outputs written into `out`.
+/// Under MPI the EKS gets this rank's share of the cores (threadsPerRank).
+ClaimsResult runClaims(const std::string& scenario_file, int seed_offset, const ClaimsOptions& options, const std::string& out,
+                       std::ostream& progress);
+
+/// What `rhomp validate claims` did.
+struct ClaimsStudy {
+  std::string out;
+  bool root = true;     ///< false on MPI ranks > 0 (rank 0 reports)
+  int comparisons = 0;  ///< 1: `out` is that comparison's folder
+  std::string json;     ///< `out`/claims.json's content (rank 0)
+};
+
+/// Every comparison of `options` (scenarios x seeds), dealt to the study's processes; with
+/// several, their overview. InputError for a scenario that cannot be loaded, two scenarios of
+/// one name, or seeds > 1 for a scenario without a human hand.
+ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress);
 /// The table of the two runs of `result` (its rows are these). Disturbances are paired by their
 /// detection time (within 1 s: the same reach), not by their order: a reach detected again
 /// after its reaction ended has its own row.

@@ -1,6 +1,6 @@
 # The processes of a study: one, a shard of a job array, or the ranks of an MPI world
 # (Open MPI from Debian's libopenmpi-dev, found by CMake's FindMPI; optional).
-add_library(rhomp_validation_distributed work_units.cpp study_folder.cpp)
+add_library(rhomp_validation_distributed work_units.cpp folder_units.cpp study_folder.cpp)
 target_include_directories(rhomp_validation_distributed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rhomp_validation_distributed PUBLIC rhomp_common PRIVATE Threads::Threads nlohmann_json::nlohmann_json)
 if(TARGET MPI::MPI_CXX)

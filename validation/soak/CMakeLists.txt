@@ -3,6 +3,6 @@ add_library(rhomp_validation_soak soak.cpp)
 target_include_directories(rhomp_validation_soak PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rhomp_validation_soak
   PUBLIC rhomp_common rhomp_run
-  PRIVATE rhomp_scenario rhomp_horizon rhomp_plant nlohmann_json::nlohmann_json)
+  PRIVATE rhomp_scenario rhomp_horizon rhomp_plant rhomp_validation_distributed nlohmann_json::nlohmann_json)
 rhomp_set_warnings(rhomp_validation_soak)
 

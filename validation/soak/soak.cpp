@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -16,9 +17,12 @@
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.hpp"
+#include "common/json_number.hpp"
 #include "common/percentile.hpp"
 #include "common/progress.hpp"
 #include "common/stopwatch.hpp"
+#include "distributed/folder_units.hpp"
+#include "distributed/study_folder.hpp"
 #include "horizon/receding_horizon.hpp"
 #include "plant/divergence.hpp"
 #include "run/controller.hpp"
@@ -142,20 +146,32 @@ int nonFinite(const Eigen::Ref<const Eigen::VectorXd>& values) {
   return static_cast<int>((!values.array().isFinite()).count());
 }
 
+/// The object the human reaches for: the hand's first risk object, else the first graspable (-1: none).
+int protectedObject(const scenario::Scenario& sc) {
+  return !sc.hand.risk_objects.empty()          ? sc.hand.risk_objects.front()
+         : !sc.simulator->graspables().empty() ? sc.simulator->graspables().front().object
+                                               : -1;
+}
+
+/// The scenario of a soak, checked, with this rank's share of the cores for the EKS.
+scenario::Scenario soakScenario(const SoakOptions& options) {
+  scenario::Scenario sc = scenario::loadScenario(options.scenario);
+  sc.optimizer.eks.threads = threadsPerRank(sc.optimizer.eks.threads, studyWorld());
+  if (!sc.hand.present || sc.hand_object < 0) throw InputError(sc.file + ": validate soak needs a human_hand in the scenario");
+  if (protectedObject(sc) < 0) throw InputError(sc.file + ": validate soak needs an object the human reaches for (a graspable or human_hand.risk_objects)");
+  if (std::lround(sc.duration / sc.dt) < 1 || std::lround(options.duration / sc.dt) < 1)
+    throw InputError("validate soak: --duration " + std::to_string(options.duration) + " s is shorter than the scenario's step of " +
+                     std::to_string(sc.dt) + " s");
+  return sc;
+}
+
 }  // namespace
 
 SoakResult runSoak(const SoakOptions& options, std::ostream& progress_out) {
-  const scenario::Scenario sc = scenario::loadScenario(options.scenario);
-  if (!sc.hand.present || sc.hand_object < 0) throw InputError(sc.file + ": validate soak needs a human_hand in the scenario");
-  const int object = !sc.hand.risk_objects.empty() ? sc.hand.risk_objects.front()
-                     : !sc.simulator->graspables().empty() ? sc.simulator->graspables().front().object
-                                                           : -1;
-  if (object < 0) throw InputError(sc.file + ": validate soak needs an object the human reaches for (a graspable or human_hand.risk_objects)");
+  const scenario::Scenario sc = soakScenario(options);
+  const int object = protectedObject(sc);
   const int episode_steps = static_cast<int>(std::lround(sc.duration / sc.dt));
   const int total_steps = static_cast<int>(std::lround(options.duration / sc.dt));
-  if (total_steps < 1 || episode_steps < 1)
-    throw InputError("validate soak: --duration " + std::to_string(options.duration) + " s is shorter than the scenario's step of " +
-                     std::to_string(sc.dt) + " s");
   const robot::CollisionModel& collision = *sc.collision;
   int obstacle = -1;
   for (std::size_t o = 0; o < collision.environment().size(); ++o)
@@ -374,6 +390,111 @@ std::string soakJson(const SoakResult& r) {
                     {"wall_s", r.wall_s},
                     {"minutes", minutes}};
   return out.dump(2);
+}
+
+SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
+  if (options.seeds < 1) throw InputError("--seeds must be at least 1, got " + std::to_string(options.seeds));
+  const StudyWorld& world = studyWorld();
+  const std::string name = soakScenario(options).name;  // on every rank: the same input errors everywhere
+  SoakStudy study;
+  study.root = world.root();
+  study.seeds = options.seeds;
+  study.out = options.out.empty() ? "results/" + name + "/soak" : options.out;
+  auto seedOf = [&](int unit) { return options.seed + static_cast<unsigned>(unit); };
+  auto folderOf = [&](int unit) { return options.seeds == 1 ? study.out : study.out + "/seed-" + std::to_string(seedOf(unit)); };
+  std::vector<int> units(static_cast<std::size_t>(options.seeds));
+  std::iota(units.begin(), units.end(), 0);
+  std::vector<int> rank_of(units.size(), 0);
+  const WorkDistribution distribution = runFolderUnits(
+      world, units, folderOf,
+      [&](int unit, const std::string& folder) {
+        SoakOptions one = options;
+        one.seed = seedOf(unit);
+        one.out = folder;
+        one.seeds = 1;
+        runSoak(one, progress);
+      },
+      [&](int unit, int rank) {
+        rank_of[static_cast<std::size_t>(unit)] = rank;
+        if (world.ranks > 1) progress << "soak: " << folderOf(unit) << " done (rank " << rank << ")\n";
+      });
+  if (!world.root()) return study;
+
+  using Json = nlohmann::ordered_json;
+  auto readSummary = [](const std::string& folder) {
+    std::ifstream in(folder + "/summary.json");
+    Json json = Json::parse(in, nullptr, false);
+    if (!in || json.is_discarded() || !json.is_object()) throw InputError("soak: cannot read '" + folder + "/summary.json'");
+    return json;
+  };
+  if (options.seeds == 1) {
+    study.json = readSummary(study.out).dump(2);
+    return study;
+  }
+  // The overview: totals of the counts, the worst of the extremes, a row per seed.
+  const std::vector<std::string> counted = {"steps", "episodes", "episodes_completed", "tasks_succeeded", "nan_values", "reaches",
+                                            "reaches_in_risk_zone", "reactions_answered", "disturbances", "penetration_steps",
+                                            "plant_divergences"};
+  Json totals;
+  for (const std::string& key : counted) totals[key] = 0;
+  double min_distance = std::numeric_limits<double>::infinity(), max_rss_growth = -std::numeric_limits<double>::infinity();
+  double max_block_p99 = 0.0, max_block = 0.0;
+  Json list = Json::array();
+  std::ostringstream rows;
+  for (const int unit : units) {
+    const Json r = readSummary(folderOf(unit));
+    for (const std::string& key : counted) totals[key] = totals[key].get<long>() + r.at(key).get<long>();
+    min_distance = std::min(min_distance, r.at("min_distance_m").get<double>());
+    max_rss_growth = std::max(max_rss_growth, r.at("rss_growth_mb").get<double>());
+    max_block_p99 = std::max(max_block_p99, r.at("block_time_ms").at("p99").get<double>());
+    max_block = std::max(max_block, r.at("block_time_ms").at("max").get<double>());
+    list.push_back({{"seed", seedOf(unit)}, {"folder", "seed-" + std::to_string(seedOf(unit))}, {"rank", rank_of[static_cast<std::size_t>(unit)]},
+                    {"episodes", r["episodes"]}, {"tasks_succeeded", r["tasks_succeeded"]}, {"nan_values", r["nan_values"]},
+                    {"reaches_in_risk_zone", r["reaches_in_risk_zone"]}, {"reactions_answered", r["reactions_answered"]},
+                    {"penetration_steps", r["penetration_steps"]}, {"min_distance_m", r["min_distance_m"]},
+                    {"rss_growth_mb", r["rss_growth_mb"]}, {"block_time_ms", r["block_time_ms"]},
+                    {"plant_divergences", r["plant_divergences"]}, {"wall_s", r["wall_s"]}});
+    const Json& e = list.back();
+    rows << "| " << seedOf(unit) << " | " << e["rank"].dump() << " | " << e["episodes"].dump() << " | " << e["tasks_succeeded"].dump() << " | "
+         << e["nan_values"].dump() << " | " << e["reaches_in_risk_zone"].dump() << " / " << e["reactions_answered"].dump() << " | "
+         << e["penetration_steps"].dump() << " | " << e["min_distance_m"].get<double>() << " | " << e["block_time_ms"]["p99"].get<double>()
+         << " / " << e["block_time_ms"]["max"].get<double>() << " | " << e["rss_growth_mb"].get<double>() << " | "
+         << e["plant_divergences"].dump() << " | " << e["wall_s"].get<double>() << " |\n";
+  }
+  Json j;
+  j["study"] = "soak";
+  j["scenario"] = name;
+  j["file"] = options.scenario;
+  j["duration_s"] = options.duration;
+  j["seeds"] = Json::array();
+  for (const int unit : units) j["seeds"].push_back(seedOf(unit));
+  j["ranks"] = world.ranks;
+  j["rank_soaks"] = distribution.units;
+  j["rank_busy_seconds"] = distribution.busy_seconds;
+  j["load_balance"] = jsonNumberOrNull(distribution.loadBalance());
+  j["totals"] = totals;
+  j["min_distance_m"] = min_distance;
+  j["max_rss_growth_mb"] = max_rss_growth;
+  j["max_block_time_ms"] = {{"p99", max_block_p99}, {"max", max_block}};
+  j["soak_list"] = list;
+  study.json = j.dump(2);
+  writeFileAtomically(study.out + "/summary.json", study.json + "\n");
+  std::ostringstream md;
+  md << "# Soak: " << name << ", " << options.seeds << " seeds of " << options.duration
+     << " s simulated each (rho, dynamic plant, simulated clock)\n\n"
+     << "Each seed is one long run in one process (its folder seed-<seed> has its minutes, reaches and summary); " << world.ranks
+     << " process(es) ran them.\n\n"
+     << "Totals: " << totals["episodes"].dump() << " episodes (" << totals["tasks_succeeded"].dump() << " placed the cup), "
+     << totals["nan_values"].dump() << " non-finite values, " << totals["reaches_in_risk_zone"].dump() << " reaches in the risk zone of which "
+     << totals["reactions_answered"].dump() << " answered, " << totals["penetration_steps"].dump() << " penetration steps (min distance "
+     << min_distance << " m), " << totals["plant_divergences"].dump() << " plant divergences; the largest memory growth " << max_rss_growth
+     << " MB, block optimization p99 " << max_block_p99 << " ms at worst (max " << max_block << " ms).\n\n"
+     << "| seed | rank | episodes | tasks succeeded | non-finite values | reaches in risk zone / answered | penetration steps | "
+        "min distance [m] | block ms p99 / max | memory growth [MB] | plant divergences | wall [s] |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+     << rows.str();
+  writeFileAtomically(study.out + "/summary.md", md.str());
+  return study;
 }
 
 }  // namespace rhomp::validation

@@ -33,7 +33,12 @@ struct SoakOptions {
   std::string scenario;
   double duration = 3600.0;  ///< [s] simulated
   unsigned seed = 1;
-  std::string out;           ///< default results/<scenario name>/soak
+  /// One seed: its folder (default results/<scenario name>/soak). Several: the study's folder
+  /// (the same default), a folder seed-<seed> per seed in it and their overview.
+  std::string out;
+  /// Soaks of seeds seed, seed + 1, ..., seed + seeds - 1, each one long run in one process (a
+  /// work unit, dealt to the ranks under `mpirun`); the soak of seed s is the same wherever it runs.
+  int seeds = 1;
 };
 
 /// Block optimization times [ms] of a stretch: 50th, 99th percentile and max (0 without blocks).
@@ -81,9 +86,23 @@ struct SoakResult {
   std::vector<std::string> divergences;  ///< the plant's messages (the episode ended there)
 };
 
-/// Runs the soak; progress lines on `progress`. Throws InputError for a scenario without a human
-/// hand or a protected object, or a duration below one step.
+/// Runs the soak of options.seed into options.out; progress lines on `progress`. Throws
+/// InputError for a scenario without a human hand or a protected object, or a duration below one
+/// step. Under MPI the EKS gets this rank's share of the cores (threadsPerRank).
 SoakResult runSoak(const SoakOptions& options, std::ostream& progress);
+
+/// What `rhomp validate soak` did.
+struct SoakStudy {
+  std::string out;
+  bool root = true;  ///< false on MPI ranks > 0 (rank 0 reports)
+  int seeds = 1;     ///< 1: `out` is that soak's folder
+  std::string json;  ///< `out`/summary.json's content (rank 0)
+};
+
+/// The soaks of every seed of `options`, dealt to the study's processes; with several seeds,
+/// their overview (summary.json, summary.md: the totals, the worst figures and a row per seed
+/// with the rank that ran it). InputError as runSoak, or for seeds < 1.
+SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress);
 
 /// summary.json's content.
 std::string soakJson(const SoakResult& result);

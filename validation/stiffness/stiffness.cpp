@@ -847,20 +847,27 @@ StiffnessSummary runStiffnessStudy(const StiffnessOptions& options, std::ostream
     results[i] = text;
   };
   if (world.ranks == 1) {  // the units on `threads` threads
+    const auto started = std::chrono::steady_clock::now();
     runJobs(todo.size(), options.threads, [&](std::size_t k) {
       const int i = todo[k];
       const std::string text = solve(i);
       keep(i, text);
       return line(i, text);
     }, progress);
+    summary.rank_units = {static_cast<int>(todo.size())};
+    summary.rank_busy_seconds = {secondsSince(started)};
+    summary.load_balance = 1.0;
   } else {  // a unit per request to whichever rank asks (each rank one at a time: the ranks are the threads)
     const Progress pace(progress, "stiffness", static_cast<double>(todo.size()));
     int done = 0;
-    runWorkUnits(world, todo, solve, [&](int i, int rank, const std::string& text) {
+    const WorkDistribution distribution = runWorkUnits(world, todo, solve, [&](int i, int rank, const std::string& text) {
       keep(i, text);
       progress << line(i, text) << " (rank " << rank << pace.eta(++done) << ")\n";
     });
     if (!world.root()) return summary;
+    summary.rank_units = distribution.units;
+    summary.rank_busy_seconds = distribution.busy_seconds;
+    summary.load_balance = distribution.loadBalance();
   }
   if (options.shard_count > 1) {  // the reports need every unit: rhomp validate merge
     summary.complete = false;

@@ -47,6 +47,7 @@
 /// time; cells.csv's `rank` says which.
 
 #include <ostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -142,6 +143,11 @@ struct StiffnessSummary {
   std::string out;  ///< the folder the outputs are in
   int ranks = 1;    ///< MPI world size
   bool root = true; ///< false on MPI ranks > 0: their cells went to rank 0, which wrote the outputs
+  /// Units computed by each rank and its busy (computing) wall time [s]; one process: its units
+  /// and their wall time. Empty for a merged study (of several worlds).
+  std::vector<int> rank_units;
+  std::vector<double> rank_busy_seconds;
+  double load_balance = std::numeric_limits<double>::quiet_NaN();  ///< max busy / mean (WorkDistribution)
   bool complete = true;  ///< false for a shard (--shard K/N, N > 1): its units only, no reports
   std::string network_skill;
   int replay_steps = 0;

@@ -73,6 +73,9 @@ std::string summaryJson(const StiffnessSummary& s) {
   j["kappa"] = s.kappa;
   j["network_skill"] = s.network_skill;
   j["ranks"] = s.ranks;
+  j["rank_units"] = s.rank_units;
+  j["rank_busy_seconds"] = s.rank_busy_seconds;
+  j["load_balance"] = std::isfinite(s.load_balance) ? nlohmann::json(s.load_balance) : nlohmann::json(nullptr);
   j["replay_steps"] = s.replay_steps;
   j["tau_grid_neuron_s"] = s.tau_grid_neuron;
   j["tau_grid_replay_s"] = s.tau_grid_replay;
