@@ -161,6 +161,11 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   claims_command->add_option("--seeds", line.claims.seeds, "Seeds of each scenario's hand tracker: human_hand.seed, +1, ...")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  addShardOption(claims_command, line.claims.shard_index, line.claims.shard_count,
+                 "Run every N-th comparison starting at K (K = 0 .. N-1) into its own folder (default results/claims-shard-K-of-N); "
+                 "rhomp validate merge joins the folders");
+  claims_command->add_option("--resume", line.claims.resume,
+                             "Folder of an unfinished study with the same options: keep its comparisons, run the rest there");
   claims_command->add_option("--duration", line.claims.duration, "Run length [s] (0: the scenario's)")->capture_default_str();
 
   CLI::App* stiffness_command = validate_command->add_subcommand(
@@ -198,9 +203,14 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak)");
+  addShardOption(soak_command, line.soak.shard_index, line.soak.shard_count,
+                 "Run every N-th seed starting at K (K = 0 .. N-1) into its own folder (default "
+                 "results/<scenario name>/soak-shard-K-of-N); rhomp validate merge joins the folders");
+  soak_command->add_option("--resume", line.soak.resume,
+                           "Folder of an unfinished study with the same options: keep its seeds, run the rest there");
 
   CLI::App* merge_command = validate_command->add_subcommand(
-      "merge", "Join the shard folders of one study (rhomp validate eks-ipopt|stiffness --shard K/N) into its single-process output");
+      "merge", "Join the shard folders of one study (rhomp validate eks-ipopt|stiffness|claims|soak --shard K/N) into its single-process output");
   merge_command->add_option("folders", line.merge.folders, "Shard folders (each with its study.json)")->required();
   merge_command->add_option("--out", line.merge.out, "Output folder")->required();
 

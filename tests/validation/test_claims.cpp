@@ -174,3 +174,65 @@ TEST(ClaimsValidation, DisturbancesArePairedByTheirDetectionNotTheirOrder) {
   EXPECT_EQ(disturbances[2].first, "-");
   EXPECT_EQ(disturbances[2].second.substr(0, 7), "retract");
 }
+
+// A study of comparisons in shards (a job array) merged, and one cut short resumed: the overview
+// of the study run at once; merge names what is missing and refuses another study.
+TEST(ClaimsValidation, ShardsMergeAndAResumedStudyKeepsItsComparisons) {
+  const test::TempFile folder("unused", "");
+  validation::ClaimsOptions options;
+  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
+  options.duration = 0.25;
+  options.seeds = 3;
+  options.out = folder.dir() + "/whole";
+  std::ostringstream progress;
+  const nlohmann::json whole = nlohmann::json::parse(validation::runClaimsStudy(options, progress).json);
+  const auto comparisons = [](const nlohmann::json& overview) {  // without the measured times
+    nlohmann::json list = overview["comparison_list"];
+    for (nlohmann::json& c : list) c.erase("rank");
+    return list;
+  };
+
+  std::vector<std::string> shards;
+  for (int k = 0; k < 2; ++k) {
+    options.shard_index = k, options.shard_count = 2;
+    options.out = folder.dir() + "/shard-" + std::to_string(k);
+    const validation::ClaimsStudy shard = validation::runClaimsStudy(options, progress);
+    EXPECT_FALSE(shard.complete);
+    shards.push_back(options.out);
+  }
+  const auto folderOf = [&](int i) { return whole["comparison_list"][i]["folder"].get<std::string>(); };
+  EXPECT_TRUE(std::filesystem::exists(shards[0] + "/" + folderOf(0) + "/claims.json"));  // comparisons 0 and 2
+  EXPECT_FALSE(std::filesystem::exists(shards[0] + "/" + folderOf(1)));
+  EXPECT_TRUE(std::filesystem::exists(shards[0] + "/" + folderOf(2) + "/claims.json"));
+  std::filesystem::remove_all(shards[0] + "/" + folderOf(2));  // the first shard died in its second comparison
+  try {
+    validation::mergeClaimsShards(shards, folder.dir() + "/bad");
+    ADD_FAILURE() << "a merge with a comparison missing";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find(folderOf(2) + " (shard 0/2: rerun it with --resume " + shards[0] + ")"), std::string::npos)
+        << error.what();
+  }
+  options.shard_index = 0, options.shard_count = 2;
+  options.resume = shards[0];
+  validation::runClaimsStudy(options, progress);
+  options.resume.clear();
+  const validation::ClaimsStudy merged = validation::mergeClaimsShards(shards, folder.dir() + "/merged");
+  EXPECT_EQ(comparisons(nlohmann::json::parse(merged.json)), comparisons(whole));
+
+  // A study cut short: one comparison gone, another cut while it was written (.partial).
+  const std::string first = whole["comparison_list"][0]["folder"], second = whole["comparison_list"][1]["folder"];
+  std::filesystem::remove_all(folder.dir() + "/whole/" + first);
+  std::filesystem::rename(folder.dir() + "/whole/" + second, folder.dir() + "/whole/" + second + ".partial");
+  options.shard_index = 0, options.shard_count = 1;
+  options.out.clear();
+  options.resume = folder.dir() + "/whole";
+  std::ostringstream resumed;
+  const validation::ClaimsStudy study = validation::runClaimsStudy(options, resumed);
+  EXPECT_NE(resumed.str().find("resuming " + options.resume + " with 1 unit(s) done"), std::string::npos) << resumed.str();
+  EXPECT_FALSE(std::filesystem::exists(options.resume + "/" + second + ".partial"));
+  EXPECT_EQ(comparisons(nlohmann::json::parse(study.json)), comparisons(whole));
+
+  options.duration = 0.5;  // another study
+  EXPECT_THROW(validation::runClaimsStudy(options, progress), InputError);
+  EXPECT_THROW(validation::mergeClaimsShards({shards[0], folder.dir() + "/whole"}, folder.dir() + "/mixed"), InputError);
+}

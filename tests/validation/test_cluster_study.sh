@@ -5,8 +5,9 @@
 #  - two tasks, the first killed (SIGKILL) after its first row and run again (it resumes);
 #  - mpirun -np 2, where MPIEXEC (the third argument) is given;
 # and for the small stiffness grid its cells.csv (but time_ms and rank), boundaries.csv and
-# spectra, for three shards merged and under mpirun -np 2; under mpirun -np 2 also the claims of
-# two scenarios (tables and runs) and the soaks of two seeds (figures and reaches).
+# spectra, for three shards merged and under mpirun -np 2; and the claims of two scenarios
+# (tables and runs) and the soaks of two seeds (figures and reaches), for two shards merged and
+# under mpirun -np 2.
 # usage: test_cluster_study.sh RHOMP SOURCE_DIR [MPIEXEC]
 set -euo pipefail
 rhomp="$1" source_dir="$2" mpiexec="${3:-}"
@@ -77,6 +78,49 @@ for task in 0 1 2; do "$rhomp" "${stiffness[@]}" --shard "$task/3" --out "$work/
 same_stiffness "$work/stiffness-one" "$work/stiffness-merged"
 echo "small stiffness grid, three shards merged: the single-process cells, boundaries and spectra"
 
+# Claims over two scenarios and soaks of two seeds (a comparison or a seed per unit): their
+# tables, runs and reaches, all but the measured times and the ranks.
+claims=(validate claims "$source_dir/models/scenarios/candy-obstacle.yaml" "$source_dir/models/scenarios/candy.yaml" --duration 1.5)
+soak=(validate soak "$source_dir/models/scenarios/candy.yaml" --seeds 2 --duration 4)
+same_folder_studies() {  # claims $1 against $2, soak $3 against $4
+  /usr/bin/python3 - "$@" <<'PY'
+import filecmp, json, sys
+claims_one, claims_other, soak_one, soak_other = sys.argv[1:5]
+def same_file(a, b):
+    if not filecmp.cmp(a, b, shallow=False):
+        sys.exit(f"{b} differs from {a}")
+def without(record, varying):  # a JSON object without its measured (wall-clock, memory) and rank keys
+    return {k: v for k, v in record.items() if k not in varying}
+one, other = (json.load(open(f"{folder}/claims.json")) for folder in (claims_one, claims_other))
+varying = {"rank", "wall_s"}
+if [without(c, varying) for c in one["comparison_list"]] != [without(c, varying) for c in other["comparison_list"]]:
+    sys.exit(f"claims: {claims_other} has another overview than {claims_one}")
+for c in one["comparison_list"]:
+    a, b = (json.load(open(f"{folder}/{c['folder']}/claims.json")) for folder in (claims_one, claims_other))
+    rows = lambda table: [r for r in table["rows"] if not r["quantity"].startswith("disturbance ")]  # computation times
+    if rows(a) != rows(b):
+        sys.exit(f"claims {c['folder']}: other rows in {claims_other}")
+    for mode in ("reactive", "rho"):
+        same_file(f"{claims_one}/{c['folder']}/{mode}/run.csv", f"{claims_other}/{c['folder']}/{mode}/run.csv")
+one, other = (json.load(open(f"{folder}/summary.json")) for folder in (soak_one, soak_other))
+varying = {"rank", "wall_s", "rss_growth_mb", "block_time_ms"}
+if [without(s, varying) for s in one["soak_list"]] != [without(s, varying) for s in other["soak_list"]] or one["totals"] != other["totals"]:
+    sys.exit(f"soak: {soak_other} has another overview than {soak_one}")
+for seed in one["seeds"]:
+    same_file(f"{soak_one}/seed-{seed}/reaches.csv", f"{soak_other}/seed-{seed}/reaches.csv")
+PY
+}
+"$rhomp" "${claims[@]}" --out "$work/claims-one" 2>> "$work/log" > /dev/null
+"$rhomp" "${soak[@]}" --out "$work/soak-one" 2>> "$work/log" > /dev/null
+for task in 0 1; do
+  "$rhomp" "${claims[@]}" --shard "$task/2" --out "$work/claims-shard-$task" 2>> "$work/log" > /dev/null
+  "$rhomp" "${soak[@]}" --shard "$task/2" --out "$work/soak-shard-$task" 2>> "$work/log" > /dev/null
+done
+"$rhomp" validate merge "$work"/claims-shard-* --out "$work/claims-merged" 2>> "$work/log" > /dev/null
+"$rhomp" validate merge "$work"/soak-shard-* --out "$work/soak-merged" 2>> "$work/log" > /dev/null
+same_folder_studies "$work/claims-one" "$work/claims-merged" "$work/soak-one" "$work/soak-merged"
+echo "claims of two scenarios and soaks of two seeds, two shards merged: the single-process tables, runs and reaches"
+
 if [ -n "$mpiexec" ]; then
   if [ "$(id -u)" -eq 0 ]; then export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1; fi
   # No single-copy transfers (containers forbid the ptrace they need); the rows are small. A rank
@@ -102,42 +146,17 @@ if ranks != {"0", "1"}:
 PY
   echo "mpirun -np 2, small stiffness grid: the single-process cells, boundaries and spectra"
 
-  # Claims over two scenarios and soaks of two seeds: a comparison or a seed per unit.
-  claims=(validate claims "$source_dir/models/scenarios/candy-obstacle.yaml" "$source_dir/models/scenarios/candy.yaml" --duration 1.5)
-  soak=(validate soak "$source_dir/models/scenarios/candy.yaml" --seeds 2 --duration 4)
-  "$rhomp" "${claims[@]}" --out "$work/claims-one" 2>> "$work/log" > /dev/null
   timeout 300 "$mpiexec" -np 2 --oversubscribe "$rhomp" "${claims[@]}" --out "$work/claims-mpi" 2>> "$work/log" > /dev/null
-  "$rhomp" "${soak[@]}" --out "$work/soak-one" 2>> "$work/log" > /dev/null
   timeout 300 "$mpiexec" -np 2 --oversubscribe "$rhomp" "${soak[@]}" --out "$work/soak-mpi" 2>> "$work/log" > /dev/null
+  same_folder_studies "$work/claims-one" "$work/claims-mpi" "$work/soak-one" "$work/soak-mpi"
   /usr/bin/python3 - "$work" <<'PY'
-import filecmp, json, os, sys
-work = sys.argv[1]
-def same_file(a, b):
-    if not filecmp.cmp(a, b, shallow=False):
-        sys.exit(f"{b} differs from {a}")
-def without(record, varying):  # a JSON object without its measured (wall-clock, memory) and rank keys
-    return {k: v for k, v in record.items() if k not in varying}
-claims = {name: json.load(open(f"{work}/claims-{name}/claims.json")) for name in ("one", "mpi")}
-varying = {"rank", "wall_s"}
-if [without(c, varying) for c in claims["one"]["comparison_list"]] != [without(c, varying) for c in claims["mpi"]["comparison_list"]]:
-    sys.exit("claims under mpirun -np 2: another overview")
-if claims["mpi"]["ranks"] != 2 or sorted(c["rank"] for c in claims["mpi"]["comparison_list"]) != [0, 1]:
-    sys.exit(f"claims under mpirun -np 2: ranks {claims['mpi']['ranks']}, comparisons of ranks {[c['rank'] for c in claims['mpi']['comparison_list']]}")
-for c in claims["one"]["comparison_list"]:
-    one, mpi = (json.load(open(f"{work}/claims-{name}/{c['folder']}/claims.json")) for name in ("one", "mpi"))
-    rows = lambda table: [r for r in table["rows"] if not r["quantity"].startswith("disturbance ")]  # computation times
-    if rows(one) != rows(mpi):
-        sys.exit(f"claims {c['folder']}: other rows under mpirun -np 2")
-    for mode in ("reactive", "rho"):
-        same_file(f"{work}/claims-one/{c['folder']}/{mode}/run.csv", f"{work}/claims-mpi/{c['folder']}/{mode}/run.csv")
-soaks = {name: json.load(open(f"{work}/soak-{name}/summary.json")) for name in ("one", "mpi")}
-varying = {"rank", "wall_s", "rss_growth_mb", "block_time_ms"}
-if [without(s, varying) for s in soaks["one"]["soak_list"]] != [without(s, varying) for s in soaks["mpi"]["soak_list"]] or soaks["one"]["totals"] != soaks["mpi"]["totals"]:
-    sys.exit("soak under mpirun -np 2: another overview")
-if sorted(s["rank"] for s in soaks["mpi"]["soak_list"]) != [0, 1]:
+import json, sys
+claims = json.load(open(f"{sys.argv[1]}/claims-mpi/claims.json"))
+soak = json.load(open(f"{sys.argv[1]}/soak-mpi/summary.json"))
+if claims["ranks"] != 2 or sorted(c["rank"] for c in claims["comparison_list"]) != [0, 1]:
+    sys.exit(f"claims under mpirun -np 2: ranks {claims['ranks']}, comparisons of ranks {[c['rank'] for c in claims['comparison_list']]}")
+if soak["ranks"] != 2 or sorted(s["rank"] for s in soak["soak_list"]) != [0, 1]:
     sys.exit("soak under mpirun -np 2: not a seed per rank")
-for seed in soaks["one"]["seeds"]:
-    same_file(f"{work}/soak-one/seed-{seed}/reaches.csv", f"{work}/soak-mpi/seed-{seed}/reaches.csv")
 PY
   echo "mpirun -np 2, claims of two scenarios and soaks of two seeds: the single-process tables, runs and reaches"
 else

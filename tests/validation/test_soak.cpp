@@ -24,13 +24,23 @@ constexpr double kRssGrowthBoundMb = 1.0 + 4.0 * 9.0 / 8.0;
 constexpr double kRssGrowthBoundMb = 1.0;
 #endif
 
+validation::SoakOptions soakOptions(const std::string& scenario, double duration, unsigned seed, const std::string& out, int seeds = 1) {
+  validation::SoakOptions options;
+  options.scenario = RHOMP_SOURCE_DIR "/models/scenarios/" + scenario;
+  options.duration = duration;
+  options.seed = seed;
+  options.out = out;
+  options.seeds = seeds;
+  return options;
+}
+
 TEST(SoakValidation, TwoMinutesOfTheCandyTaskWithARandomHumanStayFiniteAnswerEveryReachAndDoNotGrow) {
   // The CI version of the hour-long soak: 120 s, every figure of summary.json.
   const std::string out = (std::filesystem::temp_directory_path() / "rhomp-test-soak").string();
   std::filesystem::remove_all(out);
   std::ostringstream progress;
   const validation::SoakResult result =
-      validation::runSoak({RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 120.0, 1, out}, progress);
+      validation::runSoak(soakOptions("candy.yaml", 120.0, 1, out), progress);
   EXPECT_EQ(result.steps, 4800);
   EXPECT_EQ(result.episodes, 4);  // 36 s each: the task restarted three times
   EXPECT_EQ(result.nan_values, 0);
@@ -60,13 +70,13 @@ TEST(SoakValidation, TwoMinutesOfTheCandyTaskWithARandomHumanStayFiniteAnswerEve
 TEST(SoakValidation, RefusesAScenarioWithoutAHumanAndADurationBelowAStep) {
   std::ostringstream progress;
   try {  // the behaviour without a human
-    validation::runSoak({RHOMP_SOURCE_DIR "/models/scenarios/reach-iiwa.yaml", 60.0, 1, "/tmp/x"}, progress);
+    validation::runSoak(soakOptions("reach-iiwa.yaml", 60.0, 1, "/tmp/x"), progress);
     FAIL();
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("reach-iiwa.yaml: validate soak needs a human_hand"), std::string::npos) << error.what();
   }
   try {
-    validation::runSoak({RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 0.001, 1, "/tmp/x"}, progress);
+    validation::runSoak(soakOptions("candy.yaml", 0.001, 1, "/tmp/x"), progress);
     FAIL();
   } catch (const InputError& error) {
     EXPECT_NE(std::string(error.what()).find("shorter than the scenario's step"), std::string::npos) << error.what();
@@ -78,7 +88,7 @@ TEST(SoakValidation, SeveralSeedsHaveAFolderEachTheSameAsAloneAndTheirTotals) {
   const std::string out = (std::filesystem::temp_directory_path() / "rhomp-test-soak-seeds").string();
   std::filesystem::remove_all(out);
   std::ostringstream progress;
-  validation::SoakOptions options{RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 4.0, 5, out, 2};
+  validation::SoakOptions options = soakOptions("candy.yaml", 4.0, 5, out, 2);
   const validation::SoakStudy study = validation::runSoakStudy(options, progress);
   EXPECT_EQ(study.seeds, 2);
   const nlohmann::json overview = nlohmann::json::parse(study.json);
@@ -107,5 +117,5 @@ TEST(SoakValidation, SeveralSeedsHaveAFolderEachTheSameAsAloneAndTheirTotals) {
   EXPECT_EQ(text(out + "/seed-6/reaches.csv"), text(out + "/alone/reaches.csv"));
   EXPECT_EQ(overview["soak_list"][1]["reaches_in_risk_zone"], alone.reaches_in_risk_zone);
   EXPECT_EQ(overview["soak_list"][1]["min_distance_m"].get<double>(), alone.min_distance_m);
-  EXPECT_THROW(validation::runSoakStudy({RHOMP_SOURCE_DIR "/models/scenarios/candy.yaml", 4.0, 5, out, 0}, progress), InputError);
+  EXPECT_THROW(validation::runSoakStudy(soakOptions("candy.yaml", 4.0, 5, out, 0), progress), InputError);
 }

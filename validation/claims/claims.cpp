@@ -26,6 +26,8 @@
 namespace rhomp::validation {
 namespace {
 
+using Json = nlohmann::ordered_json;
+
 /// "rho", "reactive" or "same": which value is better, within `tolerance`.
 std::string better(double reactive, double rho, bool larger_is_better, double tolerance) {
   if (std::abs(reactive - rho) <= tolerance) return "same";
@@ -154,11 +156,12 @@ nlohmann::ordered_json readClaimsJson(const std::string& folder) {
   return json;
 }
 
-/// The overview of a study of several comparisons, from their folders' claims.json: written to
-/// `out`/claims.json and claims.md; returns the JSON.
-std::string writeOverview(const ClaimsOptions& options, const std::vector<int>& units, const std::function<std::string(int)>& folderOf,
-                          const std::vector<int>& rank_of, const WorkDistribution& distribution, int ranks, const std::string& out) {
-  using Json = nlohmann::ordered_json;
+/// The overview of a study of several comparisons, from their folders (claims.json, unit.json):
+/// written to `out`/claims.json and claims.md; returns the JSON. `distribution`: of this run
+/// (null for a merged study: its processes are the shards').
+std::string writeOverview(const FolderStudy& study, const WorkDistribution* distribution, int ranks) {
+  const std::string& out = study.out;
+  const Json identity = Json::parse(study.identity);
   struct Tally {
     std::string property, quantity;
     int comparisons = 0, rho = 0, reactive = 0, same = 0, other = 0;
@@ -166,8 +169,8 @@ std::string writeOverview(const ClaimsOptions& options, const std::vector<int>& 
   std::vector<Tally> tallies;  // in the order the quantities first appear
   Json list = Json::array();
   std::ostringstream table;
-  for (const int unit : units) {
-    const std::string folder = folderOf(unit);
+  for (const std::string& name : study.unit_folders) {
+    const std::string folder = out + "/" + name;
     const Json c = readClaimsJson(folder);
     std::vector<ClaimsRow> rows;
     for (const Json& row : c["rows"]) {
@@ -181,10 +184,9 @@ std::string writeOverview(const ClaimsOptions& options, const std::vector<int>& 
       tally->rho += rho, tally->reactive += reactive, tally->same += same, tally->other += !rho && !reactive && !same;
     }
     const Verdicts v = countVerdicts(rows);
-    const std::string name = std::filesystem::path(folder).filename().string();
     auto both = [&](const char* key) { return Json{{"reactive", c["reactive"][key]}, {"rho", c["rho"][key]}}; };
     list.push_back({{"folder", name}, {"scenario", c["scenario"]}, {"file", c["file"]}, {"seed", c["seed"]},
-                    {"rank", rank_of[static_cast<std::size_t>(unit)]}, {"rows_rho_better", v.rho}, {"rows_reactive_better", v.reactive},
+                    {"rank", folderUnitRank(folder)}, {"rows_rho_better", v.rho}, {"rows_reactive_better", v.reactive},
                     {"rows_same", v.same}, {"task_success", both("task_success")}, {"penetration_steps", both("penetration_steps")},
                     {"min_distance_m", both("min_distance_m")},
                     {"disturbances", {{"reactive", c["reactive"]["reactions"].size()}, {"rho", c["rho"]["reactions"].size()}}}});
@@ -202,24 +204,25 @@ std::string writeOverview(const ClaimsOptions& options, const std::vector<int>& 
                           {"reactive", t.reactive}, {"same", t.same}, {"n/a", t.other}});
   Json j;
   j["study"] = "claims";
-  j["scenarios"] = options.scenarios;
-  j["seeds"] = options.seeds;
-  j["duration_s"] = options.duration;
-  j["comparisons"] = units.size();
-  j["ranks"] = ranks;
-  j["rank_comparisons"] = distribution.units;
-  j["rank_busy_seconds"] = distribution.busy_seconds;
-  j["load_balance"] = jsonNumberOrNull(distribution.loadBalance());
+  j["scenarios"] = identity["scenarios"];
+  j["seeds"] = identity["seeds"];
+  j["duration_s"] = identity["duration_s"];
+  j["comparisons"] = study.unit_folders.size();
+  j["ranks"] = distribution ? Json(ranks) : Json(nullptr);
+  j["rank_comparisons"] = distribution ? Json(distribution->units) : Json(nullptr);
+  j["rank_busy_seconds"] = distribution ? Json(distribution->busy_seconds) : Json(nullptr);
+  j["load_balance"] = distribution ? jsonNumberOrNull(distribution->loadBalance()) : Json(nullptr);
   j["comparison_list"] = list;
   j["quantities"] = quantities;
   const std::string json = j.dump(2);
   writeFileAtomically(out + "/claims.json", json + "\n");
 
   std::ostringstream md;
-  md << "# The paper's claims over " << units.size() << " comparisons\n\n"
+  md << "# The paper's claims over " << study.unit_folders.size() << " comparisons\n\n"
      << "Each comparison is `rhomp validate claims` of one scenario with one seed of its hand tracker (--mode reactive against "
      << "--mode rho, dynamic plant, simulated clock); its folder has its table (claims.md), claims.json and both runs. "
-     << "Rows counted as in each table (context and n/a rows not counted). " << ranks << " process(es) ran them.\n\n"
+     << "Rows counted as in each table (context and n/a rows not counted). "
+     << (distribution ? std::to_string(ranks) + " process(es) ran them" : std::string("Merged from shards")) << ".\n\n"
      << "| comparison | scenario | seed | rank | rows rho better | rows reactive better | rows same | task success (reactive / rho) "
      << "| penetration steps (reactive / rho) | min distance [m] (reactive / rho) |\n|---|---|---|---|---|---|---|---|---|---|\n"
      << table.str() << "\nPer quantity, the comparisons each mode wins:\n\n"
@@ -342,6 +345,8 @@ std::vector<ClaimsRow> claimsRows(const ClaimsResult& c) {
 }
 
 void ClaimsOptions::validate() const {
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
+    throw InputError("--shard K/N needs N >= 1 and 0 <= K < N (got " + std::to_string(shard_index) + "/" + std::to_string(shard_count) + ")");
   if (scenarios.empty()) throw InputError("validate claims: name at least one scenario file");
   if (seeds < 1) throw InputError("--seeds must be at least 1, got " + std::to_string(seeds));
   if (!(duration >= 0.0 && std::isfinite(duration)))
@@ -380,44 +385,63 @@ ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress)
   // Every rank loads every scenario: the same input errors everywhere, and the folders' names.
   std::vector<std::string> names;
   std::vector<unsigned> seeds;  // each scenario's own
+  Json files = Json::array();
   for (const std::string& file : options.scenarios) {
     const scenario::Scenario s = scenario::loadScenario(file);
-    seeds.push_back(s.hand.seed);
     if (options.seeds > 1 && !s.hand.present)
       throw InputError(file + ": --seeds " + std::to_string(options.seeds) + " varies the hand tracker's seed, and this scenario has no human_hand");
     for (std::size_t other = 0; other < names.size(); ++other)
       if (names[other] == s.name)
         throw InputError(file + ": its name '" + s.name + "' is also " + options.scenarios[other] + "'s: their comparisons would share a folder");
     names.push_back(s.name);
+    seeds.push_back(s.hand.seed);
+    files.push_back({{"file", std::filesystem::path(file).filename().string()}, {"fnv1a64", fileHash(file)}});
   }
-  const int comparisons = static_cast<int>(options.scenarios.size()) * options.seeds;
+  FolderStudy folders;
+  folders.kind = "claims";
+  folders.identity = Json{{"scenarios", files}, {"seeds", options.seeds}, {"duration_s", options.duration}}.dump();
+  for (std::size_t scenario = 0; scenario < names.size(); ++scenario)
+    for (int k = 0; k < options.seeds; ++k)
+      folders.unit_folders.push_back(names[scenario] + (options.seeds > 1 ? "-seed-" + std::to_string(seeds[scenario] + static_cast<unsigned>(k)) : ""));
+  folders.shard_index = options.shard_index;
+  folders.shard_count = options.shard_count;
+  folders.resume = !options.resume.empty();
+  folders.single = folders.unit_folders.size() == 1 && options.shard_count == 1 && !folders.resume;
+  const std::string shard = "-shard-" + std::to_string(options.shard_index) + "-of-" + std::to_string(options.shard_count);
+  folders.out = folders.resume        ? options.resume
+                : !options.out.empty() ? options.out
+                : folders.single       ? "results/" + names.front() + "/claims"
+                                       : "results/claims" + (options.shard_count > 1 ? shard : std::string());
   ClaimsStudy study;
   study.root = world.root();
-  study.comparisons = comparisons;
-  study.out = !options.out.empty() ? options.out : comparisons == 1 ? "results/" + names.front() + "/claims" : std::string("results/claims");
-  auto scenarioOf = [&](int unit) { return static_cast<std::size_t>(unit / options.seeds); };
-  auto folderOf = [&](int unit) {
-    if (comparisons == 1) return study.out;
-    const std::size_t scenario = scenarioOf(unit);
-    return study.out + "/" + names[scenario] +
-           (options.seeds > 1 ? "-seed-" + std::to_string(seeds[scenario] + static_cast<unsigned>(unit % options.seeds)) : std::string());
-  };
-  std::vector<int> units(static_cast<std::size_t>(comparisons));
-  std::iota(units.begin(), units.end(), 0);
-  std::vector<int> rank_of(units.size(), 0);
+  study.comparisons = static_cast<int>(folders.unit_folders.size());
+  study.out = folders.out;
+  const std::vector<int> todo = openFolderStudy(folders, progress);
   const WorkDistribution distribution = runFolderUnits(
-      world, units, folderOf,
-      [&](int unit, const std::string& folder) { runClaims(options.scenarios[scenarioOf(unit)], unit % options.seeds, options, folder, progress); },
+      world, folders, todo,
+      [&](int unit, const std::string& folder) {
+        runClaims(options.scenarios[static_cast<std::size_t>(unit / options.seeds)], unit % options.seeds, options, folder, progress);
+      },
       [&](int unit, int rank) {
-        rank_of[static_cast<std::size_t>(unit)] = rank;
-        if (world.ranks > 1) progress << "claims: " << folderOf(unit) << " done (rank " << rank << ")\n";
+        if (world.ranks > 1) progress << "claims: " << folders.unit_folders[static_cast<std::size_t>(unit)] << " done (rank " << rank << ")\n";
       });
   if (!world.root()) return study;
-  if (comparisons == 1) {
+  if (folders.single) {
     study.json = readClaimsJson(study.out).dump(2);
-    return study;
+  } else if (options.shard_count > 1) {  // the overview needs every comparison: rhomp validate merge
+    study.complete = false;
+  } else {
+    study.json = writeOverview(folders, &distribution, world.ranks);
   }
-  study.json = writeOverview(options, units, folderOf, rank_of, distribution, world.ranks, study.out);
+  return study;
+}
+
+ClaimsStudy mergeClaimsShards(const std::vector<std::string>& folders, const std::string& out) {
+  const FolderStudy merged = mergeFolderStudies(folders, out, "claims");
+  ClaimsStudy study;
+  study.out = out;
+  study.comparisons = static_cast<int>(merged.unit_folders.size());
+  study.json = writeOverview(merged, nullptr, 0);
   return study;
 }
 

@@ -20,7 +20,8 @@
 /// (`rhomp validate claims A.yaml B.yaml --seeds N`, also under `mpirun`: a comparison is a work
 /// unit) has a folder per comparison, <scenario name> or <scenario name>-seed-<seed>, and their
 /// overview in its own claims.json and claims.md: per comparison the rows each mode wins, per
-/// quantity how many comparisons each mode wins, and the rank that ran each.
+/// quantity how many comparisons each mode wins, and the rank that ran each. Such a study is a
+/// folder study (distributed/folder_units.hpp): study.json, --shard K/N, --resume, merge.
 
 #include <ostream>
 #include <string>
@@ -70,14 +71,20 @@ ClaimsResult runClaims(const std::string& scenario_file, int seed_offset, const 
 struct ClaimsStudy {
   std::string out;
   bool root = true;     ///< false on MPI ranks > 0 (rank 0 reports)
-  int comparisons = 0;  ///< 1: `out` is that comparison's folder
-  std::string json;     ///< `out`/claims.json's content (rank 0)
+  int comparisons = 0;  ///< 1 (without --shard, --resume): `out` is that comparison's folder
+  bool complete = true; ///< false for a shard (--shard K/N, N > 1): its comparisons, no overview
+  std::string json;     ///< `out`/claims.json's content (rank 0, complete)
 };
 
 /// Every comparison of `options` (scenarios x seeds), dealt to the study's processes; with
 /// several, their overview. InputError for a scenario that cannot be loaded, two scenarios of
 /// one name, or seeds > 1 for a scenario without a human hand.
 ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress);
+
+/// Joins the shard folders of one claims study (--shard K/N) into `out`: the comparisons'
+/// folders and their overview (InputError as for any merge: another study, a comparison twice,
+/// missing ones).
+ClaimsStudy mergeClaimsShards(const std::vector<std::string>& folders, const std::string& out);
 /// The table of the two runs of `result` (its rows are these). Disturbances are paired by their
 /// detection time (within 1 s: the same reach), not by their order: a reach detected again
 /// after its reaction ended has its own row.

@@ -16,7 +16,9 @@ struct ClaimsOptions {
   /// Seeds of each scenario's hand tracker (its noise and dropouts): human_hand.seed, +1, ...,
   /// +(seeds - 1); 1: the scenario's own.
   int seeds = 1;
-  /// Throws InputError for no scenario, a negative or non-finite duration, or seeds < 1.
+  int shard_index = 0, shard_count = 1;  ///< --shard K/N: the comparisons i with i % N == K (no overview)
+  std::string resume;                    ///< --resume DIR: a study's folder, its finished comparisons kept
+  /// Throws InputError for no scenario, a negative or non-finite duration, seeds < 1 or a bad shard.
   void validate() const;
 };
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -392,46 +393,21 @@ std::string soakJson(const SoakResult& r) {
   return out.dump(2);
 }
 
-SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
-  if (options.seeds < 1) throw InputError("--seeds must be at least 1, got " + std::to_string(options.seeds));
-  const StudyWorld& world = studyWorld();
-  const std::string name = soakScenario(options).name;  // on every rank: the same input errors everywhere
-  SoakStudy study;
-  study.root = world.root();
-  study.seeds = options.seeds;
-  study.out = options.out.empty() ? "results/" + name + "/soak" : options.out;
-  auto seedOf = [&](int unit) { return options.seed + static_cast<unsigned>(unit); };
-  auto folderOf = [&](int unit) { return options.seeds == 1 ? study.out : study.out + "/seed-" + std::to_string(seedOf(unit)); };
-  std::vector<int> units(static_cast<std::size_t>(options.seeds));
-  std::iota(units.begin(), units.end(), 0);
-  std::vector<int> rank_of(units.size(), 0);
-  const WorkDistribution distribution = runFolderUnits(
-      world, units, folderOf,
-      [&](int unit, const std::string& folder) {
-        SoakOptions one = options;
-        one.seed = seedOf(unit);
-        one.out = folder;
-        one.seeds = 1;
-        runSoak(one, progress);
-      },
-      [&](int unit, int rank) {
-        rank_of[static_cast<std::size_t>(unit)] = rank;
-        if (world.ranks > 1) progress << "soak: " << folderOf(unit) << " done (rank " << rank << ")\n";
-      });
-  if (!world.root()) return study;
+namespace {
 
+/// The overview of a study of several seeds, from their folders (summary.json, unit.json):
+/// written to `out`/summary.json and summary.md; returns the JSON. `distribution`: of this run
+/// (null for a merged study: its processes are the shards').
+std::string writeOverview(const FolderStudy& study, const WorkDistribution* distribution, int ranks) {
   using Json = nlohmann::ordered_json;
+  const Json identity = Json::parse(study.identity);
   auto readSummary = [](const std::string& folder) {
     std::ifstream in(folder + "/summary.json");
     Json json = Json::parse(in, nullptr, false);
     if (!in || json.is_discarded() || !json.is_object()) throw InputError("soak: cannot read '" + folder + "/summary.json'");
     return json;
   };
-  if (options.seeds == 1) {
-    study.json = readSummary(study.out).dump(2);
-    return study;
-  }
-  // The overview: totals of the counts, the worst of the extremes, a row per seed.
+  // Totals of the counts, the worst of the extremes, a row per seed.
   const std::vector<std::string> counted = {"steps", "episodes", "episodes_completed", "tasks_succeeded", "nan_values", "reaches",
                                             "reaches_in_risk_zone", "reactions_answered", "disturbances", "penetration_steps",
                                             "plant_divergences"};
@@ -439,23 +415,26 @@ SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
   for (const std::string& key : counted) totals[key] = 0;
   double min_distance = std::numeric_limits<double>::infinity(), max_rss_growth = -std::numeric_limits<double>::infinity();
   double max_block_p99 = 0.0, max_block = 0.0;
-  Json list = Json::array();
+  Json list = Json::array(), seeds = Json::array();
   std::ostringstream rows;
-  for (const int unit : units) {
-    const Json r = readSummary(folderOf(unit));
+  for (std::size_t unit = 0; unit < study.unit_folders.size(); ++unit) {
+    const std::string folder = study.out + "/" + study.unit_folders[unit];
+    const Json r = readSummary(folder);
+    const unsigned seed = identity["seed"].get<unsigned>() + static_cast<unsigned>(unit);
+    seeds.push_back(seed);
     for (const std::string& key : counted) totals[key] = totals[key].get<long>() + r.at(key).get<long>();
     min_distance = std::min(min_distance, r.at("min_distance_m").get<double>());
     max_rss_growth = std::max(max_rss_growth, r.at("rss_growth_mb").get<double>());
     max_block_p99 = std::max(max_block_p99, r.at("block_time_ms").at("p99").get<double>());
     max_block = std::max(max_block, r.at("block_time_ms").at("max").get<double>());
-    list.push_back({{"seed", seedOf(unit)}, {"folder", "seed-" + std::to_string(seedOf(unit))}, {"rank", rank_of[static_cast<std::size_t>(unit)]},
+    list.push_back({{"seed", seed}, {"folder", study.unit_folders[unit]}, {"rank", folderUnitRank(folder)},
                     {"episodes", r["episodes"]}, {"tasks_succeeded", r["tasks_succeeded"]}, {"nan_values", r["nan_values"]},
                     {"reaches_in_risk_zone", r["reaches_in_risk_zone"]}, {"reactions_answered", r["reactions_answered"]},
                     {"penetration_steps", r["penetration_steps"]}, {"min_distance_m", r["min_distance_m"]},
                     {"rss_growth_mb", r["rss_growth_mb"]}, {"block_time_ms", r["block_time_ms"]},
                     {"plant_divergences", r["plant_divergences"]}, {"wall_s", r["wall_s"]}});
     const Json& e = list.back();
-    rows << "| " << seedOf(unit) << " | " << e["rank"].dump() << " | " << e["episodes"].dump() << " | " << e["tasks_succeeded"].dump() << " | "
+    rows << "| " << seed << " | " << e["rank"].dump() << " | " << e["episodes"].dump() << " | " << e["tasks_succeeded"].dump() << " | "
          << e["nan_values"].dump() << " | " << e["reaches_in_risk_zone"].dump() << " / " << e["reactions_answered"].dump() << " | "
          << e["penetration_steps"].dump() << " | " << e["min_distance_m"].get<double>() << " | " << e["block_time_ms"]["p99"].get<double>()
          << " / " << e["block_time_ms"]["max"].get<double>() << " | " << e["rss_growth_mb"].get<double>() << " | "
@@ -463,27 +442,25 @@ SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
   }
   Json j;
   j["study"] = "soak";
-  j["scenario"] = name;
-  j["file"] = options.scenario;
-  j["duration_s"] = options.duration;
-  j["seeds"] = Json::array();
-  for (const int unit : units) j["seeds"].push_back(seedOf(unit));
-  j["ranks"] = world.ranks;
-  j["rank_soaks"] = distribution.units;
-  j["rank_busy_seconds"] = distribution.busy_seconds;
-  j["load_balance"] = jsonNumberOrNull(distribution.loadBalance());
+  j["scenario"] = identity["scenario"];
+  j["duration_s"] = identity["duration_s"];
+  j["seeds"] = seeds;
+  j["ranks"] = distribution ? Json(ranks) : Json(nullptr);
+  j["rank_soaks"] = distribution ? Json(distribution->units) : Json(nullptr);
+  j["rank_busy_seconds"] = distribution ? Json(distribution->busy_seconds) : Json(nullptr);
+  j["load_balance"] = distribution ? jsonNumberOrNull(distribution->loadBalance()) : Json(nullptr);
   j["totals"] = totals;
   j["min_distance_m"] = min_distance;
   j["max_rss_growth_mb"] = max_rss_growth;
   j["max_block_time_ms"] = {{"p99", max_block_p99}, {"max", max_block}};
   j["soak_list"] = list;
-  study.json = j.dump(2);
-  writeFileAtomically(study.out + "/summary.json", study.json + "\n");
+  const std::string json = j.dump(2);
+  writeFileAtomically(study.out + "/summary.json", json + "\n");
   std::ostringstream md;
-  md << "# Soak: " << name << ", " << options.seeds << " seeds of " << options.duration
-     << " s simulated each (rho, dynamic plant, simulated clock)\n\n"
-     << "Each seed is one long run in one process (its folder seed-<seed> has its minutes, reaches and summary); " << world.ranks
-     << " process(es) ran them.\n\n"
+  md << "# Soak: " << identity["scenario"]["file"].get<std::string>() << ", " << study.unit_folders.size() << " seeds of "
+     << identity["duration_s"].get<double>() << " s simulated each (rho, dynamic plant, simulated clock)\n\n"
+     << "Each seed is one long run in one process (its folder seed-<seed> has its minutes, reaches and summary); "
+     << (distribution ? std::to_string(ranks) + " process(es) ran them" : std::string("merged from shards")) << ".\n\n"
      << "Totals: " << totals["episodes"].dump() << " episodes (" << totals["tasks_succeeded"].dump() << " placed the cup), "
      << totals["nan_values"].dump() << " non-finite values, " << totals["reaches_in_risk_zone"].dump() << " reaches in the risk zone of which "
      << totals["reactions_answered"].dump() << " answered, " << totals["penetration_steps"].dump() << " penetration steps (min distance "
@@ -494,6 +471,70 @@ SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
      << "|---|---|---|---|---|---|---|---|---|---|---|---|\n"
      << rows.str();
   writeFileAtomically(study.out + "/summary.md", md.str());
+  return json;
+}
+
+}  // namespace
+
+SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
+  if (options.seeds < 1) throw InputError("--seeds must be at least 1, got " + std::to_string(options.seeds));
+  if (options.shard_count < 1 || options.shard_index < 0 || options.shard_index >= options.shard_count)
+    throw InputError("--shard K/N needs N >= 1 and 0 <= K < N (got " + std::to_string(options.shard_index) + "/" +
+                     std::to_string(options.shard_count) + ")");
+  const StudyWorld& world = studyWorld();
+  const std::string name = soakScenario(options).name;  // on every rank: the same input errors everywhere
+  FolderStudy folders;
+  folders.kind = "soak";
+  folders.identity = nlohmann::ordered_json{
+      {"scenario", {{"file", std::filesystem::path(options.scenario).filename().string()}, {"fnv1a64", fileHash(options.scenario)}}},
+      {"duration_s", options.duration},
+      {"seed", options.seed},
+      {"seeds", options.seeds}}.dump();
+  for (int k = 0; k < options.seeds; ++k) folders.unit_folders.push_back("seed-" + std::to_string(options.seed + static_cast<unsigned>(k)));
+  folders.shard_index = options.shard_index;
+  folders.shard_count = options.shard_count;
+  folders.resume = !options.resume.empty();
+  folders.single = options.seeds == 1 && options.shard_count == 1 && !folders.resume;
+  folders.out = folders.resume ? options.resume
+                : !options.out.empty()
+                    ? options.out
+                    : "results/" + name + "/soak" +
+                          (options.shard_count > 1 ? "-shard-" + std::to_string(options.shard_index) + "-of-" + std::to_string(options.shard_count)
+                                                   : std::string());
+  SoakStudy study;
+  study.root = world.root();
+  study.seeds = options.seeds;
+  study.out = folders.out;
+  const std::vector<int> todo = openFolderStudy(folders, progress);
+  const WorkDistribution distribution = runFolderUnits(
+      world, folders, todo,
+      [&](int unit, const std::string& folder) {
+        SoakOptions one = options;
+        one.seed = options.seed + static_cast<unsigned>(unit);
+        one.out = folder;
+        runSoak(one, progress);
+      },
+      [&](int unit, int rank) {
+        if (world.ranks > 1) progress << "soak: " << folders.unit_folders[static_cast<std::size_t>(unit)] << " done (rank " << rank << ")\n";
+      });
+  if (!world.root()) return study;
+  if (folders.single) {
+    std::ifstream in(study.out + "/summary.json");
+    study.json = std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  } else if (options.shard_count > 1) {  // the overview needs every seed: rhomp validate merge
+    study.complete = false;
+  } else {
+    study.json = writeOverview(folders, &distribution, world.ranks);
+  }
+  return study;
+}
+
+SoakStudy mergeSoakShards(const std::vector<std::string>& folders, const std::string& out) {
+  const FolderStudy merged = mergeFolderStudies(folders, out, "soak");
+  SoakStudy study;
+  study.out = out;
+  study.seeds = static_cast<int>(merged.unit_folders.size());
+  study.json = writeOverview(merged, nullptr, 0);
   return study;
 }
 

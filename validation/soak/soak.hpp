@@ -39,6 +39,8 @@ struct SoakOptions {
   /// Soaks of seeds seed, seed + 1, ..., seed + seeds - 1, each one long run in one process (a
   /// work unit, dealt to the ranks under `mpirun`); the soak of seed s is the same wherever it runs.
   int seeds = 1;
+  int shard_index = 0, shard_count = 1;  ///< --shard K/N: the seeds i with i % N == K (no overview)
+  std::string resume;                    ///< --resume DIR: a study's folder, its finished seeds kept
 };
 
 /// Block optimization times [ms] of a stretch: 50th, 99th percentile and max (0 without blocks).
@@ -95,14 +97,20 @@ SoakResult runSoak(const SoakOptions& options, std::ostream& progress);
 struct SoakStudy {
   std::string out;
   bool root = true;  ///< false on MPI ranks > 0 (rank 0 reports)
-  int seeds = 1;     ///< 1: `out` is that soak's folder
-  std::string json;  ///< `out`/summary.json's content (rank 0)
+  int seeds = 1;     ///< 1 (without --shard, --resume): `out` is that soak's folder
+  bool complete = true;  ///< false for a shard (--shard K/N, N > 1): its seeds, no overview
+  std::string json;  ///< `out`/summary.json's content (rank 0, complete)
 };
 
 /// The soaks of every seed of `options`, dealt to the study's processes; with several seeds,
 /// their overview (summary.json, summary.md: the totals, the worst figures and a row per seed
-/// with the rank that ran it). InputError as runSoak, or for seeds < 1.
+/// with the rank that ran it); a folder study (distributed/folder_units.hpp: study.json,
+/// --shard K/N, --resume, merge). InputError as runSoak, or for seeds < 1 or a bad shard.
 SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress);
+
+/// Joins the shard folders of one soak study (--shard K/N) into `out`: the seeds' folders and
+/// their overview (InputError as for any merge).
+SoakStudy mergeSoakShards(const std::vector<std::string>& folders, const std::string& out);
 
 /// summary.json's content.
 std::string soakJson(const SoakResult& result);
