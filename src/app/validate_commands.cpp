@@ -40,10 +40,10 @@ int runValidateClaims(const validation::ClaimsOptions& options) {
   if (!study.root) return 0;  // an MPI rank > 0: rank 0 reports
   if (!study.complete) return reportShard(options.shard_index, options.shard_count, study.out);
   std::cout << study.json << "\n";
-  if (study.comparisons == 1)
+  if (study.units == 1)
     std::cerr << "rhomp: results are in " << study.out << "/ (claims.md, claims.json, reactive/, rho/)\n";
   else
-    std::cerr << "rhomp: results are in " << study.out << "/ (claims.md, claims.json: the overview of " << study.comparisons
+    std::cerr << "rhomp: results are in " << study.out << "/ (claims.md, claims.json: the overview of " << study.units
               << " comparisons, each in its folder)\n";
   return 0;
 }
@@ -65,10 +65,10 @@ int runValidateSoak(const validation::SoakOptions& options) {
   if (!study.root) return 0;  // an MPI rank > 0: rank 0 reports
   if (!study.complete) return reportShard(options.shard_index, options.shard_count, study.out);
   std::cout << study.json << "\n";
-  if (study.seeds == 1)
+  if (study.units == 1)
     std::cerr << "rhomp: results are in " << study.out << "/ (minutes.csv, reaches.csv, summary.json, summary.md)\n";
   else
-    std::cerr << "rhomp: results are in " << study.out << "/ (summary.json, summary.md: the overview of " << study.seeds
+    std::cerr << "rhomp: results are in " << study.out << "/ (summary.json, summary.md: the overview of " << study.units
               << " seeds, each in seed-<seed>/)\n";
   return 0;
 }

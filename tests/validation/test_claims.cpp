@@ -102,19 +102,25 @@ TEST(ClaimsValidation, BadInputIsAClearError) {
   EXPECT_NE(err.find("reach-iiwa.yaml"), std::string::npos) << err;
 }
 
+/// A study of the first `duration` s of candy-obstacle.yaml with `seeds` seeds of its tracker.
+validation::ClaimsOptions seedStudy(int seeds, double duration, const std::string& out) {
+  validation::ClaimsOptions options;
+  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
+  options.duration = duration;
+  options.seeds = seeds;
+  options.out = out;
+  return options;
+}
+
 // A study of several comparisons: a folder each, the same as that comparison alone, and their
 // overview counting every row of every table.
 TEST(ClaimsValidation, SeveralSeedsHaveAFolderEachAndAnOverview) {
   const test::TempFile folder("unused", "");
-  validation::ClaimsOptions options;
-  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
-  options.duration = 0.5;
-  options.seeds = 2;
-  options.out = folder.dir() + "/study";
+  validation::ClaimsOptions options = seedStudy(2, 0.5, folder.dir() + "/study");
   std::ostringstream progress;
   const validation::ClaimsStudy study = validation::runClaimsStudy(options, progress);
   EXPECT_TRUE(study.root);
-  EXPECT_EQ(study.comparisons, 2);
+  EXPECT_EQ(study.units, 2);
   const nlohmann::json overview = nlohmann::json::parse(study.json);
   EXPECT_EQ(overview, nlohmann::json::parse(test::readFile(options.out + "/claims.json")));
   EXPECT_EQ(overview["study"], "claims");
@@ -179,11 +185,7 @@ TEST(ClaimsValidation, DisturbancesArePairedByTheirDetectionNotTheirOrder) {
 // of the study run at once; merge names what is missing and refuses another study.
 TEST(ClaimsValidation, ShardsMergeAndAResumedStudyKeepsItsComparisons) {
   const test::TempFile folder("unused", "");
-  validation::ClaimsOptions options;
-  options.scenarios = {test::sourcePath("models/scenarios/candy-obstacle.yaml")};
-  options.duration = 0.25;
-  options.seeds = 3;
-  options.out = folder.dir() + "/whole";
+  validation::ClaimsOptions options = seedStudy(3, 0.25, folder.dir() + "/whole");
   std::ostringstream progress;
   const nlohmann::json whole = nlohmann::json::parse(validation::runClaimsStudy(options, progress).json);
   const auto comparisons = [](const nlohmann::json& overview) {  // without the measured times

@@ -90,7 +90,7 @@ TEST(SoakValidation, SeveralSeedsHaveAFolderEachTheSameAsAloneAndTheirTotals) {
   std::ostringstream progress;
   validation::SoakOptions options = soakOptions("candy.yaml", 4.0, 5, out, 2);
   const validation::SoakStudy study = validation::runSoakStudy(options, progress);
-  EXPECT_EQ(study.seeds, 2);
+  EXPECT_EQ(study.units, 2);
   const nlohmann::json overview = nlohmann::json::parse(study.json);
   EXPECT_EQ(overview, nlohmann::json::parse(std::ifstream(out + "/summary.json")));
   EXPECT_EQ(overview["seeds"], nlohmann::json::array({5, 6}));

@@ -381,7 +381,6 @@ ClaimsResult runClaims(const std::string& scenario_file, int seed_offset, const 
 
 ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress) {
   options.validate();
-  const StudyWorld& world = studyWorld();
   // Every rank loads every scenario: the same input errors everywhere, and the folders' names.
   std::vector<std::string> names;
   std::vector<unsigned> seeds;  // each scenario's own
@@ -412,37 +411,17 @@ ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress)
                 : !options.out.empty() ? options.out
                 : folders.single       ? "results/" + names.front() + "/claims"
                                        : "results/claims" + (options.shard_count > 1 ? shard : std::string());
-  ClaimsStudy study;
-  study.root = world.root();
-  study.comparisons = static_cast<int>(folders.unit_folders.size());
-  study.out = folders.out;
-  const std::vector<int> todo = openFolderStudy(folders, progress);
-  const WorkDistribution distribution = runFolderUnits(
-      world, folders, todo,
+  return runFolderStudy(
+      folders,
       [&](int unit, const std::string& folder) {
         runClaims(options.scenarios[static_cast<std::size_t>(unit / options.seeds)], unit % options.seeds, options, folder, progress);
       },
-      [&](int unit, int rank) {
-        if (world.ranks > 1) progress << "claims: " << folders.unit_folders[static_cast<std::size_t>(unit)] << " done (rank " << rank << ")\n";
-      });
-  if (!world.root()) return study;
-  if (folders.single) {
-    study.json = readClaimsJson(study.out).dump(2);
-  } else if (options.shard_count > 1) {  // the overview needs every comparison: rhomp validate merge
-    study.complete = false;
-  } else {
-    study.json = writeOverview(folders, &distribution, world.ranks);
-  }
-  return study;
+      "claims.json", writeOverview, progress);
 }
 
 ClaimsStudy mergeClaimsShards(const std::vector<std::string>& folders, const std::string& out) {
   const FolderStudy merged = mergeFolderStudies(folders, out, "claims");
-  ClaimsStudy study;
-  study.out = out;
-  study.comparisons = static_cast<int>(merged.unit_folders.size());
-  study.json = writeOverview(merged, nullptr, 0);
-  return study;
+  return {out, true, static_cast<int>(merged.unit_folders.size()), true, writeOverview(merged, nullptr, 0)};
 }
 
 std::string claimsJson(const ClaimsResult& c) {

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "claims/claims_options.hpp"
+#include "distributed/folder_units.hpp"
 #include "run/closed_loop_run.hpp"
 
 namespace rhomp::validation {
@@ -67,14 +68,9 @@ constexpr double kPlaceTolerance = 0.02;  ///< [m] task success: the cup within 
 ClaimsResult runClaims(const std::string& scenario_file, int seed_offset, const ClaimsOptions& options, const std::string& out,
                        std::ostream& progress);
 
-/// What `rhomp validate claims` did.
-struct ClaimsStudy {
-  std::string out;
-  bool root = true;     ///< false on MPI ranks > 0 (rank 0 reports)
-  int comparisons = 0;  ///< 1 (without --shard, --resume): `out` is that comparison's folder
-  bool complete = true; ///< false for a shard (--shard K/N, N > 1): its comparisons, no overview
-  std::string json;     ///< `out`/claims.json's content (rank 0, complete)
-};
+/// What `rhomp validate claims` did: units are its comparisons; one (without --shard, --resume):
+/// `out` is that comparison's folder, `json` its claims.json.
+using ClaimsStudy = FolderStudyReport;
 
 /// Every comparison of `options` (scenarios x seeds), dealt to the study's processes; with
 /// several, their overview. InputError for a scenario that cannot be loaded, two scenarios of

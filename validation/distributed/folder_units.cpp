@@ -157,6 +157,33 @@ WorkDistribution runFolderUnits(const StudyWorld& world, const FolderStudy& stud
       });
 }
 
+FolderStudyReport runFolderStudy(const FolderStudy& study, const std::function<void(int, const std::string&)>& solveInto,
+                                 const std::string& single_json,
+                                 const std::function<std::string(const FolderStudy&, const WorkDistribution*, int)>& overview,
+                                 std::ostream& progress) {
+  const StudyWorld& world = studyWorld();
+  FolderStudyReport report;
+  report.out = study.out;
+  report.root = world.root();
+  report.units = static_cast<int>(study.unit_folders.size());
+  const std::vector<int> todo = openFolderStudy(study, progress);
+  const WorkDistribution distribution = runFolderUnits(world, study, todo, solveInto, [&](int unit, int rank) {
+    if (world.ranks > 1) progress << study.kind << ": " << study.unit_folders[static_cast<std::size_t>(unit)] << " done (rank " << rank << ")\n";
+  });
+  if (!world.root()) return report;
+  if (study.single) {
+    std::ifstream in(study.out + "/" + single_json);
+    report.json.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    while (!report.json.empty() && report.json.back() == '\n') report.json.pop_back();
+    if (!in || report.json.empty()) throw std::runtime_error(study.kind + ": '" + study.out + "/" + single_json + "' was not written");
+  } else if (study.shard_count > 1) {  // the overview needs every unit: rhomp validate merge
+    report.complete = false;
+  } else {
+    report.json = overview(study, &distribution, world.ranks);
+  }
+  return report;
+}
+
 int folderUnitRank(const std::string& folder) {
   std::ifstream in(folder + "/unit.json");
   const Json unit = Json::parse(in, nullptr, false);

@@ -42,6 +42,23 @@ WorkDistribution runFolderUnits(const StudyWorld& world, const FolderStudy& stud
                                 const std::function<void(int unit, const std::string& folder)>& solveInto,
                                 const std::function<void(int unit, int rank)>& done);
 
+/// What a folder study did (on rank 0).
+struct FolderStudyReport {
+  std::string out;
+  bool root = true;      ///< false on MPI ranks > 0 (rank 0 reports)
+  int units = 0;         ///< of the whole study
+  bool complete = true;  ///< false for a shard (--shard K/N, N > 1): its units, no overview
+  std::string json;      ///< rank 0, complete: the single unit's `single_json` file, or the overview
+};
+
+/// A whole folder study: opened (openFolderStudy), its units solved (runFolderUnits, a progress
+/// line per unit under MPI), and on rank 0 reported: a single unit's file `single_json`, nothing
+/// for a shard, else `overview(study, &distribution, ranks)`, which writes the study's overview.
+FolderStudyReport runFolderStudy(const FolderStudy& study, const std::function<void(int unit, const std::string& folder)>& solveInto,
+                                 const std::string& single_json,
+                                 const std::function<std::string(const FolderStudy&, const WorkDistribution*, int ranks)>& overview,
+                                 std::ostream& progress);
+
 /// The rank that ran the unit in `folder` (its unit.json; -1 where it has none).
 int folderUnitRank(const std::string& folder);
 

@@ -481,7 +481,6 @@ SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
   if (options.shard_count < 1 || options.shard_index < 0 || options.shard_index >= options.shard_count)
     throw InputError("--shard K/N needs N >= 1 and 0 <= K < N (got " + std::to_string(options.shard_index) + "/" +
                      std::to_string(options.shard_count) + ")");
-  const StudyWorld& world = studyWorld();
   const std::string name = soakScenario(options).name;  // on every rank: the same input errors everywhere
   FolderStudy folders;
   folders.kind = "soak";
@@ -501,41 +500,20 @@ SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
                     : "results/" + name + "/soak" +
                           (options.shard_count > 1 ? "-shard-" + std::to_string(options.shard_index) + "-of-" + std::to_string(options.shard_count)
                                                    : std::string());
-  SoakStudy study;
-  study.root = world.root();
-  study.seeds = options.seeds;
-  study.out = folders.out;
-  const std::vector<int> todo = openFolderStudy(folders, progress);
-  const WorkDistribution distribution = runFolderUnits(
-      world, folders, todo,
+  return runFolderStudy(
+      folders,
       [&](int unit, const std::string& folder) {
         SoakOptions one = options;
         one.seed = options.seed + static_cast<unsigned>(unit);
         one.out = folder;
         runSoak(one, progress);
       },
-      [&](int unit, int rank) {
-        if (world.ranks > 1) progress << "soak: " << folders.unit_folders[static_cast<std::size_t>(unit)] << " done (rank " << rank << ")\n";
-      });
-  if (!world.root()) return study;
-  if (folders.single) {
-    std::ifstream in(study.out + "/summary.json");
-    study.json = std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  } else if (options.shard_count > 1) {  // the overview needs every seed: rhomp validate merge
-    study.complete = false;
-  } else {
-    study.json = writeOverview(folders, &distribution, world.ranks);
-  }
-  return study;
+      "summary.json", writeOverview, progress);
 }
 
 SoakStudy mergeSoakShards(const std::vector<std::string>& folders, const std::string& out) {
   const FolderStudy merged = mergeFolderStudies(folders, out, "soak");
-  SoakStudy study;
-  study.out = out;
-  study.seeds = static_cast<int>(merged.unit_folders.size());
-  study.json = writeOverview(merged, nullptr, 0);
-  return study;
+  return {out, true, static_cast<int>(merged.unit_folders.size()), true, writeOverview(merged, nullptr, 0)};
 }
 
 }  // namespace rhomp::validation

@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "distributed/folder_units.hpp"
+
 namespace rhomp::validation {
 
 struct SoakOptions {
@@ -93,14 +95,9 @@ struct SoakResult {
 /// step. Under MPI the EKS gets this rank's share of the cores (threadsPerRank).
 SoakResult runSoak(const SoakOptions& options, std::ostream& progress);
 
-/// What `rhomp validate soak` did.
-struct SoakStudy {
-  std::string out;
-  bool root = true;  ///< false on MPI ranks > 0 (rank 0 reports)
-  int seeds = 1;     ///< 1 (without --shard, --resume): `out` is that soak's folder
-  bool complete = true;  ///< false for a shard (--shard K/N, N > 1): its seeds, no overview
-  std::string json;  ///< `out`/summary.json's content (rank 0, complete)
-};
+/// What `rhomp validate soak` did: units are its seeds; one (without --shard, --resume): `out`
+/// is that soak's folder, `json` its summary.json.
+using SoakStudy = FolderStudyReport;
 
 /// The soaks of every seed of `options`, dealt to the study's processes; with several seeds,
 /// their overview (summary.json, summary.md: the totals, the worst figures and a row per seed
