@@ -61,7 +61,7 @@ rhomp_set_warnings(rhomp_horizon)
 
 add_library(rhomp_scenario scenario/yaml_reader.cpp scenario/scene_file.cpp scenario/scenario.cpp scenario/scenario_robot.cpp
             scenario/scenario_human.cpp scenario/scenario_parameters.cpp scenario/scenario_optimizer.cpp scenario/scenario_motion.cpp
-            scenario/hand_sensor.cpp)
+            scenario/hand_sensor.cpp scenario/scenario_keys.cpp)
 target_link_libraries(rhomp_scenario PUBLIC rhomp_predict rhomp_risk rhomp_robot rhomp_plant rhomp_eks rhomp_optimize rhomp_horizon yaml-cpp)
 rhomp_set_warnings(rhomp_scenario)
 
@@ -110,7 +110,7 @@ target_link_libraries(rhomp_command_line PUBLIC rhomp_common ${RHOMP_STUDIES} PR
 target_compile_definitions(rhomp_command_line PRIVATE RHOMP_VERSION="${PROJECT_VERSION}")
 rhomp_set_warnings(rhomp_command_line)
 
-add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp app/validate_commands.cpp)
+add_executable(rhomp app/main.cpp app/robot_commands.cpp app/run_command.cpp app/view_command.cpp app/keys_command.cpp app/validate_commands.cpp)
 # Open MPI the first library the executable needs: Ipopt's sequential MUMPS (libdmumps_seq,
 # libmumps_common_seq) exports stub MPI functions (MPI_Comm_rank always 0, ...), and the first
 # library of the lookup order provides MPI_* (validation/distributed checks it at MPI_Init).

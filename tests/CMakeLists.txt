@@ -136,10 +136,11 @@ endif()
 # (and the check itself on a made-up tree with arrows up and within a layer).
 add_test(NAME Layers.IncludesPointDown COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py ${PROJECT_SOURCE_DIR})
 add_test(NAME Layers.TheCheckFindsWrongArrows COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py --self-test)
-# The scenario and scene format references against the keys the reader accepts
+# The scenario format's key reference against the reader's tables (`rhomp keys`), and the
+# examples' keys against them
 add_test(NAME ScenarioReference.NamesEveryKeyTheReaderAccepts
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py ${PROJECT_SOURCE_DIR})
-add_test(NAME ScenarioReference.TheCheckFindsUndocumentedAndUnknownKeys
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py ${PROJECT_SOURCE_DIR} $<TARGET_FILE:rhomp>)
+add_test(NAME ScenarioReference.TheCheckFindsAStaleReferenceAndUnknownKeys
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario/check_key_reference.py --self-test)
 
 # Studies on a cluster (README "Running studies on a cluster"): the job-array script's shards merged,

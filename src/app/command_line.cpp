@@ -82,6 +82,9 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   CLI::App* view_command = app.add_subcommand("view", "(Re)write DIR/view.html, the run's 3D replay page (one self-contained file)");
   view_command->add_option("dir", line.view.dir, "Run folder (run.csv, summary.json) of rhomp run")->required();
 
+  CLI::App* keys_command = app.add_subcommand(
+      "keys", "The scenario format's keys, a Markdown table per section (the reader's own tables; models/scenarios/README.md)");
+
   CLI::App* validate_command = app.add_subcommand("validate", "Validation studies; results under results/<scenario name>/");
   validate_command->require_subcommand(1);
   CLI::App* eks_ipopt_command =
@@ -233,6 +236,7 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   using Command = CommandLine::Command;
   if (*inspect_command) line.command = Command::Inspect;
   if (*fk_command) line.command = Command::Fk;
+  if (*keys_command) line.command = Command::Keys;
   if (*run_command) line.command = Command::Run;
   if (*view_command) line.command = Command::View;
   if (*eks_ipopt_command) line.command = Command::ValidateEksIpopt;

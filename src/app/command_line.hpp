@@ -11,7 +11,7 @@
 namespace rhomp::app {
 
 struct CommandLine {
-  enum class Command { None, Inspect, Fk, Run, View, ValidateEksIpopt, ValidateReaction, ValidateClaims, ValidateStiffness, ValidateSoak, ValidateMerge };
+  enum class Command { None, Inspect, Fk, Run, View, Keys, ValidateEksIpopt, ValidateReaction, ValidateClaims, ValidateStiffness, ValidateSoak, ValidateMerge };
   Command command = Command::None;
   /// >= 0: the parse ended the process (help or the version printed: 0, a parse error: 2).
   int exit_code = -1;

@@ -78,6 +78,8 @@ struct MergeOptions {
 int runValidateMerge(const MergeOptions& options);
 int runScenario(const RunOptions& options);
 int runView(const ViewOptions& options);
+/// `rhomp keys`: prints the scenario format's key reference (Markdown).
+int runKeys();
 int runFk(const FkOptions& options);
 
 }  // namespace rhomp::app

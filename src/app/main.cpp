@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
       case Command::Fk: return rhomp::app::runFk(line.fk);
       case Command::Run: return rhomp::app::runScenario(line.run);
       case Command::View: return rhomp::app::runView(line.view);
+      case Command::Keys: return rhomp::app::runKeys();
       case Command::ValidateEksIpopt: return rhomp::app::runValidateEksIpopt(line.eks_ipopt);
       case Command::ValidateReaction: return rhomp::app::runValidateReaction(line.reaction);
       case Command::ValidateClaims: return rhomp::app::runValidateClaims(line.claims);

@@ -1,5 +1,8 @@
 #include "scenario/scenario.hpp"
 
+#include <cctype>
+#include <stdexcept>
+
 #include "scenario/scenario_builder.hpp"
 
 namespace rhomp::scenario {
@@ -28,8 +31,7 @@ namespace detail {
 void Builder::build() {
   s_.warnings = r_.warnings();
   const YAML::Node& root = r_.root();
-  r_.expectMap(root, "", {"name", "include", "robot", "scene", "objects", "human_hand", "collision", "graspables",
-                          "target", "parameters", "mps", "replace_mps", "skills", "root", "reactions", "optimizer"});
+  r_.expectMap(root, "", keyNames("(top level)"));
   s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
   readRobot(root["robot"]);
   readObjects(root);
@@ -51,13 +53,31 @@ void Builder::build() {
 }
 
 void Builder::readNumbers(const YAML::Node& n, const std::string& k, std::initializer_list<NumberField> fields) {
+  // The section's table: the key path without list indexes (replace_mps[] are MPs).
+  std::string path;
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    path += k[i];
+    if (k[i] == '[')
+      while (i + 1 < k.size() && std::isdigit(static_cast<unsigned char>(k[i + 1]))) ++i;
+  }
+  if (path.rfind("replace_mps[]", 0) == 0) path.replace(0, 13, "mps[]");
+  const KeySection& section = keySection(path.empty() ? "(top level)" : path);
   for (const NumberField& f : fields) {
+    const auto info = std::find_if(section.keys.begin(), section.keys.end(), [&](const KeyInfo& i) { return i.key == f.name; });
+    if (info == section.keys.end() || info->type != "number")
+      throw std::logic_error("scenario keys: '" + path + "." + f.name + "' is not a number of its table");
     if (!r_.has(n, f.name)) continue;
     const YAML::Node v = n[f.name];
     const std::string where = k + "." + f.name;
-    *f.value = f.admits == Admits::Positive      ? r_.positive(v, where)
-               : f.admits == Admits::NonNegative ? r_.nonNegative(v, where)
-                                                 : r_.number(v, where);
+    if (info->range.rfind(">= 0", 0) == 0)
+      *f.value = r_.nonNegative(v, where);
+    else if (info->range.rfind("> 0", 0) == 0)
+      *f.value = r_.positive(v, where);
+    else if (info->range.rfind("any", 0) == 0)
+      *f.value = r_.number(v, where);
+    else
+      throw std::logic_error("scenario keys: '" + path + "." + f.name + "' has the range '" + std::string(info->range) +
+                             "', not > 0, >= 0 or any");
   }
 }
 

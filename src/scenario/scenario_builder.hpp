@@ -20,6 +20,7 @@
 #include "scenario/hand_sensor.hpp"
 #include "scenario/scene_file.hpp"
 #include "scenario/scenario.hpp"
+#include "scenario/scenario_keys.hpp"
 #include "scenario/yaml_reader.hpp"
 
 namespace rhomp::scenario::detail {
@@ -37,12 +38,12 @@ class Builder {
  private:
   /// One number of a section: its key, the field it sets where the file gives it (the field's
   /// default stays otherwise) and the values it admits.
-  enum class Admits { AnyNumber, NonNegative, Positive };
   struct NumberField {
     const char* name;
     double* value;
-    Admits admits;
   };
+  /// The plain numbers of the map `n` at key path `k`, each checked against its range in the
+  /// section's key table (scenario_keys.hpp: "> 0", ">= 0" or "any").
   void readNumbers(const YAML::Node& n, const std::string& k, std::initializer_list<NumberField> fields);
 
   // ---- robot ----------------------------------------------------------------------------------

@@ -7,12 +7,12 @@ namespace rhomp::scenario::detail {
 
 void Builder::readHand(const YAML::Node& node) {
   const std::string key = "human_hand";
-  r_.expectMap(node, key, {"name", "radius", "waypoints", "csv", "noise", "dropouts", "seed", "risk_objects"});
+  r_.expectMap(node, key, keyNames("human_hand"));
   r_.setEnclosing(node);
   HandDisturbance& hand = s_.hand;
   hand.present = true;
   const std::string name = r_.has(node, "name") ? r_.string(node["name"], key + ".name") : std::string("human_hand");
-  readNumbers(node, key, {{"radius", &hand.radius, Admits::Positive}, {"noise", &hand.noise, Admits::NonNegative}});
+  readNumbers(node, key, {{"radius", &hand.radius}, {"noise", &hand.noise}});
   if (r_.has(node, "seed")) hand.seed = static_cast<unsigned>(r_.integer(node["seed"], key + ".seed"));
   if (r_.has(node, "waypoints") == r_.has(node, "csv"))
     r_.fail(node, key, "give either waypoints or csv (a file of t,x,y,z rows)");
@@ -20,7 +20,7 @@ void Builder::readHand(const YAML::Node& node) {
     const YAML::Node waypoints = r_.sequence(node["waypoints"], key + ".waypoints");
     for (std::size_t i = 0; i < waypoints.size(); ++i) {
       const std::string item = key + ".waypoints[" + std::to_string(i) + "]";
-      r_.expectMap(waypoints[i], item, {"t", "position"});
+      r_.expectMap(waypoints[i], item, keyNames("human_hand.waypoints[]"));
       r_.setEnclosing(waypoints[i]);
       hand.times.push_back(r_.nonNegative(waypoints[i]["t"], item + ".t"));
       hand.positions.push_back(r_.vector3(waypoints[i]["position"], item + ".position"));

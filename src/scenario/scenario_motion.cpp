@@ -27,7 +27,7 @@ std::shared_ptr<const motion::TaskMap> Builder::task(const YAML::Node& mp, const
   r_.setEnclosing(t);
   const std::string type = r_.string(t["type"], k + ".type");
   if (type == "position") {
-    r_.expectMap(t, k, {"type", "link", "point", "reference"});
+    r_.expectMap(t, k, keyNames("mps[].task (type: position)"));
     const int moved = link(t["link"], k + ".link");
     const FrameRef reference = r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{};
     if (reference.kind == FrameRef::Kind::Link && reference.index == moved)
@@ -36,7 +36,7 @@ std::shared_ptr<const motion::TaskMap> Builder::task(const YAML::Node& mp, const
                                                      reference, r_.vector3(mp["goal"], key + ".goal"));
   }
   if (type == "orientation") {
-    r_.expectMap(t, k, {"type", "link", "reference"});
+    r_.expectMap(t, k, keyNames("mps[].task (type: orientation)"));
     // The goal is the named frame's orientation R_F; the link's is R_F R_LF^T (R_LF: the frame in its link).
     const Eigen::Matrix3d goal = poseFromXyzRpy(Eigen::Vector3d::Zero(), r_.vector3(mp["goal"], key + ".goal")).linear() *
                                  namedFrame(r_.string(t["link"], k + ".link")).rotation.transpose();
@@ -44,7 +44,7 @@ std::shared_ptr<const motion::TaskMap> Builder::task(const YAML::Node& mp, const
         link(t["link"], k + ".link"), r_.has(t, "reference") ? frame(t["reference"], k + ".reference") : FrameRef{}, goal);
   }
   if (type == "joints") {
-    r_.expectMap(t, k, {"type", "joints"});
+    r_.expectMap(t, k, keyNames("mps[].task (type: joints)"));
     std::vector<int> joints = jointList(t["joints"], k + ".joints");
     std::vector<bool> wrapped;  // continuous joints: the error is taken modulo 2 pi
     for (const int joint : joints)
@@ -55,7 +55,7 @@ std::shared_ptr<const motion::TaskMap> Builder::task(const YAML::Node& mp, const
     return std::make_shared<motion::JointTaskMap>(std::move(joints), goal, std::move(wrapped));
   }
   if (type == "gaze") {
-    r_.expectMap(t, k, {"type", "link", "axis", "target"});
+    r_.expectMap(t, k, keyNames("mps[].task (type: gaze)"));
     const NamedFrame eye = namedFrame(r_.string(t["link"], k + ".link"));
     if (!eye.point.isZero())
       r_.fail(t["link"], k + ".link", "a gaze turns an axis through the link's origin; this frame has a point");
@@ -66,7 +66,7 @@ std::shared_ptr<const motion::TaskMap> Builder::task(const YAML::Node& mp, const
                                                  r_.has(mp, "goal") ? r_.vector3(mp["goal"], key + ".goal") : Eigen::Vector3d::Zero());
   }
   if (type == "attachment") {
-    r_.expectMap(t, k, {"type", "object"});
+    r_.expectMap(t, k, keyNames("mps[].task (type: attachment)"));
     const std::string object = r_.string(t["object"], k + ".object");
     const int index = objectIndex(object);
     if (index < 0) r_.fail(t["object"], k + ".object", "unknown object '" + object + "'");
@@ -98,7 +98,7 @@ std::vector<ConditionClause> Builder::conditions(const YAML::Node& node, const s
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string item = key + "[" + std::to_string(i) + "]";
     const YAML::Node c = list[i];
-    r_.expectMap(c, item, {"object", "grasped", "inside", "outside", "softness"});
+    r_.expectMap(c, item, keyNames("mps[].responsibility[]"));
     r_.setEnclosing(c);
     const std::string object = r_.string(c["object"], item + ".object");
     ConditionClause clause;
@@ -113,7 +113,7 @@ std::vector<ConditionClause> Builder::conditions(const YAML::Node& node, const s
       const bool inside = r_.has(c, "inside");
       const YAML::Node box = c[inside ? "inside" : "outside"];
       const std::string k = item + (inside ? ".inside" : ".outside");
-      r_.expectMap(box, k, {"min", "max"});
+      r_.expectMap(box, k, keyNames("box"));
       r_.setEnclosing(box);
       clause.kind = inside ? ConditionClause::Kind::Inside : ConditionClause::Kind::Outside;
       clause.min = r_.vector3(box["min"], k + ".min");
@@ -138,7 +138,7 @@ void Builder::readMotion(const YAML::Node& root) {
   const YAML::Node replace = r_.sequence(root["replace_mps"], "replace_mps", true);
   for (std::size_t i = 0; i < replace.size(); ++i) {
     const std::string key = "replace_mps[" + std::to_string(i) + "]";
-    r_.expectMap(replace[i], key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
+    r_.expectMap(replace[i], key, keyNames("mps[]"));
     const std::string name = r_.string(replace[i]["name"], key + ".name");
     if (std::none_of(mps.begin(), mps.end(), [&](const YAML::Node& mp) { return nameOf(mp) == name; }))
       r_.fail(replace[i]["name"], key + ".name", "no MP '" + name + "' to replace");
@@ -152,7 +152,7 @@ void Builder::readMotion(const YAML::Node& root) {
     const auto& [mp, key] = replacement != replacements.end()
                                 ? replacement->second
                                 : std::make_pair(YAML::Node(mps[i]), "mps[" + std::to_string(i) + "]");
-    r_.expectMap(mp, key, {"name", "task", "goal", "gain", "tracking_gain", "distance_scale", "responsibility"});
+    r_.expectMap(mp, key, keyNames("mps[]"));
     r_.setEnclosing(mp);
     motion::MovementPrimitive primitive;
     primitive.name = r_.string(mp["name"], key + ".name");
@@ -160,16 +160,16 @@ void Builder::readMotion(const YAML::Node& root) {
       r_.fail(mp["name"], key + ".name", "'" + primitive.name + "' is defined twice");
     primitive.task = task(mp, key);
     r_.setEnclosing(mp);
-    readNumbers(mp, key, {{"gain", &primitive.gain, Admits::Positive},
-                          {"tracking_gain", &primitive.tracking_gain, Admits::Positive},
-                          {"distance_scale", &primitive.distance_scale, Admits::Positive}});
+    readNumbers(mp, key, {{"gain", &primitive.gain},
+                          {"tracking_gain", &primitive.tracking_gain},
+                          {"distance_scale", &primitive.distance_scale}});
     primitive.responsibility = conditions(mp["responsibility"], key + ".responsibility");
     mp_list.push_back(std::move(primitive));
   }
   std::vector<motion::Skill> skill_list;
   for (std::size_t i = 0; i < skills.size(); ++i) {
     const std::string key = "skills[" + std::to_string(i) + "]";
-    r_.expectMap(skills[i], key, {"name", "goal", "responsibility", "children"});
+    r_.expectMap(skills[i], key, keyNames("skills[]"));
     r_.setEnclosing(skills[i]);
     motion::Skill skill;
     skill.name = r_.string(skills[i]["name"], key + ".name");
@@ -194,8 +194,7 @@ void Builder::readMotion(const YAML::Node& root) {
     const int first = static_cast<int>(neurons.size());
     for (std::size_t c = 0; c < children.size(); ++c) {
       const std::string item = key + ".children[" + std::to_string(c) + "]";
-      r_.expectMap(children[c], item, {"node", "excitation", "inhibition", "goal_distance", "responsibility",
-                                       "prediction_error", "risk"});
+      r_.expectMap(children[c], item, keyNames("skills[].children[]"));
       r_.setEnclosing(children[c]);
       motion::Neuron neuron;
       neuron.parent = static_cast<int>(i);
@@ -257,7 +256,7 @@ std::set<std::string> Builder::allNodeNames(const std::map<std::string, NodeRef>
 void Builder::readTargetAndReactions(const YAML::Node& root) {
   if (r_.has(root, "target")) {
     const YAML::Node t = root["target"];
-    r_.expectMap(t, "target", {"object", "position"});
+    r_.expectMap(t, "target", keyNames("target"));
     r_.setEnclosing(t);
     PlaceTarget target;
     const std::string object = r_.string(t["object"], "target.object");

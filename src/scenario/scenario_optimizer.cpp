@@ -10,30 +10,29 @@ void Builder::readOptimizer(const YAML::Node& root) {
   o.joint_limits = joint_limits_;
   const std::string key = "optimizer";
   const YAML::Node node = r_.has(root, "optimizer") ? root["optimizer"] : YAML::Node(YAML::NodeType::Map);
-  r_.expectMap(node, key, {"precision", "similarity", "eks", "transition_derivative"});
+  r_.expectMap(node, key, keyNames("optimizer"));
   r_.setEnclosing(node);
   if (r_.has(node, "precision")) {
     const YAML::Node n = node["precision"];
     const std::string k = key + ".precision";
-    r_.expectMap(n, k, {"transition_q", "transition_a", "task_start", "task_end", "prior_start", "prior_end", "start_clamp",
-                        "collision", "joint_limit"});
+    r_.expectMap(n, k, keyNames("optimizer.precision"));
     r_.setEnclosing(n);
     optimize::PrecisionSchedule& p = o.precision;
-    readNumbers(n, k, {{"transition_q", &p.transition_q, Admits::Positive}, {"transition_a", &p.transition_a, Admits::Positive},
-                       {"task_start", &p.task_start, Admits::Positive},     {"task_end", &p.task_end, Admits::Positive},
-                       {"prior_start", &p.prior_start, Admits::Positive},   {"prior_end", &p.prior_end, Admits::Positive},
-                       {"start_clamp", &p.start_clamp, Admits::Positive},   {"collision", &p.collision, Admits::Positive},
-                       {"joint_limit", &p.joint_limit, Admits::Positive}});
+    readNumbers(n, k, {{"transition_q", &p.transition_q}, {"transition_a", &p.transition_a},
+                       {"task_start", &p.task_start},     {"task_end", &p.task_end},
+                       {"prior_start", &p.prior_start},   {"prior_end", &p.prior_end},
+                       {"start_clamp", &p.start_clamp},   {"collision", &p.collision},
+                       {"joint_limit", &p.joint_limit}});
   }
   if (r_.has(node, "similarity")) {
     const YAML::Node n = node["similarity"];
     const std::string k = key + ".similarity";
-    r_.expectMap(n, k, {"frames", "joints"});
+    r_.expectMap(n, k, keyNames("optimizer.similarity"));
     r_.setEnclosing(n);
     const YAML::Node frames = r_.sequence(n["frames"], k + ".frames", true);
     for (std::size_t i = 0; i < frames.size(); ++i) {
       const std::string fk = k + ".frames[" + std::to_string(i) + "]";
-      r_.expectMap(frames[i], fk, {"link", "point"});
+      r_.expectMap(frames[i], fk, keyNames("optimizer.similarity.frames[]"));
       const std::string link = linkName(r_.string(frames[i]["link"], fk + ".link"));
       const int index = s_.robot->description().findLink(link);
       if (index < 0) r_.fail(frames[i]["link"], fk + ".link", "unknown link '" + link + "'");
@@ -60,18 +59,17 @@ void Builder::readOptimizer(const YAML::Node& root) {
   if (r_.has(node, "eks")) {
     const YAML::Node n = node["eks"];
     const std::string k = key + ".eks";
-    r_.expectMap(n, k, {"max_sweeps", "initial_damping", "step_tolerance", "relative_decrease_tolerance", "progress_tolerance",
-                        "relinearization_tolerance", "threads", "transition_curvature", "cost_curvature", "rollout"});
+    r_.expectMap(n, k, keyNames("optimizer.eks"));
     r_.setEnclosing(n);
     if (r_.has(n, "max_sweeps")) {
       o.eks.max_sweeps = r_.integer(n["max_sweeps"], k + ".max_sweeps");
       if (o.eks.max_sweeps <= 0) r_.fail(n["max_sweeps"], k + ".max_sweeps", "must be positive");
     }
-    readNumbers(n, k, {{"initial_damping", &o.eks.initial_damping, Admits::NonNegative},
-                       {"step_tolerance", &o.eks.step_tolerance, Admits::Positive},
-                       {"relative_decrease_tolerance", &o.eks.relative_decrease_tolerance, Admits::Positive},
-                       {"progress_tolerance", &o.eks.progress_tolerance, Admits::NonNegative},
-                       {"relinearization_tolerance", &o.eks.relinearization_tolerance, Admits::NonNegative}});
+    readNumbers(n, k, {{"initial_damping", &o.eks.initial_damping},
+                       {"step_tolerance", &o.eks.step_tolerance},
+                       {"relative_decrease_tolerance", &o.eks.relative_decrease_tolerance},
+                       {"progress_tolerance", &o.eks.progress_tolerance},
+                       {"relinearization_tolerance", &o.eks.relinearization_tolerance}});
     if (r_.has(n, "transition_curvature"))
       o.eks.transition_curvature = r_.boolean(n["transition_curvature"], k + ".transition_curvature");
     if (r_.has(n, "cost_curvature")) o.eks.cost_curvature = r_.boolean(n["cost_curvature"], k + ".cost_curvature");

@@ -8,10 +8,9 @@ namespace rhomp::scenario::detail {
 void Builder::readParameters(const YAML::Node& node) {
   if (!r_.has(r_.root(), "parameters")) return;
   const std::string key = "parameters";
-  r_.expectMap(node, key, {"dt", "duration", "block_steps", "horizon_steps", "integrator", "rmrc", "neuron", "risk",
-                           "tracker", "joint_limits", "disturbance", "receding_horizon", "plant"});
+  r_.expectMap(node, key, keyNames("parameters"));
   r_.setEnclosing(node);
-  readNumbers(node, key, {{"dt", &s_.dt, Admits::Positive}, {"duration", &s_.duration, Admits::Positive}});
+  readNumbers(node, key, {{"dt", &s_.dt}, {"duration", &s_.duration}});
   if (s_.duration < s_.dt)
     r_.fail(node, key + ".duration",
             "shorter than one control step (dt = " + std::to_string(s_.dt) + " s): the run would be empty");
@@ -25,7 +24,7 @@ void Builder::readParameters(const YAML::Node& node) {
   if (r_.has(node, "integrator")) {
     const YAML::Node n = node["integrator"];
     const std::string k = key + ".integrator";
-    r_.expectMap(n, k, {"method", "relative_tolerance", "absolute_tolerance", "step", "max_steps"});
+    r_.expectMap(n, k, keyNames("parameters.integrator"));
     r_.setEnclosing(n);
     if (r_.has(n, "method")) {
       try {
@@ -34,9 +33,9 @@ void Builder::readParameters(const YAML::Node& node) {
         r_.fail(n["method"], k + ".method", error.what());
       }
     }
-    readNumbers(n, k, {{"relative_tolerance", &s_.integrator.relative_tolerance, Admits::Positive},
-                       {"absolute_tolerance", &s_.integrator.absolute_tolerance, Admits::Positive},
-                       {"step", &s_.integrator.fixed_step, Admits::NonNegative}});
+    readNumbers(n, k, {{"relative_tolerance", &s_.integrator.relative_tolerance},
+                       {"absolute_tolerance", &s_.integrator.absolute_tolerance},
+                       {"step", &s_.integrator.fixed_step}});
     if (r_.has(n, "max_steps")) {
       s_.integrator.max_steps = r_.integer(n["max_steps"], k + ".max_steps");
       if (s_.integrator.max_steps <= 0) r_.fail(n["max_steps"], k + ".max_steps", "must be positive");
@@ -45,30 +44,30 @@ void Builder::readParameters(const YAML::Node& node) {
   if (r_.has(node, "rmrc")) {
     const YAML::Node n = node["rmrc"];
     const std::string k = key + ".rmrc";
-    r_.expectMap(n, k, {"lambda", "alpha", "collision_weight", "joint_limit_weight"});
+    r_.expectMap(n, k, keyNames("parameters.rmrc"));
     r_.setEnclosing(n);
-    readNumbers(n, k, {{"lambda", &rmrc_.lambda, Admits::Positive},
-                       {"alpha", &rmrc_.alpha, Admits::NonNegative},
-                       {"collision_weight", &rmrc_.collision_weight, Admits::NonNegative},
-                       {"joint_limit_weight", &rmrc_.joint_limit_weight, Admits::NonNegative}});
+    readNumbers(n, k, {{"lambda", &rmrc_.lambda},
+                       {"alpha", &rmrc_.alpha},
+                       {"collision_weight", &rmrc_.collision_weight},
+                       {"joint_limit_weight", &rmrc_.joint_limit_weight}});
   }
   if (r_.has(node, "neuron")) {
     const YAML::Node n = node["neuron"];
     const std::string k = key + ".neuron";
-    r_.expectMap(n, k, {"tau", "kappa", "slope", "h", "w0"});
+    r_.expectMap(n, k, keyNames("parameters.neuron"));
     r_.setEnclosing(n);
-    readNumbers(n, k, {{"tau", &neuron_.tau, Admits::Positive},
-                       {"kappa", &neuron_.kappa, Admits::NonNegative},
-                       {"slope", &neuron_.slope, Admits::Positive},
-                       {"h", &neuron_.h, Admits::AnyNumber},
-                       {"w0", &neuron_.w0, Admits::AnyNumber}});
+    readNumbers(n, k, {{"tau", &neuron_.tau},
+                       {"kappa", &neuron_.kappa},
+                       {"slope", &neuron_.slope},
+                       {"h", &neuron_.h},
+                       {"w0", &neuron_.w0}});
   }
   if (r_.has(node, "risk")) {
     const YAML::Node n = node["risk"];
     const std::string k = key + ".risk";
-    r_.expectMap(n, k, {"alpha", "beta", "horizon"});
+    r_.expectMap(n, k, keyNames("parameters.risk"));
     r_.setEnclosing(n);
-    readNumbers(n, k, {{"alpha", &s_.risk.alpha, Admits::Positive}, {"beta", &s_.risk.beta, Admits::Positive}});
+    readNumbers(n, k, {{"alpha", &s_.risk.alpha}, {"beta", &s_.risk.beta}});
     if (r_.has(n, "horizon")) {
       const double steps = r_.positive(n["horizon"], k + ".horizon") / s_.dt;
       if (steps > 1e5) r_.fail(n["horizon"], k + ".horizon", "longer than 1e5 control steps");
@@ -78,14 +77,14 @@ void Builder::readParameters(const YAML::Node& node) {
   if (r_.has(node, "disturbance")) {
     const YAML::Node n = node["disturbance"];
     const std::string k = key + ".disturbance";
-    r_.expectMap(n, k, {"onset_risk", "release_risk", "release_time", "release_speed", "held_risk"});
+    r_.expectMap(n, k, keyNames("parameters.disturbance"));
     r_.setEnclosing(n);
     risk::DisturbanceParams& d = s_.disturbance;
-    readNumbers(n, k, {{"onset_risk", &d.onset_risk, Admits::Positive},
-                       {"release_risk", &d.release_risk, Admits::NonNegative},
-                       {"release_time", &d.release_time, Admits::NonNegative},
-                       {"release_speed", &d.release_speed, Admits::NonNegative},
-                       {"held_risk", &d.held_risk, Admits::NonNegative}});
+    readNumbers(n, k, {{"onset_risk", &d.onset_risk},
+                       {"release_risk", &d.release_risk},
+                       {"release_time", &d.release_time},
+                       {"release_speed", &d.release_speed},
+                       {"held_risk", &d.held_risk}});
     if (d.held_risk > 1.0) r_.fail(n["held_risk"], k + ".held_risk", "must be in [0, 1]");
     if (d.onset_risk >= 1.0) r_.fail(n, k + ".onset_risk", "must be below 1 (the risk of eq. 12 never exceeds 1)");
     if (d.release_risk > d.onset_risk) r_.fail(n, k + ".release_risk", "must not exceed onset_risk");
@@ -93,10 +92,10 @@ void Builder::readParameters(const YAML::Node& node) {
   if (r_.has(node, "receding_horizon")) {
     const YAML::Node n = node["receding_horizon"];
     const std::string k = key + ".receding_horizon";
-    r_.expectMap(n, k, {"modeled_reaction_ms", "deadline_margin_steps", "resume_steps", "join_blend_steps"});
+    r_.expectMap(n, k, keyNames("parameters.receding_horizon"));
     r_.setEnclosing(n);
     horizon::RecedingHorizonSettings& h = s_.receding_horizon;
-    readNumbers(n, k, {{"modeled_reaction_ms", &h.modeled_reaction_ms, Admits::NonNegative}});
+    readNumbers(n, k, {{"modeled_reaction_ms", &h.modeled_reaction_ms}});
     if (r_.has(n, "deadline_margin_steps")) {
       h.deadline_margin_steps = r_.integer(n["deadline_margin_steps"], k + ".deadline_margin_steps");
       if (h.deadline_margin_steps < 0 || h.deadline_margin_steps >= s_.block_steps)
@@ -116,13 +115,13 @@ void Builder::readParameters(const YAML::Node& node) {
   if (r_.has(node, "plant")) {
     const YAML::Node n = node["plant"];
     const std::string k = key + ".plant";
-    r_.expectMap(n, k, {"servo_rate_hz", "natural_frequency_hz", "damping_ratio", "integrator_accuracy", "divergence"});
+    r_.expectMap(n, k, keyNames("parameters.plant"));
     r_.setEnclosing(n);
     plant::PlantSettings& p = s_.plant;
-    readNumbers(n, k, {{"servo_rate_hz", &p.servo_rate_hz, Admits::Positive},
-                       {"natural_frequency_hz", &p.natural_frequency_hz, Admits::Positive},
-                       {"damping_ratio", &p.damping_ratio, Admits::NonNegative},
-                       {"integrator_accuracy", &p.integrator_accuracy, Admits::Positive}});
+    readNumbers(n, k, {{"servo_rate_hz", &p.servo_rate_hz},
+                       {"natural_frequency_hz", &p.natural_frequency_hz},
+                       {"damping_ratio", &p.damping_ratio},
+                       {"integrator_accuracy", &p.integrator_accuracy}});
     if (r_.has(n, "divergence")) readDivergence(n["divergence"], k + ".divergence", p.divergence);
     try {
       p.validate();
@@ -133,33 +132,33 @@ void Builder::readParameters(const YAML::Node& node) {
   if (r_.has(node, "tracker")) {
     const YAML::Node n = node["tracker"];
     const std::string k = key + ".tracker";
-    r_.expectMap(n, k, {"acceleration_noise", "measurement_noise", "initial_velocity_std"});
+    r_.expectMap(n, k, keyNames("parameters.tracker"));
     r_.setEnclosing(n);
-    readNumbers(n, k, {{"acceleration_noise", &s_.tracker.acceleration_noise, Admits::Positive},
-                       {"measurement_noise", &s_.tracker.measurement_noise, Admits::Positive},
-                       {"initial_velocity_std", &s_.tracker.initial_velocity_std, Admits::Positive}});
+    readNumbers(n, k, {{"acceleration_noise", &s_.tracker.acceleration_noise},
+                       {"measurement_noise", &s_.tracker.measurement_noise},
+                       {"initial_velocity_std", &s_.tracker.initial_velocity_std}});
   }
   if (r_.has(node, "joint_limits")) {
     const YAML::Node n = node["joint_limits"];
     const std::string k = key + ".joint_limits";
-    r_.expectMap(n, k, {"shape", "margin_fraction", "weight"});
+    r_.expectMap(n, k, keyNames("parameters.joint_limits"));
     r_.setEnclosing(n);
     if (r_.has(n, "shape")) {
       const std::string shape = r_.string(n["shape"], k + ".shape");
       if (shape != "border" && shape != "centered") r_.fail(n["shape"], k + ".shape", "expected border or centered");
       joint_limits_.shape = shape == "border" ? robot::JointLimitCostParams::Shape::Border : robot::JointLimitCostParams::Shape::Centered;
     }
-    readNumbers(n, k, {{"margin_fraction", &joint_limits_.margin_fraction, Admits::Positive},
-                       {"weight", &joint_limits_.weight, Admits::NonNegative}});
+    readNumbers(n, k, {{"margin_fraction", &joint_limits_.margin_fraction},
+                       {"weight", &joint_limits_.weight}});
   }
 }
 
 void Builder::readDivergence(const YAML::Node& d, const std::string& dk, plant::DivergenceLimits& limits) {
-  r_.expectMap(d, dk, {"limit_violation", "tracking_error", "effort_ratio", "saturation_warning_steps"});
+  r_.expectMap(d, dk, keyNames("parameters.plant.divergence"));
   r_.setEnclosing(d);
-  readNumbers(d, dk, {{"limit_violation", &limits.limit_violation, Admits::Positive},
-                      {"tracking_error", &limits.tracking_error, Admits::Positive},
-                      {"effort_ratio", &limits.effort_ratio, Admits::Positive}});
+  readNumbers(d, dk, {{"limit_violation", &limits.limit_violation},
+                      {"tracking_error", &limits.tracking_error},
+                      {"effort_ratio", &limits.effort_ratio}});
   if (r_.has(d, "saturation_warning_steps")) {
     limits.saturation_warning_steps = r_.integer(d["saturation_warning_steps"], dk + ".saturation_warning_steps");
     if (limits.saturation_warning_steps <= 0)

@@ -6,7 +6,7 @@
 namespace rhomp::scenario::detail {
 
 void Builder::readRobot(const YAML::Node& node) {
-  r_.expectMap(node, "robot", {"urdf", "base", "initial", "package_paths", "frames", "joint_groups", "poses"});
+  r_.expectMap(node, "robot", keyNames("robot"));
   r_.setEnclosing(node);
   const std::string urdf = r_.relativePath(r_.string(node["urdf"], "robot.urdf"));
   Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
@@ -44,7 +44,7 @@ void Builder::readNames(const YAML::Node& robot) {
       // (A YAML::Node is not reassigned: operator= writes into the node it refers to.)
       const YAML::Node link_node = entry.second.IsMap() ? entry.second["link"] : entry.second;
       if (entry.second.IsMap()) {  // {link, point, rpy}: a frame fixed to the link
-        r_.expectMap(entry.second, key, {"link", "point", "rpy"});
+        r_.expectMap(entry.second, key, keyNames("robot.frames.NAME"));
         r_.setEnclosing(entry.second);
         if (r_.has(entry.second, "point")) frame.point = r_.vector3(entry.second["point"], key + ".point");
         if (r_.has(entry.second, "rpy"))
@@ -115,7 +115,7 @@ const std::set<std::string>& Builder::jointNames() {
 }
 
 Eigen::Isometry3d Builder::pose(const YAML::Node& node, const std::string& key) {
-  r_.expectMap(node, key, {"position", "rpy"});
+  r_.expectMap(node, key, keyNames("robot.base"));
   r_.setEnclosing(node);
   return poseFromXyzRpy(r_.vector3(node["position"], key + ".position"),
                         r_.has(node, "rpy") ? r_.vector3(node["rpy"], key + ".rpy") : Eigen::Vector3d::Zero());
@@ -150,9 +150,7 @@ int Builder::objectIndex(const std::string& name) const {
 void Builder::readCollision(const YAML::Node& node, const YAML::Node& graspables) {
   robot::CollisionPairOptions options;
   if (r_.has(r_.root(), "collision")) {
-    r_.expectMap(node, "collision",
-                 {"enabled", "meshes", "hull_tolerance", "margin", "slope", "weight", "exclude", "touching_distance",
-                  "ignore_objects", "smoothing"});
+    r_.expectMap(node, "collision", keyNames("collision"));
     r_.setEnclosing(node);
     if (r_.has(node, "enabled")) options.enabled = r_.boolean(node["enabled"], "collision.enabled");
     if (r_.has(node, "meshes")) {
@@ -161,12 +159,12 @@ void Builder::readCollision(const YAML::Node& node, const YAML::Node& graspables
         r_.fail(node["meshes"], "collision.meshes", "expected convex_hull or exact, got '" + meshes + "'");
       options.meshes = meshes == "exact" ? robot::MeshCollision::Exact : robot::MeshCollision::ConvexHull;
     }
-    readNumbers(node, "collision", {{"hull_tolerance", &options.hull_tolerance, Admits::NonNegative},
-                                    {"margin", &collision_cost_.margin, Admits::Positive},
-                                    {"slope", &collision_cost_.slope, Admits::NonNegative},
-                                    {"weight", &collision_cost_.weight, Admits::NonNegative},
-                                    {"smoothing", &options.smoothing, Admits::NonNegative},
-                                    {"touching_distance", &options.touching_distance, Admits::NonNegative}});
+    readNumbers(node, "collision", {{"hull_tolerance", &options.hull_tolerance},
+                                    {"margin", &collision_cost_.margin},
+                                    {"slope", &collision_cost_.slope},
+                                    {"weight", &collision_cost_.weight},
+                                    {"smoothing", &options.smoothing},
+                                    {"touching_distance", &options.touching_distance}});
     const YAML::Node exclude = r_.sequence(node["exclude"], "collision.exclude", true);
     for (std::size_t i = 0; i < exclude.size(); ++i) {
       const std::string item = "collision.exclude[" + std::to_string(i) + "]";
@@ -204,8 +202,7 @@ void Builder::readGraspables(const YAML::Node& node, robot::CollisionPairOptions
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string key = "graspables[" + std::to_string(i) + "]";
     const YAML::Node g = list[i];
-    r_.expectMap(g, key, {"object", "hand", "grasp_point", "object_point", "joints", "closed_below", "open_above",
-                          "attach_mp", "release_mp", "attach_distance"});
+    r_.expectMap(g, key, keyNames("graspables[]"));
     r_.setEnclosing(g);
     predict::Graspable graspable;
     const std::string object = r_.string(g["object"], key + ".object");

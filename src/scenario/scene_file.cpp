@@ -5,6 +5,7 @@
 
 #include "common/input_error.hpp"
 #include "common/pose.hpp"
+#include "scenario/scenario_keys.hpp"
 #include "scenario/yaml_reader.hpp"
 
 namespace rhomp::scenario {
@@ -31,7 +32,7 @@ robot::Shape readShape(const YamlReader& reader, const YAML::Node& object, const
 }
 
 robot::EnvironmentObject readObject(const YamlReader& reader, const YAML::Node& object, const std::string& key) {
-  reader.expectMap(object, key, {"name", "shape", "size", "radius", "length", "file", "scale", "position", "rpy"});
+  reader.expectMap(object, key, keyNames("objects[]"));
   robot::EnvironmentObject entry;
   entry.name = reader.string(object["name"], key + ".name");
   entry.shape = readShape(reader, object, key);
@@ -47,7 +48,7 @@ std::vector<robot::EnvironmentObject> readSceneFile(const std::string& path) {
   YamlReader reader(path);
   const YAML::Node& root = reader.root();
   if (!root.IsMap()) reader.fail(root, "(top level)", "expected a map with the key 'objects'");
-  reader.expectMap(root, "", {"objects"});
+  reader.expectMap(root, "", keyNames("scene file"));
   const YAML::Node objects = root["objects"];
   if (!objects.IsDefined() || !objects.IsSequence())
     reader.fail(objects, "objects", "expected a list of objects, got " + YamlReader::text(objects));

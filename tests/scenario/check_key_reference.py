@@ -1,15 +1,24 @@
 #!/usr/bin/env python3
-"""The format references (models/scenarios/README.md, models/scenes/README.md) and the reader
-cannot drift: every key the reader accepts (the literal key lists of YamlReader::expectMap in
-src/scenario/*.cpp) must be named in a reference (as a key of its YAML, or in its comments), and
-every `key:` the references' YAML uses must be one the reader accepts (or a name the example
-defines, listed below). Exit 1 naming each difference.
+"""The scenario format's reference (models/scenarios/README.md) and the reader cannot drift:
 
-check_key_reference.py SOURCE_DIR [--self-test]
+- the README's key reference, between its two markers, is `rhomp keys` verbatim: the tables the
+  reader itself takes its key lists and number ranges from (src/scenario/scenario_keys.cpp);
+- every `key:` the YAML examples of the format references (models/scenarios/README.md,
+  models/scenes/README.md) use is a key of those tables (or a name the example defines, listed
+  below).
+
+Exit 1 naming each difference. --write puts `rhomp keys` between the markers.
+
+check_key_reference.py SOURCE_DIR RHOMP [--write]
+check_key_reference.py --self-test
 """
 import pathlib
 import re
+import subprocess
 import sys
+
+BEGIN = "<!-- key reference: `rhomp keys` (src/scenario/scenario_keys.cpp); tests/scenario/check_key_reference.py --write rewrites it -->\n"
+END = "<!-- end of the key reference -->\n"
 
 # Keys of the reference's YAML blocks that are names chosen by the file, not keys of the format.
 NAMES = {"right_hand", "left_hand", "head", "right_grip", "left_grip", "right_fingers", "left_fingers", "home",
@@ -17,53 +26,76 @@ NAMES = {"right_hand", "left_hand", "head", "right_grip", "left_grip", "right_fi
          "r_grasp", "r_lift", "right_fingers_open"}
 
 
-def reader_keys(source_files):
-    keys = set()
-    for text in source_files:
-        for match in re.finditer(r'expectMap\([^{;]*\{([^}]*)\}', text, re.S):
-            keys.update(re.findall(r'"([a-z_0-9]+)"', match.group(1)))
-    return keys
+def table_keys(reference):
+    """The keys of the generated tables: their rows' first cells."""
+    return set(re.findall(r'^\| `([a-z_][a-z_0-9]*)` \|', reference, re.M))
 
 
-def yaml_keys(reference):
-    """The keys the references' YAML blocks use (comments left out)."""
+def yaml_keys(text):
+    """The keys the YAML blocks use (comments left out)."""
     keys = set()
-    for block in re.findall(r'```yaml\n(.*?)```', reference, re.S):
+    for block in re.findall(r'```yaml\n(.*?)```', text, re.S):
         for line in block.split('\n'):
             code = line.split('#', 1)[0]
             keys.update(re.findall(r'(?:^|[\s{,\-])([a-z_][a-z_0-9]*):(?=\s|$)', code))
     return keys
 
 
-def check(source_files, reference):
-    accepted, used = reader_keys(source_files), yaml_keys(reference)
-    named = set(re.findall(r'[a-z_][a-z_0-9]*', reference))
-    problems = [f"the reader accepts '{k}', no reference names it" for k in sorted(accepted - named)]
-    problems += [f"a reference uses the key '{k}', the reader does not accept it" for k in sorted(used - accepted - NAMES)]
+def generated_block(readme):
+    if BEGIN not in readme or END not in readme:
+        return None
+    return readme.split(BEGIN, 1)[1].split(END, 1)[0]
+
+
+def check(readme, other_references, generated):
+    block = generated_block(readme)
+    if block is None:
+        return ["models/scenarios/README.md has no key reference between its markers"]
+    problems = []
+    if block != generated:
+        a, b = block.splitlines(), generated.splitlines()
+        line = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+        problems.append(f"the key reference differs from `rhomp keys` at its line {line + 1}: "
+                        f"{(a[line] if line < len(a) else '(end)')!r} against {(b[line] if line < len(b) else '(end)')!r} "
+                        "(tests/scenario/check_key_reference.py SOURCE_DIR RHOMP --write rewrites it)")
+    accepted = table_keys(generated)
+    used = yaml_keys(readme) | yaml_keys(other_references)
+    problems += [f"an example uses the key '{k}', the reader does not accept it" for k in sorted(used - accepted - NAMES)]
     return problems
 
 
 def self_test():
-    source = ['r_.expectMap(n, k, {"risk", "alpha", "beta"});', 'r_.expectMap(n, k, {"gamma"});']
-    good = "```yaml\nrisk: {alpha: 1, beta: 2}\n# a comment: not a key\n# gamma (in a comment) is named\n```\n"
-    bad = "```yaml\nrisk: {alpha: 1}\ndelta: 4\n```\n"
-    assert check(source, good) == [], check(source, good)
-    found = check(source, bad)
-    assert any("'beta'" in p for p in found) and any("'gamma'" in p for p in found) and any("'delta'" in p for p in found), found
-    print("check_key_reference self-test: finds undocumented and unknown keys")
+    generated = ("### `(top level)`\n\n| key | type |\n|---|---|\n| `parameters` | map |\n\n"
+                 "### `parameters`\n\n| key | type |\n|---|---|\n| `risk` | map |\n\n"
+                 "### `parameters.risk`\n\n| key | type |\n|---|---|\n| `alpha` | number |\n| `beta` | number |\n")
+    good = f"text\n{BEGIN}{generated}{END}\n```yaml\nparameters:\n  risk: {{alpha: 1, beta: 2}}  # gamma: not a key\n```\n"
+    assert check(good, "", generated) == [], check(good, "", generated)
+    stale = good.replace("| `beta` | number |", "| `beta` | integer |")
+    assert any("differs from `rhomp keys` at its line 18" in p for p in check(stale, "", generated)), check(stale, "", generated)
+    unknown = good + "```yaml\ndelta: 4\n```\n"
+    assert any("'delta'" in p for p in check(unknown, "", generated)), check(unknown, "", generated)
+    assert any("no key reference" in p for p in check("no markers", "", generated))
+    print("check_key_reference self-test: finds a stale reference and unknown keys")
 
 
 def main():
     if "--self-test" in sys.argv:
         self_test()
         return 0
-    root = pathlib.Path(sys.argv[1])
-    sources = [p.read_text() for p in sorted((root / "src/scenario").glob("*.cpp"))]
-    reference = (root / "models/scenarios/README.md").read_text() + (root / "models/scenes/README.md").read_text()
-    problems = check(sources, reference)
+    root, rhomp = pathlib.Path(sys.argv[1]), sys.argv[2]
+    generated = subprocess.run([rhomp, "keys"], check=True, capture_output=True, text=True).stdout
+    readme_path = root / "models/scenarios/README.md"
+    readme = readme_path.read_text()
+    if "--write" in sys.argv:
+        block = generated_block(readme)
+        if block is None:
+            sys.exit(f"{readme_path}: add the two markers first:\n{BEGIN}{END}")
+        readme_path.write_text(readme.replace(BEGIN + block + END, BEGIN + generated + END))
+        readme = readme_path.read_text()
+    problems = check(readme, (root / "models/scenes/README.md").read_text(), generated)
     for p in problems:
-        print(f"models/scenarios/README.md, models/scenes/README.md: {p}")
-    print(f"{len(reader_keys(sources))} keys accepted by the reader, {len(problems)} differences")
+        print(f"models/scenarios/README.md: {p}")
+    print(f"{len(table_keys(generated))} keys in the reader's tables, {len(problems)} differences")
     return 1 if problems else 0
 
 
