@@ -177,7 +177,7 @@ const std::vector<KeySection> kSections = {
      {
          {"alpha", "number", "> 0", "20", "1/m", "sensitivity"},
          {"beta", "number", "> 0", "0.3", "m", "distance of risk 0.5"},
-         {"horizon", "number", "> 0, at most 1e5 steps", "0.5 (20 steps of 0.025 s)", "s", "T_rho, how far the hand is extrapolated"},
+         {"horizon", "number", "> 0, at most 1e5 steps", "20 steps (0.5 s at dt 0.025)", "s", "T_rho, how far the hand is extrapolated"},
      }},
     {"parameters.tracker",
      "the Kalman filter that tracks the hand",
