@@ -152,6 +152,8 @@ AdvanceStats CvodeIntegrator::advance(OdeSystem& system, double t, double dt, Ei
   }
   stats.rhs_evaluations += linear_rhs;
   stats.jacobian_evaluations = jacobians;
+  CVodeGetNumErrTestFails(m.cvode, &stats.rejected_steps);
+  if (m.linear_solver) CVodeGetNumLinSolvSetups(m.cvode, &stats.linear_solver_setups);
   return stats;
 }
 

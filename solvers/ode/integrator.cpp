@@ -1,5 +1,6 @@
 #include "ode/integrator.hpp"
 
+#include "ode/arkode_integrator.hpp"
 #include "ode/cvode_integrator.hpp"
 #include "ode/explicit_integrators.hpp"
 
@@ -19,14 +20,17 @@ const char* toString(Method method) {
     case Method::CvodeAdams: return "cvode_adams";
     case Method::ExplicitEuler: return "euler";
     case Method::Rk4: return "rk4";
+    case Method::ArkodeErk: return "arkode_erk";
+    case Method::ArkodeDirk: return "arkode_dirk";
   }
   return "?";
 }
 
 Method parseMethod(const std::string& name) {
-  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::ExplicitEuler, Method::Rk4})
+  for (const Method method :
+       {Method::CvodeBdf, Method::CvodeAdams, Method::ExplicitEuler, Method::Rk4, Method::ArkodeErk, Method::ArkodeDirk})
     if (name == toString(method)) return method;
-  throw std::invalid_argument("unknown integrator '" + name + "' (cvode_bdf, cvode_adams, euler or rk4)");
+  throw std::invalid_argument("unknown integrator '" + name + "' (cvode_bdf, cvode_adams, euler, rk4, arkode_erk or arkode_dirk)");
 }
 
 std::unique_ptr<Integrator> makeIntegrator(const IntegratorSettings& settings, int dimension) {
@@ -35,11 +39,18 @@ std::unique_ptr<Integrator> makeIntegrator(const IntegratorSettings& settings, i
     throw std::invalid_argument("integrator: tolerances must be positive");
   if (!(settings.fixed_step >= 0.0)) throw std::invalid_argument("integrator: the fixed step must be non-negative");
   if (settings.max_steps <= 0) throw std::invalid_argument("integrator: max_steps must be positive");
+  const int max_order = settings.method == Method::ArkodeErk ? 8 : settings.method == Method::ArkodeDirk ? 5 : 0;
+  if (settings.order != 0 && (settings.order < 2 || settings.order > max_order))
+    throw std::invalid_argument(std::string("integrator: ") + toString(settings.method) + " takes an order " +
+                                (max_order ? "of 2 .. " + std::to_string(max_order) : std::string("of 0 (it has one order)")) +
+                                " or 0 (the default), got " + std::to_string(settings.order));
   switch (settings.method) {
     case Method::CvodeBdf:
     case Method::CvodeAdams: return std::make_unique<CvodeIntegrator>(settings, dimension);
     case Method::ExplicitEuler:
     case Method::Rk4: return std::make_unique<FixedStepIntegrator>(settings, dimension);
+    case Method::ArkodeErk:
+    case Method::ArkodeDirk: return std::make_unique<ArkodeIntegrator>(settings, dimension);
   }
   throw std::invalid_argument("integrator: unknown method");
 }

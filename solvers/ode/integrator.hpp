@@ -2,9 +2,11 @@
 /// @file
 /// One integrator interface for the CTRNN and MP dynamics: advance y' = f(t, y) from t to t + dt.
 /// Implementations: CVODE BDF (dense Newton, the system's analytic Jacobian when it has one),
-/// CVODE Adams (fixed-point iteration), explicit Euler and classical RK4 at a fixed step.
+/// CVODE Adams (fixed-point iteration), ARKODE's adaptive explicit Runge-Kutta (ERK, orders 2-8)
+/// and diagonally implicit Runge-Kutta (DIRK, orders 2-5; dense Newton as BDF's), explicit Euler
+/// and classical RK4 at a fixed step.
 ///
-/// This header includes no SUNDIALS header: CVODE lives inside librhomp_ode.so with its symbols
+/// This header includes no SUNDIALS header: CVODE and ARKODE live inside librhomp_ode.so with its symbols
 /// hidden, because Simbody's libSimTKmath exports an old copy of SUNDIALS' N_Vector functions
 /// (../shared/notes/dependencies.md).
 
@@ -29,18 +31,20 @@ class RHOMP_ODE_API OdeSystem {
   virtual void calcJacobian(double t, const Eigen::Ref<const Eigen::VectorXd>& y, Eigen::Ref<Eigen::MatrixXd> jacobian);
 };
 
-enum class Method { CvodeBdf, CvodeAdams, ExplicitEuler, Rk4 };
+enum class Method { CvodeBdf, CvodeAdams, ExplicitEuler, Rk4, ArkodeErk, ArkodeDirk };
 
-/// "cvode_bdf", "cvode_adams", "euler", "rk4".
+/// "cvode_bdf", "cvode_adams", "euler", "rk4", "arkode_erk", "arkode_dirk".
 RHOMP_ODE_API const char* toString(Method method);
 /// Inverse of toString; throws std::invalid_argument listing the valid names.
 RHOMP_ODE_API Method parseMethod(const std::string& name);
 
 struct IntegratorSettings {
   Method method = Method::CvodeBdf;
-  double relative_tolerance = 1e-6;  ///< CVODE
-  double absolute_tolerance = 1e-8;  ///< CVODE
-  long max_steps = 20000;            ///< CVODE: internal steps per advance
+  double relative_tolerance = 1e-6;  ///< CVODE, ARKODE
+  double absolute_tolerance = 1e-8;  ///< CVODE, ARKODE
+  long max_steps = 20000;            ///< CVODE, ARKODE: internal steps per advance
+  /// ARKODE: the order of the method's tableau (ERK 2-8, DIRK 2-5; 0: ARKODE's default, 4).
+  int order = 0;
   /// Euler and RK4: the largest step; each advance takes ceil(dt / fixed_step) equal steps.
   /// 0 means one step per advance (the control step).
   double fixed_step = 0.0;
@@ -48,12 +52,14 @@ struct IntegratorSettings {
 
 /// What one advance cost.
 struct AdvanceStats {
-  long steps = 0;
-  long rhs_evaluations = 0;       ///< including those CVODE spends on difference-quotient Jacobians
-  long jacobian_evaluations = 0;  ///< analytic or difference-quotient Jacobians (BDF only)
+  long steps = 0;                 ///< accepted internal steps
+  long rhs_evaluations = 0;       ///< including those spent on difference-quotient Jacobians
+  long jacobian_evaluations = 0;  ///< analytic or difference-quotient Jacobians (BDF, DIRK)
+  long rejected_steps = 0;        ///< steps the error test rejected (CVODE, ARKODE)
+  long linear_solver_setups = 0;  ///< factorizations of the Newton matrix (BDF, DIRK)
 };
 
-/// A failure of the integrator: a CVODE flag (named in the message) or a non-finite state.
+/// A failure of the integrator: a CVODE or ARKODE flag (named in the message) or a non-finite state.
 class RHOMP_ODE_API IntegrationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -75,7 +81,8 @@ class RHOMP_ODE_API Integrator {
 };
 
 /// Creates the integrator for systems of the given dimension (work memory allocated here, once).
-/// Throws std::invalid_argument for non-positive dimension, tolerances or a negative step.
+/// Throws std::invalid_argument for non-positive dimension, tolerances, a negative step or an
+/// order outside the method's.
 RHOMP_ODE_API std::unique_ptr<Integrator> makeIntegrator(const IntegratorSettings& settings, int dimension);
 
 }  // namespace rhomp::ode

@@ -182,7 +182,11 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
                                 "Skill whose network is the 'network' system (default: the one with the most neurons driving only MPs)");
   stiffness_command->add_option("--duration", line.stiffness.duration, "Replayed part of the scenario's run [s] (0: all of it)")
       ->capture_default_str();
-  stiffness_command->add_option("--tolerances", line.stiffness.tolerances, "CVODE relative tolerances (absolute: 1/100 of each; default 1e-4,1e-6)")
+  stiffness_command->add_option("--methods", line.stiffness.methods,
+                                "Integrators: euler, rk4 (one step per control step), cvode_bdf, cvode_adams, arkode_erk, arkode_dirk "
+                                "(adaptive, at each tolerance); default all six")
+      ->delimiter(',');
+  stiffness_command->add_option("--tolerances", line.stiffness.tolerances, "Relative tolerances of the adaptive methods (absolute: 1/100 of each; default 1e-4,1e-6)")
       ->delimiter(',');
   stiffness_command->add_option("--activation-tolerance", line.stiffness.activation_tolerance,
                                 "Largest activation error of an accurate cell (and of the recommendation)")

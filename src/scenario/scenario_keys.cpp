@@ -149,11 +149,14 @@ const std::vector<KeySection> kSections = {
     {"parameters.integrator",
      "the MP layer's ODE integrator",
      {
-         {"method", "string", "cvode_bdf, cvode_adams, euler or rk4", "cvode_adams", "", "the method"},
-         {"relative_tolerance", "number", "> 0", "1e-6", "", "CVODE's relative tolerance"},
-         {"absolute_tolerance", "number", "> 0", "1e-8", "", "CVODE's absolute tolerance"},
+         {"method", "string", "cvode_bdf, cvode_adams, arkode_erk, arkode_dirk, euler or rk4", "cvode_adams", "",
+          "CVODE's BDF (dense Newton) or Adams, ARKODE's adaptive explicit (ERK) or diagonally implicit (DIRK, dense "
+          "Newton) Runge-Kutta, or a fixed-step explicit Euler or classical RK4"},
+         {"relative_tolerance", "number", "> 0", "1e-6", "", "CVODE's and ARKODE's relative tolerance"},
+         {"absolute_tolerance", "number", "> 0", "1e-8", "", "CVODE's and ARKODE's absolute tolerance"},
+         {"order", "integer", "0, or 2 .. 8 (ERK), 2 .. 5 (DIRK)", "0 (ARKODE's default, 4)", "", "ARKODE: the tableau's order"},
          {"step", "number", ">= 0", "0 (= dt)", "s", "Euler and RK4: the fixed step"},
-         {"max_steps", "integer", "> 0", "20000", "", "CVODE: internal steps per control step"},
+         {"max_steps", "integer", "> 0", "20000", "", "CVODE, ARKODE: internal steps per control step"},
      }},
     {"parameters.rmrc",
      "the RMRC step (eq. 2-3)",

@@ -40,6 +40,14 @@ void Builder::readParameters(const YAML::Node& node) {
       s_.integrator.max_steps = r_.integer(n["max_steps"], k + ".max_steps");
       if (s_.integrator.max_steps <= 0) r_.fail(n["max_steps"], k + ".max_steps", "must be positive");
     }
+    if (r_.has(n, "order")) {
+      s_.integrator.order = r_.integer(n["order"], k + ".order");
+      const ode::Method method = s_.integrator.method;
+      const int highest = method == ode::Method::ArkodeErk ? 8 : method == ode::Method::ArkodeDirk ? 5 : 0;
+      if (!highest) r_.fail(n["order"], k + ".order", std::string("only ARKODE's methods take an order, not ") + ode::toString(method));
+      if (s_.integrator.order != 0 && (s_.integrator.order < 2 || s_.integrator.order > highest))
+        r_.fail(n["order"], k + ".order", "must be 0 (the default) or 2 .. " + std::to_string(highest) + " for " + ode::toString(method));
+    }
   }
   if (r_.has(node, "rmrc")) {
     const YAML::Node n = node["rmrc"];

@@ -91,6 +91,15 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
               "collision.hull_tolerance: expected a non-negative number, got '-1'");
   expectError("collision: {enabled: false}", "collision: {enabled: false, meshes: blobs}",
               "collision.meshes: expected convex_hull or exact, got 'blobs'");
+  expectError("method: rk4", "method: rk4, order: 3", "parameters.integrator.order: only ARKODE's methods take an order, not rk4");
+  expectError("method: rk4", "method: arkode_dirk, order: 6", "parameters.integrator.order: must be 0 (the default) or 2 .. 5 for arkode_dirk");
+}
+
+TEST(ScenarioFile, ArkodesMethodsAndTheirOrder) {
+  const rhomp::test::TempFile file("scenario.yaml", scenarioText("method: rk4", "method: arkode_erk, order: 5"));
+  const rhomp::scenario::Scenario s = loadScenario(file.path());
+  EXPECT_EQ(s.integrator.method, rhomp::ode::Method::ArkodeErk);
+  EXPECT_EQ(s.integrator.order, 5);
 }
 
 TEST(ScenarioFile, MissingFilesAreNamed) {

@@ -62,7 +62,12 @@ TEST(CvodeWithSimbody, BothIntegratorsAgreeInOneProcess) {
   const double merson = simbodyPendulumAngle([](const SimTK::System& s) -> SimTK::Integrator* {
     return new SimTK::RungeKuttaMersonIntegrator(s);
   }, duration);
+  // ARKODE lives in the same library, behind the same hidden symbols.
+  const double erk = cvodePendulumAngle(rhomp::ode::Method::ArkodeErk, duration);
+  const double dirk = cvodePendulumAngle(rhomp::ode::Method::ArkodeDirk, duration);
   EXPECT_NEAR(bdf, adams, 1e-6);
+  EXPECT_NEAR(bdf, erk, 1e-6);
+  EXPECT_NEAR(bdf, dirk, 1e-6);
   EXPECT_NEAR(bdf, cpodes, 1e-5);
   EXPECT_NEAR(bdf, merson, 1e-5);
   EXPECT_GT(std::abs(bdf - 0.3), 1e-3) << "the pendulum should have moved";

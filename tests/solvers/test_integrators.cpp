@@ -1,4 +1,7 @@
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -51,6 +54,8 @@ double integrate(Integrator& integrator, OdeSystem& system, double dt, double t_
       total->steps += stats.steps;
       total->rhs_evaluations += stats.rhs_evaluations;
       total->jacobian_evaluations += stats.jacobian_evaluations;
+      total->rejected_steps += stats.rejected_steps;
+      total->linear_solver_setups += stats.linear_solver_setups;
     }
     t += dt;
   }
@@ -61,7 +66,8 @@ double integrate(Integrator& integrator, OdeSystem& system, double dt, double t_
 
 TEST(Integrators, AllMethodsMatchTheExactSolution) {
   LinearSystem system(5.0, true);
-  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::ExplicitEuler, Method::Rk4}) {
+  for (const Method method :
+       {Method::CvodeBdf, Method::CvodeAdams, Method::ExplicitEuler, Method::Rk4, Method::ArkodeErk, Method::ArkodeDirk}) {
     IntegratorSettings settings;
     settings.method = method;
     settings.relative_tolerance = 1e-9;
@@ -75,10 +81,12 @@ TEST(Integrators, AllMethodsMatchTheExactSolution) {
     EXPECT_LT((y - system.exact(t)).norm(), tolerance) << toString(method);
     EXPECT_GT(total.steps, 0);
     EXPECT_GE(total.rhs_evaluations, total.steps);
-    if (method == Method::CvodeBdf) {
-      EXPECT_GT(total.jacobian_evaluations, 0);
+    if (method == Method::CvodeBdf || method == Method::ArkodeDirk) {
+      EXPECT_GT(total.jacobian_evaluations, 0) << toString(method);
+      EXPECT_GT(total.linear_solver_setups, 0) << toString(method);
     } else {
-      EXPECT_EQ(total.jacobian_evaluations, 0);
+      EXPECT_EQ(total.jacobian_evaluations, 0) << toString(method);
+      EXPECT_EQ(total.linear_solver_setups, 0) << toString(method);
     }
   }
 }
@@ -132,6 +140,70 @@ TEST(Integrators, CvodeErrorsFollowTheTolerance) {
   }
 }
 
+TEST(Integrators, ArkodeErrorsFollowTheToleranceAndTheOrder) {
+  // The analytic linear case for ARKODE's ERK (orders 2, 3, 4, 5) and DIRK (3, 4, 5), in one
+  // advance over 2 s (the step controller's own steps, no restarts): each tolerance 100 times
+  // tighter divides the error by at least 10 and the error stays within a small multiple of the
+  // tolerance; at one tolerance a higher order takes fewer steps.
+  LinearSystem system(5.0, true);
+  for (const auto& [method, orders] : {std::pair{Method::ArkodeErk, std::vector<int>{2, 3, 4, 5}},
+                                       std::pair{Method::ArkodeDirk, std::vector<int>{3, 4, 5}}}) {
+    long previous_order_steps = 0;
+    for (const int order : orders) {
+      double previous_error = 0.0;
+      long steps_at_1e6 = 0;
+      for (const double tolerance : {1e-4, 1e-6, 1e-8}) {
+        IntegratorSettings settings;
+        settings.method = method;
+        settings.order = order;
+        settings.relative_tolerance = tolerance;
+        settings.absolute_tolerance = tolerance * 1e-2;
+        settings.max_steps = 100000;
+        auto integrator = makeIntegrator(settings, 3);
+        Eigen::VectorXd y;
+        AdvanceStats total;
+        const double t = integrate(*integrator, system, 2.0, 2.0, y, &total);
+        const double error = (y - system.exact(t)).norm();
+        const std::string what = std::string(toString(method)) + " order " + std::to_string(order) + " tolerance " + std::to_string(tolerance);
+        EXPECT_LT(error, 50.0 * tolerance) << what;
+        if (previous_error > 0.0) {
+          EXPECT_GT(previous_error / error, 10.0) << what;
+        }
+        previous_error = error;
+        if (tolerance == 1e-6) steps_at_1e6 = total.steps;
+      }
+      if (previous_order_steps > 0) {
+        EXPECT_LT(steps_at_1e6, previous_order_steps) << toString(method) << " order " << order;
+      }
+      previous_order_steps = steps_at_1e6;
+    }
+  }
+}
+
+TEST(Integrators, DirkHandlesStiffnessWhereErkPaysForStability) {
+  // k = 1e4: ERK's steps are bounded by stability (k h below ~3: at least t k / 3 steps), DIRK's by
+  // accuracy only.
+  LinearSystem stiff(1e4, true);
+  AdvanceStats erk_total, dirk_total;
+  for (const Method method : {Method::ArkodeErk, Method::ArkodeDirk}) {
+    IntegratorSettings settings;
+    settings.method = method;
+    settings.relative_tolerance = 1e-6;
+    settings.absolute_tolerance = 1e-8;
+    settings.max_steps = 100000;
+    auto integrator = makeIntegrator(settings, 3);
+    Eigen::VectorXd y;
+    AdvanceStats& total = method == Method::ArkodeErk ? erk_total : dirk_total;
+    const double t = integrate(*integrator, stiff, 0.025, 0.5, y, &total);
+    EXPECT_LT((y - stiff.exact(t)).norm(), 1e-4) << toString(method);
+  }
+  EXPECT_GT(erk_total.steps, 0.5 * 1e4 / 3.0);
+  EXPECT_GT(erk_total.steps, 3 * dirk_total.steps);
+  // The analytic Jacobian was used: the system saw exactly the evaluations counted.
+  EXPECT_EQ(dirk_total.jacobian_evaluations, stiff.jacobian_calls);
+  EXPECT_EQ(dirk_total.rhs_evaluations + erk_total.rhs_evaluations, stiff.rhs_calls);
+}
+
 TEST(Integrators, BdfUsesTheAnalyticJacobianAndHandlesStiffness) {
   // k = 1e5: explicit methods at the control step diverge, BDF does not.
   LinearSystem stiff(1e5, true);
@@ -179,6 +251,17 @@ TEST(Integrators, CvodeFailuresNameTheFlag) {
   } catch (const IntegrationError& error) {
     EXPECT_NE(std::string(error.what()).find("CV_TOO_MUCH_WORK"), std::string::npos) << error.what();
   }
+  for (const Method method : {Method::ArkodeErk, Method::ArkodeDirk}) {
+    settings.method = method;
+    auto arkode = makeIntegrator(settings, 3);
+    y = Eigen::Vector3d(1, 0, 0);
+    try {
+      arkode->advance(system, 0.0, 10.0, y);
+      ADD_FAILURE() << toString(method) << ": no error";
+    } catch (const IntegrationError& error) {
+      EXPECT_NE(std::string(error.what()).find("ARK_TOO_MUCH_WORK"), std::string::npos) << error.what();
+    }
+  }
 }
 
 TEST(Integrators, ExceptionsInTheRightHandSidePropagate) {
@@ -188,7 +271,7 @@ TEST(Integrators, ExceptionsInTheRightHandSidePropagate) {
       throw std::runtime_error("sensor gone");
     }
   } system;
-  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::Rk4}) {
+  for (const Method method : {Method::CvodeBdf, Method::CvodeAdams, Method::Rk4, Method::ArkodeErk, Method::ArkodeDirk}) {
     IntegratorSettings settings;
     settings.method = method;
     auto integrator = makeIntegrator(settings, 1);
@@ -203,5 +286,13 @@ TEST(Integrators, SettingsAreChecked) {
   bad.relative_tolerance = -1;
   EXPECT_THROW(makeIntegrator(bad, 2), std::invalid_argument);
   EXPECT_EQ(parseMethod("rk4"), Method::Rk4);
+  EXPECT_EQ(parseMethod("arkode_dirk"), Method::ArkodeDirk);
   EXPECT_THROW(parseMethod("leapfrog"), std::invalid_argument);
+  IntegratorSettings order;
+  order.method = Method::ArkodeDirk;
+  order.order = 7;  // DIRK tableaux go to 5
+  EXPECT_THROW(makeIntegrator(order, 2), std::invalid_argument);
+  order.method = Method::Rk4;
+  order.order = 3;
+  EXPECT_THROW(makeIntegrator(order, 2), std::invalid_argument);
 }

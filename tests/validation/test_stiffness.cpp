@@ -41,10 +41,11 @@ TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
   std::ostringstream progress;
   const validation::StiffnessSummary summary = validation::runStiffnessStudy(options, progress);
 
-  // Grid: neuron 11 tau x 2 kappa x 1 S, replays 5 tau x 1 kappa; six integrators each.
+  // Grid: neuron 11 tau x 2 kappa x 1 S, replays 5 tau x 1 kappa; ten integrators each (Euler,
+  // RK4, and CVODE BDF and Adams, ARKODE ERK and DIRK at two tolerances).
   ASSERT_EQ(summary.tau_grid_neuron.size(), 11u);
   ASSERT_EQ(summary.tau_grid_replay.size(), 5u);
-  EXPECT_EQ(summary.cells.size(), (11u * 2 + 2 * 5) * 6);
+  EXPECT_EQ(summary.cells.size(), (11u * 2 + 2 * 5) * 10);
   EXPECT_EQ(summary.replay_steps, 120);
   EXPECT_EQ(summary.network_skill, "transport_and_place");
 
@@ -66,10 +67,10 @@ TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
       EXPECT_NEAR(b.predicted_tau, b.integrator == "euler" ? 0.0125 : 0.025 / 2.7853, 2e-4) << b.integrator;
     }
 
-  // Every cell: CVODE stays bounded; the explicit ones diverge only below their bound; a diverged
-  // or failed cell says why; counts are consistent.
+  // Every cell: the adaptive methods (CVODE, ARKODE) stay bounded; the fixed-step ones diverge
+  // only below their bound; a diverged or failed cell says why; counts are consistent.
   for (const validation::StiffnessCell& c : summary.cells) {
-    if (c.integrator.rfind("cvode", 0) == 0) {
+    if (c.integrator.rfind("cvode", 0) == 0 || c.integrator.rfind("arkode", 0) == 0) {
       EXPECT_EQ(c.status, "bounded") << c.system << " " << c.integrator << " tau " << c.tau << ": " << c.reason;
       EXPECT_GE(c.steps, c.control_steps);
       EXPECT_TRUE(std::isinf(c.step_limit));
@@ -83,8 +84,8 @@ TEST(StiffnessStudy, SmallGridRunsAndTheNeuronBoundMatchesTheMeasuredOne) {
       EXPECT_EQ(c.completed_steps, c.control_steps);
     }
     EXPECT_EQ(c.accurate, c.status == "bounded" && c.activation_error_max <= options.activation_tolerance);
-    if (c.integrator.find("cvode_bdf") == 0) {
-      EXPECT_GT(c.jacobian_evaluations, 0);
+    if (c.integrator.find("cvode_bdf") == 0 || c.integrator.find("arkode_dirk") == 0) {
+      EXPECT_GT(c.jacobian_evaluations, 0) << c.integrator;
     }
   }
   // The replays at kappa = 0: the boundary of the eigenvalues along the run matches the measured one.
@@ -222,6 +223,9 @@ TEST(StiffnessStudy, BadInputIsAClearError) {
   std::tie(code, err) = test::runRhomp("validate stiffness --tolerances 0.5");
   EXPECT_EQ(code, 2);
   EXPECT_NE(err.find("--tolerances"), std::string::npos) << err;
+  std::tie(code, err) = test::runRhomp("validate stiffness --methods rk4,leapfrog");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find("--methods: unknown integrator 'leapfrog'"), std::string::npos) << err;
 }
 
 namespace {

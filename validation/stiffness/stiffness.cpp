@@ -200,7 +200,7 @@ void assemble(const StiffnessOptions& options, const std::vector<double>& replay
     for (const std::string& system : replayedSystems(options))
       for (const double kappa : replay_kappas)
         for (std::size_t m = 0; m < integrators.size(); ++m) {
-          if (!integrators[m].isExplicit()) continue;
+          if (!integrators[m].isFixedStep()) continue;
           std::vector<bool> measured, predicted, eigen, accurate;
           for (const StiffnessCell& c : summary.cells)
             if (c.system == system && c.kappa == kappa && c.integrator == integrators[m].label) {
@@ -252,6 +252,7 @@ nlohmann::ordered_json studyJson(const StiffnessOptions& options, const Stiffnes
   identity["systems"] = options.systems;
   identity["network_skill"] = options.network_skill;
   identity["duration_s"] = options.duration;
+  identity["methods"] = options.methods;
   identity["tolerances"] = options.tolerances;
   identity["activation_tolerance"] = options.activation_tolerance;
   nlohmann::ordered_json study;
@@ -305,7 +306,15 @@ void StiffnessOptions::validate() const {
     if (s != "neuron" && s != "network" && s != "hierarchy")
       throw InputError("--systems: unknown system '" + s + "' (neuron, network, hierarchy)");
   if (!(duration >= 0.0)) throw InputError("--duration must be non-negative, got " + std::to_string(duration));
-  if (tolerances.empty()) throw InputError("--tolerances: give at least one CVODE relative tolerance");
+  if (methods.empty()) throw InputError("--methods: give at least one integrator");
+  for (const std::string& name : methods) {
+    try {
+      ode::parseMethod(name);
+    } catch (const std::invalid_argument& error) {
+      throw InputError(std::string("--methods: ") + error.what());
+    }
+  }
+  if (tolerances.empty()) throw InputError("--tolerances: give at least one relative tolerance");
   for (const double t : tolerances)
     if (!(t > 0.0 && t < 0.1)) throw InputError("--tolerances: each must lie in (0, 0.1), got " + shortNumber(t));
   if (!(activation_tolerance > 0.0))
@@ -488,6 +497,7 @@ StiffnessSummary mergeStiffnessShards(const std::vector<std::string>& folders, c
     options.network_skill = identity.at("network_skill").get<std::string>();
     options.duration = identity.at("duration_s").get<double>();
     options.tolerances = identity.at("tolerances").get<std::vector<double>>();
+    options.methods = identity.value("methods", StiffnessOptions{}.methods);
     options.activation_tolerance = identity.at("activation_tolerance").get<double>();
     UnitTextReader reader(facts);
     reader(summary.scenario)(summary.dt)(summary.tau)(summary.kappa)(summary.network_skill)(summary.replay_steps);

@@ -60,7 +60,10 @@ struct StiffnessOptions {
   std::vector<std::string> systems = {"neuron", "network", "hierarchy"};
   std::string network_skill;              ///< empty: replay.hpp defaultNetworkSkill
   double duration = 0.0;                  ///< [s] of the replayed run; 0: the scenario's
-  std::vector<double> tolerances = {1e-4, 1e-6};  ///< CVODE relative tolerances
+  /// The integrators: euler and rk4 at one step per control step, the adaptive ones
+  /// (cvode_bdf, cvode_adams, arkode_erk, arkode_dirk) at each of `tolerances`.
+  std::vector<std::string> methods = {"euler", "rk4", "cvode_bdf", "cvode_adams", "arkode_erk", "arkode_dirk"};
+  std::vector<double> tolerances = {1e-4, 1e-6};  ///< relative tolerances of the adaptive methods
   double activation_tolerance = 0.01;     ///< for `accurate` and the recommendation
   int threads = 2;                        ///< units run on this many threads (one per rank under MPI)
   /// --shard K/N: compute the units i with i % N == K into their own folder (default
@@ -68,7 +71,7 @@ struct StiffnessOptions {
   int shard_index = 0, shard_count = 1;
   /// A folder of an unfinished study of the same options (its study.json): its units are kept.
   std::string resume;
-  /// Throws InputError naming the option and value: unknown grid or system, negative duration,
+  /// Throws InputError naming the option and value: unknown grid, system or method, negative duration,
   /// tolerances outside (0, 0.1), activation tolerance not positive, threads below 1, a shard
   /// outside 0 .. N - 1.
   void validate() const;

@@ -191,13 +191,15 @@ int firstOfTail(const std::vector<bool>& flags) {
 
 std::vector<IntegratorSpec> integratorsOf(const StiffnessOptions& options) {
   std::vector<IntegratorSpec> list;
-  for (const ode::Method method : {ode::Method::ExplicitEuler, ode::Method::Rk4}) {
-    IntegratorSpec spec{ode::toString(method), {}};
-    spec.settings.method = method;
-    spec.settings.fixed_step = 0.0;  // one step per control step
-    list.push_back(spec);
-  }
-  for (const ode::Method method : {ode::Method::CvodeBdf, ode::Method::CvodeAdams})
+  for (const std::string& name : options.methods) {
+    const ode::Method method = ode::parseMethod(name);
+    if (method == ode::Method::ExplicitEuler || method == ode::Method::Rk4) {
+      IntegratorSpec spec{ode::toString(method), {}};
+      spec.settings.method = method;
+      spec.settings.fixed_step = 0.0;  // one step per control step
+      list.push_back(spec);
+      continue;
+    }
     for (const double tolerance : options.tolerances) {
       char label[64];
       std::snprintf(label, sizeof label, "%s@%.0e", ode::toString(method), tolerance);
@@ -207,6 +209,7 @@ std::vector<IntegratorSpec> integratorsOf(const StiffnessOptions& options) {
       spec.settings.absolute_tolerance = tolerance * 1e-2;
       list.push_back(spec);
     }
+  }
   return list;
 }
 
@@ -279,8 +282,8 @@ ReplayOutcome runReplayJob(const ReplayJob& job, const KinematicRecord& record, 
     cell.tau = job.tau, cell.kappa = job.kappa, cell.stimulus = 0.0;
     cell.integrator = spec.label;
     measure(cell, run, reference, {steps}, bound, activation_tolerance);
-    cell.step_limit = spec.isExplicit() ? motion::hierarchyStepLimit(*variant, spec.settings.method).step : kInf;
-    cell.eigen_step_limit = !spec.isExplicit() ? kInf
+    cell.step_limit = spec.isFixedStep() ? motion::hierarchyStepLimit(*variant, spec.settings.method).step : kInf;
+    cell.eigen_step_limit = !spec.isFixedStep() ? kInf
                             : spec.settings.method == ode::Method::ExplicitEuler ? stats.euler_step_limit
                                                                                   : stats.rk4_step_limit;
     line << " " << spec.label << " " << (cell.status == "bounded" ? shortNumber(cell.activation_error_max, 2) : cell.status);
@@ -331,9 +334,9 @@ NeuronOutcome sweepNeuron(const motion::NeuronParams& base, double dt, const std
         cell.tau = tau, cell.kappa = kappa, cell.stimulus = stimulus;
         cell.integrator = spec.label;
         measure(cell, run, reference, hold_ends, bound, options.activation_tolerance);
-        cell.step_limit = spec.isExplicit() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
+        cell.step_limit = spec.isFixedStep() && rate > 0 ? motion::realStabilityInterval(spec.settings.method) * tau / rate : kInf;
         cell.eigen_step_limit = kNaN;
-        if (spec.isExplicit()) {
+        if (spec.isFixedStep()) {
           measured[m].push_back(cell.status == "bounded");
           predicted[m].push_back(cell.step_limit >= dt);
           accurate[m].push_back(cell.accurate);
@@ -343,7 +346,7 @@ NeuronOutcome sweepNeuron(const motion::NeuronParams& base, double dt, const std
       }
     }
     for (std::size_t m = 0; m < integrators.size(); ++m) {
-      if (!integrators[m].isExplicit()) continue;
+      if (!integrators[m].isFixedStep()) continue;
       StabilityBoundary b;
       b.system = "neuron";
       b.integrator = integrators[m].label;

@@ -18,12 +18,13 @@ namespace rhomp::validation {
 struct IntegratorSpec {
   std::string label;
   ode::IntegratorSettings settings;
-  bool isExplicit() const { return settings.method == ode::Method::ExplicitEuler || settings.method == ode::Method::Rk4; }
+  /// Euler or RK4 at a fixed step: an explicit method with a stability limit on its step.
+  bool isFixedStep() const { return settings.method == ode::Method::ExplicitEuler || settings.method == ode::Method::Rk4; }
 };
 
 
-/// Euler and RK4 at one step per control step, CVODE BDF and Adams at each of the options'
-/// tolerances (absolute 1/100 of it).
+/// The options' methods: Euler and RK4 at one step per control step, the adaptive ones (CVODE
+/// BDF and Adams, ARKODE ERK and DIRK) at each of the options' tolerances (absolute 1/100 of it).
 std::vector<IntegratorSpec> integratorsOf(const StiffnessOptions& options);
 
 struct ReplayJob {
