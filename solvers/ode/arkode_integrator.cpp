@@ -130,7 +130,7 @@ ArkodeIntegrator::ArkodeIntegrator(const IntegratorSettings& settings, int dimen
     // A Newton matrix I - gamma J formed at every step. With ARKODE's default reuse (every 20
     // steps) the Newton iteration's convergence test passed on unconverged stages after a step
     // size change: on the linear test problem of tests/solvers/test_integrators.cpp, errors of
-    // 4.8e-4 at rtol 1e-8 for 17 of ARKODE 5.4's 23 DIRK tableaux; with it every tableau's error
+    // up to 4.8e-4 at rtol 1e-8; 16 of ARKODE 5.4's 23 DIRK tableaux missed their tolerance there. With it every tableau's error
     // follows its tolerance.
     check(m, ARKStepSetLSetupFrequency(m.arkode, 1), "ARKStepSetLSetupFrequency");
   } else {
