@@ -129,9 +129,9 @@ ArkodeIntegrator::ArkodeIntegrator(const IntegratorSettings& settings, int dimen
     check(m, ARKStepSetLinearSolver(m.arkode, m.linear_solver, m.matrix), "ARKStepSetLinearSolver");
     // A Newton matrix I - gamma J formed at every step. With ARKODE's default reuse (every 20
     // steps) the Newton iteration's convergence test passed on unconverged stages after a step
-    // size change: on the linear test problem of tests/solvers/test_integrators.cpp, errors of
-    // up to 4.8e-4 at rtol 1e-8; 16 of ARKODE 5.4's 23 DIRK tableaux missed their tolerance there. With it every tableau's error
-    // follows its tolerance.
+    // size change: on the linear test problem of tests/solvers/test_integrators.cpp, errors of up
+    // to 4.8e-4 at rtol 1e-8; 16 of ARKODE 5.4's 23 DIRK tableaux missed their tolerance there.
+    // Formed every step, every tableau's error follows its tolerance.
     check(m, ARKStepSetLSetupFrequency(m.arkode, 1), "ARKStepSetLSetupFrequency");
   } else {
     m.arkode = required(ERKStepCreate(rhs, 0.0, m.y, m.context), "the ERKStep memory");
