@@ -6,9 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <functional>
 #include <limits>
-#include <numeric>
 #include <sstream>
 
 #include <nlohmann/json.hpp>

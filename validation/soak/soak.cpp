@@ -8,7 +8,6 @@
 #include <iomanip>
 #include <iterator>
 #include <limits>
-#include <numeric>
 #include <optional>
 #include <random>
 #include <sstream>
