@@ -2,7 +2,7 @@
 /// @file
 /// One integrator interface for the CTRNN and MP dynamics: advance y' = f(t, y) from t to t + dt.
 /// Implementations: CVODE BDF (dense Newton, the system's analytic Jacobian when it has one),
-/// CVODE Adams (fixed-point iteration), ARKODE's adaptive explicit Runge-Kutta (ERK, orders 2-8)
+/// CVODE Adams (fixed-point iteration), ARKODE's adaptive explicit Runge-Kutta (ERK, orders 2-6, 8)
 /// and diagonally implicit Runge-Kutta (DIRK, orders 2-5; dense Newton as BDF's), explicit Euler
 /// and classical RK4 at a fixed step.
 ///
@@ -43,7 +43,7 @@ struct IntegratorSettings {
   double relative_tolerance = 1e-6;  ///< CVODE, ARKODE
   double absolute_tolerance = 1e-8;  ///< CVODE, ARKODE
   long max_steps = 20000;            ///< CVODE, ARKODE: internal steps per advance
-  /// ARKODE: the order of the method's tableau (ERK 2-8, DIRK 2-5; 0: ARKODE's default, 4).
+  /// ARKODE: the order of the method's tableau (ERK 2-6 or 8, DIRK 2-5; 0: ARKODE's default, 4).
   int order = 0;
   /// Euler and RK4: the largest step; each advance takes ceil(dt / fixed_step) equal steps.
   /// 0 means one step per advance (the control step).
@@ -79,6 +79,11 @@ class RHOMP_ODE_API Integrator {
   IntegratorSettings settings_;
   int dimension_;
 };
+
+/// Whether `method` has a tableau of `order` (0, the default, always).
+RHOMP_ODE_API bool validOrder(Method method, int order);
+/// The orders `method` takes, in words (for messages).
+RHOMP_ODE_API const char* ordersOf(Method method);
 
 /// Creates the integrator for systems of the given dimension (work memory allocated here, once).
 /// Throws std::invalid_argument for non-positive dimension, tolerances, a negative step or an

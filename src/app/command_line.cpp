@@ -209,7 +209,7 @@ CommandLine parseCommandLine(int argc, const char* const* argv, std::ostream& ou
   soak_command->add_option("--seeds", line.soak.seeds, "Soaks of the seeds --seed, --seed + 1, ... (each one long run; several: a folder seed-<seed> each)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak)");
+  soak_command->add_option("--out", line.soak.out, "Output folder (default results/<scenario name>/soak; several seeds: .../soak-seeds)");
   addShardOption(soak_command, line.soak.shard_index, line.soak.shard_count,
                  "Run every N-th seed starting at K (K = 0 .. N-1) into its own folder (default "
                  "results/<scenario name>/soak-shard-K-of-N); rhomp validate merge joins the folders");

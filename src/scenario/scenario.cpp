@@ -33,6 +33,8 @@ void Builder::build() {
   const YAML::Node& root = r_.root();
   r_.expectMap(root, "", keyNames("(top level)"));
   s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
+  if (s_.name.empty() || s_.name == "." || s_.name == ".." || s_.name.find_first_of("/\\") != std::string::npos)
+    r_.fail(root["name"], "name", "must be one folder name (results go to results/<name>): not empty, . or .., no slash");
   readRobot(root["robot"]);
   readObjects(root);
   readParameters(root["parameters"]);

@@ -11,7 +11,7 @@ const std::vector<KeySection> kSections = {
     {"(top level)",
      "a scenario file",
      {
-         {"name", "string", "", "scenario", "", "results go to results/<name> by default"},
+         {"name", "string", "one folder name: not empty, . or .., no slash", "scenario", "", "results go to results/<name> by default"},
          {"include", "file", "", "none", "",
           "this file is laid over that one: maps merge key by key, anything else replaces; a robot with another urdf replaces "
           "the included robot section whole; paths inside an included file are relative to that file"},
@@ -154,7 +154,7 @@ const std::vector<KeySection> kSections = {
           "Newton) Runge-Kutta, or a fixed-step explicit Euler or classical RK4"},
          {"relative_tolerance", "number", "> 0", "1e-6", "", "CVODE's and ARKODE's relative tolerance"},
          {"absolute_tolerance", "number", "> 0", "1e-8", "", "CVODE's and ARKODE's absolute tolerance"},
-         {"order", "integer", "0, or 2 .. 8 (ERK), 2 .. 5 (DIRK)", "0 (ARKODE's default, 4)", "", "ARKODE: the tableau's order"},
+         {"order", "integer", "0, or 2 .. 6 or 8 (ERK), 2 .. 5 (DIRK)", "0 (ARKODE's default, 4)", "", "ARKODE: the tableau's order"},
          {"step", "number", ">= 0", "0 (= dt)", "s", "Euler and RK4: the fixed step"},
          {"max_steps", "integer", "> 0", "20000", "", "CVODE, ARKODE: internal steps per control step"},
      }},
@@ -193,7 +193,7 @@ const std::vector<KeySection> kSections = {
      "the joint-limit cost",
      {
          {"shape", "string", "border or centered", "border", "", "a cost near the limits only, or towards the range's centre"},
-         {"margin_fraction", "number", "> 0", "0.1", "", "f, of the joint range (border), in (0, 0.5]"},
+         {"margin_fraction", "number", "> 0, at most 0.5", "0.1", "", "f, of the joint range (border)"},
          {"weight", "number", ">= 0", "1.0", "", "w"},
      }},
     {"parameters.disturbance",

@@ -43,10 +43,10 @@ void Builder::readParameters(const YAML::Node& node) {
     if (r_.has(n, "order")) {
       s_.integrator.order = r_.integer(n["order"], k + ".order");
       const ode::Method method = s_.integrator.method;
-      const int highest = method == ode::Method::ArkodeErk ? 8 : method == ode::Method::ArkodeDirk ? 5 : 0;
-      if (!highest) r_.fail(n["order"], k + ".order", std::string("only ARKODE's methods take an order, not ") + ode::toString(method));
-      if (s_.integrator.order != 0 && (s_.integrator.order < 2 || s_.integrator.order > highest))
-        r_.fail(n["order"], k + ".order", "must be 0 (the default) or 2 .. " + std::to_string(highest) + " for " + ode::toString(method));
+      if (method != ode::Method::ArkodeErk && method != ode::Method::ArkodeDirk)
+        r_.fail(n["order"], k + ".order", std::string("only ARKODE's methods take an order, not ") + ode::toString(method));
+      if (!ode::validOrder(method, s_.integrator.order))
+        r_.fail(n["order"], k + ".order", std::string("must be ") + ode::ordersOf(method) + " for " + ode::toString(method));
     }
   }
   if (r_.has(node, "rmrc")) {
@@ -158,6 +158,7 @@ void Builder::readParameters(const YAML::Node& node) {
     }
     readNumbers(n, k, {{"margin_fraction", &joint_limits_.margin_fraction},
                        {"weight", &joint_limits_.weight}});
+    if (joint_limits_.margin_fraction > 0.5) r_.fail(n["margin_fraction"], k + ".margin_fraction", "must be at most 0.5 (of the joint range)");
   }
 }
 

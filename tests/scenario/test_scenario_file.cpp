@@ -92,7 +92,10 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
   expectError("collision: {enabled: false}", "collision: {enabled: false, meshes: blobs}",
               "collision.meshes: expected convex_hull or exact, got 'blobs'");
   expectError("method: rk4", "method: rk4, order: 3", "parameters.integrator.order: only ARKODE's methods take an order, not rk4");
-  expectError("method: rk4", "method: arkode_dirk, order: 6", "parameters.integrator.order: must be 0 (the default) or 2 .. 5 for arkode_dirk");
+  expectError("method: rk4", "method: arkode_erk, order: 7", "parameters.integrator.order: must be 2 .. 6 or 8 (0: the default, 4) for arkode_erk");
+  expectError("  dt: 0.025\n", "  dt: 0.025\n  joint_limits: {margin_fraction: 0.6}\n", "parameters.joint_limits.margin_fraction: must be at most 0.5");
+  expectError("robot:\n", "name: ../elsewhere\nrobot:\n", "name: must be one folder name");
+  expectError("method: rk4", "method: arkode_dirk, order: 6", "parameters.integrator.order: must be 2 .. 5 (0: the default, 4) for arkode_dirk");
 }
 
 TEST(ScenarioFile, ArkodesMethodsAndTheirOrder) {

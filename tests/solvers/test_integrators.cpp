@@ -290,8 +290,12 @@ TEST(Integrators, SettingsAreChecked) {
   EXPECT_THROW(parseMethod("leapfrog"), std::invalid_argument);
   IntegratorSettings order;
   order.method = Method::ArkodeDirk;
-  order.order = 7;  // DIRK tableaux go to 5
+  order.order = 7;  // DIRK tableaux go to 5, ERK's are 2-6 and 8
   EXPECT_THROW(makeIntegrator(order, 2), std::invalid_argument);
+  order.method = Method::ArkodeErk;
+  EXPECT_THROW(makeIntegrator(order, 2), std::invalid_argument);
+  order.order = 8;
+  EXPECT_NO_THROW(makeIntegrator(order, 2));
   order.method = Method::Rk4;
   order.order = 3;
   EXPECT_THROW(makeIntegrator(order, 2), std::invalid_argument);

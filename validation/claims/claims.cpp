@@ -170,31 +170,38 @@ std::string writeOverview(const FolderStudy& study, const WorkDistribution* dist
   for (const std::string& name : study.unit_folders) {
     const std::string folder = out + "/" + name;
     const Json c = readClaimsJson(folder);
-    std::vector<ClaimsRow> rows;
-    for (const Json& row : c["rows"]) {
-      rows.push_back({row.value("property", ""), row.value("quantity", ""), "", "", "", row.value("better", "")});
-      const ClaimsRow& r = rows.back();
-      if (r.property == "context") continue;
-      auto tally = std::find_if(tallies.begin(), tallies.end(), [&](const Tally& t) { return t.property == r.property && t.quantity == r.quantity; });
-      if (tally == tallies.end()) tally = tallies.insert(tallies.end(), Tally{r.property, r.quantity});
-      ++tally->comparisons;
-      const bool rho = r.better.rfind("rho", 0) == 0, reactive = r.better.rfind("reactive", 0) == 0, same = r.better.rfind("same", 0) == 0;
-      tally->rho += rho, tally->reactive += reactive, tally->same += same, tally->other += !rho && !reactive && !same;
+    try {
+      std::vector<ClaimsRow> rows;
+      for (const Json& row : c.at("rows")) {
+        rows.push_back({row.value("property", ""), row.value("quantity", ""), "", "", "", row.value("better", "")});
+        const ClaimsRow& r = rows.back();
+        if (r.property == "context") continue;
+        auto tally = std::find_if(tallies.begin(), tallies.end(), [&](const Tally& t) { return t.property == r.property && t.quantity == r.quantity; });
+        if (tally == tallies.end()) tally = tallies.insert(tallies.end(), Tally{r.property, r.quantity});
+        ++tally->comparisons;
+        const bool rho = r.better.rfind("rho", 0) == 0, reactive = r.better.rfind("reactive", 0) == 0, same = r.better.rfind("same", 0) == 0;
+        tally->rho += rho, tally->reactive += reactive, tally->same += same, tally->other += !rho && !reactive && !same;
+      }
+      const Verdicts v = countVerdicts(rows);
+      const Json &a = c.at("reactive"), &b = c.at("rho");
+      auto both = [&](const char* key) { return Json{{"reactive", a.at(key)}, {"rho", b.at(key)}}; };
+      list.push_back({{"folder", name}, {"scenario", c.at("scenario")}, {"file", c.at("file")}, {"seed", c.at("seed")},
+                      {"rank", folderUnitRank(folder)}, {"rows_rho_better", v.rho}, {"rows_reactive_better", v.reactive},
+                      {"rows_same", v.same}, {"task_success", both("task_success")}, {"penetration_steps", both("penetration_steps")},
+                      {"min_distance_m", both("min_distance_m")},
+                      {"disturbances", {{"reactive", a.at("reactions").size()}, {"rho", b.at("reactions").size()}}}});
+      const Json& e = list.back();
+      auto pair = [](const Json& j, auto format) { return format(j.at("reactive")) + " / " + format(j.at("rho")); };
+      // null: no pair came within the distance cutoff (infinite), as in the comparison's claims.json
+      const auto distance = [](const Json& j) { return j.is_number() ? fixed(j.get<double>(), 4) : std::string("> cutoff"); };
+      table << "| " << name << " | " << c.at("scenario").get<std::string>() << " | " << c.at("seed").dump() << " | " << e.at("rank").dump()
+            << " | " << v.rho << " | " << v.reactive << " | " << v.same << " | "
+            << pair(e.at("task_success"), [](const Json& j) { return std::string(j.get<bool>() ? "yes" : "no"); }) << " | "
+            << pair(e.at("penetration_steps"), [](const Json& j) { return j.dump(); }) << " | " << pair(e.at("min_distance_m"), distance)
+            << " |\n";
+    } catch (const nlohmann::json::exception& error) {
+      throw InputError("claims: '" + folder + "/claims.json': " + error.what());
     }
-    const Verdicts v = countVerdicts(rows);
-    auto both = [&](const char* key) { return Json{{"reactive", c["reactive"][key]}, {"rho", c["rho"][key]}}; };
-    list.push_back({{"folder", name}, {"scenario", c["scenario"]}, {"file", c["file"]}, {"seed", c["seed"]},
-                    {"rank", folderUnitRank(folder)}, {"rows_rho_better", v.rho}, {"rows_reactive_better", v.reactive},
-                    {"rows_same", v.same}, {"task_success", both("task_success")}, {"penetration_steps", both("penetration_steps")},
-                    {"min_distance_m", both("min_distance_m")},
-                    {"disturbances", {{"reactive", c["reactive"]["reactions"].size()}, {"rho", c["rho"]["reactions"].size()}}}});
-    const Json& e = list.back();
-    auto pair = [](const Json& j, auto format) { return format(j["reactive"]) + " / " + format(j["rho"]); };
-    table << "| " << name << " | " << c["scenario"].get<std::string>() << " | " << c["seed"].dump() << " | " << e["rank"].dump() << " | "
-          << v.rho << " | " << v.reactive << " | " << v.same << " | "
-          << pair(e["task_success"], [](const Json& j) { return std::string(j.get<bool>() ? "yes" : "no"); }) << " | "
-          << pair(e["penetration_steps"], [](const Json& j) { return j.dump(); }) << " | "
-          << pair(e["min_distance_m"], [](const Json& j) { return fixed(j.get<double>(), 4); }) << " |\n";
   }
   Json quantities = Json::array();
   for (const Tally& t : tallies)
@@ -202,9 +209,9 @@ std::string writeOverview(const FolderStudy& study, const WorkDistribution* dist
                           {"reactive", t.reactive}, {"same", t.same}, {"n/a", t.other}});
   Json j;
   j["study"] = "claims";
-  j["scenarios"] = identity["scenarios"];
-  j["seeds"] = identity["seeds"];
-  j["duration_s"] = identity["duration_s"];
+  j["scenarios"] = identity.value("scenarios", Json::array());
+  j["seeds"] = identity.value("seeds", Json());
+  j["duration_s"] = identity.value("duration_s", Json());
   j["comparisons"] = study.unit_folders.size();
   j["ranks"] = distribution ? Json(ranks) : Json(nullptr);
   j["rank_comparisons"] = distribution ? Json(distribution->units) : Json(nullptr);

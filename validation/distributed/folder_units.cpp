@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
@@ -42,18 +43,44 @@ std::string unitFolder(const FolderStudy& study, int unit) {
   return study.single ? study.out : study.out + "/" + study.unit_folders.at(static_cast<std::size_t>(unit));
 }
 
-bool unitDone(const std::string& folder) { return fs::exists(folder + "/unit.json"); }
+/// Whether `folder` holds unit `unit` complete: its unit.json, naming that unit.
+bool unitDone(const std::string& folder, int unit) {
+  std::ifstream in(folder + "/unit.json");
+  const Json json = Json::parse(in, nullptr, false);
+  return json.is_object() && json.contains("unit") && json["unit"].is_number_integer() && json["unit"].get<int>() == unit;
+}
 
 /// A complete unit's folder put into place: its unit.json, then <folder>.partial renamed.
 void finishUnit(const FolderStudy& study, int unit, int rank) {
   if (study.single) return;
   const std::string folder = unitFolder(study, unit), partial = folder + ".partial";
-  std::ofstream(partial + "/unit.json") << Json{{"unit", unit}, {"rank", rank}}.dump() << "\n";
-  fs::remove_all(folder);
-  fs::rename(partial, folder);
+  std::ofstream file(partial + "/unit.json");
+  if (!(file << Json{{"unit", unit}, {"rank", rank}}.dump() << "\n") || !file.flush())
+    throw InputError("cannot write '" + partial + "/unit.json'");
+  file.close();
+  std::error_code ec;
+  fs::remove_all(folder, ec);
+  if (!ec) fs::rename(partial, folder, ec);
+  if (ec) throw InputError("cannot move '" + partial + "' to '" + folder + "': " + ec.message());
+}
+
+/// InputError unless every unit folder name is one plain, distinct path component.
+void checkUnitFolders(const std::vector<std::string>& names, const std::string& where) {
+  std::set<std::string> seen;
+  for (const std::string& name : names) {
+    if (!isUnitFolderName(name))
+      throw InputError(where + ": '" + name + "' cannot name a unit's folder (one path component, not . or .., no file of the study)");
+    if (!seen.insert(name).second) throw InputError(where + ": two units share the folder '" + name + "'");
+  }
 }
 
 }  // namespace
+
+bool isUnitFolderName(const std::string& name) {
+  static const std::set<std::string> study_files = {"study.json", "claims.json", "claims.md", "summary.json", "summary.md"};
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos && name.find('\\') == std::string::npos &&
+         !study_files.count(name) && name.size() < 200;
+}
 
 std::string packFolder(const std::string& folder) {
   std::vector<std::string> files;
@@ -81,7 +108,7 @@ void unpackFolder(const std::string& text, const std::string& folder) {
     reader(file)(bytes);
     const fs::path relative(file);
     if (relative.is_absolute() || std::find(relative.begin(), relative.end(), "..") != relative.end())
-      throw std::runtime_error("a folder unit's file '" + file + "' lies outside its folder");
+      throw InputError("a folder unit's file '" + file + "' lies outside its folder");
     const fs::path path = fs::path(folder) / relative;
     std::error_code ec;
     fs::create_directories(path.parent_path(), ec);
@@ -94,24 +121,30 @@ std::vector<int> openFolderStudy(const FolderStudy& study, std::ostream& progres
   std::vector<int> todo;
   const int units = static_cast<int>(study.unit_folders.size());
   for (int i = study.shard_index; i < units; i += study.shard_count) todo.push_back(i);
+  if (!study.single) checkUnitFolders(study.unit_folders, study.kind);
   if (!studyWorld().root() || study.single) return todo;
   std::error_code ec;
   fs::create_directories(study.out, ec);
   if (ec) throw InputError("--out: cannot create '" + study.out + "': " + ec.message());
   const Json wanted = studyJson(study);
   if (study.resume) {
+    if (!fs::exists(study.out + "/study.json"))
+      throw InputError("--resume " + study.out + ": no study.json there (a study of one " + study.kind +
+                       " unit writes its files in place and has nothing to resume: run it again)");
     const Json stored = readJson(study.out + "/study.json");
     if (stored != wanted)
       throw InputError("--resume " + study.out + ": its study.json is of another study or shard (" + stored.dump() +
                        "), not of these options (" + wanted.dump() + ")");
   }
+  // A unit folder of another shard or run is stale here; this shard's are kept when resuming.
   std::vector<int> left;
-  for (const int i : todo) {
+  for (int i = 0; i < units; ++i) {
     const std::string folder = unitFolder(study, i);
     fs::remove_all(folder + ".partial");
-    if (study.resume && unitDone(folder)) continue;
+    const bool mine = i % study.shard_count == study.shard_index;
+    if (mine && study.resume && unitDone(folder, i)) continue;
     fs::remove_all(folder);
-    left.push_back(i);
+    if (mine) left.push_back(i);
   }
   if (study.resume)
     progress << study.kind << ": resuming " << study.out << " with " << todo.size() - left.size() << " unit(s) done\n";
@@ -200,23 +233,35 @@ FolderStudy mergeFolderStudies(const std::vector<std::string>& folders, const st
   std::vector<std::pair<std::string, std::pair<int, int>>> shards;  // folder, (K, N)
   for (const std::string& folder : folders) {
     const Json study = readJson(folder + "/study.json");
+    const auto integer = [&](const char* key) {
+      const Json& shard = study["shard"];
+      if (!shard.contains(key) || !shard[key].is_number_integer())
+        throw InputError("validate merge: '" + folder + "/study.json': shard." + key + " is not an integer");
+      return shard[key].get<int>();
+    };
     if (!study.contains("identity") || !study["identity"].is_object() || study["identity"].value("study", "") != kind ||
         !study.contains("shard") || !study["shard"].is_object() || !study.contains("units") || !study["units"].is_array())
       throw InputError("validate merge: '" + folder + "/study.json' is not of a " + kind + " study");
-    shards.push_back({folder, {study["shard"].value("index", 0), std::max(1, study["shard"].value("count", 1))}});
+    const int index = integer("index"), count = integer("count");
+    if (count < 1 || index < 0 || index >= count)
+      throw InputError("validate merge: '" + folder + "/study.json': shard " + std::to_string(index) + "/" + std::to_string(count));
+    shards.push_back({folder, {index, count}});
     if (identity.is_null()) {
       identity = study["identity"];
       units = study["units"];
+      for (const Json& unit : units)
+        if (!unit.is_string()) throw InputError("validate merge: '" + folder + "/study.json': a unit's folder is not a string");
+      checkUnitFolders(units.get<std::vector<std::string>>(), "validate merge: '" + folder + "/study.json'");
     } else if (study["identity"] != identity || study["units"] != units) {
       throw InputError("validate merge: '" + folder + "' is of another study than '" + folders.front() + "' (study.json: " +
                        study["identity"].dump() + " against " + identity.dump() + ")");
     }
-    for (std::size_t i = 0; i < units.size(); ++i)
-      if (unitDone(folder + "/" + units[i].get<std::string>())) {
-        if (found.count(static_cast<int>(i)))
-          throw InputError("validate merge: unit " + std::to_string(i) + " (" + units[i].get<std::string>() + ") is in both '" +
-                           found[static_cast<int>(i)] + "' and '" + folder + "'");
-        found[static_cast<int>(i)] = folder;
+    for (int i = index; i < static_cast<int>(units.size()); i += count)  // only this shard's units count
+      if (unitDone(folder + "/" + units[static_cast<std::size_t>(i)].get<std::string>(), i)) {
+        if (found.count(i))
+          throw InputError("validate merge: unit " + std::to_string(i) + " (" + units[static_cast<std::size_t>(i)].get<std::string>() +
+                           ") is in both '" + found[i] + "' and '" + folder + "'");
+        found[i] = folder;
       }
   }
   std::string missing;
@@ -238,8 +283,10 @@ FolderStudy mergeFolderStudies(const std::vector<std::string>& folders, const st
   for (const auto& [unit, folder] : found) {
     const std::string target = out + "/" + merged.unit_folders[static_cast<std::size_t>(unit)];
     if (fs::equivalent(folder + "/" + merged.unit_folders[static_cast<std::size_t>(unit)], target, ec)) continue;
-    fs::remove_all(target);
-    fs::copy(folder + "/" + merged.unit_folders[static_cast<std::size_t>(unit)], target, fs::copy_options::recursive);
+    fs::remove_all(target, ec);
+    fs::copy(folder + "/" + merged.unit_folders[static_cast<std::size_t>(unit)], target, fs::copy_options::recursive, ec);
+    if (ec) throw InputError("validate merge: cannot copy '" + folder + "/" + merged.unit_folders[static_cast<std::size_t>(unit)] +
+                             "' to '" + target + "': " + ec.message());
   }
   writeFileAtomically(out + "/study.json", studyJson(merged).dump(2) + "\n");
   return merged;

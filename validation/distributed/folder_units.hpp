@@ -31,8 +31,9 @@ struct FolderStudy {
 };
 
 /// Rank 0 writes `out`/study.json (resuming: checks that it is this study's and shard's, else
-/// InputError) and removes what units cut short left; returns the shard's units not done yet
-/// (every rank: the same list but for the done ones, which only rank 0 knows).
+/// InputError) and removes what units cut short left and the folders of other shards' or runs'
+/// units; returns the shard's units not done yet (every rank: the same list but for the done
+/// ones, which only rank 0 knows). InputError for a unit folder name that isUnitFolderName refuses.
 std::vector<int> openFolderStudy(const FolderStudy& study, std::ostream& progress);
 
 /// Solves every unit of `todo`: `solveInto(unit, folder)` writes the unit's files into `folder`
@@ -58,6 +59,10 @@ FolderStudyReport runFolderStudy(const FolderStudy& study, const std::function<v
                                  const std::string& single_json,
                                  const std::function<std::string(const FolderStudy&, const WorkDistribution*, int ranks)>& overview,
                                  std::ostream& progress);
+
+/// Whether `name` can be a unit's folder: one path component (not empty, . or .., no slash), not
+/// a file of the study's own (study.json, the overviews).
+bool isUnitFolderName(const std::string& name);
 
 /// The rank that ran the unit in `folder` (its unit.json; -1 where it has none).
 int folderUnitRank(const std::string& folder);

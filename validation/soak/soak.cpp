@@ -400,6 +400,14 @@ namespace {
 std::string writeOverview(const FolderStudy& study, const WorkDistribution* distribution, int ranks) {
   using Json = nlohmann::ordered_json;
   const Json identity = Json::parse(study.identity);
+  Json scenario, duration;
+  unsigned first_seed = 0;
+  try {
+    scenario = identity.at("scenario"), duration = identity.at("duration_s");
+    first_seed = identity.at("seed").get<unsigned>();
+  } catch (const nlohmann::json::exception& error) {
+    throw InputError("soak: '" + study.out + "/study.json': " + error.what());
+  }
   auto readSummary = [](const std::string& folder) {
     std::ifstream in(folder + "/summary.json");
     Json json = Json::parse(in, nullptr, false);
@@ -416,33 +424,38 @@ std::string writeOverview(const FolderStudy& study, const WorkDistribution* dist
   double max_block_p99 = 0.0, max_block = 0.0;
   Json list = Json::array(), seeds = Json::array();
   std::ostringstream rows;
+  const auto distance = [](const Json& j) { return j.is_number() ? j.get<double>() : std::numeric_limits<double>::infinity(); };
   for (std::size_t unit = 0; unit < study.unit_folders.size(); ++unit) {
     const std::string folder = study.out + "/" + study.unit_folders[unit];
     const Json r = readSummary(folder);
-    const unsigned seed = identity["seed"].get<unsigned>() + static_cast<unsigned>(unit);
-    seeds.push_back(seed);
-    for (const std::string& key : counted) totals[key] = totals[key].get<long>() + r.at(key).get<long>();
-    min_distance = std::min(min_distance, r.at("min_distance_m").get<double>());
-    max_rss_growth = std::max(max_rss_growth, r.at("rss_growth_mb").get<double>());
-    max_block_p99 = std::max(max_block_p99, r.at("block_time_ms").at("p99").get<double>());
-    max_block = std::max(max_block, r.at("block_time_ms").at("max").get<double>());
-    list.push_back({{"seed", seed}, {"folder", study.unit_folders[unit]}, {"rank", folderUnitRank(folder)},
-                    {"episodes", r["episodes"]}, {"tasks_succeeded", r["tasks_succeeded"]}, {"nan_values", r["nan_values"]},
-                    {"reaches_in_risk_zone", r["reaches_in_risk_zone"]}, {"reactions_answered", r["reactions_answered"]},
-                    {"penetration_steps", r["penetration_steps"]}, {"min_distance_m", r["min_distance_m"]},
-                    {"rss_growth_mb", r["rss_growth_mb"]}, {"block_time_ms", r["block_time_ms"]},
-                    {"plant_divergences", r["plant_divergences"]}, {"wall_s", r["wall_s"]}});
-    const Json& e = list.back();
-    rows << "| " << seed << " | " << e["rank"].dump() << " | " << e["episodes"].dump() << " | " << e["tasks_succeeded"].dump() << " | "
-         << e["nan_values"].dump() << " | " << e["reaches_in_risk_zone"].dump() << " / " << e["reactions_answered"].dump() << " | "
-         << e["penetration_steps"].dump() << " | " << e["min_distance_m"].get<double>() << " | " << e["block_time_ms"]["p99"].get<double>()
-         << " / " << e["block_time_ms"]["max"].get<double>() << " | " << e["rss_growth_mb"].get<double>() << " | "
-         << e["plant_divergences"].dump() << " | " << e["wall_s"].get<double>() << " |\n";
+    try {
+      const unsigned seed = first_seed + static_cast<unsigned>(unit);
+      seeds.push_back(seed);
+      for (const std::string& key : counted) totals[key] = totals[key].get<long>() + r.at(key).get<long>();
+      min_distance = std::min(min_distance, distance(r.at("min_distance_m")));  // null: none within the cutoff
+      max_rss_growth = std::max(max_rss_growth, r.at("rss_growth_mb").get<double>());
+      const Json& times = r.at("block_time_ms");
+      max_block_p99 = std::max(max_block_p99, times.at("p99").get<double>());
+      max_block = std::max(max_block, times.at("max").get<double>());
+      list.push_back({{"seed", seed}, {"folder", study.unit_folders[unit]}, {"rank", folderUnitRank(folder)},
+                      {"episodes", r.at("episodes")}, {"tasks_succeeded", r.at("tasks_succeeded")}, {"nan_values", r.at("nan_values")},
+                      {"reaches_in_risk_zone", r.at("reaches_in_risk_zone")}, {"reactions_answered", r.at("reactions_answered")},
+                      {"penetration_steps", r.at("penetration_steps")}, {"min_distance_m", r.at("min_distance_m")},
+                      {"rss_growth_mb", r.at("rss_growth_mb")}, {"block_time_ms", times},
+                      {"plant_divergences", r.at("plant_divergences")}, {"wall_s", r.at("wall_s")}});
+      rows << "| " << seed << " | " << folderUnitRank(folder) << " | " << r.at("episodes").dump() << " | " << r.at("tasks_succeeded").dump()
+           << " | " << r.at("nan_values").dump() << " | " << r.at("reaches_in_risk_zone").dump() << " / " << r.at("reactions_answered").dump()
+           << " | " << r.at("penetration_steps").dump() << " | " << distance(r.at("min_distance_m")) << " | " << times.at("p99").get<double>()
+           << " / " << times.at("max").get<double>() << " | " << r.at("rss_growth_mb").get<double>() << " | "
+           << r.at("plant_divergences").dump() << " | " << r.at("wall_s").get<double>() << " |\n";
+    } catch (const nlohmann::json::exception& error) {
+      throw InputError("soak: '" + folder + "/summary.json': " + error.what());
+    }
   }
   Json j;
   j["study"] = "soak";
-  j["scenario"] = identity["scenario"];
-  j["duration_s"] = identity["duration_s"];
+  j["scenario"] = scenario;
+  j["duration_s"] = duration;
   j["seeds"] = seeds;
   j["ranks"] = distribution ? Json(ranks) : Json(nullptr);
   j["rank_soaks"] = distribution ? Json(distribution->units) : Json(nullptr);
@@ -456,8 +469,8 @@ std::string writeOverview(const FolderStudy& study, const WorkDistribution* dist
   const std::string json = j.dump(2);
   writeFileAtomically(study.out + "/summary.json", json + "\n");
   std::ostringstream md;
-  md << "# Soak: " << identity["scenario"]["file"].get<std::string>() << ", " << study.unit_folders.size() << " seeds of "
-     << identity["duration_s"].get<double>() << " s simulated each (rho, dynamic plant, simulated clock)\n\n"
+  md << "# Soak: " << (scenario.is_object() ? scenario.value("file", std::string("?")) : std::string("?")) << ", " << study.unit_folders.size() << " seeds of " << duration.dump()
+     << " s simulated each (rho, dynamic plant, simulated clock)\n\n"
      << "Each seed is one long run in one process (its folder seed-<seed> has its minutes, reaches and summary); "
      << (distribution ? std::to_string(ranks) + " process(es) ran them" : std::string("merged from shards")) << ".\n\n"
      << "Totals: " << totals["episodes"].dump() << " episodes (" << totals["tasks_succeeded"].dump() << " placed the cup), "
@@ -494,11 +507,12 @@ SoakStudy runSoakStudy(const SoakOptions& options, std::ostream& progress) {
   folders.resume = !options.resume.empty();
   folders.single = options.seeds == 1 && options.shard_count == 1 && !folders.resume;
   folders.out = folders.resume ? options.resume
-                : !options.out.empty()
-                    ? options.out
-                    : "results/" + name + "/soak" +
-                          (options.shard_count > 1 ? "-shard-" + std::to_string(options.shard_index) + "-of-" + std::to_string(options.shard_count)
-                                                   : std::string());
+                : !options.out.empty() ? options.out
+                : folders.single       ? "results/" + name + "/soak"
+                                       : "results/" + name + "/soak-seeds" +
+                                       (options.shard_count > 1 ? "-shard-" + std::to_string(options.shard_index) + "-of-" +
+                                                                      std::to_string(options.shard_count)
+                                                                : std::string());
   return runFolderStudy(
       folders,
       [&](int unit, const std::string& folder) {

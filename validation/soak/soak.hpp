@@ -36,7 +36,7 @@ struct SoakOptions {
   double duration = 3600.0;  ///< [s] simulated
   unsigned seed = 1;
   /// One seed: its folder (default results/<scenario name>/soak). Several: the study's folder
-  /// (the same default), a folder seed-<seed> per seed in it and their overview.
+  /// (default results/<scenario name>/soak-seeds), a folder seed-<seed> per seed and their overview.
   std::string out;
   /// Soaks of seeds seed, seed + 1, ..., seed + seeds - 1, each one long run in one process (a
   /// work unit, dealt to the ranks under `mpirun`); the soak of seed s is the same wherever it runs.

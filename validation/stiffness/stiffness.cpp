@@ -294,7 +294,19 @@ nlohmann::ordered_json readStudyJson(const std::string& folder) {
   }
 }
 
-
+/// InputError for no method, an unknown one or one given twice.
+void checkMethods(const std::vector<std::string>& methods) {
+  if (methods.empty()) throw InputError("--methods: give at least one integrator");
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    if (std::find(methods.begin(), methods.begin() + static_cast<std::ptrdiff_t>(i), methods[i]) != methods.begin() + static_cast<std::ptrdiff_t>(i))
+      throw InputError("--methods: '" + methods[i] + "' is given twice");
+    try {
+      ode::parseMethod(methods[i]);
+    } catch (const std::invalid_argument& error) {
+      throw InputError(std::string("--methods: ") + error.what());
+    }
+  }
+}
 
 }  // namespace
 
@@ -306,14 +318,7 @@ void StiffnessOptions::validate() const {
     if (s != "neuron" && s != "network" && s != "hierarchy")
       throw InputError("--systems: unknown system '" + s + "' (neuron, network, hierarchy)");
   if (!(duration >= 0.0)) throw InputError("--duration must be non-negative, got " + std::to_string(duration));
-  if (methods.empty()) throw InputError("--methods: give at least one integrator");
-  for (const std::string& name : methods) {
-    try {
-      ode::parseMethod(name);
-    } catch (const std::invalid_argument& error) {
-      throw InputError(std::string("--methods: ") + error.what());
-    }
-  }
+  checkMethods(methods);
   if (tolerances.empty()) throw InputError("--tolerances: give at least one relative tolerance");
   for (const double t : tolerances)
     if (!(t > 0.0 && t < 0.1)) throw InputError("--tolerances: each must lie in (0, 0.1), got " + shortNumber(t));
@@ -497,8 +502,11 @@ StiffnessSummary mergeStiffnessShards(const std::vector<std::string>& folders, c
     options.network_skill = identity.at("network_skill").get<std::string>();
     options.duration = identity.at("duration_s").get<double>();
     options.tolerances = identity.at("tolerances").get<std::vector<double>>();
-    options.methods = identity.value("methods", StiffnessOptions{}.methods);
+    // A study of an earlier version has no methods: it computed these four.
+    options.methods = identity.contains("methods") ? identity.at("methods").get<std::vector<std::string>>()
+                                                   : std::vector<std::string>{"euler", "rk4", "cvode_bdf", "cvode_adams"};
     options.activation_tolerance = identity.at("activation_tolerance").get<double>();
+    checkMethods(options.methods);
     UnitTextReader reader(facts);
     reader(summary.scenario)(summary.dt)(summary.tau)(summary.kappa)(summary.network_skill)(summary.replay_steps);
   } catch (const std::exception& error) {
