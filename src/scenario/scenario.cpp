@@ -33,8 +33,15 @@ void Builder::build() {
   const YAML::Node& root = r_.root();
   r_.expectMap(root, "", keyNames("(top level)"));
   s_.name = r_.has(root, "name") ? r_.string(root["name"], "name") : std::string("scenario");
-  if (s_.name.empty() || s_.name == "." || s_.name == ".." || s_.name.find_first_of("/\\") != std::string::npos)
-    r_.fail(root["name"], "name", "must be one folder name (results go to results/<name>): not empty, . or .., no slash");
+  // results/<name>: a name must not lead out of results/ (a/b is a subfolder of it).
+  bool leaves_results = s_.name.empty() || s_.name.front() == '/';
+  for (std::size_t start = 0; start <= s_.name.size() && !leaves_results;) {
+    const std::size_t end = std::min(s_.name.find('/', start), s_.name.size());
+    const std::string part = s_.name.substr(start, end - start);
+    leaves_results = part == ".." || (part == "." && s_.name.size() == 1);
+    start = end + 1;
+  }
+  if (leaves_results) r_.fail(root["name"], "name", "must name a folder under results/ (not empty, not absolute, no ..)");
   readRobot(root["robot"]);
   readObjects(root);
   readParameters(root["parameters"]);

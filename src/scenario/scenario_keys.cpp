@@ -11,7 +11,8 @@ const std::vector<KeySection> kSections = {
     {"(top level)",
      "a scenario file",
      {
-         {"name", "string", "one folder name: not empty, . or .., no slash", "scenario", "", "results go to results/<name> by default"},
+         {"name", "string", "a folder under results/: not empty, not absolute, no ..", "scenario", "",
+          "results go to results/<name> by default"},
          {"include", "file", "", "none", "",
           "this file is laid over that one: maps merge key by key, anything else replaces; a robot with another urdf replaces "
           "the included robot section whole; paths inside an included file are relative to that file"},

@@ -63,7 +63,10 @@ void expectError(const std::string& from, const std::string& to, const std::stri
 
 }  // namespace
 
-TEST(ScenarioFile, TheValidOneLoads) { EXPECT_EQ(loadError(scenarioText()), ""); }
+TEST(ScenarioFile, TheValidOneLoads) {
+  EXPECT_EQ(loadError(scenarioText()), "");
+  EXPECT_EQ(loadError("name: studies/reach\n" + scenarioText()), "");  // results/studies/reach
+}
 
 TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
   expectError("dt: 0.025", "dt: -1", "parameters.dt: expected a positive number, got '-1'");
@@ -94,7 +97,9 @@ TEST(ScenarioFile, ErrorsNameFileKeyAndValue) {
   expectError("method: rk4", "method: rk4, order: 3", "parameters.integrator.order: only ARKODE's methods take an order, not rk4");
   expectError("method: rk4", "method: arkode_erk, order: 7", "parameters.integrator.order: must be 2 .. 6 or 8 (0: the default, 4) for arkode_erk");
   expectError("  dt: 0.025\n", "  dt: 0.025\n  joint_limits: {margin_fraction: 0.6}\n", "parameters.joint_limits.margin_fraction: must be at most 0.5");
-  expectError("robot:\n", "name: ../elsewhere\nrobot:\n", "name: must be one folder name");
+  expectError("robot:\n", "name: ../elsewhere\nrobot:\n", "name: must name a folder under results/");
+  expectError("robot:\n", "name: /tmp/x\nrobot:\n", "name: must name a folder under results/");
+  expectError("robot:\n", "name: a/../../b\nrobot:\n", "name: must name a folder under results/");
   expectError("method: rk4", "method: arkode_dirk, order: 6", "parameters.integrator.order: must be 2 .. 5 (0: the default, 4) for arkode_dirk");
 }
 

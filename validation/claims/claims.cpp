@@ -411,6 +411,11 @@ ClaimsStudy runClaimsStudy(const ClaimsOptions& options, std::ostream& progress)
   folders.shard_count = options.shard_count;
   folders.resume = !options.resume.empty();
   folders.single = folders.unit_folders.size() == 1 && options.shard_count == 1 && !folders.resume;
+  if (!folders.single)
+    for (std::size_t scenario = 0; scenario < names.size(); ++scenario)
+      if (!isUnitFolderName(names[scenario]))
+        throw InputError(options.scenarios[scenario] + ": its name '" + names[scenario] +
+                         "' cannot name a comparison's folder in a study (one folder name, no slash)");
   const std::string shard = "-shard-" + std::to_string(options.shard_index) + "-of-" + std::to_string(options.shard_count);
   folders.out = folders.resume        ? options.resume
                 : !options.out.empty() ? options.out
